@@ -1,0 +1,285 @@
+//! One axis of the improved tau-G strategy (MATH.md section 2): from (x0, v0) to (xT, vT) in T.
+
+use crate::error::AxisError;
+
+/// Position, velocity and acceleration of one axis at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisState {
+    pub x: f64,
+    pub v: f64,
+    pub a: f64,
+}
+
+/// A velocity extremum inside the segment: local time and value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    /// Local time, 0 < t < T.
+    pub t: f64,
+    pub v: f64,
+}
+
+/// The velocity extrema strictly inside (0, T), in time order (zero, one or two).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Extrema {
+    items: [Option<Extremum>; 2],
+}
+
+impl Extrema {
+    pub fn iter(&self) -> impl Iterator<Item = Extremum> + '_ {
+        self.items.iter().flatten().copied()
+    }
+
+    pub fn len(&self) -> usize {
+        self.items.iter().flatten().count()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// How an axis moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    /// The general case, guided by u(s)^(1/k).
+    Guided,
+    /// χ0 = 0 and Δv0 = 0: the axis already rides the virtual point, x = x0 + v0 t.
+    Uniform,
+}
+
+/// Relative tolerance under which a gap counts as zero.
+const ZERO_REL: f64 = 1e-12;
+/// |χ0| below this fraction of |Δv0|·T makes ρ so large (≥ k·1e9) that the axis is degenerate.
+const DEGENERATE_RATIO: f64 = 1e-9;
+
+/// One guided axis. Built once by [`Axis::new`], evaluated at any local time.
+///
+/// Local time runs from 0 (the start state) to T (the goal state). Before 0
+/// the axis extrapolates the start state with constant velocity v0; after T
+/// it moves with the constant goal velocity vT (a = 0), i.e. it keeps riding
+/// the virtual point the gap was measured against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axis {
+    x0: f64,
+    v0: f64,
+    x_t: f64,
+    v_t: f64,
+    duration: f64,
+    k: f64,
+    chi0: f64,
+    rho: f64,
+    kind: Kind,
+    // Cached for evaluation.
+    inv_k: f64,
+    inv_t: f64,
+    /// -2 (1 + ρ) / T², the constant u''.
+    upp: f64,
+    /// The acceleration at t = T as the left limit (0 for k < 0.5).
+    a_end: f64,
+}
+
+impl Axis {
+    /// Builds the axis from (x0, v0) at local time 0 to (xT, vT) at time T with coupling k.
+    ///
+    /// `k` must lie in (0, 1); only (0, 0.5) brings the acceleration to zero at T
+    /// (k = 0.5 ends on a constant, k > 0.5 diverges: `a(T)` is then infinite).
+    pub fn new(x0: f64, v0: f64, x_t: f64, v_t: f64, duration: f64, k: f64) -> Result<Self, AxisError> {
+        for (name, value) in [("x0", x0), ("v0", v0), ("xT", x_t), ("vT", v_t)] {
+            if !value.is_finite() {
+                return Err(AxisError::NotFinite { name, value });
+            }
+        }
+        if !(duration > 0.0 && duration.is_finite()) {
+            return Err(AxisError::Duration(duration));
+        }
+        if !(k > 0.0 && k < 1.0) {
+            return Err(AxisError::Coupling(k));
+        }
+        let chi0 = x_t - x0 - v_t * duration;
+        let dv0 = v_t - v0;
+        let chi_scale = x0.abs() + x_t.abs() + (v0.abs() + v_t.abs()) * duration;
+        let chi_zero = chi0.abs() <= ZERO_REL * chi_scale;
+        let dv_zero = dv0.abs() <= ZERO_REL * (v0.abs() + v_t.abs());
+        let inv_k = 1.0 / k;
+        let inv_t = 1.0 / duration;
+        let mut axis = Axis {
+            x0,
+            v0,
+            x_t,
+            v_t,
+            duration,
+            k,
+            chi0,
+            rho: 0.0,
+            kind: Kind::Uniform,
+            inv_k,
+            inv_t,
+            upp: 0.0,
+            a_end: 0.0,
+        };
+        if chi_zero && dv_zero {
+            return Ok(axis);
+        }
+        if chi_zero || chi0.abs() <= DEGENERATE_RATIO * dv0.abs() * duration {
+            return Err(AxisError::Degenerate { chi0, dv0 });
+        }
+        let mut rho = k * dv0 * duration / chi0;
+        if rho < -2.0 {
+            // Rounding can put a mathematically exact ρ = -2 a few ulps below.
+            if rho >= -2.0 * (1.0 + 1e-12) {
+                rho = -2.0;
+            } else {
+                return Err(AxisError::Invalid { k, rho, k_max: k * (-2.0 / rho) });
+            }
+        }
+        axis.kind = Kind::Guided;
+        axis.rho = rho;
+        axis.upp = -2.0 * (1.0 + rho) * inv_t * inv_t;
+        axis.a_end = axis.end_acceleration();
+        Ok(axis)
+    }
+
+    /// The original tau-G strategy: from rest at x0 to rest at xT (ρ = 0, u = 1 - s²).
+    pub fn original_tau_g(x0: f64, x_t: f64, duration: f64, k: f64) -> Result<Self, AxisError> {
+        Axis::new(x0, 0.0, x_t, 0.0, duration, k)
+    }
+
+    /// The left limit of the acceleration at T: what the formula gives with u = 0.
+    fn end_acceleration(&self) -> f64 {
+        let up_end = -(self.rho + 2.0) * self.inv_t;
+        if self.k < 0.5 || up_end == 0.0 {
+            // ρ = -2 gives χ = χ0 (1 - s)^(2/k), whose second derivative vanishes at s = 1.
+            0.0
+        } else if self.k == 0.5 {
+            -2.0 * self.chi0 * up_end * up_end
+        } else {
+            -self.chi0.signum() * f64::INFINITY
+        }
+    }
+
+    pub fn x0(&self) -> f64 {
+        self.x0
+    }
+    pub fn v0(&self) -> f64 {
+        self.v0
+    }
+    pub fn x_goal(&self) -> f64 {
+        self.x_t
+    }
+    pub fn v_goal(&self) -> f64 {
+        self.v_t
+    }
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+    pub fn k(&self) -> f64 {
+        self.k
+    }
+    /// χ0 = xT - x0 - vT T, the gap to the virtual point.
+    pub fn chi0(&self) -> f64 {
+        self.chi0
+    }
+    /// Δv0 = vT - v0.
+    pub fn dv0(&self) -> f64 {
+        self.v_t - self.v0
+    }
+    /// ρ = k Δv0 T / χ0 (0 for a uniform axis).
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+    /// True when χ0 = 0 and Δv0 = 0: the axis moves uniformly whatever k is.
+    pub fn is_uniform(&self) -> bool {
+        self.kind == Kind::Uniform
+    }
+
+    /// State at local time `t` (0 = start, T = goal).
+    #[inline]
+    pub fn state(&self, t: f64) -> AxisState {
+        if self.kind == Kind::Uniform {
+            return AxisState { x: self.x0 + self.v0 * t, v: self.v0, a: 0.0 };
+        }
+        if t >= self.duration {
+            return AxisState { x: self.x_t + self.v_t * (t - self.duration), v: self.v_t, a: self.a_end };
+        }
+        if t <= 0.0 {
+            let a = if t == 0.0 { self.guided(0.0).a } else { 0.0 };
+            return AxisState { x: self.x0 + self.v0 * t, v: self.v0, a };
+        }
+        self.guided(t)
+    }
+
+    /// The guided formulas for 0 ≤ t < T.
+    #[inline]
+    fn guided(&self, t: f64) -> AxisState {
+        let s = t * self.inv_t;
+        let rho = self.rho;
+        // Clamped: with ρ = -2, u = (1 - s)² may round to a tiny negative value.
+        let u = (1.0 + s * (rho - (1.0 + rho) * s)).max(0.0);
+        let up = (rho - 2.0 * (1.0 + rho) * s) * self.inv_t;
+        let c1 = self.chi0 * self.inv_k;
+        let bracket_coef = self.inv_k - 1.0;
+        let (chi, chid, chidd) = if self.k < 0.5 {
+            // One powf: u^(1/k) = w u², u^(1/k - 1) = w u with w = u^(1/k - 2), exponent > 0.
+            // exp(e ln u) is about twice as fast as powf and accurate to a few ulps here.
+            let w = if u > 0.0 { ((self.inv_k - 2.0) * u.ln()).exp() } else { 0.0 };
+            (self.chi0 * w * u * u, c1 * w * u * up, c1 * w * (bracket_coef * up * up + u * self.upp))
+        } else {
+            (
+                self.chi0 * u.powf(self.inv_k),
+                c1 * u.powf(self.inv_k - 1.0) * up,
+                c1 * u.powf(self.inv_k - 2.0) * (bracket_coef * up * up + u * self.upp),
+            )
+        };
+        AxisState { x: self.x_t - self.v_t * (self.duration - t) - chi, v: self.v_t - chid, a: -chidd }
+    }
+
+    /// The velocity extrema strictly inside (0, T), from the closed form of MATH.md 2.2.
+    pub fn velocity_extrema(&self) -> Extrema {
+        let mut out = Extrema::default();
+        if self.kind == Kind::Uniform {
+            return out;
+        }
+        let rho = self.rho;
+        let one_rho = 1.0 + rho;
+        if one_rho == 0.0 {
+            // Linear guide: χ̈ keeps one sign on (0, 1).
+            return out;
+        }
+        let k = self.k;
+        let sigma = (k / (2.0 - k)).sqrt();
+        let u_star = (rho + 2.0) * (rho + 2.0) * (1.0 - k) / (2.0 * (2.0 - k) * one_rho);
+        if u_star <= 0.0 {
+            return out;
+        }
+        let amp = self.chi0 * (rho + 2.0) * sigma * self.inv_k * self.inv_t * u_star.powf(self.inv_k - 1.0);
+        let s_minus = (rho - (rho + 2.0) * sigma) / (2.0 * one_rho);
+        let s_plus = (rho + (rho + 2.0) * sigma) / (2.0 * one_rho);
+        let mut found = [(s_minus, self.v_t - amp), (s_plus, self.v_t + amp)];
+        if found[1].0 < found[0].0 {
+            found.swap(0, 1);
+        }
+        let mut n = 0;
+        for (s, v) in found {
+            if s > 0.0 && s < 1.0 {
+                out.items[n] = Some(Extremum { t: s * self.duration, v });
+                n += 1;
+            }
+        }
+        out
+    }
+
+    /// The largest |v| on [0, T] and where it happens (local time).
+    pub fn max_abs_velocity(&self) -> Extremum {
+        let mut best = if self.v0.abs() >= self.v_t.abs() {
+            Extremum { t: 0.0, v: self.v0 }
+        } else {
+            Extremum { t: self.duration, v: self.v_t }
+        };
+        for e in self.velocity_extrema().iter() {
+            if e.v.abs() > best.v.abs() {
+                best = e;
+            }
+        }
+        best
+    }
+}

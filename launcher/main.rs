@@ -1,0 +1,68 @@
+//! `launcher`: the user's entry point. Subcommands sample trajectories (and, in later issues, run missions).
+
+mod args;
+mod trajectory;
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// tauswarm: decentralized 4D trajectories for UAV teams with the improved tau-G strategy.
+#[derive(Debug, Parser)]
+#[command(name = "launcher", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
+    Trajectory(trajectory::TrajectoryArgs),
+}
+
+/// What a command failed with: usage errors exit 2, everything else 1.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad input: one line naming the argument and why.
+    Usage(String),
+    Other(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Other(e)
+    }
+}
+
+impl From<std::io::Error> for Failure {
+    fn from(e: std::io::Error) -> Self {
+        Failure::Other(e.into())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return args::exit_for_clap_error(e),
+    };
+    let result = match cli.command {
+        Command::Trajectory(a) => trajectory::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Usage(line)) => {
+            eprintln!("error: {line}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            // A closed pipe (e.g. `| head`) is not a failure of ours.
+            if e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) {
+                return ExitCode::SUCCESS;
+            }
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
