@@ -138,8 +138,8 @@ impl Trajectory {
     /// The highest speed |v(t)| on [t_start, t_start + T].
     ///
     /// |v|² has no closed-form maximiser in 3D; this brackets it on a grid
-    /// seeded with the per-axis closed-form extremum times and refines by
-    /// golden-section search to about 1e-10 of T.
+    /// seeded with the per-axis closed-form extremum times and refines each
+    /// local maximum by golden-section search to about 1e-9 of T.
     pub fn max_speed(&self) -> SpeedPeak {
         const GRID: usize = 24;
         let duration = self.params.duration;
@@ -158,17 +158,24 @@ impl Trajectory {
         }
         let times = &mut times[..n];
         times.sort_by(f64::total_cmp);
-        let (mut best_i, mut best) = (0, speed2(times[0]));
-        for (i, &t) in times.iter().enumerate().skip(1) {
-            let s = speed2(t);
-            if s > best {
-                best = s;
-                best_i = i;
+        let mut values = [0.0f64; GRID + 1 + 6];
+        for (v, &t) in values.iter_mut().zip(times.iter()) {
+            *v = speed2(t);
+        }
+        // Refine every local maximum of the grid: two peaks of nearly equal height are common.
+        let (mut t, mut s) = (times[0], values[0]);
+        for i in 0..n {
+            let left = if i > 0 { values[i - 1] } else { f64::NEG_INFINITY };
+            let right = if i + 1 < n { values[i + 1] } else { f64::NEG_INFINITY };
+            if values[i] >= left && values[i] >= right {
+                let lo = times[i.saturating_sub(1)];
+                let hi = times[(i + 1).min(n - 1)];
+                let (ti, si) = golden_max(speed2, lo, hi, (times[i], values[i]));
+                if si > s {
+                    (t, s) = (ti, si);
+                }
             }
         }
-        let lo = times[best_i.saturating_sub(1)];
-        let hi = times[(best_i + 1).min(n - 1)];
-        let (t, s) = golden_max(speed2, lo, hi, (times[best_i], best));
         SpeedPeak { t: self.params.t_start + t, speed: s.sqrt() }
     }
 
@@ -194,7 +201,7 @@ fn golden_max(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, seed: (f64, f64)
     let mut c = hi - INV_PHI * (hi - lo);
     let mut d = lo + INV_PHI * (hi - lo);
     let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..48 {
+    for _ in 0..40 {
         if fc > fd {
             hi = d;
             d = c;

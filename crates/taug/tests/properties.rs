@@ -1,6 +1,13 @@
 //! Property tests over random valid inputs: boundary conditions, derivatives, extrema, the 17-number form.
 
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// A fixed seed: CI runs the same cases every time (set PROPTEST_RNG_SEED to explore others).
+fn config(cases: u32) -> ProptestConfig {
+    let seed = std::env::var("PROPTEST_RNG_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x7a05);
+    ProptestConfig { cases, rng_seed: RngSeed::Fixed(seed), failure_persistence: None, ..ProptestConfig::default() }
+}
 use taug::{Axis, Trajectory, TrajectoryParams};
 
 /// A random axis that tau-G accepts, with ρ kept off the edge cases that have their own tests.
@@ -21,7 +28,7 @@ fn v_scale(axis: &Axis) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(config(2000))]
 
     #[test]
     fn boundary_conditions_hold(axis in axis_strategy(0.02, 0.98)) {
@@ -94,7 +101,7 @@ fn params_strategy() -> impl Strategy<Value = Trajectory> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(500))]
+    #![proptest_config(config(500))]
 
     #[test]
     fn seventeen_numbers_round_trip(traj in params_strategy()) {
