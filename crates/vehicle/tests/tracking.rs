@@ -1,0 +1,92 @@
+//! Tracking: the controller flies improved tau-G trajectories on the full model within centimetres.
+
+use glam::DVec3;
+use taug::{Trajectory, TrajectoryParams};
+use vehicle::{Gains, QuadParams, QuadState, Reference, TrackReport, track};
+
+fn fly(params: TrajectoryParams) -> TrackReport {
+    let traj = Trajectory::new(params).unwrap();
+    let start = traj.state(traj.t_start());
+    let initial = QuadState::trimmed(start.p, start.v, start.a, 0.0, 9.81);
+    let reference = |t: f64| {
+        let s = traj.state(t);
+        Reference { p: s.p, v: s.v, a: s.a, yaw: 0.0 }
+    };
+    let report =
+        track(QuadParams::corke(), Gains::default(), initial, reference, traj.t_start(), traj.t_end(), 1e-3).unwrap();
+    println!("{report:#?}");
+    report
+}
+
+fn assert_good(r: &TrackReport) {
+    assert!(r.rms_position_error_m < 0.10, "{r:?}");
+    assert!(r.arrival_position_error_m < 0.05, "{r:?}");
+    assert!(r.arrival_velocity_error_mps < 0.05, "{r:?}");
+    assert_eq!(r.rotor_saturated_fraction, 0.0, "{r:?}");
+}
+
+/// MATH.md 2.2's example on every axis (z climbs 5 m).
+pub fn paper_example_3d(k: f64) -> TrajectoryParams {
+    TrajectoryParams {
+        t_start: 0.0,
+        duration: 10.0,
+        p0: [0.0, 0.0, -20.0],
+        v0: [-0.4, -0.4, 0.4],
+        p_goal: [5.0, 5.0, -25.0],
+        v_goal: [0.1, 0.1, -0.1],
+        k: [k; 3],
+    }
+}
+
+#[test]
+fn paper_example_in_3d() {
+    for k in [0.1, 0.2, 0.3, 0.4] {
+        assert_good(&fly(paper_example_3d(k)));
+    }
+}
+
+#[test]
+fn fifty_metres_in_twenty_seconds_ending_at_two_metres_per_second() {
+    let r = fly(TrajectoryParams {
+        t_start: 0.0,
+        duration: 20.0,
+        p0: [0.0, 0.0, -20.0],
+        v0: [0.0, 0.0, 0.0],
+        p_goal: [50.0, 0.0, -20.0],
+        v_goal: [2.0, 0.0, 0.0],
+        k: [0.3, 0.3, 0.3],
+    });
+    assert_good(&r);
+    // Diagonal and climbing, from a moving start.
+    let r = fly(TrajectoryParams {
+        t_start: 5.0,
+        duration: 20.0,
+        p0: [10.0, 10.0, -20.0],
+        v0: [1.0, 0.5, 0.0],
+        p_goal: [45.0, 45.0, -30.0],
+        v_goal: [1.5, 1.2, 0.0],
+        k: [0.3, 0.25, 0.35],
+    });
+    assert_good(&r);
+}
+
+#[test]
+fn trimmed_state_produces_the_asked_acceleration() {
+    let m = vehicle::QuadModel::new(QuadParams::corke());
+    for (a, yaw) in [(DVec3::new(1.0, -0.5, -0.3), 0.0), (DVec3::new(-2.0, 1.0, 0.5), 1.2)] {
+        let s = QuadState::trimmed(DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO, a, yaw, 9.81);
+        let f = 4.0 * (a - DVec3::new(0.0, 0.0, 9.81));
+        let w = (f.length() / (4.0 * m.b())).sqrt();
+        let d = m.derivative(&s, &[w; 4]);
+        assert!((d.v - a).length() < 1e-9, "{:?} vs {a:?}", d.v);
+    }
+}
+
+#[test]
+fn hover_hold_stays_put() {
+    let p = DVec3::new(3.0, 4.0, -20.0);
+    let r =
+        track(QuadParams::corke(), Gains::default(), QuadState::at_rest(p), |_| Reference::hover(p), 0.0, 5.0, 1e-3)
+            .unwrap();
+    assert!(r.max_position_error_m < 1e-6, "{r:?}");
+}
