@@ -1,6 +1,7 @@
-//! `launcher`: the user's entry point. Subcommands sample trajectories (and, in later issues, run missions).
+//! `launcher`: the user's entry point. Subcommands sample and fly trajectories (missions come in later issues).
 
 mod args;
+mod track;
 mod trajectory;
 
 use std::io::Write;
@@ -20,6 +21,8 @@ struct Cli {
 enum Command {
     /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
     Trajectory(trajectory::TrajectoryArgs),
+    /// Fly Corke's quadrotor along one tau-G trajectory (same arguments) and report the tracking errors.
+    Track(track::TrackArgs),
 }
 
 /// What a command failed with: usage errors exit 2, everything else 1.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Trajectory(a) => trajectory::run(&a),
+        Command::Track(a) => track::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
