@@ -1,6 +1,15 @@
 //! `launcher`: the user's entry point. Subcommands sample and fly trajectories (missions come in later issues).
 
+/// Appends one formatted line to a `String` (writing to a `String` cannot fail).
+macro_rules! say {
+    ($o:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($t)*);
+    }};
+}
+
 mod args;
+mod check;
 mod track;
 mod trajectory;
 
@@ -19,10 +28,21 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Validate a mission config and summarize it (exit 2 with the precise error if it is invalid).
+    Check(check::CheckArgs),
     /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
     Trajectory(trajectory::TrajectoryArgs),
     /// Fly Corke's quadrotor along one tau-G trajectory (same arguments) and report the tracking errors.
     Track(track::TrackArgs),
+}
+
+/// Writes a command's output to stdout in one go; a closed pipe surfaces as an error, not a panic.
+pub fn emit(text: &str) -> Result<(), Failure> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()?;
+    Ok(())
 }
 
 /// What a command failed with: usage errors exit 2, everything else 1.
@@ -51,6 +71,7 @@ fn main() -> ExitCode {
         Err(e) => return args::exit_for_clap_error(e),
     };
     let result = match cli.command {
+        Command::Check(a) => check::run(&a),
         Command::Trajectory(a) => trajectory::run(&a),
         Command::Track(a) => track::run(&a),
     };

@@ -42,14 +42,15 @@ pub fn run(args: &TrackArgs) -> Result<(), Failure> {
     let report = track(params, Gains::default(), initial, reference, traj.t_start(), traj.t_end(), args.physics_step)
         .map_err(|e| Failure::Other(anyhow::anyhow!("flying the trajectory failed: {e}")))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(anyhow::Error::from)?);
+        let text = serde_json::to_string_pretty(&report).map_err(anyhow::Error::from)?;
+        crate::emit(&format!("{text}\n"))
     } else {
-        print_table(&report);
+        crate::emit(&table(&report))
     }
-    Ok(())
 }
 
-fn print_table(r: &TrackReport) {
+fn table(r: &TrackReport) -> String {
+    let mut o = String::new();
     let rows = [
         ("RMS position error", r.rms_position_error_m, "m"),
         ("max position error", r.max_position_error_m, "m"),
@@ -62,7 +63,8 @@ fn print_table(r: &TrackReport) {
         ("max tilt", r.max_tilt_deg, "deg"),
     ];
     for (name, value, unit) in rows {
-        println!("{name:<24} {value:>12.6} {unit}");
+        say!(o, "{name:<24} {value:>12.6} {unit}");
     }
-    println!("{:<24} {:>12} ({} s each)", "steps", r.steps, r.physics_step_s);
+    say!(o, "{:<24} {:>12} ({} s each)", "steps", r.steps, r.physics_step_s);
+    o
 }

@@ -1,0 +1,233 @@
+//! The mission config as written in TOML: every section, its defaults, and unknown keys rejected.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use vehicle::{Gains, QuadParams};
+
+use crate::building::BuildingSpec;
+use crate::path::PathSpec;
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionConfig {
+    pub mission: MissionSection,
+    #[serde(default)]
+    pub params: Params,
+    #[serde(default)]
+    pub planner: PlannerConfig,
+    #[serde(default)]
+    pub physics: Physics,
+    #[serde(default)]
+    pub vehicle: QuadParams,
+    #[serde(default)]
+    pub controller: Gains,
+    #[serde(default, rename = "building")]
+    pub buildings: Vec<BuildingSpec>,
+    pub leader: Option<PathSpec>,
+    #[serde(default, rename = "target")]
+    pub targets: Vec<TargetSpec>,
+    #[serde(default, rename = "formation")]
+    pub formations: Vec<FormationSpec>,
+    pub formation_schedule: Option<ScheduleSpec>,
+    #[serde(rename = "uav")]
+    pub uavs: Vec<UavSpec>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSection {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Seed for every random choice (PSO, tie-breaks); a run is reproducible from config and seed.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// When the mission ends, s; default: the last task's end plus 5 s.
+    pub end_time: Option<f64>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// The paper's common parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Radius of the protected airspace zone (PAZ), m.
+    pub r_safe: f64,
+    /// Distances below this are collisions, m.
+    pub r_collision: f64,
+    /// Communication range, m.
+    pub r_comm: f64,
+    /// Distance-sensor range, m.
+    pub r_view: f64,
+    /// Speed limit, m/s.
+    pub v_max: f64,
+    /// Acceleration limit, m/s² (the vehicle's thrust-to-weight ratio of 1.35 bounds it).
+    pub a_max: f64,
+    /// DRHO sampling time, s.
+    pub ts: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { r_safe: 1.5, r_collision: 1.0, r_comm: 40.0, r_view: 15.0, v_max: 6.0, a_max: 3.0, ts: 0.5 }
+    }
+}
+
+/// Which optimizer solves the local problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    Sqp,
+    Pso,
+}
+
+impl std::fmt::Display for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Solver::Sqp => "sqp",
+            Solver::Pso => "pso",
+        })
+    }
+}
+
+/// The local problem's settings (MATH.md section 4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    pub solver: Solver,
+    pub tolerance: f64,
+    pub max_iterations: u32,
+    pub particles: u32,
+    pub k_min: f64,
+    pub k_max: f64,
+    /// Conflict look-ahead window, s.
+    pub look_ahead: f64,
+    /// Period of the conflict detector, s (faster than ts).
+    pub conflict_period: f64,
+    /// Sampling step of the cost integrals, s.
+    pub sample_dt: f64,
+    /// Replan when the vehicle is farther than this from its plan, m.
+    pub tracking_error_bound: f64,
+    /// Moving targets are predicted this far ahead, s.
+    pub target_horizon: f64,
+    pub weights: Weights,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            solver: Solver::Sqp,
+            tolerance: 1e-3,
+            max_iterations: 100,
+            particles: 10,
+            k_min: 0.05,
+            k_max: 0.45,
+            look_ahead: 8.0,
+            conflict_period: 0.1,
+            sample_dt: 0.1,
+            tracking_error_bound: 0.5,
+            target_horizon: 2.0,
+            weights: Weights::default(),
+        }
+    }
+}
+
+/// Weights of the cost terms of eq. 19.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weights {
+    pub length: f64,
+    pub neighbours: f64,
+    pub obstacles: f64,
+    pub limits: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Physics {
+    /// Integration (and flight-control) step, s.
+    pub step: f64,
+    /// How often the world tells each UAV what it senses, Hz.
+    pub sense_rate: f64,
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Physics { step: 1e-3, sense_rate: 10.0 }
+    }
+}
+
+/// A named moving target with its own path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    pub id: String,
+    pub path: PathSpec,
+}
+
+/// A formation: each UAV's slot as an offset (forward, right, down) from the leader, in its heading frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FormationSpec {
+    pub name: String,
+    /// Keyed by UAV id.
+    pub slots: BTreeMap<String, [f64; 3]>,
+}
+
+/// Which formation is flown when.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleSpec {
+    pub initial: String,
+    #[serde(default, rename = "change")]
+    pub changes: Vec<ChangeSpec>,
+}
+
+/// A change of formation, blended smoothly from `start` to `end`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChangeSpec {
+    pub to: String,
+    pub start: f64,
+    pub end: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UavSpec {
+    /// A positive integer, the `agent --id`.
+    pub id: u32,
+    /// Start position, hovering, m.
+    pub start: [f64; 3],
+    #[serde(rename = "task")]
+    pub tasks: Vec<TaskSpec>,
+}
+
+/// One task of a UAV's sequence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TaskSpec {
+    /// Be at `position` with `velocity` at absolute time `time`.
+    Waypoint { position: [f64; 3], velocity: [f64; 3], time: f64 },
+    /// Reach this UAV's formation slot exactly at `arrive`, then keep it until `until` (default: the leader's end).
+    Formation { arrive: f64, until: Option<f64> },
+    /// Reach the moving `target` (plus `offset` in its heading frame) at `arrive`, then follow it until `until`.
+    Follow {
+        target: String,
+        #[serde(default)]
+        offset: [f64; 3],
+        arrive: f64,
+        until: Option<f64>,
+    },
+}

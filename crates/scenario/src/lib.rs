@@ -1,0 +1,20 @@
+//! The mission model: config schema, buildings, leader and target paths, formations, tasks; no I/O.
+//!
+//! [`Mission::from_toml`] takes the file's name and text (the caller reads the
+//! file) and returns a mission that passed every check, or a [`ConfigError`]
+//! naming the file, line, column, field, value and reason.
+
+mod building;
+pub mod config;
+mod error;
+mod formation;
+mod mission;
+mod path;
+mod validate;
+
+pub use building::{Building, BuildingSpec, Nearest};
+pub use config::{MissionConfig, Solver};
+pub use error::{ConfigError, FieldPath, Seg};
+pub use formation::{Change, Formation, Formations};
+pub use mission::{Mission, TargetState, Task, Uav, moving_slot};
+pub use path::{Path, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate};

@@ -1,0 +1,235 @@
+//! A validated mission: loading with precise errors, the compiled world, and each UAV's targets in time.
+
+use glam::DVec3;
+
+use crate::building::Building;
+use crate::config::{MissionConfig, TaskSpec};
+use crate::error::{ConfigError, FieldPath, line_col, span_of};
+use crate::formation::Formations;
+use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
+
+/// Position and velocity a UAV is asked to have.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TargetState {
+    pub p: DVec3,
+    pub v: DVec3,
+}
+
+/// What a task asks for, compiled.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Task {
+    /// A static 4D waypoint.
+    Waypoint { position: DVec3, velocity: DVec3, time: f64 },
+    /// Reach the formation slot at `arrive`, keep it until `until`.
+    Formation { arrive: f64, until: f64 },
+    /// Reach the target (index into `Mission::targets`) plus offset at `arrive`, follow it until `until`.
+    Follow { target: usize, offset: DVec3, arrive: f64, until: f64 },
+}
+
+impl Task {
+    /// The time by which the task's goal state must be reached exactly.
+    pub fn arrival_time(&self) -> f64 {
+        match *self {
+            Task::Waypoint { time, .. } => time,
+            Task::Formation { arrive, .. } | Task::Follow { arrive, .. } => arrive,
+        }
+    }
+
+    /// When the task is over (for a waypoint: at its time).
+    pub fn end_time(&self) -> f64 {
+        match *self {
+            Task::Waypoint { time, .. } => time,
+            Task::Formation { until, .. } | Task::Follow { until, .. } => until,
+        }
+    }
+
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Task::Waypoint { .. } => "waypoint",
+            Task::Formation { .. } => "formation",
+            Task::Follow { .. } => "follow",
+        }
+    }
+}
+
+/// One UAV of the mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Uav {
+    pub id: u32,
+    pub start: DVec3,
+    pub tasks: Vec<Task>,
+}
+
+/// A mission that passed every check.
+#[derive(Debug, Clone)]
+pub struct Mission {
+    pub config: MissionConfig,
+    pub buildings: Vec<Building>,
+    pub leader: Option<Path>,
+    /// Named moving targets, in config order.
+    pub targets: Vec<(String, Path)>,
+    pub formations: Option<Formations>,
+    pub uavs: Vec<Uav>,
+    /// When the mission ends, s.
+    pub end_time: f64,
+}
+
+/// A validation failure before it is located in the file.
+pub(crate) struct Invalid {
+    pub path: FieldPath,
+    pub message: String,
+}
+
+pub(crate) fn invalid(path: FieldPath, message: impl Into<String>) -> Invalid {
+    Invalid { path, message: message.into() }
+}
+
+impl Mission {
+    /// Parses and validates `text`; `file` names it in errors.
+    pub fn from_toml(file: &str, text: &str) -> Result<Mission, ConfigError> {
+        let config: MissionConfig = toml::from_str(text).map_err(|e| {
+            let span = e.span().map(|s| refine_unknown_field(text, e.message(), s));
+            let (line, column) = match span {
+                Some(span) => {
+                    let (l, c) = line_col(text, span.start);
+                    (Some(l), Some(c))
+                }
+                None => (None, None),
+            };
+            ConfigError {
+                file: file.to_string(),
+                line,
+                column,
+                field: String::new(),
+                message: e.message().trim().to_string(),
+            }
+        })?;
+        Mission::from_config(config).map_err(|inv| {
+            let (line, column) = match span_of(text, &inv.path) {
+                Some(span) => {
+                    let (l, c) = line_col(text, span.start);
+                    (Some(l), Some(c))
+                }
+                None => (None, None),
+            };
+            ConfigError { file: file.to_string(), line, column, field: inv.path.to_string(), message: inv.message }
+        })
+    }
+
+    fn from_config(config: MissionConfig) -> Result<Mission, Invalid> {
+        let root = FieldPath::root();
+        crate::validate::params(&config)?;
+        crate::validate::uav_ids(&config)?;
+        let buildings = crate::validate::buildings(&config)?;
+        let path_err = |base: FieldPath| {
+            move |e: PathError| match e {
+                PathError::Field { segment, field, value, why } => {
+                    let p = match segment {
+                        Some(i) => base.key("segment").index(i).key(field),
+                        None => base.key(field),
+                    };
+                    invalid(p, format!("{value}: {why}"))
+                }
+            }
+        };
+        let leader = match &config.leader {
+            Some(spec) => Some(Path::new(spec).map_err(path_err(root.key("leader")))?),
+            None => None,
+        };
+        let mut targets = Vec::new();
+        for (i, t) in config.targets.iter().enumerate() {
+            let base = root.key("target").index(i);
+            if targets.iter().any(|(id, _): &(String, Path)| id == &t.id) {
+                return Err(invalid(base.key("id"), format!("\"{}\": a target with this id is already defined", t.id)));
+            }
+            targets.push((t.id.clone(), Path::new(&t.path).map_err(path_err(base.key("path")))?));
+        }
+        let formations = crate::formation::compile(&config, leader.is_some())?;
+        let uavs = crate::validate::uavs(&config, &buildings, &targets, formations.as_ref(), leader.as_ref())?;
+        let last_task_end = uavs.iter().flat_map(|u| u.tasks.iter().map(Task::end_time)).fold(0.0, f64::max);
+        let end_time = match config.mission.end_time {
+            Some(t) if !(t > 0.0 && t.is_finite()) => {
+                return Err(invalid(root.key("mission").key("end_time"), format!("{t}: must be positive")));
+            }
+            Some(t) if t < last_task_end => {
+                return Err(invalid(
+                    root.key("mission").key("end_time"),
+                    format!("{t}: ends before the last task ends at {last_task_end} s"),
+                ));
+            }
+            Some(t) => t,
+            None => last_task_end + 5.0,
+        };
+        Ok(Mission { config, buildings, leader, targets, formations, uavs, end_time })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.config.mission.name
+    }
+
+    /// The UAV with this id.
+    pub fn uav(&self, id: u32) -> Option<&Uav> {
+        self.uavs.iter().find(|u| u.id == id)
+    }
+
+    /// The leader's state at `t`.
+    pub fn leader_state(&self, t: f64) -> Option<PathState> {
+        self.leader.as_ref().map(|l| l.state(t))
+    }
+
+    /// The state task `task` of UAV `uav` (indices) asks for at time `t`: fixed for a
+    /// waypoint, the moving slot or target otherwise.
+    pub fn target_state(&self, uav: usize, task: usize, t: f64) -> Option<TargetState> {
+        let u = self.uavs.get(uav)?;
+        match *u.tasks.get(task)? {
+            Task::Waypoint { position, velocity, .. } => Some(TargetState { p: position, v: velocity }),
+            Task::Formation { .. } => {
+                let leader = self.leader_state(t)?;
+                let (offset, offset_rate) = self.formations.as_ref()?.offset(u.id, t)?;
+                Some(moving_slot(&leader, offset, offset_rate))
+            }
+            Task::Follow { target, offset, .. } => {
+                let s = self.targets.get(target)?.1.state(t);
+                Some(moving_slot(&s, offset, DVec3::ZERO))
+            }
+        }
+    }
+
+    /// The index of the task UAV `uav` works on at time `t` (the first whose end is still ahead), if any.
+    pub fn task_at(&self, uav: usize, t: f64) -> Option<usize> {
+        self.uavs.get(uav)?.tasks.iter().position(|task| t < task.end_time())
+    }
+
+    /// The nearest building surface point to `p` over all buildings.
+    pub fn nearest_building(&self, p: DVec3) -> Option<(usize, crate::building::Nearest)> {
+        self.buildings
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (i, b.nearest(p)))
+            .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance))
+    }
+}
+
+/// serde reports an unknown field inside a tagged table at the table; point at the key instead.
+fn refine_unknown_field(text: &str, message: &str, span: std::ops::Range<usize>) -> std::ops::Range<usize> {
+    let Some(name) = message.strip_prefix("unknown field `").and_then(|m| m.split('`').next()) else {
+        return span;
+    };
+    crate::error::key_spans(text, name).into_iter().find(|k| k.start >= span.start).unwrap_or(span)
+}
+
+/// Slot at `offset` (heading frame) of a moving point: p + R(ψ) o, v + ψ̇ R'(ψ) o + R(ψ) ȯ.
+pub fn moving_slot(s: &PathState, offset: DVec3, offset_rate: DVec3) -> TargetState {
+    TargetState {
+        p: s.p + rotate_offset(offset, s.heading),
+        v: s.v + s.heading_rate * rotate_offset_rate(offset, s.heading) + rotate_offset(offset_rate, s.heading),
+    }
+}
+
+/// Used by validation to resolve a task's kind-specific times.
+pub(crate) fn task_times(spec: &TaskSpec) -> (f64, Option<f64>) {
+    match *spec {
+        TaskSpec::Waypoint { time, .. } => (time, None),
+        TaskSpec::Formation { arrive, until } | TaskSpec::Follow { arrive, until, .. } => (arrive, until),
+    }
+}

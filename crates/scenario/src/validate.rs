@@ -1,0 +1,277 @@
+//! The checks a config must pass, each failing with the field, the value and the reason.
+
+use glam::DVec3;
+
+use crate::building::Building;
+use crate::config::{MissionConfig, TaskSpec};
+use crate::error::FieldPath;
+use crate::formation::Formations;
+use crate::mission::{Invalid, Task, Uav, invalid, task_times};
+use crate::path::Path;
+
+fn positive(at: FieldPath, value: f64) -> Result<(), Invalid> {
+    if value > 0.0 && value.is_finite() { Ok(()) } else { Err(invalid(at, format!("{value}: must be positive"))) }
+}
+
+fn finite3(at: FieldPath, v: [f64; 3]) -> Result<DVec3, Invalid> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(DVec3::from_array(v))
+    } else {
+        Err(invalid(at, format!("{v:?}: must be finite numbers")))
+    }
+}
+
+pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
+    let root = FieldPath::root();
+    let p = &c.params;
+    let at = root.key("params");
+    for (name, v) in [
+        ("r_safe", p.r_safe),
+        ("r_collision", p.r_collision),
+        ("r_comm", p.r_comm),
+        ("r_view", p.r_view),
+        ("v_max", p.v_max),
+        ("a_max", p.a_max),
+        ("ts", p.ts),
+    ] {
+        positive(at.key(name), v)?;
+    }
+    if p.r_collision > p.r_safe {
+        return Err(invalid(
+            at.key("r_collision"),
+            format!("{}: must not exceed r_safe = {}", p.r_collision, p.r_safe),
+        ));
+    }
+    if p.r_comm <= p.r_safe {
+        return Err(invalid(at.key("r_comm"), format!("{}: must exceed r_safe = {}", p.r_comm, p.r_safe)));
+    }
+    if p.r_view <= p.r_safe {
+        return Err(invalid(at.key("r_view"), format!("{}: must exceed r_safe = {}", p.r_view, p.r_safe)));
+    }
+    let pl = &c.planner;
+    let at = root.key("planner");
+    positive(at.key("tolerance"), pl.tolerance)?;
+    if pl.max_iterations == 0 {
+        return Err(invalid(at.key("max_iterations"), "0: must be at least 1"));
+    }
+    if pl.particles < 2 {
+        return Err(invalid(at.key("particles"), format!("{}: PSO needs at least 2 particles", pl.particles)));
+    }
+    if !(pl.k_min > 0.0 && pl.k_min < pl.k_max && pl.k_max < 0.5) {
+        let (field, value) = if pl.k_min > 0.0 && pl.k_min < 0.5 { ("k_max", pl.k_max) } else { ("k_min", pl.k_min) };
+        return Err(invalid(
+            at.key(field),
+            format!(
+                "{value}: need 0 < k_min < k_max < 0.5 (only k in (0, 0.5) ends with zero acceleration), got [{}, {}]",
+                pl.k_min, pl.k_max
+            ),
+        ));
+    }
+    for (name, v) in [
+        ("look_ahead", pl.look_ahead),
+        ("conflict_period", pl.conflict_period),
+        ("sample_dt", pl.sample_dt),
+        ("tracking_error_bound", pl.tracking_error_bound),
+        ("target_horizon", pl.target_horizon),
+    ] {
+        positive(at.key(name), v)?;
+    }
+    if pl.conflict_period > p.ts {
+        return Err(invalid(
+            at.key("conflict_period"),
+            format!(
+                "{}: the conflict detector must run at least as often as the sampling time ts = {}",
+                pl.conflict_period, p.ts
+            ),
+        ));
+    }
+    let w = &pl.weights;
+    for (name, v) in
+        [("length", w.length), ("neighbours", w.neighbours), ("obstacles", w.obstacles), ("limits", w.limits)]
+    {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(invalid(at.key("weights").key(name), format!("{v}: weights must be zero or positive")));
+        }
+    }
+    let at = root.key("physics");
+    if !(c.physics.step > 0.0 && c.physics.step <= 0.01) {
+        return Err(invalid(
+            at.key("step"),
+            format!("{}: must lie in (0, 0.01] s for the quadrotor's dynamics", c.physics.step),
+        ));
+    }
+    positive(at.key("sense_rate"), c.physics.sense_rate)?;
+    c.vehicle.validate().map_err(|e| invalid(root.key("vehicle").key(e.field), format!("{}: {}", e.value, e.why)))?;
+    Ok(())
+}
+
+/// UAV ids are positive and unique (checked first: formations refer to them).
+pub(crate) fn uav_ids(c: &MissionConfig) -> Result<(), Invalid> {
+    for (i, spec) in c.uavs.iter().enumerate() {
+        let at = FieldPath::root().key("uav").index(i).key("id");
+        if spec.id == 0 {
+            return Err(invalid(at, "0: UAV ids are positive integers"));
+        }
+        if c.uavs[..i].iter().any(|u| u.id == spec.id) {
+            return Err(invalid(at, format!("{}: a UAV with this id is already defined", spec.id)));
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn buildings(c: &MissionConfig) -> Result<Vec<Building>, Invalid> {
+    let mut out: Vec<Building> = Vec::new();
+    for (i, spec) in c.buildings.iter().enumerate() {
+        let at = FieldPath::root().key("building").index(i);
+        if out.iter().any(|b| b.id() == spec.id()) {
+            return Err(invalid(
+                at.key("id"),
+                format!("\"{}\": a building with this id is already defined", spec.id()),
+            ));
+        }
+        if spec.center().iter().any(|x| !x.is_finite()) {
+            return Err(invalid(at.key("center"), format!("{:?}: must be finite", spec.center())));
+        }
+        for (field, v) in spec.positive_fields() {
+            let key = field.split('[').next().unwrap_or(field);
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(invalid(at.key(key), format!("{field} = {v}: must be positive")));
+            }
+        }
+        out.push(Building::new(spec.clone()));
+    }
+    Ok(out)
+}
+
+/// A point must be in the air and at least r_safe from every building.
+fn check_clear(at: FieldPath, what: &str, p: DVec3, buildings: &[Building], r_safe: f64) -> Result<(), Invalid> {
+    if p.z > -r_safe {
+        return Err(invalid(
+            at,
+            format!(
+                "{:?}: {what} is {} m above the ground, closer than r_safe = {r_safe} m (z is down)",
+                p.to_array(),
+                -p.z
+            ),
+        ));
+    }
+    for b in buildings {
+        let n = b.nearest(p);
+        if n.inside {
+            return Err(invalid(at, format!("{:?}: {what} is inside building {}", p.to_array(), b.id())));
+        }
+        if n.distance < r_safe {
+            return Err(invalid(
+                at,
+                format!(
+                    "{:?}: {what} is {:.3} m from building {}, closer than r_safe = {r_safe} m",
+                    p.to_array(),
+                    n.distance,
+                    b.id()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn uavs(
+    c: &MissionConfig,
+    buildings: &[Building],
+    targets: &[(String, Path)],
+    formations: Option<&Formations>,
+    leader: Option<&Path>,
+) -> Result<Vec<Uav>, Invalid> {
+    let root = FieldPath::root();
+    let r_safe = c.params.r_safe;
+    if c.uavs.is_empty() {
+        return Err(invalid(root.key("uav"), "the mission has no [[uav]]"));
+    }
+    let mut out: Vec<Uav> = Vec::new();
+    for (i, spec) in c.uavs.iter().enumerate() {
+        let at = root.key("uav").index(i);
+        let start = finite3(at.key("start"), spec.start)?;
+        check_clear(at.key("start"), "the start", start, buildings, r_safe)?;
+        if let Some(other) = out.iter().find(|u| u.start.distance(start) < 2.0 * r_safe) {
+            return Err(invalid(
+                at.key("start"),
+                format!(
+                    "{:?}: starts {:.3} m from UAV {}, closer than 2 r_safe = {} m",
+                    spec.start,
+                    other.start.distance(start),
+                    other.id,
+                    2.0 * r_safe
+                ),
+            ));
+        }
+        if spec.tasks.is_empty() {
+            return Err(invalid(at.key("task"), "a UAV needs at least one [[uav.task]]"));
+        }
+        let mut tasks = Vec::new();
+        let mut previous = 0.0;
+        for (j, task) in spec.tasks.iter().enumerate() {
+            let tat = at.key("task").index(j);
+            let (arrive, until) = task_times(task);
+            let time_key = if matches!(task, TaskSpec::Waypoint { .. }) { "time" } else { "arrive" };
+            if !arrive.is_finite() || arrive <= previous {
+                let why = if j == 0 {
+                    "must be after the mission start (t = 0)".to_string()
+                } else {
+                    format!("must be after the previous task ends at {previous} s")
+                };
+                return Err(invalid(tat.key(time_key), format!("{arrive}: {why}")));
+            }
+            let compiled = match task {
+                TaskSpec::Waypoint { position, velocity, time } => {
+                    let p = finite3(tat.key("position"), *position)?;
+                    let v = finite3(tat.key("velocity"), *velocity)?;
+                    check_clear(tat.key("position"), "the waypoint", p, buildings, r_safe)?;
+                    if v.length() > c.params.v_max {
+                        return Err(invalid(
+                            tat.key("velocity"),
+                            format!(
+                                "{velocity:?}: its speed {} m/s exceeds v_max = {} m/s",
+                                v.length(),
+                                c.params.v_max
+                            ),
+                        ));
+                    }
+                    Task::Waypoint { position: p, velocity: v, time: *time }
+                }
+                TaskSpec::Formation { .. } => {
+                    let Some(f) = formations else {
+                        return Err(invalid(tat.key("kind"), "\"formation\": the config defines no [[formation]]"));
+                    };
+                    if let Some(name) = f.has_slot_everywhere(spec.id) {
+                        return Err(invalid(
+                            tat.key("kind"),
+                            format!("\"formation\": formation \"{name}\" has no slot for UAV {}", spec.id),
+                        ));
+                    }
+                    let end = leader.map_or(arrive, Path::end_time);
+                    Task::Formation { arrive, until: until.unwrap_or(end.max(arrive)) }
+                }
+                TaskSpec::Follow { target, offset, .. } => {
+                    let Some(index) = targets.iter().position(|(id, _)| id == target) else {
+                        let known: Vec<&str> = targets.iter().map(|(id, _)| id.as_str()).collect();
+                        return Err(invalid(
+                            tat.key("target"),
+                            format!("\"{target}\": no [[target]] has this id (known: {known:?})"),
+                        ));
+                    };
+                    let offset = finite3(tat.key("offset"), *offset)?;
+                    let end = targets[index].1.end_time();
+                    Task::Follow { target: index, offset, arrive, until: until.unwrap_or(end.max(arrive)) }
+                }
+            };
+            let end = compiled.end_time();
+            if !end.is_finite() || end < arrive {
+                return Err(invalid(tat.key("until"), format!("{end}: must not be before arrive = {arrive}")));
+            }
+            previous = end;
+            tasks.push(compiled);
+        }
+        out.push(Uav { id: spec.id, start, tasks });
+    }
+    Ok(out)
+}

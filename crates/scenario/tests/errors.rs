@@ -1,0 +1,142 @@
+//! Malformed configs fail with the file, line, column, field, value and reason.
+
+use scenario::{ConfigError, Mission};
+
+fn urban() -> String {
+    std::fs::read_to_string(format!("{}/../../configs/urban.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+/// Replaces exactly one occurrence (the test would be meaningless otherwise).
+fn edit(text: &str, from: &str, to: &str) -> String {
+    assert_eq!(text.matches(from).count(), 1, "{from:?} must occur once");
+    text.replacen(from, to, 1)
+}
+
+fn error(text: &str) -> ConfigError {
+    Mission::from_toml("urban-edited.toml", text).expect_err("the config must be rejected")
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).expect("needle in text") + 1
+}
+
+#[track_caller]
+fn expect(e: &ConfigError, line: usize, field: &str, words: &[&str]) {
+    let shown = e.to_string();
+    assert_eq!(e.file, "urban-edited.toml");
+    assert_eq!(e.line, Some(line), "{shown}");
+    assert!(e.column.is_some(), "{shown}");
+    assert_eq!(e.field, field, "{shown}");
+    for w in words {
+        assert!(shown.contains(w), "{shown:?} lacks {w:?}");
+    }
+    assert!(shown.starts_with(&format!("urban-edited.toml:{line}:")), "{shown}");
+}
+
+#[test]
+fn a_typo_in_a_key_is_an_unknown_field() {
+    let t = edit(&urban(), "radius = 12.0", "raduis = 12.0");
+    let e = error(&t);
+    assert_eq!(e.line, Some(line_of(&t, "raduis")), "{e}");
+    assert!(e.to_string().contains("unknown field `raduis`"), "{e}");
+    let t = edit(&urban(), "r_comm = 40.0", "r_com = 40.0");
+    let e = error(&t);
+    assert_eq!(e.line, Some(line_of(&t, "r_com =")), "{e}");
+    assert!(e.to_string().contains("r_com"), "{e}");
+}
+
+#[test]
+fn an_unknown_shape_is_named() {
+    let t = edit(&urban(), "shape = \"cone\"\ncenter = [55.0", "shape = \"pyramid\"\ncenter = [55.0");
+    let e = error(&t);
+    assert!(e.to_string().contains("pyramid"), "{e}");
+    assert!(e.to_string().contains("cuboid"), "lists the known shapes: {e}");
+    assert!(e.line.is_some());
+}
+
+#[test]
+fn a_negative_radius_is_rejected() {
+    let t = edit(&urban(), "radius = 12.0", "radius = -12.0");
+    expect(&error(&t), line_of(&t, "radius = -12.0"), "building[1].radius", &["-12", "positive"]);
+}
+
+#[test]
+fn a_uav_starting_inside_a_building_is_rejected() {
+    let t = edit(&urban(), "start = [10.0, 10.0, -20.0]", "start = [50.0, 50.0, -20.0]");
+    expect(
+        &error(&t),
+        line_of(&t, "start = [50.0, 50.0"),
+        "uav[0].start",
+        &["inside building B1", "[50.0, 50.0, -20.0]"],
+    );
+}
+
+#[test]
+fn a_waypoint_time_in_the_past_is_rejected() {
+    let t = edit(&urban(), "time = 44.0", "time = -4.0");
+    expect(&error(&t), line_of(&t, "time = -4.0"), "uav[1].task[0].time", &["-4", "after the mission start"]);
+    // A formation arrival before the waypoint that precedes it.
+    let t = edit(
+        &urban(),
+        "time = 56.0\n[[uav.task]]\nkind = \"formation\"\narrive = 91.0",
+        "time = 56.0\n[[uav.task]]\nkind = \"formation\"\narrive = 50.0",
+    );
+    expect(&error(&t), line_of(&t, "arrive = 50.0"), "uav[4].task[1].arrive", &["50", "previous task ends at 56"]);
+}
+
+#[test]
+fn a_formation_without_a_slot_for_a_uav_is_rejected() {
+    let t = edit(&urban(), ", 5 = [-8.0, 8.0, 0.0] }", " }");
+    let e = error(&t);
+    assert_eq!(e.field, "uav[4].task[1].kind", "{e}");
+    assert!(e.to_string().contains("formation \"triangle\" has no slot for UAV 5"), "{e}");
+    // And a slot for a UAV that does not exist.
+    let t = edit(&urban(), ", 5 = [-8.0, 8.0, 0.0] }", ", 5 = [-8.0, 8.0, 0.0], 9 = [-12.0, 0.0, 0.0] }");
+    let e = error(&t);
+    assert_eq!(e.field, "formation[0].slots.9", "{e}");
+    assert!(e.to_string().contains("UAV 9"), "{e}");
+}
+
+#[test]
+fn other_bad_values_are_named() {
+    let cases = [
+        ("k_max = 0.45", "k_max = 0.6", "planner.k_max", "0.5"),
+        ("solver = \"sqp\"", "solver = \"newton\"", "", "newton"),
+        ("r_safe = 1.5        # PAZ", "r_safe = 50.0        # PAZ", "params.r_comm", "r_safe"),
+        ("id = 2\n", "id = 1\n", "uav[1].id", "already defined"),
+        ("to = \"linear\"", "to = \"square\"", "formation_schedule.change[0].to", "square"),
+        (
+            "velocity = [2.0, 0.0, 0.0]\ntime = 40.0",
+            "velocity = [9.0, 0.0, 0.0]\ntime = 40.0",
+            "uav[0].task[0].velocity",
+            "v_max",
+        ),
+        ("turn_deg = 360.0", "turn_deg = -360.0", "leader.segment[2].turn_deg", "positive"),
+        ("step = 0.001 ", "step = 0.5 ", "physics.step", "0.01"),
+    ];
+    for (from, to, field, word) in cases {
+        let t = edit(&urban(), from, to);
+        let e = error(&t);
+        assert_eq!(e.field, field, "{from} -> {to}: {e}");
+        assert!(e.to_string().contains(word), "{from} -> {to}: {e}");
+        assert!(e.line.is_some(), "{e}");
+        if !field.is_empty() {
+            let key = field.rsplit('.').next().unwrap();
+            let line = t.lines().nth(e.line.unwrap() - 1).unwrap();
+            assert!(
+                line.contains(key.split('[').next().unwrap()) || key.parse::<u32>().is_ok(),
+                "{e} points at {line:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn syntax_errors_and_missing_sections() {
+    let e = error(&edit(&urban(), "[params]", "[params"));
+    assert!(e.line.is_some(), "{e}");
+    let e = error(&edit(&urban(), "[mission]\nname = \"urban\"", "[missio]\nname = \"urban\""));
+    assert!(e.to_string().contains("missio"), "{e}");
+    let e = Mission::from_toml("empty.toml", "").unwrap_err();
+    assert!(e.to_string().contains("mission"), "{e}");
+}

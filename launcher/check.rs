@@ -1,0 +1,145 @@
+//! `launcher check CONFIG`: validates a mission config and prints what it encodes.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use scenario::{BuildingSpec, Mission, Task};
+
+use crate::Failure;
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The mission config (TOML), e.g. configs/urban.toml.
+    pub config: PathBuf,
+}
+
+/// Reads and validates a config; every failure is a one-line usage error naming the file.
+pub fn load(path: &Path) -> Result<Mission, Failure> {
+    let shown = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Failure::Usage(format!("{shown}: cannot read the config: {e}")))?;
+    Mission::from_toml(&shown, &text).map_err(|e| Failure::Usage(e.to_string()))
+}
+
+fn v3(v: glam::DVec3) -> String {
+    format!("({}, {}, {})", fmt(v.x), fmt(v.y), fmt(v.z))
+}
+
+/// Short numbers for people: up to two decimals, no trailing zeros.
+fn fmt(x: f64) -> String {
+    let s = format!("{x:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".to_string() } else { s.to_string() }
+}
+
+pub fn run(args: &CheckArgs) -> Result<(), Failure> {
+    let m = load(&args.config)?;
+    let mut o = String::new();
+    let c = &m.config;
+    let p = &c.params;
+    say!(o, "{}: valid", args.config.display());
+    say!(o, "mission {}: {}", m.name(), c.mission.description);
+    say!(
+        o,
+        "  seed {}, ends at {} s, physics step {} s, solver {}",
+        c.mission.seed,
+        fmt(m.end_time),
+        c.physics.step,
+        c.planner.solver
+    );
+    say!(
+        o,
+        "  r_safe {} m, r_collision {} m, r_comm {} m, r_view {} m, v_max {} m/s, a_max {} m/s², ts {} s",
+        p.r_safe,
+        p.r_collision,
+        p.r_comm,
+        p.r_view,
+        p.v_max,
+        p.a_max,
+        p.ts
+    );
+    say!(o, "buildings ({}):", m.buildings.len());
+    for b in &m.buildings {
+        let [x, y] = b.spec().center();
+        let dims = match b.spec() {
+            BuildingSpec::Cuboid { size, yaw_deg, .. } => {
+                format!(
+                    "{} x {} m{}",
+                    fmt(size[0]),
+                    fmt(size[1]),
+                    if *yaw_deg != 0.0 { format!(", yaw {yaw_deg} deg") } else { String::new() }
+                )
+            }
+            BuildingSpec::Cone { radius, .. } | BuildingSpec::Cylinder { radius, .. } => {
+                format!("radius {} m", fmt(*radius))
+            }
+        };
+        say!(
+            o,
+            "  {:<4} {:<8} centre ({}, {}), {dims}, {} m tall",
+            b.id(),
+            b.spec().kind(),
+            fmt(x),
+            fmt(y),
+            fmt(b.spec().height())
+        );
+    }
+    if let Some(l) = &m.leader {
+        let end = l.end_state();
+        let arcs: Vec<String> = l
+            .arcs()
+            .iter()
+            .map(|(c, r)| format!("arc around ({}, {}) radius {} m", fmt(c.x), fmt(c.y), fmt(*r)))
+            .collect();
+        say!(
+            o,
+            "leader: {} -> {} s ({} s), {} segments{}; ends at {} at {} m/s",
+            fmt(l.start_time()),
+            fmt(l.end_time()),
+            fmt(l.end_time() - l.start_time()),
+            c.leader.as_ref().map_or(0, |s| s.segments.len()),
+            if arcs.is_empty() { String::new() } else { format!("; {}", arcs.join(", ")) },
+            v3(end.p),
+            fmt(end.v.length())
+        );
+    }
+    for (id, path) in &m.targets {
+        say!(
+            o,
+            "target {id}: {} -> {} s, ends at {}",
+            fmt(path.start_time()),
+            fmt(path.end_time()),
+            v3(path.end_state().p)
+        );
+    }
+    if let Some(f) = &m.formations {
+        let mut parts = vec![format!("{} from the start", f.formations[f.initial].name)];
+        parts.extend(
+            f.changes.iter().map(|ch| format!("{} ({} -> {} s)", f.formations[ch.to].name, fmt(ch.start), fmt(ch.end))),
+        );
+        say!(o, "formations: {}", parts.join(", then "));
+    }
+    say!(o, "UAVs ({}):", m.uavs.len());
+    for u in &m.uavs {
+        say!(o, "  U{} starts at {}", u.id, v3(u.start));
+        for (i, t) in u.tasks.iter().enumerate() {
+            let what = match *t {
+                Task::Waypoint { position, velocity, time } => {
+                    format!("waypoint {} with velocity {} at {} s", v3(position), v3(velocity), fmt(time))
+                }
+                Task::Formation { arrive, until } => {
+                    format!("formation slot: arrive at {} s, keep it until {} s", fmt(arrive), fmt(until))
+                }
+                Task::Follow { target, offset, arrive, until } => format!(
+                    "follow {} at offset {}: arrive at {} s, until {} s",
+                    m.targets[target].0,
+                    v3(offset),
+                    fmt(arrive),
+                    fmt(until)
+                ),
+            };
+            say!(o, "     {}. {what}", i + 1);
+        }
+    }
+    crate::emit(&o)
+}

@@ -1,0 +1,53 @@
+//! `launcher check` end to end: both reference configs are valid; broken ones exit 2 with the place and reason.
+
+use std::process::Command;
+
+fn check(path: &str) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["check", path])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("launcher runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn the_reference_configs_are_valid_and_summarized() {
+    let (code, out, err) = check("configs/urban.toml");
+    assert_eq!(code, Some(0), "{err}");
+    for needle in [
+        "configs/urban.toml: valid",
+        "buildings (6)",
+        "UAVs (5)",
+        "233.83",
+        "arc around (270, 130)",
+        "linear (121 -> 141 s)",
+    ] {
+        assert!(out.contains(needle), "{needle:?} missing from:\n{out}");
+    }
+    let (code, out, err) = check("configs/middle10.toml");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("UAVs (10)") && out.contains("at 80 s"), "{out}");
+}
+
+#[test]
+fn a_broken_config_exits_2_with_file_line_field_and_reason() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/urban.toml")).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text.replacen("start = [120.0, 190.0, -20.0]", "start = [270.0, 130.0, -20.0]", 1)).unwrap();
+    let (code, out, err) = check(bad.to_str().unwrap());
+    assert_eq!(code, Some(2));
+    assert!(out.is_empty());
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("bad.toml:") && err.contains("uav[4].start") && err.contains("inside building B5"), "{err}");
+    let (code, _, err) = check(dir.join("missing.toml").to_str().unwrap());
+    assert_eq!(code, Some(2));
+    assert!(err.contains("missing.toml") && err.contains("cannot read"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
