@@ -1,0 +1,311 @@
+//! The local problem of one UAV (MATH.md section 4): decision vector, cost of eq. 19, constraints of eq. 21.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use taug::{Trajectory, TrajectoryParams};
+
+use crate::plan::Plan;
+
+/// Weights of eq. 19.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Weights {
+    pub length: f64,
+    pub neighbours: f64,
+    pub obstacles: f64,
+    pub limits: f64,
+}
+
+/// Which optimizer solves the local problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SolverKind {
+    Sqp,
+    Pso,
+}
+
+/// Everything the local problem needs to know besides its inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    pub r_safe: f64,
+    pub r_comm: f64,
+    pub v_max: f64,
+    pub a_max: f64,
+    pub k_min: f64,
+    pub k_max: f64,
+    /// Conflicts are looked for this far ahead, s.
+    pub look_ahead: f64,
+    /// Sampling step of the integrals and the separation checks, s.
+    pub sample_dt: f64,
+    pub weights: Weights,
+    pub solver: SolverKind,
+    pub tolerance: f64,
+    pub max_iterations: u32,
+    pub particles: u32,
+}
+
+/// A neighbour's plan with its Laplacian weight l_ij.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Neighbour {
+    pub id: u32,
+    pub plan: Plan,
+    pub weight: f64,
+}
+
+/// Laplacian edge weight of MATH.md section 4: nearer neighbours weigh more, 0 beyond R_c.
+pub fn edge_weight(distance: f64, r_safe: f64, r_comm: f64) -> f64 {
+    ((r_comm - distance) / (r_comm - r_safe)).clamp(0.0, 1.0)
+}
+
+/// The shape of the decision vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Shape {
+    /// One segment: x = (kx, ky, kz).
+    Single,
+    /// Two segments through a via point at mid-time (MATH.md 4.1): x = (k1, k2, δ), the via
+    /// position being the cubic-Hermite midpoint plus δ, its velocity the Hermite one.
+    Via,
+}
+
+impl Shape {
+    pub fn dim(self) -> usize {
+        match self {
+            Shape::Single => 3,
+            Shape::Via => 9,
+        }
+    }
+}
+
+/// One local problem: from `p0, v0` at `t0` to `p_goal, v_goal` at `t_goal`.
+#[derive(Debug, Clone)]
+pub struct Problem<'a> {
+    pub t0: f64,
+    pub p0: DVec3,
+    pub v0: DVec3,
+    pub t_goal: f64,
+    pub p_goal: DVec3,
+    pub v_goal: DVec3,
+    pub neighbours: &'a [Neighbour],
+    /// Sensed obstacle points (nearest surface points within R_view).
+    pub obstacles: &'a [DVec3],
+    pub settings: &'a Settings,
+    pub shape: Shape,
+    /// Largest via offset per axis, m.
+    pub via_range: DVec3,
+}
+
+/// The value of every term at one decision vector.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Evaluation {
+    pub cost: f64,
+    pub length: f64,
+    pub neighbours: f64,
+    pub obstacles: f64,
+    pub limits: f64,
+    /// Smallest distance to a neighbour over the look-ahead window (∞ without neighbours).
+    pub min_neighbour_distance: f64,
+    /// Smallest distance to an obstacle point over the window (∞ without obstacles).
+    pub min_obstacle_distance: f64,
+    pub max_speed: f64,
+    /// Largest |a| at the start of a segment.
+    pub max_start_acceleration: f64,
+}
+
+impl Evaluation {
+    /// Inequality constraints as g(x) ≤ 0: separation from neighbours and obstacles, speed, start acceleration.
+    pub fn constraints(&self, s: &Settings) -> [f64; 4] {
+        [
+            s.r_safe - self.min_neighbour_distance.min(1e6),
+            s.r_safe - self.min_obstacle_distance.min(1e6),
+            self.max_speed - s.v_max,
+            self.max_start_acceleration - s.a_max,
+        ]
+    }
+
+    /// Whether the plan is free of predicted conflicts (separation only).
+    pub fn conflict_free(&self, s: &Settings) -> bool {
+        self.min_neighbour_distance >= s.r_safe && self.min_obstacle_distance >= s.r_safe
+    }
+
+    /// Feasible: conflict-free and within the limits (to 1 % on the limits).
+    pub fn feasible(&self, s: &Settings) -> bool {
+        self.conflict_free(s) && self.max_speed <= s.v_max * 1.01 && self.max_start_acceleration <= s.a_max * 1.01
+    }
+}
+
+/// Evaluation of an infeasible decision (an invalid axis): worse than anything valid.
+pub const INVALID_COST: f64 = 1e12;
+
+impl Problem<'_> {
+    pub fn duration(&self) -> f64 {
+        self.t_goal - self.t0
+    }
+
+    /// Box bounds of the decision vector; the validity ρ ≥ -2 of each axis is linear in k,
+    /// so it tightens the k box (MATH.md 2.1). `None` when some axis has no valid k.
+    pub fn bounds(&self) -> Option<Vec<(f64, f64)>> {
+        let s = self.settings;
+        let mut b = Vec::with_capacity(self.shape.dim());
+        match self.shape {
+            Shape::Single => {
+                for a in 0..3 {
+                    b.push(k_range(self.p0[a], self.v0[a], self.p_goal[a], self.v_goal[a], self.duration(), s)?);
+                }
+            }
+            Shape::Via => {
+                // Ranges at δ = 0; the solver's results are checked by evaluation anyway.
+                let (pm, vm, tm) = self.via(DVec3::ZERO);
+                let h1 = tm - self.t0;
+                let h2 = self.t_goal - tm;
+                for a in 0..3 {
+                    b.push(k_range(self.p0[a], self.v0[a], pm[a], vm[a], h1, s).unwrap_or((s.k_min, s.k_max)));
+                }
+                for a in 0..3 {
+                    b.push(k_range(pm[a], vm[a], self.p_goal[a], self.v_goal[a], h2, s).unwrap_or((s.k_min, s.k_max)));
+                }
+                for a in 0..3 {
+                    b.push((-self.via_range[a], self.via_range[a]));
+                }
+            }
+        }
+        Some(b)
+    }
+
+    /// The via point for offset δ: Hermite midpoint position + δ, Hermite velocity, mid-time.
+    pub fn via(&self, delta: DVec3) -> (DVec3, DVec3, f64) {
+        let t = self.duration();
+        let pm = (self.p0 + self.p_goal) / 2.0 + (self.v0 - self.v_goal) * t / 8.0 + delta;
+        let vm = 1.5 * (self.p_goal - self.p0) / t - (self.v0 + self.v_goal) / 4.0;
+        (pm, vm, self.t0 + t / 2.0)
+    }
+
+    /// The plan a decision vector stands for.
+    pub fn plan(&self, x: &[f64]) -> Option<Plan> {
+        let seg = |t0: f64, t1: f64, p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, k: &[f64]| {
+            Trajectory::new(TrajectoryParams {
+                t_start: t0,
+                duration: t1 - t0,
+                p0: p0.to_array(),
+                v0: v0.to_array(),
+                p_goal: p1.to_array(),
+                v_goal: v1.to_array(),
+                k: [k[0], k[1], k[2]],
+            })
+            .ok()
+        };
+        match self.shape {
+            Shape::Single => {
+                seg(self.t0, self.t_goal, self.p0, self.v0, self.p_goal, self.v_goal, &x[..3]).map(Plan::single)
+            }
+            Shape::Via => {
+                let (pm, vm, tm) = self.via(DVec3::new(x[6], x[7], x[8]));
+                let a = seg(self.t0, tm, self.p0, self.v0, pm, vm, &x[..3])?;
+                let b = seg(tm, self.t_goal, pm, vm, self.p_goal, self.v_goal, &x[3..6])?;
+                Plan::from_segments(vec![a, b]).ok()
+            }
+        }
+    }
+
+    /// Every term of the cost and the constraint inputs at `x`.
+    pub fn evaluate(&self, x: &[f64]) -> Evaluation {
+        match self.plan(x) {
+            Some(plan) => self.evaluate_plan(&plan),
+            None => Evaluation {
+                cost: INVALID_COST,
+                min_neighbour_distance: 0.0,
+                min_obstacle_distance: 0.0,
+                max_speed: f64::INFINITY,
+                max_start_acceleration: f64::INFINITY,
+                ..Evaluation::default()
+            },
+        }
+    }
+
+    /// The cost terms of an already built plan (also used to score the plan in force).
+    pub fn evaluate_plan(&self, plan: &Plan) -> Evaluation {
+        let s = self.settings;
+        let w = &s.weights;
+        let t_end = plan.t_end();
+        let duration = (t_end - self.t0).max(1e-9);
+        // Path length over the whole plan: trapezoid of |v| on 48 intervals.
+        const NL: usize = 48;
+        let mut length = 0.0;
+        let mut prev = plan.state(self.t0).v.length();
+        for i in 1..=NL {
+            let t = self.t0 + duration * i as f64 / NL as f64;
+            let sp = plan.state(t).v.length();
+            length += 0.5 * (prev + sp) * duration / NL as f64;
+            prev = sp;
+        }
+        let chord = (self.p_goal - self.p0).length().max(self.v_goal.length() * duration).max(1.0);
+        // Conflicts over the look-ahead window.
+        let window = s.look_ahead.min(duration.max(s.sample_dt));
+        let n = (window / s.sample_dt).ceil().max(1.0) as usize;
+        let dt = window / n as f64;
+        let r = s.r_safe;
+        let (mut c_nb, mut c_ob) = (0.0, 0.0);
+        let (mut min_nb, mut min_ob) = (f64::INFINITY, f64::INFINITY);
+        for i in 0..=n {
+            let t = self.t0 + i as f64 * dt;
+            let p = plan.state(t).p;
+            for nb in self.neighbours {
+                let d = (nb.plan.state(t).p - p).length();
+                min_nb = min_nb.min(d);
+                if d < r {
+                    c_nb += nb.weight * (r - d) * (r - d) * dt;
+                }
+            }
+            let mut d_ob = f64::INFINITY;
+            for o in self.obstacles {
+                d_ob = d_ob.min((*o - p).length_squared());
+            }
+            let d_ob = d_ob.sqrt();
+            min_ob = min_ob.min(d_ob);
+            if d_ob < r {
+                c_ob += (r - d_ob) * (r - d_ob) * dt;
+            }
+        }
+        let norm = r * r * window;
+        let mut max_speed: f64 = 0.0;
+        let mut max_a0: f64 = 0.0;
+        for seg in plan.segments() {
+            max_speed = max_speed.max(seg.max_speed().speed);
+            max_a0 = max_a0.max(seg.state(seg.t_start()).a.length());
+        }
+        let over_v = (max_speed - s.v_max).max(0.0) / s.v_max;
+        let over_a = (max_a0 - s.a_max).max(0.0) / s.a_max;
+        let limits = over_v * over_v + over_a * over_a;
+        let length_term = length / chord;
+        let neighbours = c_nb / norm;
+        let obstacles = c_ob / norm;
+        Evaluation {
+            cost: w.length * length_term + w.neighbours * neighbours + w.obstacles * obstacles + w.limits * limits,
+            length: length_term,
+            neighbours,
+            obstacles,
+            limits,
+            min_neighbour_distance: min_nb,
+            min_obstacle_distance: min_ob,
+            max_speed,
+            max_start_acceleration: max_a0,
+        }
+    }
+}
+
+/// The valid k interval of one axis inside [k_min, k_max]: ρ = k Δv0 T / χ0 ≥ -2.
+/// A uniform axis accepts the whole box; a degenerate axis (χ0 ≈ 0, Δv0 ≠ 0) none.
+pub fn k_range(x0: f64, v0: f64, xt: f64, vt: f64, duration: f64, s: &Settings) -> Option<(f64, f64)> {
+    let mid = 0.5 * (s.k_min + s.k_max);
+    match taug::Axis::new(x0, v0, xt, vt, duration, mid) {
+        Ok(a) if a.is_uniform() => Some((s.k_min, s.k_max)),
+        Ok(a) => {
+            let c = a.rho() / mid; // Δv0 T / χ0
+            let hi = if c < 0.0 { (-2.0 / c * (1.0 - 1e-9)).min(s.k_max) } else { s.k_max };
+            (hi >= s.k_min).then_some((s.k_min, hi))
+        }
+        Err(taug::AxisError::Invalid { rho, .. }) => {
+            let c = rho / mid;
+            let hi = (-2.0 / c * (1.0 - 1e-9)).min(s.k_max);
+            (hi >= s.k_min).then_some((s.k_min, hi))
+        }
+        Err(_) => None,
+    }
+}

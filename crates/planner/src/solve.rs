@@ -1,0 +1,203 @@
+//! Solving a local problem: SQP (slsqp, constraints as constraints) or seeded PSO (constraints as penalties).
+
+use std::cell::RefCell;
+
+use serde::Serialize;
+
+use crate::plan::Plan;
+use crate::problem::{Evaluation, INVALID_COST, Problem, SolverKind};
+use crate::rng::Rng;
+
+/// The outcome of one local problem.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub x: Vec<f64>,
+    pub plan: Plan,
+    pub evaluation: Evaluation,
+    /// Objective evaluations spent (each finite-difference gradient costs dim + 1).
+    pub evaluations: u32,
+    pub iterations: u32,
+}
+
+/// Counters of one solve, for the statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SolveStats {
+    pub evaluations: u32,
+    pub iterations: u32,
+    pub cost: f64,
+    pub feasible: bool,
+}
+
+/// Solves with the configured solver from the warm start `x0` (clamped into the bounds).
+pub fn solve(problem: &Problem, x0: &[f64], seed: u64) -> Option<Solution> {
+    let bounds = problem.bounds()?;
+    let x0: Vec<f64> = x0.iter().zip(&bounds).map(|(x, (lo, hi))| x.clamp(*lo, *hi)).collect();
+    match problem.settings.solver {
+        SolverKind::Sqp => sqp(problem, &bounds, &x0),
+        SolverKind::Pso => pso(problem, &bounds, &x0, seed),
+    }
+}
+
+/// Penalised cost for PSO and for ranking candidates: cost plus a large price on each violated constraint.
+pub fn penalised(problem: &Problem, e: &Evaluation) -> f64 {
+    if e.cost >= INVALID_COST {
+        return INVALID_COST;
+    }
+    let g = e.constraints(problem.settings);
+    e.cost + g.iter().map(|v| 1e4 * v.max(0.0) * (1.0 + v.max(0.0))).sum::<f64>()
+}
+
+struct Cache {
+    x: Vec<f64>,
+    value: Vec<f64>,
+    grad: Vec<Vec<f64>>,
+    evaluations: u32,
+}
+
+/// Objective and the four constraints at x, and their forward-difference gradients, computed once per x.
+fn values_and_grads(problem: &Problem, bounds: &[(f64, f64)], cache: &RefCell<Cache>, x: &[f64]) {
+    let mut c = cache.borrow_mut();
+    if c.x == x && !c.grad.is_empty() {
+        return;
+    }
+    let vals = |x: &[f64]| -> Vec<f64> {
+        let e = problem.evaluate(x);
+        let g = e.constraints(problem.settings);
+        vec![e.cost.min(INVALID_COST), g[0], g[1], g[2], g[3]]
+    };
+    let f0 = vals(x);
+    let mut grad = vec![vec![0.0; x.len()]; f0.len()];
+    let mut xp = x.to_vec();
+    for i in 0..x.len() {
+        let (lo, hi) = bounds[i];
+        let mut h = 1e-6 * (1.0 + x[i].abs());
+        if x[i] + h > hi {
+            h = -h;
+        }
+        if x[i] + h < lo {
+            h = (hi - lo) * 1e-6;
+        }
+        xp[i] = x[i] + h;
+        let f1 = vals(&xp);
+        for (j, g) in grad.iter_mut().enumerate() {
+            g[i] = (f1[j] - f0[j]) / h;
+        }
+        xp[i] = x[i];
+    }
+    c.evaluations += 1 + x.len() as u32;
+    c.x = x.to_vec();
+    c.value = f0;
+    c.grad = grad;
+}
+
+fn sqp(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solution> {
+    let s = problem.settings;
+    let cache = RefCell::new(Cache { x: Vec::new(), value: Vec::new(), grad: Vec::new(), evaluations: 0 });
+    let iterations = RefCell::new(0u32);
+    let component = |j: usize| {
+        let cache = &cache;
+        move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
+            values_and_grads(problem, bounds, cache, x);
+            let c = cache.borrow();
+            if let Some(g) = g {
+                g.copy_from_slice(&c.grad[j]);
+            }
+            c.value[j]
+        }
+    };
+    let objective = {
+        let f = component(0);
+        let iterations = &iterations;
+        move |x: &[f64], g: Option<&mut [f64]>, u: &mut ()| -> f64 {
+            *iterations.borrow_mut() += 1;
+            f(x, g, u)
+        }
+    };
+    let c1 = component(1);
+    let c2 = component(2);
+    let c3 = component(3);
+    let c4 = component(4);
+    let mut cons: Vec<&dyn slsqp::Func<()>> = Vec::with_capacity(4);
+    if !problem.neighbours.is_empty() {
+        cons.push(&c1);
+    }
+    if !problem.obstacles.is_empty() {
+        cons.push(&c2);
+    }
+    cons.push(&c3);
+    cons.push(&c4);
+    let tol =
+        slsqp::StopTols { ftol_abs: s.tolerance * 1e-2, xtol_abs: vec![s.tolerance; x0.len()], ..Default::default() };
+    let x = match slsqp::minimize(objective, x0, bounds, &cons, (), s.max_iterations as usize, Some(tol)) {
+        Ok((_, x, _)) | Err((_, x, _)) => x,
+    };
+    // SLSQP may end infeasible or worse than its start: keep the better of the two.
+    let best = better(problem, x0, &x);
+    let plan = problem.plan(&best)?;
+    let evaluation = problem.evaluate_plan(&plan);
+    let evaluations = cache.borrow().evaluations;
+    let iterations = *iterations.borrow();
+    Some(Solution { x: best, plan, evaluation, evaluations, iterations })
+}
+
+fn better(problem: &Problem, a: &[f64], b: &[f64]) -> Vec<f64> {
+    let pa = penalised(problem, &problem.evaluate(a));
+    let pb = penalised(problem, &problem.evaluate(b));
+    if pb <= pa { b.to_vec() } else { a.to_vec() }
+}
+
+fn pso(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64], seed: u64) -> Option<Solution> {
+    let s = problem.settings;
+    let n = x0.len();
+    let particles = s.particles.max(2) as usize;
+    let mut rng = Rng::new(seed);
+    let mut evaluations = 0u32;
+    let mut score = |x: &[f64]| {
+        evaluations += 1;
+        penalised(problem, &problem.evaluate(x))
+    };
+    // Particle 0 is the warm start; the others are spread uniformly over the box.
+    let mut pos: Vec<Vec<f64>> = (0..particles)
+        .map(|i| if i == 0 { x0.to_vec() } else { bounds.iter().map(|(lo, hi)| rng.range(*lo, *hi)).collect() })
+        .collect();
+    let mut vel: Vec<Vec<f64>> =
+        (0..particles).map(|_| bounds.iter().map(|(lo, hi)| 0.1 * rng.range(lo - hi, hi - lo)).collect()).collect();
+    let mut best_pos = pos.clone();
+    let mut best_val: Vec<f64> = pos.iter().map(|p| score(p)).collect();
+    let mut g = (0..particles).min_by(|&a, &b| best_val[a].total_cmp(&best_val[b])).unwrap_or(0);
+    let (mut g_pos, mut g_val) = (best_pos[g].clone(), best_val[g]);
+    let (w, c1, c2) = (0.72, 1.49, 1.49);
+    let mut stall = 0;
+    let mut iterations = 0;
+    for _ in 0..s.max_iterations {
+        iterations += 1;
+        for i in 0..particles {
+            for d in 0..n {
+                let (lo, hi) = bounds[d];
+                vel[i][d] = w * vel[i][d]
+                    + c1 * rng.unit() * (best_pos[i][d] - pos[i][d])
+                    + c2 * rng.unit() * (g_pos[d] - pos[i][d]);
+                pos[i][d] = (pos[i][d] + vel[i][d]).clamp(lo, hi);
+            }
+            let v = score(&pos[i]);
+            if v < best_val[i] {
+                best_val[i] = v;
+                best_pos[i] = pos[i].clone();
+            }
+        }
+        g = (0..particles).min_by(|&a, &b| best_val[a].total_cmp(&best_val[b])).unwrap_or(0);
+        let improvement = g_val - best_val[g];
+        if best_val[g] < g_val {
+            g_val = best_val[g];
+            g_pos = best_pos[g].clone();
+        }
+        // Converged: the swarm's best moved by less than the tolerance for 10 iterations.
+        stall = if improvement < s.tolerance { stall + 1 } else { 0 };
+        if stall >= 10 {
+            break;
+        }
+    }
+    let plan = problem.plan(&g_pos)?;
+    let evaluation = problem.evaluate_plan(&plan);
+    Some(Solution { x: g_pos, plan, evaluation, evaluations, iterations })
+}

@@ -1,0 +1,154 @@
+//! Cost terms and constraints of the local problem on hand-made cases, and both solvers on them.
+
+use glam::DVec3;
+use planner::{Neighbour, Plan, Problem, Settings, Shape, SolverKind, Weights, edge_weight, solve};
+use taug::{Trajectory, TrajectoryParams};
+
+fn settings(solver: SolverKind) -> Settings {
+    Settings {
+        r_safe: 1.5,
+        r_comm: 40.0,
+        v_max: 6.0,
+        a_max: 3.0,
+        k_min: 0.05,
+        k_max: 0.45,
+        look_ahead: 20.0,
+        sample_dt: 0.1,
+        weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
+        solver,
+        tolerance: 1e-3,
+        max_iterations: 100,
+        particles: 10,
+    }
+}
+
+fn straight(t0: f64, p0: [f64; 3], p1: [f64; 3], duration: f64) -> Plan {
+    Plan::single(
+        Trajectory::new(TrajectoryParams {
+            t_start: t0,
+            duration,
+            p0,
+            v0: [0.0; 3],
+            p_goal: p1,
+            v_goal: [0.0; 3],
+            k: [0.3; 3],
+        })
+        .unwrap(),
+    )
+}
+
+fn problem<'a>(
+    s: &'a Settings,
+    nbs: &'a [Neighbour],
+    obs: &'a [DVec3],
+    p0: DVec3,
+    p1: DVec3,
+    v1: DVec3,
+    shape: Shape,
+) -> Problem<'a> {
+    Problem {
+        t0: 0.0,
+        p0,
+        v0: DVec3::ZERO,
+        t_goal: 20.0,
+        p_goal: p1,
+        v_goal: v1,
+        neighbours: nbs,
+        obstacles: obs,
+        settings: s,
+        shape,
+        via_range: DVec3::new(15.0, 15.0, 3.0),
+    }
+}
+
+#[test]
+fn head_on_conflict_is_costed_and_only_a_via_point_resolves_it() {
+    let nb = [Neighbour { id: 2, plan: straight(0.0, [40.0, 0.0, -20.0], [0.0, 0.0, -20.0], 20.0), weight: 1.0 }];
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let s = settings(solver);
+        let single = problem(
+            &s,
+            &nb,
+            &[],
+            DVec3::new(0.0, 0.0, -20.0),
+            DVec3::new(40.0, 0.0, -20.0),
+            DVec3::ZERO,
+            Shape::Single,
+        );
+        let e = single.evaluate(&[0.3, 0.3, 0.3]);
+        assert!(e.min_neighbour_distance < 0.5, "they meet: {e:?}");
+        assert!(e.neighbours > 0.0 && e.cost > e.length);
+        // The k family cannot move the uniform y and z axes: every k still collides.
+        let sol = solve(&single, &[0.3; 3], 7).unwrap();
+        assert!(sol.evaluation.min_neighbour_distance < 1.5, "{solver:?}: {:?}", sol.evaluation);
+        // Two segments through an offset via point do.
+        let via = Problem { shape: Shape::Via, ..single.clone() };
+        let sol = solve(&via, &[0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.0, 0.5, 0.0], 7).unwrap();
+        assert!(sol.evaluation.conflict_free(&s), "{solver:?}: {:?}", sol.evaluation);
+        // The arrival stays exact.
+        let end = sol.plan.state(20.0);
+        assert!((end.p - DVec3::new(40.0, 0.0, -20.0)).length() < 1e-9 && end.v.length() < 1e-9);
+    }
+}
+
+#[test]
+fn a_uav_aimed_at_a_building_bends_around_its_sensed_points() {
+    // Wall points of a building at x = 20, y in [3, 8]; the UAV flies to (50, 10) ending at 2 m/s north.
+    let wall: Vec<DVec3> = (0..=10).map(|i| DVec3::new(20.0, 3.0 + 0.5 * i as f64, -20.0)).collect();
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let s = settings(solver);
+        let p = problem(
+            &s,
+            &[],
+            &wall,
+            DVec3::new(0.0, 0.0, -20.0),
+            DVec3::new(50.0, 10.0, -20.0),
+            DVec3::new(2.0, 0.0, 0.0),
+            Shape::Single,
+        );
+        let x0 = [0.3, 0.3, 0.3];
+        let e = p.evaluate(&x0);
+        assert!(e.min_obstacle_distance < 1.5 && e.obstacles > 0.0, "the initial guess hits the wall: {e:?}");
+        let sol = solve(&p, &x0, 11).unwrap();
+        assert!(sol.evaluation.min_obstacle_distance >= 1.5, "{solver:?}: {:?}", sol.evaluation);
+        assert!(sol.evaluation.feasible(&s), "{solver:?}: {:?}", sol.evaluation);
+    }
+}
+
+#[test]
+fn the_speed_limit_bites_through_an_interior_extremum() {
+    // MATH.md 2.2: v0 = -5, vT = 0, k = 0.3 peaks at +6.30 m/s inside, above v_max = 6.
+    let s = settings(SolverKind::Sqp);
+    let p = Problem {
+        t0: 0.0,
+        p0: DVec3::new(0.0, 0.0, -20.0),
+        v0: DVec3::new(-5.0, 0.0, 0.0),
+        t_goal: 10.0,
+        p_goal: DVec3::new(5.0, 0.0, -20.0),
+        v_goal: DVec3::ZERO,
+        neighbours: &[],
+        obstacles: &[],
+        settings: &s,
+        shape: Shape::Single,
+        via_range: DVec3::ZERO,
+    };
+    let e = p.evaluate(&[0.3, 0.3, 0.3]);
+    assert!((e.max_speed - 6.30).abs() < 5e-3, "{e:?}");
+    assert!(e.limits > 0.0 && e.constraints(&s)[2] > 0.0);
+    let sol = solve(&p, &[0.3; 3], 1).unwrap();
+    assert!(sol.evaluation.max_speed <= 6.0 * 1.001, "{:?}", sol.evaluation);
+}
+
+#[test]
+fn validity_tightens_the_k_box_and_edge_weights_fall_with_distance() {
+    let s = settings(SolverKind::Sqp);
+    // ρ = k (-10) 10 / 10 = -10 k ≥ -2  ⇒  k ≤ 0.2.
+    let (lo, hi) = planner::k_range(0.0, 10.0, 10.0, 0.0, 10.0, &s).unwrap();
+    assert_eq!(lo, 0.05);
+    assert!((hi - 0.2).abs() < 1e-6);
+    // χ0 = 0 with Δv0 ≠ 0: no k at all.
+    assert!(planner::k_range(0.0, 1.0, 20.0, 2.0, 10.0, &s).is_none());
+    assert_eq!(edge_weight(1.0, 1.5, 40.0), 1.0);
+    assert_eq!(edge_weight(45.0, 1.5, 40.0), 0.0);
+    assert!(edge_weight(10.0, 1.5, 40.0) > edge_weight(30.0, 1.5, 40.0));
+}
