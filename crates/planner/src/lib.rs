@@ -1,10 +1,14 @@
 //! The decentralized planner: the local problem, SQP and PSO, conflict detection, the DRHO core. No I/O.
 
+mod conflict;
+mod drho;
 mod plan;
 mod problem;
 mod rng;
 mod solve;
 
+pub use conflict::{Conflict, Party, first_conflict};
+pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport};
 pub use plan::{Plan, PlanError};
 pub use problem::{Evaluation, Neighbour, Problem, Settings, Shape, SolverKind, Weights, edge_weight, k_range};
 pub use rng::Rng;

@@ -1,0 +1,58 @@
+//! Conflict detection (MATH.md section 5): predicted PAZ violations over a look-ahead window.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::plan::Plan;
+use crate::problem::Neighbour;
+
+/// What a predicted conflict is with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Party {
+    Neighbour(u32),
+    Obstacle,
+}
+
+/// The first predicted violation of the protected zone.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Conflict {
+    pub with: Party,
+    /// When it is predicted, absolute s.
+    pub t: f64,
+    /// The smallest predicted distance to that party in the window, m.
+    pub distance: f64,
+}
+
+/// The earliest predicted conflict of `plan` from `t0` over `window` s (step `dt`) against
+/// neighbours' plans and obstacle points closer than `r_safe`; `None` when there is none.
+pub fn first_conflict(
+    plan: &Plan,
+    neighbours: &[Neighbour],
+    obstacles: &[DVec3],
+    t0: f64,
+    window: f64,
+    dt: f64,
+    r_safe: f64,
+) -> Option<Conflict> {
+    let n = (window / dt).ceil().max(1.0) as usize;
+    let step = window / n as f64;
+    let r2 = r_safe * r_safe;
+    for i in 0..=n {
+        let t = t0 + i as f64 * step;
+        let p = plan.state(t).p;
+        let mut found: Option<Conflict> = None;
+        for nb in neighbours {
+            let d = (nb.plan.state(t).p - p).length();
+            if d < r_safe && found.is_none_or(|c| d < c.distance) {
+                found = Some(Conflict { with: Party::Neighbour(nb.id), t, distance: d });
+            }
+        }
+        if let Some(c) = found {
+            return Some(c);
+        }
+        if let Some(d2) = obstacles.iter().map(|o| (*o - p).length_squared()).find(|d2| *d2 < r2) {
+            return Some(Conflict { with: Party::Obstacle, t, distance: d2.sqrt() });
+        }
+    }
+    None
+}

@@ -1,0 +1,15 @@
+//! The simulated world as a value (vehicles, targets, buildings, sensing, ground truth) and the in-process runner.
+
+mod metrics;
+mod record;
+mod runner;
+pub mod setup;
+mod world;
+
+pub use metrics::{
+    ArrivalMetric, Collisions, Cost, FormationMetric, Messages, Metrics, SolveSample, SolveTimes, UavMetric,
+    solve_times,
+};
+pub use record::{Arrival, Recorder, Sample, TrackPoint};
+pub use runner::{Clock, NoClock, Progress, RunOptions, RunResult, run};
+pub use world::{SCAN_RAYS, Sensed, World, WorldError};

@@ -1,0 +1,201 @@
+//! Ground truth as the run goes: separations, collisions, arrival errors, formation errors, the 10 Hz track.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::world::World;
+
+/// One vehicle's state in the 10 Hz track.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrackPoint {
+    pub p: [f64; 3],
+    pub v: [f64; 3],
+    /// Where its plan (or hover point) wanted it.
+    pub p_ref: [f64; 3],
+}
+
+/// One 10 Hz sample of every vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sample {
+    pub t: f64,
+    pub uavs: Vec<TrackPoint>,
+}
+
+/// The error of one UAV at one of its arrival times.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Arrival {
+    pub uav: u32,
+    pub task: usize,
+    pub kind: &'static str,
+    pub time: f64,
+    pub position_error: f64,
+    pub velocity_error: f64,
+}
+
+/// Accumulates ground truth while the world runs.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    r_collision: f64,
+    r_safe: f64,
+    pub min_separation: f64,
+    pub min_separation_at: (f64, u32, u32),
+    pub min_obstacle_distance: f64,
+    pub uav_uav_collisions: u32,
+    pub uav_obstacle_collisions: u32,
+    pair_in_collision: Vec<bool>,
+    obstacle_in_collision: Vec<bool>,
+    pub arrivals: Vec<Arrival>,
+    pending: Vec<Vec<(usize, f64)>>,
+    pub formation_error_sum: f64,
+    pub formation_normalized_sum: f64,
+    pub formation_samples: u64,
+    pub samples: Vec<Sample>,
+    /// Flown cost terms per UAV: path length, neighbour and obstacle conflict integrals, speed excess.
+    pub flown_length: Vec<f64>,
+    pub conflict_integral: Vec<f64>,
+    pub obstacle_integral: Vec<f64>,
+    pub speed_excess: Vec<f64>,
+    last_p: Vec<DVec3>,
+}
+
+impl Recorder {
+    pub fn new(world: &World) -> Self {
+        let n = world.len();
+        let p = &world.mission().config.params;
+        let pending = (0..n)
+            .map(|i| {
+                let mut a = world.arrival_times(i);
+                a.reverse();
+                a
+            })
+            .collect();
+        Recorder {
+            r_collision: p.r_collision,
+            r_safe: p.r_safe,
+            min_separation: f64::INFINITY,
+            min_separation_at: (0.0, 0, 0),
+            min_obstacle_distance: f64::INFINITY,
+            uav_uav_collisions: 0,
+            uav_obstacle_collisions: 0,
+            pair_in_collision: vec![false; n * n],
+            obstacle_in_collision: vec![false; n],
+            arrivals: Vec::new(),
+            pending,
+            formation_error_sum: 0.0,
+            formation_normalized_sum: 0.0,
+            formation_samples: 0,
+            samples: Vec::new(),
+            flown_length: vec![0.0; n],
+            conflict_integral: vec![0.0; n],
+            obstacle_integral: vec![0.0; n],
+            speed_excess: vec![0.0; n],
+            last_p: (0..n).map(|i| world.vehicle(i).state().p).collect(),
+        }
+    }
+
+    /// After every physics step: separations (a collision counts once per encounter) and arrivals.
+    pub fn after_step(&mut self, world: &World) {
+        let n = world.len();
+        let t = world.time();
+        let m = world.mission();
+        let ids: Vec<u32> = m.uavs[..n].iter().map(|u| u.id).collect();
+        for i in 0..n {
+            let pi = world.vehicle(i).state().p;
+            for j in i + 1..n {
+                let d = pi.distance(world.vehicle(j).state().p);
+                if d < self.min_separation {
+                    self.min_separation = d;
+                    self.min_separation_at = (t, ids[i], ids[j]);
+                }
+                let hit = d < self.r_collision;
+                if hit && !self.pair_in_collision[i * n + j] {
+                    self.uav_uav_collisions += 1;
+                }
+                self.pair_in_collision[i * n + j] = hit;
+            }
+            while let Some(&(task, at)) = self.pending[i].last() {
+                if t + 1e-9 < at {
+                    break;
+                }
+                self.pending[i].pop();
+                if let Some(target) = m.target_state(i, task, t) {
+                    let s = world.vehicle(i).state();
+                    self.arrivals.push(Arrival {
+                        uav: ids[i],
+                        task,
+                        kind: m.uavs[i].tasks[task].kind(),
+                        time: at,
+                        position_error: (s.p - target.p).length(),
+                        velocity_error: (s.v - target.v).length(),
+                    });
+                }
+            }
+        }
+        // Buildings at 100 Hz: parry queries cost more than the pair distances.
+        if world.steps() % 10 == 0 {
+            for i in 0..n {
+                let p = world.vehicle(i).state().p;
+                let d = m.nearest_building(p).map_or(f64::INFINITY, |(_, nr)| nr.distance);
+                self.min_obstacle_distance = self.min_obstacle_distance.min(d);
+                let hit = d < self.r_collision;
+                if hit && !self.obstacle_in_collision[i] {
+                    self.uav_obstacle_collisions += 1;
+                }
+                self.obstacle_in_collision[i] = hit;
+            }
+        }
+    }
+
+    /// At 10 Hz: the track, formation errors and the flown cost integrals.
+    pub fn sample(&mut self, world: &World, dt: f64) {
+        let n = world.len();
+        let t = world.time();
+        let m = world.mission();
+        let v_max = m.config.params.v_max;
+        let mut uavs = Vec::with_capacity(n);
+        for i in 0..n {
+            let s = world.vehicle(i).state();
+            let r = world.reference(i, t);
+            uavs.push(TrackPoint { p: s.p.to_array(), v: s.v.to_array(), p_ref: r.p.to_array() });
+            self.flown_length[i] += s.p.distance(self.last_p[i]);
+            self.last_p[i] = s.p;
+            let over = (s.v.length() - v_max).max(0.0) / v_max;
+            self.speed_excess[i] += over * over * dt;
+            for j in 0..n {
+                if j != i {
+                    let d = s.p.distance(world.vehicle(j).state().p);
+                    if d < self.r_safe {
+                        self.conflict_integral[i] += (self.r_safe - d).powi(2) * dt;
+                    }
+                }
+            }
+            if let Some((_, nr)) = m.nearest_building(s.p)
+                && nr.distance < self.r_safe
+            {
+                self.obstacle_integral[i] += (self.r_safe - nr.distance).powi(2) * dt;
+            }
+            if let Some(task) = world.in_formation(i, t)
+                && let (Some(target), Some(f)) = (m.target_state(i, task, t), m.formations.as_ref())
+            {
+                let e = (s.p - target.p).length();
+                self.formation_error_sum += e;
+                self.formation_normalized_sum += e / formation_spacing(f, f.name_at(t), &m.uavs[..n]);
+                self.formation_samples += 1;
+            }
+        }
+        self.samples.push(Sample { t, uavs });
+    }
+}
+
+/// The smallest distance between two slots of the named formation among the flying UAVs.
+fn formation_spacing(f: &scenario::Formations, name: &str, uavs: &[scenario::Uav]) -> f64 {
+    let Some(form) = f.formations.iter().find(|x| x.name == name) else { return 1.0 };
+    let slots: Vec<DVec3> = uavs.iter().filter_map(|u| form.slots.get(&u.id).copied()).collect();
+    let mut best = f64::INFINITY;
+    for (i, a) in slots.iter().enumerate() {
+        for b in &slots[i + 1..] {
+            best = best.min(a.distance(*b));
+        }
+    }
+    if best.is_finite() { best } else { 1.0 }
+}

@@ -1,0 +1,63 @@
+//! From a mission to what each DRHO core needs: settings, goals, configuration.
+
+use planner::{CoreConfig, Goal, Settings, SolverKind, Weights};
+use scenario::{Mission, Solver, Task};
+
+/// The local problem's settings from the config, with the solver possibly overridden.
+pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
+    let c = &m.config;
+    let p = &c.params;
+    let pl = &c.planner;
+    Settings {
+        r_safe: p.r_safe,
+        r_comm: p.r_comm,
+        v_max: p.v_max,
+        a_max: p.a_max,
+        k_min: pl.k_min,
+        k_max: pl.k_max,
+        look_ahead: pl.look_ahead,
+        sample_dt: pl.sample_dt,
+        weights: Weights {
+            length: pl.weights.length,
+            neighbours: pl.weights.neighbours,
+            obstacles: pl.weights.obstacles,
+            limits: pl.weights.limits,
+        },
+        solver: solver.unwrap_or(match pl.solver {
+            Solver::Sqp => SolverKind::Sqp,
+            Solver::Pso => SolverKind::Pso,
+        }),
+        tolerance: pl.tolerance,
+        max_iterations: pl.max_iterations,
+        particles: pl.particles,
+    }
+}
+
+/// UAV `i`'s tasks as planner goals.
+pub fn goals(m: &Mission, i: usize) -> Vec<Goal> {
+    m.uavs[i]
+        .tasks
+        .iter()
+        .map(|t| match *t {
+            Task::Waypoint { position, velocity, time } => {
+                Goal::Fixed { p: position.to_array(), v: velocity.to_array(), time }
+            }
+            Task::Formation { arrive, until } | Task::Follow { arrive, until, .. } => Goal::Moving { arrive, until },
+        })
+        .collect()
+}
+
+/// The core configuration of UAV `i`.
+pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64) -> CoreConfig {
+    let c = &m.config;
+    CoreConfig {
+        id: m.uavs[i].id,
+        settings: settings(m, solver),
+        ts: c.params.ts,
+        tracking_error_bound: c.planner.tracking_error_bound,
+        target_horizon: c.planner.target_horizon,
+        freeze: 2.0 * c.params.ts,
+        neighbour_timeout: 2.0,
+        seed,
+    }
+}

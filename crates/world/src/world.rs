@@ -1,0 +1,164 @@
+//! The world as a value: every vehicle with its flight controller, the leader, the buildings, sensing.
+
+use glam::DVec3;
+use planner::Plan;
+use scenario::{Mission, Task};
+use vehicle::{QuadState, Reference, Vehicle};
+
+/// What one UAV's sensors and the world tell it at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensed {
+    pub t: f64,
+    pub p: DVec3,
+    pub v: DVec3,
+    /// The active task's index and, for a moving target, its current state.
+    pub target: Option<(usize, DVec3, DVec3)>,
+    /// Surface points of buildings within R_view: the nearest point of each and a horizontal scan.
+    pub points: Vec<DVec3>,
+}
+
+/// Why a world cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    #[error("--uavs {asked}: the mission defines only {defined} UAV(s)")]
+    TooManyUavs { asked: usize, defined: usize },
+    #[error("--uavs must be at least 1")]
+    NoUavs,
+}
+
+/// Horizontal scan rays of the distance sensor.
+pub const SCAN_RAYS: usize = 36;
+
+/// The simulated world.
+#[derive(Debug, Clone)]
+pub struct World {
+    mission: Mission,
+    vehicles: Vec<Vehicle>,
+    plans: Vec<Option<Plan>>,
+    step: u64,
+    dt: f64,
+}
+
+impl World {
+    /// The first `uavs` UAVs of the mission, hovering at their starts.
+    pub fn new(mission: Mission, uavs: usize) -> Result<World, WorldError> {
+        if uavs == 0 {
+            return Err(WorldError::NoUavs);
+        }
+        if uavs > mission.uavs.len() {
+            return Err(WorldError::TooManyUavs { asked: uavs, defined: mission.uavs.len() });
+        }
+        let c = &mission.config;
+        let vehicles = mission.uavs[..uavs]
+            .iter()
+            .map(|u| Vehicle::new(c.vehicle, c.controller, QuadState::at_rest(u.start)))
+            .collect();
+        let dt = c.physics.step;
+        Ok(World { vehicles, plans: vec![None; uavs], step: 0, dt, mission })
+    }
+
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    pub fn len(&self) -> usize {
+        self.vehicles.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vehicles.is_empty()
+    }
+
+    /// Simulated time, s (an integer number of physics steps, so it never drifts).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn vehicle(&self, i: usize) -> &Vehicle {
+        &self.vehicles[i]
+    }
+
+    pub fn plan(&self, i: usize) -> Option<&Plan> {
+        self.plans[i].as_ref()
+    }
+
+    /// From now on vehicle `i` follows `plan`.
+    pub fn set_plan(&mut self, i: usize, plan: Plan) {
+        self.plans[i] = Some(plan);
+    }
+
+    /// What vehicle `i` is asked to follow now: its plan, or hovering at its start until the first.
+    pub fn reference(&self, i: usize, t: f64) -> Reference {
+        match &self.plans[i] {
+            Some(plan) => {
+                let s = plan.state(t);
+                Reference { p: s.p, v: s.v, a: s.a, yaw: 0.0 }
+            }
+            None => Reference::hover(self.mission.uavs[i].start),
+        }
+    }
+
+    /// One physics step of every vehicle.
+    pub fn step(&mut self) {
+        let t = self.time();
+        for i in 0..self.vehicles.len() {
+            let r = self.reference(i, t);
+            self.vehicles[i].step(&r, self.dt);
+        }
+        self.step += 1;
+    }
+
+    /// What UAV `i` senses at the current time.
+    pub fn sense(&self, i: usize) -> Sensed {
+        let t = self.time();
+        let s = self.vehicles[i].state();
+        let target = self.mission.task_at(i, t).map(|task| {
+            let ts = self.mission.target_state(i, task, t).unwrap_or_default();
+            (task, ts.p, ts.v)
+        });
+        Sensed { t, p: s.p, v: s.v, target, points: self.scan(s.p) }
+    }
+
+    /// The distance sensor: for each building within R_view, its nearest point and the hits of a
+    /// horizontal ring of rays at the vehicle's height.
+    pub fn scan(&self, p: DVec3) -> Vec<DVec3> {
+        let range = self.mission.config.params.r_view;
+        let mut points = Vec::new();
+        for b in &self.mission.buildings {
+            let n = b.nearest(p);
+            if n.distance > range {
+                continue;
+            }
+            points.push(n.point);
+            for k in 0..SCAN_RAYS {
+                let a = k as f64 / SCAN_RAYS as f64 * std::f64::consts::TAU;
+                let dir = DVec3::new(a.cos(), a.sin(), 0.0);
+                if let Some(d) = b.ray_distance(p, dir, range) {
+                    points.push(p + dir * d);
+                }
+            }
+        }
+        points
+    }
+
+    /// The arrival times of UAV `i`'s tasks (the instants its 4D goals must be met).
+    pub fn arrival_times(&self, i: usize) -> Vec<(usize, f64)> {
+        self.mission.uavs[i].tasks.iter().enumerate().map(|(k, t)| (k, t.arrival_time())).collect()
+    }
+
+    /// Whether UAV `i` keeps a formation slot at `t` (arrived and not yet done).
+    pub fn in_formation(&self, i: usize, t: f64) -> Option<usize> {
+        self.mission.uavs[i]
+            .tasks
+            .iter()
+            .position(|task| matches!(*task, Task::Formation { arrive, until } if t >= arrive && t <= until))
+    }
+}
