@@ -3,6 +3,7 @@
 use glam::DVec3;
 use serde::Serialize;
 
+use crate::obstacle::Solid;
 use crate::plan::Plan;
 use crate::problem::Neighbour;
 
@@ -24,11 +25,12 @@ pub struct Conflict {
 }
 
 /// The earliest predicted conflict of `plan` from `t0` over `window` s (step `dt`) against
-/// neighbours' plans and obstacle points closer than `r_safe`; `None` when there is none.
+/// neighbours' plans, obstacle points and known solids closer than `r_safe`; `None` when there is none.
 pub fn first_conflict(
     plan: &Plan,
     neighbours: &[Neighbour],
     obstacles: &[DVec3],
+    solids: &[Solid],
     t0: f64,
     window: f64,
     dt: f64,
@@ -52,6 +54,9 @@ pub fn first_conflict(
         }
         if let Some(d2) = obstacles.iter().map(|o| (*o - p).length_squared()).find(|d2| *d2 < r2) {
             return Some(Conflict { with: Party::Obstacle, t, distance: d2.sqrt() });
+        }
+        if let Some(d) = solids.iter().map(|s| s.signed_distance(p)).find(|d| *d < r_safe) {
+            return Some(Conflict { with: Party::Obstacle, t, distance: d });
         }
     }
     None

@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 use taug::TrajectoryParams;
 
 use crate::conflict::{Conflict, Party, first_conflict};
+use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
 use crate::problem::{Evaluation, Neighbour, Problem, Settings, Shape, edge_weight};
 use crate::solve::{Solution, penalised, solve};
@@ -142,6 +143,7 @@ pub struct Core {
     target: Option<(usize, f64, DVec3, DVec3)>,
     neighbours: BTreeMap<u32, Known>,
     obstacles: Vec<DVec3>,
+    solids: Vec<Solid>,
     plan: Option<Plan>,
     version: u32,
     planned_goal: Option<(f64, DVec3, DVec3)>,
@@ -153,7 +155,8 @@ pub struct Core {
 }
 
 impl Core {
-    pub fn new(cfg: CoreConfig, goals: Vec<Goal>) -> Self {
+    /// A core for these goals, knowing the map `solids` (empty: sensing only, as the paper).
+    pub fn new(cfg: CoreConfig, goals: Vec<Goal>, solids: Vec<Solid>) -> Self {
         Core {
             cfg,
             goals,
@@ -162,6 +165,7 @@ impl Core {
             target: None,
             neighbours: BTreeMap::new(),
             obstacles: Vec::new(),
+            solids,
             plan: None,
             version: 0,
             planned_goal: None,
@@ -273,7 +277,7 @@ impl Core {
         let frozen = fixed_arrival && goal.0 - t < self.cfg.freeze;
         // Conflict alarm, at every tick.
         let conflict = self.plan.as_ref().and_then(|plan| {
-            first_conflict(plan, &neighbours, &self.obstacles, t, s.look_ahead, s.sample_dt, s.r_safe)
+            first_conflict(plan, &neighbours, &self.obstacles, &self.solids, t, s.look_ahead, s.sample_dt, s.r_safe)
         });
         let mine = match conflict {
             Some(Conflict { with: Party::Neighbour(j), .. }) if j > self.cfg.id => {
@@ -340,6 +344,9 @@ impl Core {
             _ => (p, v),
         };
         let chord = (goal.1 - p0).length();
+        // Only the solids the plan can reach matter.
+        let reach = s.v_max * (goal.0 - t).min(s.look_ahead) + chord + s.r_safe;
+        let solids: Vec<Solid> = self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect();
         let lateral = (0.5 * chord).clamp(5.0, 25.0);
         let problem = Problem {
             t0: t,
@@ -350,6 +357,7 @@ impl Core {
             v_goal: goal.2,
             neighbours,
             obstacles: &self.obstacles,
+            solids: &solids,
             settings: &s,
             shape: Shape::Single,
             via_range: DVec3::new(lateral, lateral, 3.0),
@@ -404,7 +412,8 @@ impl Core {
                     chosen = (current.clone(), e);
                 }
             }
-            let with = first_conflict(&chosen.0, neighbours, &self.obstacles, t, s.look_ahead, s.sample_dt, s.r_safe);
+            let with =
+                first_conflict(&chosen.0, neighbours, &self.obstacles, &solids, t, s.look_ahead, s.sample_dt, s.r_safe);
             if let Some(c) = with {
                 actions.push(Action::Unresolved(c));
             }

@@ -2,6 +2,7 @@
 
 mod conflict;
 mod drho;
+mod obstacle;
 mod plan;
 mod problem;
 mod rng;
@@ -9,6 +10,7 @@ mod solve;
 
 pub use conflict::{Conflict, Party, first_conflict};
 pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport};
+pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{Evaluation, Neighbour, Problem, Settings, Shape, SolverKind, Weights, edge_weight, k_range};
 pub use rng::Rng;

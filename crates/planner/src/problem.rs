@@ -4,6 +4,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
+use crate::obstacle::Solid;
 use crate::plan::Plan;
 
 /// Weights of eq. 19.
@@ -86,6 +87,8 @@ pub struct Problem<'a> {
     pub neighbours: &'a [Neighbour],
     /// Sensed obstacle points (nearest surface points within R_view).
     pub obstacles: &'a [DVec3],
+    /// Known solids (the building map), already filtered to those the plan can reach.
+    pub solids: &'a [Solid],
     pub settings: &'a Settings,
     pub shape: Shape,
     /// Largest via offset per axis, m.
@@ -257,7 +260,10 @@ impl Problem<'_> {
             for o in self.obstacles {
                 d_ob = d_ob.min((*o - p).length_squared());
             }
-            let d_ob = d_ob.sqrt();
+            let mut d_ob = d_ob.sqrt();
+            for solid in self.solids {
+                d_ob = d_ob.min(solid.signed_distance(p));
+            }
             min_ob = min_ob.min(d_ob);
             if d_ob < r {
                 c_ob += (r - d_ob) * (r - d_ob) * dt;

@@ -121,7 +121,7 @@ fn sqp(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solution>
     if !problem.neighbours.is_empty() {
         cons.push(&c1);
     }
-    if !problem.obstacles.is_empty() {
+    if !problem.obstacles.is_empty() || !problem.solids.is_empty() {
         cons.push(&c2);
     }
     cons.push(&c3);

@@ -115,6 +115,8 @@ pub struct PlannerConfig {
     pub tracking_error_bound: f64,
     /// Moving targets are predicted this far ahead, s.
     pub target_horizon: f64,
+    /// Plan with the building map as well as the sensed points (false: sensing only, as the paper).
+    pub use_map: bool,
     pub weights: Weights,
 }
 
@@ -132,6 +134,7 @@ impl Default for PlannerConfig {
             sample_dt: 0.1,
             tracking_error_bound: 0.5,
             target_horizon: 2.0,
+            use_map: true,
             weights: Weights::default(),
         }
     }

@@ -93,6 +93,7 @@ pub struct Metrics {
     /// When and between which UAVs the smallest separation happened.
     pub min_separation_at: (f64, u32, u32),
     pub min_obstacle_distance_m: f64,
+    pub min_obstacle_at: (f64, u32, String),
     pub arrivals: Vec<ArrivalMetric>,
     pub formation: FormationMetric,
     pub replans_per_uav_mean: f64,
@@ -201,6 +202,7 @@ impl Metrics {
             min_separation_m: rec.min_separation,
             min_separation_at: rec.min_separation_at,
             min_obstacle_distance_m: rec.min_obstacle_distance,
+            min_obstacle_at: rec.min_obstacle_at.clone(),
             arrivals,
             formation: FormationMetric {
                 mean_position_error_m: rec.formation_error_sum / fs,

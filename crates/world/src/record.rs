@@ -40,6 +40,8 @@ pub struct Recorder {
     pub min_separation: f64,
     pub min_separation_at: (f64, u32, u32),
     pub min_obstacle_distance: f64,
+    /// When, which UAV and which building, for the closest approach to a building.
+    pub min_obstacle_at: (f64, u32, String),
     pub uav_uav_collisions: u32,
     pub uav_obstacle_collisions: u32,
     pair_in_collision: Vec<bool>,
@@ -75,6 +77,7 @@ impl Recorder {
             min_separation: f64::INFINITY,
             min_separation_at: (0.0, 0, 0),
             min_obstacle_distance: f64::INFINITY,
+            min_obstacle_at: (0.0, 0, String::new()),
             uav_uav_collisions: 0,
             uav_obstacle_collisions: 0,
             pair_in_collision: vec![false; n * n],
@@ -135,8 +138,13 @@ impl Recorder {
         if world.steps() % 10 == 0 {
             for i in 0..n {
                 let p = world.vehicle(i).state().p;
-                let d = m.nearest_building(p).map_or(f64::INFINITY, |(_, nr)| nr.distance);
-                self.min_obstacle_distance = self.min_obstacle_distance.min(d);
+                let nearest = m.nearest_building(p);
+                let d = nearest.map_or(f64::INFINITY, |(_, nr)| nr.distance);
+                if d < self.min_obstacle_distance {
+                    self.min_obstacle_distance = d;
+                    let b = nearest.map_or(String::new(), |(k, _)| m.buildings[k].id().to_string());
+                    self.min_obstacle_at = (t, ids[i], b);
+                }
                 let hit = d < self.r_collision;
                 if hit && !self.obstacle_in_collision[i] {
                     self.uav_obstacle_collisions += 1;

@@ -51,6 +51,8 @@ pub struct Progress {
 pub struct RunResult {
     pub metrics: Metrics,
     pub recorder: Recorder,
+    /// Every local problem solved, in order.
+    pub solves: Vec<SolveSample>,
 }
 
 /// Flies `mission` in this process.
@@ -65,8 +67,9 @@ pub fn run(
     let mut world = World::new(mission, opts.uavs)?;
     let n = world.len();
     let m = world.mission().clone();
-    let mut cores: Vec<Core> =
-        (0..n).map(|i| Core::new(setup::core_config(&m, i, opts.solver, seed), setup::goals(&m, i))).collect();
+    let mut cores: Vec<Core> = (0..n)
+        .map(|i| Core::new(setup::core_config(&m, i, opts.solver, seed), setup::goals(&m, i), setup::solids(&m)))
+        .collect();
     let mut recorder = Recorder::new(&world);
     let end = opts.until.unwrap_or(m.end_time).min(m.end_time);
     let steps = (end / world.dt()).round() as u64;
@@ -132,5 +135,5 @@ pub fn run(
     }
     let metrics =
         Metrics::build(&world, &recorder, &solves, &replans, counts, unresolved, seed, opts, clock.now() - wall0);
-    Ok(RunResult { metrics, recorder })
+    Ok(RunResult { metrics, recorder, solves })
 }

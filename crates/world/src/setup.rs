@@ -1,7 +1,7 @@
 //! From a mission to what each DRHO core needs: settings, goals, configuration.
 
-use planner::{CoreConfig, Goal, Settings, SolverKind, Weights};
-use scenario::{Mission, Solver, Task};
+use planner::{CoreConfig, Goal, Settings, Solid, SolverKind, Weights};
+use scenario::{BuildingSpec, Mission, Solver, Task};
 
 /// The local problem's settings from the config, with the solver possibly overridden.
 pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
@@ -59,5 +59,24 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         freeze: 2.0 * c.params.ts,
         neighbour_timeout: 2.0,
         seed,
+    }
+}
+
+/// The building map as the planner's solids, or nothing when the config plans on sensing only.
+pub fn solids(m: &Mission) -> Vec<Solid> {
+    if !m.config.planner.use_map {
+        return Vec::new();
+    }
+    m.buildings.iter().map(|b| solid(b.spec())).collect()
+}
+
+/// One building as a planner solid.
+pub fn solid(spec: &BuildingSpec) -> Solid {
+    match *spec {
+        BuildingSpec::Cuboid { center, size, height, yaw_deg, .. } => {
+            Solid::Box { center, half: [size[0] / 2.0, size[1] / 2.0], height, yaw: yaw_deg.to_radians() }
+        }
+        BuildingSpec::Cone { center, radius, height, .. } => Solid::Cone { center, radius, height },
+        BuildingSpec::Cylinder { center, radius, height, .. } => Solid::Cylinder { center, radius, height },
     }
 }
