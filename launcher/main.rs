@@ -10,6 +10,7 @@ macro_rules! say {
 
 mod args;
 mod check;
+mod solvers;
 mod track;
 mod trajectory;
 
@@ -30,6 +31,8 @@ struct Cli {
 enum Command {
     /// Validate a mission config and summarize it (exit 2 with the precise error if it is invalid).
     Check(check::CheckArgs),
+    /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
+    Solvers(solvers::SolversArgs),
     /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
     Trajectory(trajectory::TrajectoryArgs),
     /// Fly Corke's quadrotor along one tau-G trajectory (same arguments) and report the tracking errors.
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Check(a) => check::run(&a),
+        Command::Solvers(a) => solvers::run_cmd(&a),
         Command::Trajectory(a) => trajectory::run(&a),
         Command::Track(a) => track::run(&a),
     };

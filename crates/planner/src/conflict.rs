@@ -24,20 +24,27 @@ pub struct Conflict {
     pub distance: f64,
 }
 
-/// The earliest predicted conflict of `plan` from `t0` over `window` s (step `dt`) against
+/// The look-ahead window of a conflict check: from `t0`, `length` s, in steps of `dt`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Window {
+    pub t0: f64,
+    pub length: f64,
+    pub dt: f64,
+}
+
+/// The earliest predicted conflict of `plan` over `window` against
 /// neighbours' plans, obstacle points and known solids closer than `r_safe`; `None` when there is none.
 pub fn first_conflict(
     plan: &Plan,
     neighbours: &[Neighbour],
     obstacles: &[DVec3],
     solids: &[Solid],
-    t0: f64,
-    window: f64,
-    dt: f64,
+    window: Window,
     r_safe: f64,
 ) -> Option<Conflict> {
-    let n = (window / dt).ceil().max(1.0) as usize;
-    let step = window / n as f64;
+    let n = (window.length / window.dt).ceil().max(1.0) as usize;
+    let step = window.length / n as f64;
+    let t0 = window.t0;
     let r2 = r_safe * r_safe;
     for i in 0..=n {
         let t = t0 + i as f64 * step;

@@ -25,7 +25,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use taug::TrajectoryParams;
 
-use crate::conflict::{Conflict, Party, first_conflict};
+use crate::conflict::{Conflict, Party, Window, first_conflict};
 use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
 use crate::problem::{Evaluation, Neighbour, Problem, Settings, Shape, edge_weight};
@@ -265,7 +265,13 @@ impl Core {
             self.task += 1;
             reason = Some(Reason::TaskChanged);
         }
-        let Some(goal) = self.goal(t) else { return actions };
+        let Some(goal) = self.goal(t) else {
+            if t >= self.next_sample - 1e-9 {
+                self.next_sample = t + self.cfg.ts;
+                self.publish(t, p, &mut actions);
+            }
+            return actions;
+        };
         let neighbours = self.neighbour_list(t, p);
         let s = self.cfg.settings;
         let sampling = t >= self.next_sample - 1e-9;
@@ -276,9 +282,11 @@ impl Core {
             || matches!(self.goals[self.task], Goal::Moving { arrive, .. } if t < arrive);
         let frozen = fixed_arrival && goal.0 - t < self.cfg.freeze;
         // Conflict alarm, at every tick.
-        let conflict = self.plan.as_ref().and_then(|plan| {
-            first_conflict(plan, &neighbours, &self.obstacles, &self.solids, t, s.look_ahead, s.sample_dt, s.r_safe)
-        });
+        let window = Window { t0: t, length: s.look_ahead, dt: s.sample_dt };
+        let conflict = self
+            .plan
+            .as_ref()
+            .and_then(|plan| first_conflict(plan, &neighbours, &self.obstacles, &self.solids, window, s.r_safe));
         let mine = match conflict {
             Some(Conflict { with: Party::Neighbour(j), .. }) if j > self.cfg.id => {
                 // Theirs to resolve first; ours if it persists for a sampling period.
@@ -310,12 +318,31 @@ impl Core {
         if sampling {
             self.neighbour_replanned = false;
         }
-        let Some(reason) = reason else { return actions };
-        if goal.0 - t < 0.2 {
-            return actions;
+        let replanned = match reason {
+            Some(reason) if goal.0 - t >= 0.2 => {
+                self.replan(t, p, v, goal, reason, &neighbours, &mut actions);
+                true
+            }
+            _ => false,
+        };
+        // Every sampling instant the plan in force is broadcast again, replanned or not: a
+        // neighbour coming into range learns it, and silence means the sender is gone.
+        if sampling && !replanned {
+            self.publish(t, p, &mut actions);
         }
-        self.replan(t, p, v, goal, reason, &neighbours, &mut actions);
         actions
+    }
+
+    fn publish(&self, t: f64, p: DVec3, actions: &mut Vec<Action>) {
+        if let Some(plan) = &self.plan {
+            actions.push(Action::Publish(PlanMessage {
+                id: self.cfg.id,
+                version: self.version,
+                t,
+                position: p.to_array(),
+                segments: plan.params(),
+            }));
+        }
     }
 
     fn goal_changed(&self, goal: (f64, DVec3, DVec3)) -> bool {
@@ -412,8 +439,8 @@ impl Core {
                     chosen = (current.clone(), e);
                 }
             }
-            let with =
-                first_conflict(&chosen.0, neighbours, &self.obstacles, &solids, t, s.look_ahead, s.sample_dt, s.r_safe);
+            let window = Window { t0: t, length: s.look_ahead, dt: s.sample_dt };
+            let with = first_conflict(&chosen.0, neighbours, &self.obstacles, &solids, window, s.r_safe);
             if let Some(c) = with {
                 actions.push(Action::Unresolved(c));
             }
@@ -433,15 +460,7 @@ impl Core {
             self.version += 1;
             self.plan = Some(chosen.0);
         }
-        if let Some(plan) = &self.plan {
-            actions.push(Action::Publish(PlanMessage {
-                id: self.cfg.id,
-                version: self.version,
-                t,
-                position: p.to_array(),
-                segments: plan.params(),
-            }));
-        }
+        self.publish(t, p, actions);
     }
 
     /// The current plan's couplings, or the middle of the box.

@@ -8,7 +8,7 @@ mod problem;
 mod rng;
 mod solve;
 
-pub use conflict::{Conflict, Party, first_conflict};
+pub use conflict::{Conflict, Party, Window, first_conflict};
 pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport};
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};

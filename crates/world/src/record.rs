@@ -136,14 +136,14 @@ impl Recorder {
         }
         // Buildings at 100 Hz: parry queries cost more than the pair distances.
         if world.steps() % 10 == 0 {
-            for i in 0..n {
+            for (i, &id) in ids.iter().enumerate() {
                 let p = world.vehicle(i).state().p;
                 let nearest = m.nearest_building(p);
                 let d = nearest.map_or(f64::INFINITY, |(_, nr)| nr.distance);
                 if d < self.min_obstacle_distance {
                     self.min_obstacle_distance = d;
                     let b = nearest.map_or(String::new(), |(k, _)| m.buildings[k].id().to_string());
-                    self.min_obstacle_at = (t, ids[i], b);
+                    self.min_obstacle_at = (t, id, b);
                 }
                 let hit = d < self.r_collision;
                 if hit && !self.obstacle_in_collision[i] {

@@ -1,35 +1,91 @@
 //! The reference missions flown in process: safe, exact arrivals, deterministic.
 
+use planner::SolverKind;
 use scenario::Mission;
-use world::{NoClock, RunOptions, run};
+use world::{Metrics, NoClock, RunOptions, run};
 
 fn mission(name: &str) -> Mission {
     let path = format!("{}/../../configs/{name}", env!("CARGO_MANIFEST_DIR"));
     Mission::from_toml(&path, &std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
-#[test]
-#[ignore]
-fn debug_urban() {
-    let m = mission("urban.toml");
+fn fly(m: Mission, solver: Option<SolverKind>) -> Metrics {
     let n = m.uavs.len();
-    let r = run(m, RunOptions { uavs: n, solver: None, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap();
-    println!("{}", serde_json_like(&r.metrics));
+    run(m, RunOptions { uavs: n, solver, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap().metrics
 }
 
-fn serde_json_like(m: &world::Metrics) -> String {
-    format!("{m:#?}")
+fn assert_safe(m: &Metrics) {
+    assert_eq!(m.collisions.uav_uav, 0, "{m:#?}");
+    assert_eq!(m.collisions.uav_obstacle, 0, "{m:#?}");
+    assert!(m.min_separation_m > 1.0, "{}", m.min_separation_m);
+    assert!(m.min_obstacle_distance_m > 1.0, "{}", m.min_obstacle_distance_m);
 }
 
 #[test]
-#[ignore]
-fn debug_u1() {
-    let m = mission("urban.toml");
-    let r = run(m, RunOptions { uavs: 5, solver: None, seed: None, until: Some(18.0) }, &NoClock, &mut |_| {}).unwrap();
-    for s in r.solves.iter().filter(|s| s.uav == 1) {
-        println!("{:?}", s.report);
+fn middle10_with_each_solver_is_safe_and_exact() {
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let m = fly(mission("middle10.toml"), Some(solver));
+        println!("{solver:?}: min separation {:.3} m, solves {}", m.min_separation_m, m.local_solve_ms.count);
+        assert_safe(&m);
+        assert_eq!(m.arrivals.len(), 11, "ten middle-point crossings and the common arrival");
+        for a in &m.arrivals {
+            assert!(a.max_position_error_m < 0.1 && a.max_velocity_error_mps < 0.1, "{solver:?}: {a:?}");
+        }
+        let last = m.arrivals.last().unwrap();
+        assert_eq!((last.time_s, last.uavs.len()), (80.0, 10));
     }
-    for s in r.recorder.samples.iter().step_by(10) {
-        println!("{:.1} {:?} ref {:?}", s.t, s.uavs[0].p, s.uavs[0].p_ref);
+}
+
+#[test]
+fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
+    let m = fly(mission("urban.toml"), None);
+    println!(
+        "urban: min separation {:.3} m, min obstacle distance {:.3} m",
+        m.min_separation_m, m.min_obstacle_distance_m
+    );
+    assert_safe(&m);
+    let agg = m.arrivals.iter().find(|a| a.time_s == 91.0).expect("aggregation at 91 s");
+    assert_eq!(agg.uavs.len(), 5);
+    assert!(agg.mean_position_error_m < 0.1 && agg.mean_velocity_error_mps < 0.1, "{agg:?}");
+    for a in m.arrivals.iter().filter(|a| a.kind == "waypoint") {
+        assert!(a.max_position_error_m < 0.1 && a.max_velocity_error_mps < 0.1, "middle point: {a:?}");
     }
+    // Formation kept from 91 s through the speed-up, the change and the circle, to the stop.
+    assert!(m.formation.samples > 5 * 1400, "{:?}", m.formation);
+    assert!(m.formation.mean_position_error_m < 0.5, "{:?}", m.formation);
+}
+
+#[test]
+fn two_runs_of_the_same_config_and_seed_are_identical() {
+    let a = fly(mission("middle10.toml"), Some(SolverKind::Pso));
+    let b = fly(mission("middle10.toml"), Some(SolverKind::Pso));
+    assert_eq!(a, b);
+    let a = run(
+        mission("urban.toml"),
+        RunOptions { uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
+        &NoClock,
+        &mut |_| {},
+    )
+    .unwrap();
+    let b = run(
+        mission("urban.toml"),
+        RunOptions { uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
+        &NoClock,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.recorder.samples, b.recorder.samples);
+}
+
+#[test]
+fn asking_for_more_uavs_than_defined_is_an_error() {
+    let e = run(
+        mission("urban.toml"),
+        RunOptions { uavs: 6, solver: None, seed: None, until: None },
+        &NoClock,
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("only 5"), "{e}");
 }

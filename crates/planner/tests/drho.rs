@@ -1,0 +1,158 @@
+//! The DRHO core as a state machine: replans only when needed, deterministic, reports what it cannot resolve.
+
+use glam::DVec3;
+use planner::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, Settings, SolverKind, Weights};
+
+fn config(id: u32, solver: SolverKind) -> CoreConfig {
+    CoreConfig {
+        id,
+        settings: Settings {
+            r_safe: 1.5,
+            r_comm: 40.0,
+            v_max: 6.0,
+            a_max: 3.0,
+            k_min: 0.05,
+            k_max: 0.45,
+            look_ahead: 8.0,
+            sample_dt: 0.1,
+            weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
+            solver,
+            tolerance: 1e-3,
+            max_iterations: 100,
+            particles: 10,
+        },
+        ts: 0.5,
+        tracking_error_bound: 0.5,
+        target_horizon: 2.0,
+        freeze: 1.0,
+        neighbour_timeout: 2.0,
+        seed: 1,
+    }
+}
+
+fn goal(p: [f64; 3], time: f64) -> Vec<Goal> {
+    vec![Goal::Fixed { p, v: [0.0; 3], time }]
+}
+
+/// Ticks at 10 Hz with the vehicle exactly on its plan; returns every action.
+fn drive(core: &mut Core, from: f64, to: f64, extra: &[PlanMessage]) -> Vec<(f64, Action)> {
+    let mut out = Vec::new();
+    let mut k = (from * 10.0).round() as i64;
+    while (k as f64) / 10.0 <= to + 1e-9 {
+        let t = k as f64 / 10.0;
+        let (p, v) = match core.plan() {
+            Some(plan) => {
+                let s = plan.state(t);
+                (s.p, s.v)
+            }
+            None => (DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO),
+        };
+        core.observe_state(t, p, v);
+        for m in extra {
+            core.observe_neighbour(&PlanMessage { t, ..m.clone() }).unwrap();
+        }
+        out.extend(core.tick(t).into_iter().map(|a| (t, a)));
+        k += 1;
+    }
+    out
+}
+
+fn solves(actions: &[(f64, Action)]) -> Vec<(f64, Reason)> {
+    actions.iter().filter_map(|(t, a)| if let Action::Solved(r) = a { Some((*t, r.reason)) } else { None }).collect()
+}
+
+#[test]
+fn a_lone_uav_plans_once_and_then_only_rebroadcasts() {
+    let mut core = Core::new(config(1, SolverKind::Sqp), goal([40.0, 10.0, -20.0], 20.0), vec![]);
+    let actions = drive(&mut core, 0.0, 10.0, &[]);
+    assert_eq!(solves(&actions), vec![(0.0, Reason::Initial)]);
+    let publishes = actions.iter().filter(|(_, a)| matches!(a, Action::Publish(_))).count();
+    assert_eq!(publishes, 21, "once per sampling period of 0.5 s");
+    let versions: Vec<u32> =
+        actions.iter().filter_map(|(_, a)| if let Action::Publish(m) = a { Some(m.version) } else { None }).collect();
+    assert!(versions.iter().all(|&v| v == 1), "the same plan every time: {versions:?}");
+}
+
+#[test]
+fn the_same_events_give_the_same_actions() {
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let other = PlanMessage {
+            id: 1,
+            version: 1,
+            t: 0.0,
+            position: [40.0, 0.0, -20.0],
+            segments: vec![taug::TrajectoryParams {
+                t_start: 0.0,
+                duration: 20.0,
+                p0: [40.0, 0.0, -20.0],
+                v0: [0.0; 3],
+                p_goal: [0.0, 0.0, -20.0],
+                v_goal: [0.0; 3],
+                k: [0.3; 3],
+            }],
+        };
+        let run = || {
+            let mut core = Core::new(config(2, solver), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+            drive(&mut core, 0.0, 6.0, std::slice::from_ref(&other))
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a, b, "{solver:?}");
+        assert!(solves(&a).iter().any(|(_, r)| *r == Reason::Initial));
+    }
+}
+
+#[test]
+fn an_unresolvable_conflict_is_reported_and_the_safest_plan_flown() {
+    // UAV 1 (higher priority) hovers on UAV 2's goal: no plan of UAV 2 can arrive there safely.
+    let squatter = PlanMessage {
+        id: 1,
+        version: 1,
+        t: 0.0,
+        position: [20.0, 0.0, -20.0],
+        segments: vec![taug::TrajectoryParams {
+            t_start: 0.0,
+            duration: 30.0,
+            p0: [20.0, 0.0, -20.0],
+            v0: [0.0; 3],
+            p_goal: [20.0, 0.0, -20.0],
+            v_goal: [0.0; 3],
+            k: [0.3; 3],
+        }],
+    };
+    let mut core = Core::new(config(2, SolverKind::Sqp), goal([20.0, 0.0, -20.0], 8.0), vec![]);
+    let actions = drive(&mut core, 0.0, 7.0, std::slice::from_ref(&squatter));
+    assert!(actions.iter().any(|(_, a)| matches!(a, Action::Unresolved(_))), "reported");
+    assert!(actions.iter().any(|(_, a)| matches!(a, Action::Publish(_))), "still flying a plan");
+}
+
+#[test]
+fn messages_from_beyond_the_communication_range_are_ignored() {
+    let mut core = Core::new(config(2, SolverKind::Sqp), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+    core.observe_state(0.0, DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO);
+    let far = PlanMessage {
+        id: 1,
+        version: 1,
+        t: 0.0,
+        position: [100.0, 0.0, -20.0],
+        segments: vec![taug::TrajectoryParams {
+            t_start: 0.0,
+            duration: 5.0,
+            p0: [100.0, 0.0, -20.0],
+            v0: [0.0; 3],
+            p_goal: [100.0, 0.0, -20.0],
+            v_goal: [0.0; 3],
+            k: [0.3; 3],
+        }],
+    };
+    assert_eq!(core.observe_neighbour(&far), Ok(Heard::OutOfRange));
+    let near = PlanMessage { position: [10.0, 0.0, -20.0], ..far.clone() };
+    assert_eq!(core.observe_neighbour(&near), Ok(Heard::Accepted));
+    // A plan that cannot be rebuilt (k outside (0, 1)) is an error value, not a panic.
+    let mut bad = near.clone();
+    bad.segments[0].k = [2.0, 0.3, 0.3];
+    assert!(core.observe_neighbour(&bad).is_err());
+    assert_eq!(
+        core.observe_neighbour(&PlanMessage { segments: vec![], ..near }).map_err(|e| e.to_string()),
+        Err("a plan needs 1 to 3 segments, got 0".to_string())
+    );
+}

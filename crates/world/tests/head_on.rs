@@ -1,0 +1,52 @@
+//! Two UAVs head-on on one line, and a crossing: the k family cannot separate them, DRHO with a via point does.
+
+use scenario::Mission;
+use world::{NoClock, RunOptions, run};
+
+const HEAD_ON: &str = r#"
+[mission]
+name = "head-on"
+end_time = 25.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [60.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+
+[[uav]]
+id = 2
+start = [60.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [0.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+
+[[uav]]
+id = 3
+start = [30.0, -30.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [30.0, 30.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+"#;
+
+#[test]
+fn head_on_and_crossing_uavs_keep_their_separation_and_arrive_on_time() {
+    let m = Mission::from_toml("head-on.toml", HEAD_ON).unwrap();
+    let r = run(m, RunOptions { uavs: 3, solver: None, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap();
+    let m = &r.metrics;
+    println!("min separation {:.3} m, unresolved {}", m.min_separation_m, m.unresolved_conflicts);
+    assert_eq!(m.collisions.uav_uav, 0);
+    assert!(m.min_separation_m > 1.0, "{}", m.min_separation_m);
+    let a = &m.arrivals[0];
+    assert_eq!(a.uavs.len(), 3);
+    assert!(a.max_position_error_m < 0.1 && a.max_velocity_error_mps < 0.1, "{a:?}");
+    // The via-point shape was needed: the straight lines meet.
+    assert!(r.solves.iter().any(|s| s.report.shape == planner::Shape::Via));
+}

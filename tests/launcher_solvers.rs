@@ -1,0 +1,29 @@
+//! `launcher solvers` end to end: the paper's Table 4 on middle10, both solvers, safe.
+
+use std::process::Command;
+
+#[test]
+fn table_4_on_middle10() {
+    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["solvers", "configs/middle10.toml", "--json"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("launcher runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for solver in ["sqp", "pso"] {
+        let s = &v[solver];
+        for key in ["solves", "mean_ms", "median_ms", "p99_ms", "mean_cost", "unresolved_conflicts", "collisions"] {
+            assert!(s[key].is_number(), "{solver}.{key} in {v}");
+        }
+        assert!(s["solves"].as_u64().unwrap() >= 10, "{v}");
+        assert_eq!(s["collisions"].as_u64(), Some(0), "{v}");
+        assert!(s["min_separation_m"].as_f64().unwrap() > 1.0);
+    }
+    let bad = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["solvers", "configs/nope.toml"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
