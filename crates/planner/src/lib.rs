@@ -12,6 +12,8 @@ pub use conflict::{Conflict, Party, Window, first_conflict};
 pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport};
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
-pub use problem::{Evaluation, Neighbour, Problem, Settings, Shape, SolverKind, Weights, edge_weight, k_range};
+pub use problem::{
+    Evaluation, Neighbour, Prepared, Problem, Settings, Shape, SolverKind, Weights, edge_weight, k_range,
+};
 pub use rng::Rng;
 pub use solve::{Solution, SolveStats, penalised, solve};

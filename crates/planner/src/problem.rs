@@ -209,7 +209,51 @@ impl Problem<'_> {
 
     /// Every term of the cost and the constraint inputs at `x`.
     pub fn evaluate(&self, x: &[f64]) -> Evaluation {
-        match self.plan(x) {
+        self.prepare().evaluate(x)
+    }
+
+    /// The cost terms of an already built plan (also used to score the plan in force).
+    pub fn evaluate_plan(&self, plan: &Plan) -> Evaluation {
+        self.prepare().evaluate_plan(plan)
+    }
+
+    /// Precomputes what does not depend on the decision: the sample times of the window and the
+    /// neighbours' positions at them (the optimizer evaluates hundreds of candidates).
+    pub fn prepare(&self) -> Prepared<'_> {
+        let s = self.settings;
+        let duration = self.duration().max(1e-9);
+        let window = s.look_ahead.min(duration.max(s.sample_dt));
+        let n = (window / s.sample_dt).ceil().max(1.0) as usize;
+        let dt = window / n as f64;
+        let times: Vec<f64> = (0..=n).map(|i| self.t0 + i as f64 * dt).collect();
+        let mut neighbour_positions = Vec::with_capacity(times.len() * self.neighbours.len());
+        for &t in &times {
+            for nb in self.neighbours {
+                neighbour_positions.push(nb.plan.state(t).p);
+            }
+        }
+        Prepared { problem: self, times, dt, window, neighbour_positions }
+    }
+}
+
+/// A problem with its decision-independent samples computed once.
+#[derive(Debug, Clone)]
+pub struct Prepared<'a> {
+    problem: &'a Problem<'a>,
+    times: Vec<f64>,
+    dt: f64,
+    window: f64,
+    /// Row per sample time, one column per neighbour.
+    neighbour_positions: Vec<DVec3>,
+}
+
+impl Prepared<'_> {
+    pub fn problem(&self) -> &Problem<'_> {
+        self.problem
+    }
+
+    pub fn evaluate(&self, x: &[f64]) -> Evaluation {
+        match self.problem.plan(x) {
             Some(plan) => self.evaluate_plan(&plan),
             None => Evaluation {
                 cost: INVALID_COST,
@@ -222,46 +266,57 @@ impl Problem<'_> {
         }
     }
 
-    /// The cost terms of an already built plan (also used to score the plan in force).
     pub fn evaluate_plan(&self, plan: &Plan) -> Evaluation {
-        let s = self.settings;
+        let this = self.problem;
+        let s = this.settings;
         let w = &s.weights;
         let t_end = plan.t_end();
-        let duration = (t_end - self.t0).max(1e-9);
-        // Path length over the whole plan: trapezoid of |v| on 48 intervals.
+        let duration = (t_end - this.t0).max(1e-9);
+        // Path length over the whole plan: trapezoid of |v| on 48 intervals; the same samples,
+        // with the axes' closed-form extremum times, give the peak speed (the exact 3D maximiser
+        // costs 3 µs, too much inside the optimizer).
         const NL: usize = 48;
         let mut length = 0.0;
-        let mut prev = plan.state(self.t0).v.length();
+        let mut prev = plan.state(this.t0).v.length();
+        let mut max_speed = prev;
         for i in 1..=NL {
-            let t = self.t0 + duration * i as f64 / NL as f64;
+            let t = this.t0 + duration * i as f64 / NL as f64;
             let sp = plan.state(t).v.length();
             length += 0.5 * (prev + sp) * duration / NL as f64;
+            max_speed = max_speed.max(sp);
             prev = sp;
         }
-        let chord = (self.p_goal - self.p0).length().max(self.v_goal.length() * duration).max(1.0);
+        let mut max_a0: f64 = 0.0;
+        for seg in plan.segments() {
+            max_a0 = max_a0.max(seg.state(seg.t_start()).a.length());
+            for axis in taug::AxisName::ALL {
+                for e in seg.axis(axis).velocity_extrema().iter() {
+                    max_speed = max_speed.max(seg.state(seg.t_start() + e.t).v.length());
+                }
+            }
+        }
+        let chord = (this.p_goal - this.p0).length().max(this.v_goal.length() * duration).max(1.0);
         // Conflicts over the look-ahead window.
-        let window = s.look_ahead.min(duration.max(s.sample_dt));
-        let n = (window / s.sample_dt).ceil().max(1.0) as usize;
-        let dt = window / n as f64;
+        let (window, dt) = (self.window, self.dt);
         let r = s.r_safe;
         let (mut c_nb, mut c_ob) = (0.0, 0.0);
         let (mut min_nb, mut min_ob) = (f64::INFINITY, f64::INFINITY);
-        for i in 0..=n {
-            let t = self.t0 + i as f64 * dt;
+        let k = this.neighbours.len();
+        for (i, &t) in self.times.iter().enumerate() {
             let p = plan.state(t).p;
-            for nb in self.neighbours {
-                let d = (nb.plan.state(t).p - p).length();
+            for (nb, q) in this.neighbours.iter().zip(&self.neighbour_positions[i * k..(i + 1) * k]) {
+                let d = (*q - p).length();
                 min_nb = min_nb.min(d);
                 if d < r {
                     c_nb += nb.weight * (r - d) * (r - d) * dt;
                 }
             }
             let mut d_ob = f64::INFINITY;
-            for o in self.obstacles {
+            for o in this.obstacles {
                 d_ob = d_ob.min((*o - p).length_squared());
             }
             let mut d_ob = d_ob.sqrt();
-            for solid in self.solids {
+            for solid in this.solids {
                 d_ob = d_ob.min(solid.signed_distance(p));
             }
             min_ob = min_ob.min(d_ob);
@@ -270,12 +325,6 @@ impl Problem<'_> {
             }
         }
         let norm = r * r * window;
-        let mut max_speed: f64 = 0.0;
-        let mut max_a0: f64 = 0.0;
-        for seg in plan.segments() {
-            max_speed = max_speed.max(seg.max_speed().speed);
-            max_a0 = max_a0.max(seg.state(seg.t_start()).a.length());
-        }
         let over_v = (max_speed - s.v_max).max(0.0) / s.v_max;
         let over_a = (max_a0 - s.a_max).max(0.0) / s.a_max;
         let limits = over_v * over_v + over_a * over_a;
@@ -296,15 +345,28 @@ impl Problem<'_> {
     }
 }
 
-/// The valid k interval of one axis inside [k_min, k_max]: ρ = k Δv0 T / χ0 ≥ -2.
-/// A uniform axis accepts the whole box; a degenerate axis (χ0 ≈ 0, Δv0 ≠ 0) none.
+/// The largest ρ the planner accepts. Beyond it the axis is nearly degenerate (χ0 small
+/// against Δv0 T): the gap first opens wide, then closes, an excursion of χ0 (ρ/4)^(1/k) that
+/// no vehicle should fly. Such a move is planned through a via point instead (MATH.md 4.1).
+pub const RHO_MAX: f64 = 6.0;
+
+/// The usable k interval of one axis inside [k_min, k_max]: valid (ρ = k Δv0 T / χ0 ≥ -2)
+/// and well conditioned (ρ ≤ [`RHO_MAX`]). A uniform axis accepts the whole box; a
+/// degenerate axis (χ0 ≈ 0, Δv0 ≠ 0) none.
 pub fn k_range(x0: f64, v0: f64, xt: f64, vt: f64, duration: f64, s: &Settings) -> Option<(f64, f64)> {
     let mid = 0.5 * (s.k_min + s.k_max);
     match taug::Axis::new(x0, v0, xt, vt, duration, mid) {
         Ok(a) if a.is_uniform() => Some((s.k_min, s.k_max)),
         Ok(a) => {
             let c = a.rho() / mid; // Δv0 T / χ0
-            let hi = if c < 0.0 { (-2.0 / c * (1.0 - 1e-9)).min(s.k_max) } else { s.k_max };
+            let hi = if c < 0.0 {
+                -2.0 / c * (1.0 - 1e-9)
+            } else if c > 0.0 {
+                RHO_MAX / c
+            } else {
+                s.k_max
+            };
+            let hi = hi.min(s.k_max);
             (hi >= s.k_min).then_some((s.k_min, hi))
         }
         Err(taug::AxisError::Invalid { rho, .. }) => {

@@ -5,7 +5,7 @@ use std::cell::RefCell;
 use serde::Serialize;
 
 use crate::plan::Plan;
-use crate::problem::{Evaluation, INVALID_COST, Problem, SolverKind};
+use crate::problem::{Evaluation, INVALID_COST, Prepared, Problem, SolverKind};
 use crate::rng::Rng;
 
 /// The outcome of one local problem.
@@ -32,9 +32,10 @@ pub struct SolveStats {
 pub fn solve(problem: &Problem, x0: &[f64], seed: u64) -> Option<Solution> {
     let bounds = problem.bounds()?;
     let x0: Vec<f64> = x0.iter().zip(&bounds).map(|(x, (lo, hi))| x.clamp(*lo, *hi)).collect();
+    let prepared = problem.prepare();
     match problem.settings.solver {
-        SolverKind::Sqp => sqp(problem, &bounds, &x0),
-        SolverKind::Pso => pso(problem, &bounds, &x0, seed),
+        SolverKind::Sqp => sqp(&prepared, &bounds, &x0),
+        SolverKind::Pso => pso(&prepared, &bounds, &x0, seed),
     }
 }
 
@@ -55,14 +56,14 @@ struct Cache {
 }
 
 /// Objective and the four constraints at x, and their forward-difference gradients, computed once per x.
-fn values_and_grads(problem: &Problem, bounds: &[(f64, f64)], cache: &RefCell<Cache>, x: &[f64]) {
+fn values_and_grads(prepared: &Prepared, bounds: &[(f64, f64)], cache: &RefCell<Cache>, x: &[f64]) {
     let mut c = cache.borrow_mut();
     if c.x == x && !c.grad.is_empty() {
         return;
     }
     let vals = |x: &[f64]| -> Vec<f64> {
-        let e = problem.evaluate(x);
-        let g = e.constraints(problem.settings);
+        let e = prepared.evaluate(x);
+        let g = e.constraints(prepared.problem().settings);
         vec![e.cost.min(INVALID_COST), g[0], g[1], g[2], g[3]]
     };
     let f0 = vals(x);
@@ -90,14 +91,15 @@ fn values_and_grads(problem: &Problem, bounds: &[(f64, f64)], cache: &RefCell<Ca
     c.grad = grad;
 }
 
-fn sqp(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solution> {
+fn sqp(prepared: &Prepared, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solution> {
+    let problem = prepared.problem();
     let s = problem.settings;
     let cache = RefCell::new(Cache { x: Vec::new(), value: Vec::new(), grad: Vec::new(), evaluations: 0 });
     let iterations = RefCell::new(0u32);
     let component = |j: usize| {
         let cache = &cache;
         move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-            values_and_grads(problem, bounds, cache, x);
+            values_and_grads(prepared, bounds, cache, x);
             let c = cache.borrow();
             if let Some(g) = g {
                 g.copy_from_slice(&c.grad[j]);
@@ -132,21 +134,23 @@ fn sqp(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solution>
         Ok((_, x, _)) | Err((_, x, _)) => x,
     };
     // SLSQP may end infeasible or worse than its start: keep the better of the two.
-    let best = better(problem, x0, &x);
+    let best = better(prepared, x0, &x);
     let plan = problem.plan(&best)?;
-    let evaluation = problem.evaluate_plan(&plan);
+    let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan);
     let evaluations = cache.borrow().evaluations;
     let iterations = *iterations.borrow();
     Some(Solution { x: best, plan, evaluation, evaluations, iterations })
 }
 
-fn better(problem: &Problem, a: &[f64], b: &[f64]) -> Vec<f64> {
-    let pa = penalised(problem, &problem.evaluate(a));
-    let pb = penalised(problem, &problem.evaluate(b));
+fn better(prepared: &Prepared, a: &[f64], b: &[f64]) -> Vec<f64> {
+    let problem = prepared.problem();
+    let pa = penalised(problem, &prepared.evaluate(a));
+    let pb = penalised(problem, &prepared.evaluate(b));
     if pb <= pa { b.to_vec() } else { a.to_vec() }
 }
 
-fn pso(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64], seed: u64) -> Option<Solution> {
+fn pso(prepared: &Prepared, bounds: &[(f64, f64)], x0: &[f64], seed: u64) -> Option<Solution> {
+    let problem = prepared.problem();
     let s = problem.settings;
     let n = x0.len();
     let particles = s.particles.max(2) as usize;
@@ -154,7 +158,7 @@ fn pso(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64], seed: u64) -> Optio
     let mut evaluations = 0u32;
     let mut score = |x: &[f64]| {
         evaluations += 1;
-        penalised(problem, &problem.evaluate(x))
+        penalised(problem, &prepared.evaluate(x))
     };
     // Particle 0 is the warm start; the others are spread uniformly over the box.
     let mut pos: Vec<Vec<f64>> = (0..particles)
@@ -198,6 +202,12 @@ fn pso(problem: &Problem, bounds: &[(f64, f64)], x0: &[f64], seed: u64) -> Optio
         }
     }
     let plan = problem.plan(&g_pos)?;
-    let evaluation = problem.evaluate_plan(&plan);
+    let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan);
     Some(Solution { x: g_pos, plan, evaluation, evaluations, iterations })
+}
+
+/// The optimizer samples the speed; the chosen plan gets the exact 3D maximum.
+fn exact_limits(mut e: Evaluation, plan: &Plan) -> Evaluation {
+    e.max_speed = plan.segments().iter().map(|s| s.max_speed().speed).fold(e.max_speed, f64::max);
+    e
 }
