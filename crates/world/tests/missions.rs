@@ -89,3 +89,47 @@ fn asking_for_more_uavs_than_defined_is_an_error() {
     .unwrap_err();
     assert!(e.to_string().contains("only 5"), "{e}");
 }
+
+/// Prints the urban run's headline numbers (for BENCHMARKS.md): `cargo test --release -p world --test missions urban_report -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn urban_report() {
+    struct Wall(std::time::Instant);
+    impl world::Clock for Wall {
+        fn now(&self) -> f64 {
+            self.0.elapsed().as_secs_f64()
+        }
+    }
+    for name in ["urban.toml", "middle10.toml"] {
+        let m = mission(name);
+        let n = m.uavs.len();
+        let clock = Wall(std::time::Instant::now());
+        let r =
+            run(m, RunOptions { uavs: n, solver: None, seed: None, until: None }, &clock, &mut |_| {}).unwrap().metrics;
+        println!(
+            "{name}: sim {:.1} s wall {:.3} s ({:.0}x real time), min sep {:.3} m, min obstacle {:.3} m, collisions {:?}, unresolved {}, replans/uav {:.1}, formation {:?}, solve ms {:?}",
+            r.sim_time_s,
+            r.wall_time_s,
+            r.sim_time_s / r.wall_time_s,
+            r.min_separation_m,
+            r.min_obstacle_distance_m,
+            r.collisions,
+            r.unresolved_conflicts,
+            r.replans_per_uav_mean,
+            r.formation,
+            r.local_solve_ms
+        );
+        for a in &r.arrivals {
+            println!(
+                "  arrival t={} task {} uavs {:?}: pos mean {:.5} max {:.5} m, vel mean {:.5} max {:.5} m/s",
+                a.time_s,
+                a.task,
+                a.uavs,
+                a.mean_position_error_m,
+                a.max_position_error_m,
+                a.mean_velocity_error_mps,
+                a.max_velocity_error_mps
+            );
+        }
+    }
+}
