@@ -7,7 +7,7 @@
 
 use divan::{Bencher, black_box};
 use glam::DVec3;
-use planner::{Neighbour, Plan, Problem, Settings, Shape, SolverKind, Weights, solve};
+use planner::{Neighbour, Plan, Problem, Settings, Shape, SolverKind, solve};
 use taug::{Trajectory, TrajectoryParams};
 
 fn main() {
@@ -15,21 +15,7 @@ fn main() {
 }
 
 fn settings(solver: SolverKind) -> Settings {
-    Settings {
-        r_safe: 1.5,
-        r_comm: 40.0,
-        v_max: 6.0,
-        a_max: 3.0,
-        k_min: 0.05,
-        k_max: 0.45,
-        look_ahead: 8.0,
-        sample_dt: 0.1,
-        weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
-        solver,
-        tolerance: 1e-3,
-        max_iterations: 100,
-        particles: 10,
-    }
+    Settings::paper(solver)
 }
 
 /// Neighbours flying beside the own path, alternately left and right, 4 m apart.

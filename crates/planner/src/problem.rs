@@ -43,6 +43,27 @@ pub struct Settings {
     pub particles: u32,
 }
 
+impl Settings {
+    /// The paper's parameters and this project's defaults (the mission config's defaults too).
+    pub fn paper(solver: SolverKind) -> Settings {
+        Settings {
+            r_safe: 1.5,
+            r_comm: 40.0,
+            v_max: 6.0,
+            a_max: 3.0,
+            k_min: 0.05,
+            k_max: 0.45,
+            look_ahead: 8.0,
+            sample_dt: 0.1,
+            weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
+            solver,
+            tolerance: 1e-3,
+            max_iterations: 100,
+            particles: 10,
+        }
+    }
+}
+
 /// A neighbour's plan with its Laplacian weight l_ij.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Neighbour {

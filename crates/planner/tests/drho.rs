@@ -1,26 +1,12 @@
 //! The DRHO core as a state machine: replans only when needed, deterministic, reports what it cannot resolve.
 
 use glam::DVec3;
-use planner::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, Settings, SolverKind, Weights};
+use planner::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, Settings, SolverKind};
 
 fn config(id: u32, solver: SolverKind) -> CoreConfig {
     CoreConfig {
         id,
-        settings: Settings {
-            r_safe: 1.5,
-            r_comm: 40.0,
-            v_max: 6.0,
-            a_max: 3.0,
-            k_min: 0.05,
-            k_max: 0.45,
-            look_ahead: 8.0,
-            sample_dt: 0.1,
-            weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
-            solver,
-            tolerance: 1e-3,
-            max_iterations: 100,
-            particles: 10,
-        },
+        settings: Settings::paper(solver),
         ts: 0.5,
         tracking_error_bound: 0.5,
         target_horizon: 2.0,

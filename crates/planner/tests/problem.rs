@@ -1,25 +1,11 @@
 //! Cost terms and constraints of the local problem on hand-made cases, and both solvers on them.
 
 use glam::DVec3;
-use planner::{Neighbour, Plan, Problem, Settings, Shape, SolverKind, Weights, edge_weight, solve};
+use planner::{Neighbour, Plan, Problem, Settings, Shape, SolverKind, edge_weight, solve};
 use taug::{Trajectory, TrajectoryParams};
 
 fn settings(solver: SolverKind) -> Settings {
-    Settings {
-        r_safe: 1.5,
-        r_comm: 40.0,
-        v_max: 6.0,
-        a_max: 3.0,
-        k_min: 0.05,
-        k_max: 0.45,
-        look_ahead: 20.0,
-        sample_dt: 0.1,
-        weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
-        solver,
-        tolerance: 1e-3,
-        max_iterations: 100,
-        particles: 10,
-    }
+    Settings { look_ahead: 20.0, ..Settings::paper(solver) }
 }
 
 fn straight(t0: f64, p0: [f64; 3], p1: [f64; 3], duration: f64) -> Plan {
