@@ -38,7 +38,35 @@ fn middle10_with_each_solver_is_safe_and_exact() {
 
 #[test]
 fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
-    let m = fly(mission("urban.toml"), None);
+    let r = run(
+        mission("urban.toml"),
+        RunOptions { uavs: 5, solver: None, seed: None, until: None },
+        &NoClock,
+        &mut |_| {},
+    )
+    .unwrap();
+    // Formation error per phase: velocity regulation, formation change, circle, arrival.
+    let ms = mission("urban.toml");
+    let circle_end = 141.0 + 2.0 * std::f64::consts::PI * 30.0 / 3.0;
+    for (name, from, to) in [
+        ("speed-up", 91.0, 121.0),
+        ("change", 121.0, 141.0),
+        ("circle", 141.0, circle_end),
+        ("arrival", circle_end, circle_end + 30.0),
+    ] {
+        let (mut sum, mut k) = (0.0, 0);
+        for s in r.recorder.samples.iter().filter(|s| s.t >= from && s.t <= to) {
+            for (i, u) in s.uavs.iter().enumerate() {
+                let target = ms.target_state(i, 1, s.t).unwrap();
+                sum += (glam::DVec3::from_array(u.p) - target.p).length();
+                k += 1;
+            }
+        }
+        let mean = sum / k as f64;
+        println!("formation error during the {name}: {mean:.3} m");
+        assert!(mean < 0.5, "{name}: {mean}");
+    }
+    let m = r.metrics;
     println!(
         "urban: min separation {:.3} m, min obstacle distance {:.3} m",
         m.min_separation_m, m.min_obstacle_distance_m
