@@ -1,15 +1,17 @@
 //! The simulated world as a value (vehicles, targets, buildings, sensing, ground truth) and the in-process runner.
 
+mod lockstep;
 mod metrics;
 mod record;
 mod runner;
 pub mod setup;
 mod world;
 
+pub use lockstep::{Lockstep, TickOutcome};
 pub use metrics::{
     ArrivalMetric, Collisions, Cost, FormationMetric, Messages, Metrics, SolveSample, SolveTimes, UavMetric,
     solve_times,
 };
 pub use record::{Arrival, Recorder, Sample, TrackPoint};
-pub use runner::{Clock, NoClock, Progress, RunOptions, RunResult, run};
+pub use runner::{Clock, NoClock, Progress, RunOptions, RunResult, feed, run};
 pub use world::{SCAN_RAYS, Sensed, World, WorldError};

@@ -1,17 +1,14 @@
-//! The in-process runner: the world and N DRHO cores wired with plain calls, in simulated time.
-//!
-//! The schedule is the lockstep contract the multi-process system keeps too:
-//! every `1 / sense_rate` s each UAV, in id order, gets what it senses and the
-//! plans published at the previous instant, then ticks; the plans it
-//! publishes fly at once and reach the others at the next instant.
+//! The in-process runner: the world and N DRHO cores wired with plain calls, in simulated time,
+//! on the lockstep schedule of `lockstep.rs`.
 
 use planner::{Action, Core, Heard, PlanMessage, SolverKind};
 use scenario::Mission;
 
-use crate::metrics::{Metrics, SolveSample};
+use crate::lockstep::{Lockstep, TickOutcome};
+use crate::metrics::{Messages, Metrics, SolveSample};
 use crate::record::Recorder;
 use crate::setup;
-use crate::world::{World, WorldError};
+use crate::world::{Sensed, WorldError};
 
 /// Wall-clock time supplied by the program (libraries read no clocks), in seconds.
 pub trait Clock {
@@ -63,77 +60,63 @@ pub fn run(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunResult, WorldError> {
     let wall0 = clock.now();
-    let seed = opts.seed.unwrap_or(mission.config.mission.seed);
-    let mut world = World::new(mission, opts.uavs)?;
-    let n = world.len();
-    let m = world.mission().clone();
+    let mut ls = Lockstep::new(mission, opts)?;
+    let m = ls.world().mission().clone();
+    let n = ls.world().len();
+    let seed = ls.seed();
     let mut cores: Vec<Core> = (0..n)
         .map(|i| Core::new(setup::core_config(&m, i, opts.solver, seed), setup::goals(&m, i), setup::solids(&m)))
         .collect();
-    let mut recorder = Recorder::new(&world);
-    let end = opts.until.unwrap_or(m.end_time).min(m.end_time);
-    let steps = (end / world.dt()).round() as u64;
-    let sense_every = ((1.0 / m.config.physics.sense_rate) / world.dt()).round().max(1.0) as u64;
     let mut mailbox: Vec<PlanMessage> = Vec::new();
-    let mut solves: Vec<SolveSample> = Vec::new();
-    let mut unresolved = 0u64;
-    let mut counts = crate::metrics::Messages::default();
-    let mut replans = vec![0u64; n];
     let mut next_progress = 0.0;
-    for step in 0..=steps {
-        if step % sense_every == 0 {
-            let t = world.time();
-            let inbox = std::mem::take(&mut mailbox);
-            for i in 0..n {
-                let sensed = world.sense(i);
-                let core = &mut cores[i];
-                core.observe_state(t, sensed.p, sensed.v);
-                if let Some((task, p, v)) = sensed.target {
-                    core.observe_target(t, task, p, v);
-                }
-                core.observe_obstacles(&sensed.points);
-                for msg in &inbox {
-                    match core.observe_neighbour(msg) {
-                        Ok(Heard::Accepted) => counts.received += 1,
-                        Ok(Heard::OutOfRange) => counts.out_of_range += 1,
-                        Ok(Heard::Own) => {}
-                        Err(_) => counts.malformed += 1,
+    loop {
+        let t = ls.time();
+        let inbox = std::mem::take(&mut mailbox);
+        for (i, core) in cores.iter_mut().enumerate() {
+            let sensed = ls.sense(i);
+            let mut out = TickOutcome::default();
+            feed(core, &sensed, &inbox, &mut out.messages);
+            let before = clock.now();
+            let actions = core.tick(t);
+            let wall_ms = (clock.now() - before) * 1e3;
+            for a in actions {
+                match a {
+                    Action::Publish(msg) => {
+                        out.plan = core.plan().cloned();
+                        out.messages.sent += 1;
+                        mailbox.push(msg);
                     }
-                }
-                let before = clock.now();
-                let actions = core.tick(t);
-                let elapsed = clock.now() - before;
-                for a in actions {
-                    match a {
-                        Action::Publish(msg) => {
-                            if let Some(plan) = core.plan() {
-                                world.set_plan(i, plan.clone());
-                            }
-                            counts.sent += 1;
-                            mailbox.push(msg);
-                        }
-                        Action::Solved(r) => {
-                            replans[i] += 1;
-                            solves.push(SolveSample { uav: m.uavs[i].id, report: r, wall_ms: elapsed * 1e3 });
-                        }
-                        Action::Unresolved(_) => unresolved += 1,
-                        Action::TaskDone { .. } => {}
-                    }
+                    Action::Solved(report) => out.solves.push(SolveSample { uav: m.uavs[i].id, report, wall_ms }),
+                    Action::Unresolved(_) => out.unresolved += 1,
+                    Action::TaskDone { .. } => {}
                 }
             }
-            recorder.sample(&world, sense_every as f64 * world.dt());
-            if t >= next_progress {
-                next_progress = t + 1.0;
-                progress(&Progress { t, end, replans: replans.iter().sum(), min_separation: recorder.min_separation });
-            }
+            ls.apply(i, out);
         }
-        if step == steps {
+        if t >= next_progress {
+            next_progress = t + 1.0;
+            progress(&ls.progress());
+        }
+        if !ls.advance() {
             break;
         }
-        world.step();
-        recorder.after_step(&world);
     }
-    let metrics =
-        Metrics::build(&world, &recorder, &solves, &replans, counts, unresolved, seed, opts, clock.now() - wall0);
-    Ok(RunResult { metrics, recorder, solves })
+    Ok(ls.finish("in-process", clock.now() - wall0))
+}
+
+/// Hands a core what its UAV senses and the plans heard since the last instant (in sender order).
+pub fn feed(core: &mut Core, sensed: &Sensed, inbox: &[PlanMessage], counts: &mut Messages) {
+    core.observe_state(sensed.t, sensed.p, sensed.v);
+    if let Some((task, p, v)) = sensed.target {
+        core.observe_target(sensed.t, task, p, v);
+    }
+    core.observe_obstacles(&sensed.points);
+    for msg in inbox {
+        match core.observe_neighbour(msg) {
+            Ok(Heard::Accepted) => counts.received += 1,
+            Ok(Heard::OutOfRange) => counts.out_of_range += 1,
+            Ok(Heard::Own) => {}
+            Err(_) => counts.malformed += 1,
+        }
+    }
 }

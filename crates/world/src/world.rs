@@ -35,6 +35,8 @@ pub struct World {
     mission: Mission,
     vehicles: Vec<Vehicle>,
     plans: Vec<Option<Plan>>,
+    /// A fixed reference that overrides the plan (the failsafe of a vehicle whose agent is gone).
+    held: Vec<Option<Reference>>,
     step: u64,
     dt: f64,
 }
@@ -54,7 +56,7 @@ impl World {
             .map(|u| Vehicle::new(c.vehicle, c.controller, QuadState::at_rest(u.start)))
             .collect();
         let dt = c.physics.step;
-        Ok(World { vehicles, plans: vec![None; uavs], step: 0, dt, mission })
+        Ok(World { vehicles, plans: vec![None; uavs], held: vec![None; uavs], step: 0, dt, mission })
     }
 
     pub fn mission(&self) -> &Mission {
@@ -95,8 +97,16 @@ impl World {
         self.plans[i] = Some(plan);
     }
 
+    /// From now on vehicle `i` holds `reference`, whatever its plan says.
+    pub fn hold(&mut self, i: usize, reference: Reference) {
+        self.held[i] = Some(reference);
+    }
+
     /// What vehicle `i` is asked to follow now: its plan, or hovering at its start until the first.
     pub fn reference(&self, i: usize, t: f64) -> Reference {
+        if let Some(r) = self.held[i] {
+            return r;
+        }
         match &self.plans[i] {
             Some(plan) => {
                 let s = plan.state(t);
