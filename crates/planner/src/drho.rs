@@ -104,7 +104,7 @@ pub enum Action {
 }
 
 /// Statistics of one local problem.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolveReport {
     pub t: f64,
     pub reason: Reason,
