@@ -23,8 +23,9 @@ pub struct Sense {
     pub target: Option<(u32, [f64; 3], [f64; 3])>,
     /// Obstacle points within R_view.
     pub points: Vec<[f64; 3]>,
-    /// The plans (sender, version) published at the previous instant: wait for these before ticking.
-    pub expect: Vec<(u32, u32)>,
+    /// The UAVs that published a plan at the previous instant: wait for those plans
+    /// (their `t` is that instant's) before ticking.
+    pub expect: Vec<u32>,
     /// The instant's plans are the last: the mission ends after this instant.
     pub last: bool,
 }

@@ -22,7 +22,7 @@ fn samples() -> Vec<Body> {
             v: [0.0; 3],
             target: Some((1, [3.0; 3], [1.0, 0.0, 0.0])),
             points: vec![[5.0, 5.0, -20.0]; 3],
-            expect: vec![(2, 4), (3, 1)],
+            expect: vec![2, 3],
             last: false,
         }),
         Body::Plan(PlanMessage { id: 2, version: 4, t: 0.6, position: [1.0; 3], segments: vec![seg, seg] }),
@@ -66,7 +66,7 @@ fn garbage_is_an_error_not_a_panic() {
     assert_eq!(decode(&[]), Err(DecodeError::Short(0)));
     assert_eq!(decode(&[1]), Err(DecodeError::Short(1)));
     assert!(matches!(decode(&[9, 9, 0]), Err(DecodeError::Version { got: 2313 })));
-    assert!(matches!(decode(b"hello, world"), Err(_)));
+    assert!(decode(b"hello, world").is_err());
     for body in samples() {
         let bytes = encode(&body);
         for cut in 2..bytes.len() {

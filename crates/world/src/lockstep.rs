@@ -150,6 +150,11 @@ impl Lockstep {
         }
     }
 
+    /// Whether this instant is the mission's last (no physics follows it).
+    pub fn is_last_instant(&self) -> bool {
+        self.world.steps() + self.sense_every > self.end_step
+    }
+
     /// Records the instant, then runs the physics to the next instant. False at the mission's end.
     pub fn advance(&mut self) -> bool {
         self.recorder.sample(&self.world, self.sense_every as f64 * self.world.dt());

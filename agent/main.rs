@@ -1,0 +1,332 @@
+//! `agent --id N CONFIG`: one UAV's DRHO planner as its own process, talking over Zenoh.
+
+#[path = "../common/net.rs"]
+mod net;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Result, bail};
+use clap::{Parser, ValueEnum};
+use glam::DVec3;
+use planner::{Action, Core, PlanMessage, SolverKind};
+use proto::{Body, Control, Counts, Done, Keys, Ready, Sense, Solve, decode, encode};
+use tokio::sync::mpsc;
+use world::Sensed;
+use zenoh::qos::CongestionControl;
+use zenoh::sample::SampleKind;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SolverArg {
+    Sqp,
+    Pso,
+}
+
+/// One UAV of a tauswarm mission: plans with improved tau-G DRHO, hears only neighbours within R_c.
+#[derive(Debug, Parser)]
+#[command(name = "agent", version, about, long_about = None)]
+struct Args {
+    /// The UAV's id in the config.
+    #[arg(long)]
+    id: u32,
+    /// The mission config (TOML), the same file world-sim flies.
+    config: PathBuf,
+    /// Names this mission's Zenoh keys (as world-sim's).
+    #[arg(long, default_value = "default")]
+    mission_id: String,
+    /// Override the config's solver.
+    #[arg(long, value_enum)]
+    solver: Option<SolverArg>,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Leave with an error when world-sim has been silent (or gone) this long, s.
+    #[arg(long, default_value_t = 15.0)]
+    world_timeout: f64,
+    #[command(flatten)]
+    zenoh: net::ZenohArgs,
+}
+
+enum Event {
+    Sense(Vec<u8>),
+    Plan(String, Vec<u8>),
+    Control(Vec<u8>),
+    WorldAlive(bool),
+    Interrupted,
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let id = args.id;
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("agent {id}: error: starting the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(run(args)) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("agent {id}: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn run(args: Args) -> Result<ExitCode> {
+    let id = args.id;
+    let shown = args.config.display().to_string();
+    let text = match std::fs::read_to_string(&args.config) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("agent {id}: error: {shown}: cannot read the config: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let mission = match scenario::Mission::from_toml(&shown, &text) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("agent {id}: error: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let Some(index) = mission.uavs.iter().position(|u| u.id == id) else {
+        let known: Vec<u32> = mission.uavs.iter().map(|u| u.id).collect();
+        eprintln!("agent {id}: error: --id {id}: {shown} defines no UAV with this id (it has {known:?})");
+        return Ok(ExitCode::from(2));
+    };
+    let keys = match Keys::new(&args.mission_id) {
+        Ok(k) => k,
+        Err(e) => {
+            eprintln!("agent {id}: error: --mission-id: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let solver = args.solver.map(|s| match s {
+        SolverArg::Sqp => SolverKind::Sqp,
+        SolverArg::Pso => SolverKind::Pso,
+    });
+    let seed = args.seed.unwrap_or(mission.config.mission.seed);
+    let mut core = Core::new(
+        world::setup::core_config(&mission, index, solver, seed),
+        world::setup::goals(&mission, index),
+        world::setup::solids(&mission),
+    );
+
+    let session = args.zenoh.open(net::Mode::Client).await?;
+    let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
+    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
+    let t1 = tx.clone();
+    let _sense = session
+        .declare_subscriber(keys.sense(id))
+        .callback(move |s| {
+            let _ = t1.send(Event::Sense(s.payload().to_bytes().into_owned()));
+        })
+        .await
+        .map_err(z)?;
+    let t2 = tx.clone();
+    let _plans = session
+        .declare_subscriber(keys.plans())
+        .callback(move |s| {
+            let _ = t2.send(Event::Plan(s.key_expr().to_string(), s.payload().to_bytes().into_owned()));
+        })
+        .await
+        .map_err(z)?;
+    let t3 = tx.clone();
+    let _control = session
+        .declare_subscriber(keys.control())
+        .callback(move |s| {
+            let _ = t3.send(Event::Control(s.payload().to_bytes().into_owned()));
+        })
+        .await
+        .map_err(z)?;
+    let t4 = tx.clone();
+    let world_key = keys.alive_world();
+    let _world = session
+        .liveliness()
+        .declare_subscriber(&world_key)
+        .history(true)
+        .callback(move |s| {
+            let _ = t4.send(Event::WorldAlive(s.kind() == SampleKind::Put));
+        })
+        .await
+        .map_err(z)?;
+    let t5 = tx.clone();
+    tokio::spawn(async move {
+        if tokio::signal::ctrl_c().await.is_ok() {
+            let _ = t5.send(Event::Interrupted);
+        }
+    });
+    let plan_pub =
+        session.declare_publisher(keys.plan(id)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+    let done_pub =
+        session.declare_publisher(keys.done(id)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+    let _token = session.liveliness().declare_token(keys.alive(id)).await.map_err(z)?;
+
+    let ready = encode(&Body::Ready(Ready { id, pid: std::process::id() }));
+    done_pub.put(ready.clone()).await.map_err(z)?;
+    let mut started = false;
+    let mut last_ready = Instant::now();
+    let mut heard_world = Instant::now();
+    let silence = Duration::from_secs_f64(args.world_timeout);
+    // Plans heard, by (sender, instant time bits): the lockstep inbox of the next instant.
+    let mut heard: BTreeMap<(u32, u64), PlanMessage> = BTreeMap::new();
+    let mut counts = Counts::default();
+    let mut prev_t: Option<f64> = None;
+    let mut pending: Option<Sense> = None;
+    loop {
+        // A Sense is processed once every plan it says to expect has arrived.
+        if let Some(s) = pending.take() {
+            let missing: Vec<u32> = match prev_t {
+                Some(pt) => {
+                    s.expect.iter().copied().filter(|j| *j != id && !heard.contains_key(&(*j, pt.to_bits()))).collect()
+                }
+                None => Vec::new(),
+            };
+            if missing.is_empty() || heard_world.elapsed() > Duration::from_secs(5) {
+                if !missing.is_empty() {
+                    eprintln!(
+                        "agent {id}: warning: plans of {missing:?} did not arrive for t = {:.1} s; ticking without them",
+                        s.t
+                    );
+                }
+                step(&mut core, &s, prev_t, &mut heard, &mut counts, &plan_pub, &done_pub).await?;
+                prev_t = Some(s.t);
+                heard_world = Instant::now();
+            } else {
+                pending = Some(s);
+            }
+        }
+        let wait = if pending.is_some() { Duration::from_millis(20) } else { Duration::from_millis(200) };
+        let event = tokio::time::timeout(wait, rx.recv()).await;
+        match event {
+            Ok(Some(Event::Sense(bytes))) => match decode(&bytes) {
+                Ok(Body::Sense(s)) => {
+                    started = true;
+                    heard_world = Instant::now();
+                    pending = Some(s);
+                }
+                Ok(_) | Err(_) => {
+                    counts.malformed += 1;
+                    eprintln!("agent {id}: warning: dropped a malformed message on {}", keys.sense(id));
+                }
+            },
+            Ok(Some(Event::Plan(key, bytes))) => match decode(&bytes) {
+                Ok(Body::Plan(m)) if keys.uav_of(&key) == Some(m.id) => {
+                    heard.insert((m.id, m.t.to_bits()), m);
+                }
+                Ok(_) | Err(_) => {
+                    counts.malformed += 1;
+                    eprintln!("agent {id}: warning: dropped a malformed message on {key}");
+                }
+            },
+            Ok(Some(Event::Control(bytes))) => match decode(&bytes) {
+                Ok(Body::Control(Control::Shutdown { reason })) => {
+                    eprintln!("agent {id}: world-sim ended the mission ({reason}); leaving");
+                    let _ = session.close().await;
+                    return Ok(ExitCode::SUCCESS);
+                }
+                Ok(_) => {}
+                Err(_) => counts.malformed += 1,
+            },
+            Ok(Some(Event::WorldAlive(true))) => heard_world = Instant::now(),
+            Ok(Some(Event::WorldAlive(false))) => {
+                if started {
+                    let _ = session.close().await;
+                    bail!("world-sim is gone (its liveliness token disappeared)");
+                }
+            }
+            Ok(Some(Event::Interrupted)) => {
+                eprintln!("agent {id}: interrupted; leaving");
+                let _ = session.close().await;
+                return Ok(ExitCode::from(130));
+            }
+            Ok(None) => bail!("the event channel closed"),
+            Err(_) => {}
+        }
+        if !started && last_ready.elapsed() > Duration::from_millis(250) {
+            // World-sim may have subscribed after our first Ready.
+            done_pub.put(ready.clone()).await.map_err(z)?;
+            last_ready = Instant::now();
+        }
+        if heard_world.elapsed() > silence {
+            let _ = session.close().await;
+            bail!(
+                "world-sim has been silent for {} s ({}); is it running with the same --mission-id {}?",
+                args.world_timeout,
+                if started { "mid-mission" } else { "never heard" },
+                args.mission_id
+            );
+        }
+    }
+}
+
+/// One lockstep instant: feed the core, tick, publish, report.
+async fn step(
+    core: &mut Core,
+    s: &Sense,
+    prev_t: Option<f64>,
+    heard: &mut BTreeMap<(u32, u64), PlanMessage>,
+    counts: &mut Counts,
+    plan_pub: &zenoh::pubsub::Publisher<'_>,
+    done_pub: &zenoh::pubsub::Publisher<'_>,
+) -> Result<()> {
+    let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
+    // The inbox: the plans published at the previous instant, in sender order, as in process.
+    let mut inbox = Vec::new();
+    if let Some(pt) = prev_t {
+        let bits = pt.to_bits();
+        inbox = heard.iter().filter(|((_, b), _)| *b == bits).map(|(_, m)| m.clone()).collect();
+    }
+    heard.retain(|(_, b), _| f64::from_bits(*b) > s.t - 1.0);
+    let sensed = Sensed {
+        t: s.t,
+        p: DVec3::from_array(s.p),
+        v: DVec3::from_array(s.v),
+        target: s.target.map(|(task, p, v)| (task as usize, DVec3::from_array(p), DVec3::from_array(v))),
+        points: s.points.iter().map(|p| DVec3::from_array(*p)).collect(),
+    };
+    let mut m = world::Messages::default();
+    world::feed(core, &sensed, &inbox, &mut m);
+    let before = Instant::now();
+    let actions = core.tick(s.t);
+    let wall_ms = before.elapsed().as_secs_f64() * 1e3;
+    let mut done = Done {
+        id: core.id(),
+        step: s.step,
+        plan: None,
+        published: None,
+        solves: Vec::new(),
+        unresolved: 0,
+        counts: Counts {
+            sent: 0,
+            received: m.received,
+            out_of_range: m.out_of_range,
+            malformed: m.malformed + counts.malformed,
+        },
+    };
+    counts.malformed = 0;
+    for a in actions {
+        match a {
+            Action::Publish(msg) => {
+                done.plan = Some(msg.segments.clone());
+                done.published = Some(msg.version);
+                done.counts.sent += 1;
+                plan_pub.put(encode(&Body::Plan(msg))).await.map_err(z)?;
+            }
+            Action::Solved(report) => done.solves.push(Solve { report, wall_ms }),
+            Action::Unresolved(_) => done.unresolved += 1,
+            Action::TaskDone { .. } => {}
+        }
+    }
+    done_pub.put(encode(&Body::Done(done))).await.map_err(z)?;
+    Ok(())
+}

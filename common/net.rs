@@ -1,0 +1,80 @@
+//! What the programs share about Zenoh: its usual command-line flags and opening a session.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    Router,
+    Peer,
+    Client,
+}
+
+impl Mode {
+    fn as_str(self) -> &'static str {
+        match self {
+            Mode::Router => "router",
+            Mode::Peer => "peer",
+            Mode::Client => "client",
+        }
+    }
+}
+
+/// Zenoh's own conventions: `-m`, `-e`, `-l`, `--no-multicast-scouting`, `-c`.
+#[derive(Debug, Clone, Args)]
+pub struct ZenohArgs {
+    /// Zenoh mode (default: router for world-sim, client for agents).
+    #[arg(short = 'm', long = "mode", value_enum)]
+    pub mode: Option<Mode>,
+    /// Endpoint(s) to connect to, e.g. tcp/192.168.1.10:7447.
+    #[arg(short = 'e', long = "connect", value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// Endpoint(s) to listen on, e.g. tcp/0.0.0.0:7447.
+    #[arg(short = 'l', long = "listen", value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// Do not discover peers by multicast (use explicit endpoints).
+    #[arg(long)]
+    pub no_multicast_scouting: bool,
+    /// A Zenoh configuration file (json5); the flags above override it.
+    #[arg(short = 'c', long = "config", value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+fn json_list(items: &[String]) -> String {
+    let quoted: Vec<String> = items.iter().map(|s| format!("{s:?}")).collect();
+    format!("[{}]", quoted.join(","))
+}
+
+impl ZenohArgs {
+    pub fn config(&self, default_mode: Mode) -> Result<zenoh::Config> {
+        let mut c = match &self.config {
+            Some(path) => zenoh::Config::from_file(path)
+                .map_err(|e| anyhow::anyhow!("{e}"))
+                .with_context(|| format!("-c {}: not a usable Zenoh configuration", path.display()))?,
+            None => zenoh::Config::default(),
+        };
+        let set = |c: &mut zenoh::Config, key: &str, value: String| {
+            c.insert_json5(key, &value).map_err(|e| anyhow::anyhow!("Zenoh setting {key} = {value}: {e}"))
+        };
+        set(&mut c, "mode", format!("{:?}", self.mode.unwrap_or(default_mode).as_str()))?;
+        if !self.connect.is_empty() {
+            set(&mut c, "connect/endpoints", json_list(&self.connect))?;
+        }
+        if !self.listen.is_empty() {
+            set(&mut c, "listen/endpoints", json_list(&self.listen))?;
+        }
+        if self.no_multicast_scouting {
+            set(&mut c, "scouting/multicast/enabled", "false".to_string())?;
+        }
+        Ok(c)
+    }
+
+    pub async fn open(&self, default_mode: Mode) -> Result<zenoh::Session> {
+        let config = self.config(default_mode)?;
+        zenoh::open(config).await.map_err(|e| anyhow::anyhow!("{e}")).with_context(|| {
+            format!("opening the Zenoh session (listen {:?}, connect {:?})", self.listen, self.connect)
+        })
+    }
+}

@@ -1,0 +1,375 @@
+//! `world-sim`: owns simulated time and the world; talks to the agents over Zenoh, in lockstep or real time.
+
+#[path = "../common/net.rs"]
+mod net;
+#[path = "../common/results.rs"]
+mod results;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, ValueEnum};
+use planner::{Plan, SolverKind};
+use proto::{Body, Control, Keys, Sense, decode, encode};
+use tokio::sync::mpsc;
+use world::{Lockstep, RunOptions, SolveSample, TickOutcome};
+use zenoh::qos::CongestionControl;
+use zenoh::sample::SampleKind;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ClockKind {
+    /// As fast as possible; every instant waits for every live agent (deterministic).
+    Lockstep,
+    /// Paced to the wall clock times `--speed`; late agents are not waited for.
+    Realtime,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SolverArg {
+    Sqp,
+    Pso,
+}
+
+/// The simulated world of a tauswarm mission: vehicles, leader, buildings, sensing, ground truth.
+#[derive(Debug, Parser)]
+#[command(name = "world-sim", version, about, long_about = None)]
+struct Args {
+    /// The mission config (TOML).
+    config: PathBuf,
+    /// How many UAVs fly (the first N of the config).
+    #[arg(long)]
+    uavs: usize,
+    /// Names this mission's Zenoh keys (agents must use the same).
+    #[arg(long, default_value = "default")]
+    mission_id: String,
+    /// Where to write metrics.json and track.csv.
+    #[arg(long, default_value = "runs/world-sim")]
+    out: PathBuf,
+    /// The solver the agents use (for the metrics' label).
+    #[arg(long, value_enum)]
+    solver: Option<SolverArg>,
+    #[arg(long)]
+    seed: Option<u64>,
+    #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
+    clock: ClockKind,
+    /// Real-time speed factor (with --clock realtime).
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// How long to wait for every agent to be ready, s.
+    #[arg(long, default_value_t = 30.0)]
+    ready_timeout: f64,
+    /// How long an agent may take for one instant before it counts as failed, s.
+    #[arg(long, default_value_t = 10.0)]
+    step_timeout: f64,
+    /// Print one JSON progress line per simulated second on stdout.
+    #[arg(long)]
+    progress: bool,
+    #[command(flatten)]
+    zenoh: net::ZenohArgs,
+}
+
+enum Event {
+    Done(String, Vec<u8>),
+    Alive(u32, bool),
+    Stop(&'static str),
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("world-sim: error: starting the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(run(args)) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("world-sim: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn run(args: Args) -> Result<ExitCode> {
+    let shown = args.config.display().to_string();
+    let text = match std::fs::read_to_string(&args.config) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("world-sim: error: {shown}: cannot read the config: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let mission = match scenario::Mission::from_toml(&shown, &text) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("world-sim: error: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let keys = match Keys::new(&args.mission_id) {
+        Ok(k) => k,
+        Err(e) => {
+            eprintln!("world-sim: error: --mission-id: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let solver = args.solver.map(|s| match s {
+        SolverArg::Sqp => SolverKind::Sqp,
+        SolverArg::Pso => SolverKind::Pso,
+    });
+    let opts = RunOptions { uavs: args.uavs, solver, seed: args.seed, until: None };
+    let mut ls = match Lockstep::new(mission, opts) {
+        Ok(ls) => ls,
+        Err(e) => {
+            eprintln!("world-sim: error: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let ids: Vec<u32> = ls.world().mission().uavs[..args.uavs].iter().map(|u| u.id).collect();
+    let index: BTreeMap<u32, usize> = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
+
+    let session = args.zenoh.open(net::Mode::Router).await?;
+    let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
+    let _token = session.liveliness().declare_token(keys.alive_world()).await.map_err(z)?;
+    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
+    let tx_done = tx.clone();
+    let _dones = session
+        .declare_subscriber(keys.dones())
+        .callback(move |s| {
+            let _ = tx_done.send(Event::Done(s.key_expr().to_string(), s.payload().to_bytes().into_owned()));
+        })
+        .await
+        .map_err(z)?;
+    let tx_alive = tx.clone();
+    let alive_keys = keys.clone();
+    let _alive = session
+        .liveliness()
+        .declare_subscriber(keys.alives())
+        .history(true)
+        .callback(move |s| {
+            if let Some(id) = alive_keys.uav_of(s.key_expr().as_str()) {
+                let _ = tx_alive.send(Event::Alive(id, s.kind() == SampleKind::Put));
+            }
+        })
+        .await
+        .map_err(z)?;
+    let tx_stop = tx.clone();
+    tokio::spawn(async move {
+        if tokio::signal::ctrl_c().await.is_ok() {
+            let _ = tx_stop.send(Event::Stop("interrupted"));
+        }
+    });
+    // The launcher asks for a clean stop by writing "stop" on our standard input.
+    let tx_stdin = tx.clone();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        while std::io::stdin().read_line(&mut line).is_ok_and(|n| n > 0) {
+            if line.trim() == "stop" {
+                let _ = tx_stdin.send(Event::Stop("stopped by the launcher"));
+                return;
+            }
+            line.clear();
+        }
+    });
+    let mut sense_pubs = Vec::new();
+    for id in &ids {
+        sense_pubs.push(
+            session.declare_publisher(keys.sense(*id)).congestion_control(CongestionControl::Block).await.map_err(z)?,
+        );
+    }
+    let control =
+        session.declare_publisher(keys.control()).congestion_control(CongestionControl::Block).await.map_err(z)?;
+
+    // Every agent must say it is ready (subscribed) before the first instant.
+    let mut pids: BTreeMap<u32, u32> = BTreeMap::new();
+    let deadline = Instant::now() + Duration::from_secs_f64(args.ready_timeout);
+    let mut stop: Option<&'static str> = None;
+    while pids.len() < ids.len() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match tokio::time::timeout(left, rx.recv()).await {
+            Ok(Some(Event::Done(_, bytes))) => match decode(&bytes) {
+                Ok(Body::Ready(r)) if index.contains_key(&r.id) => {
+                    pids.insert(r.id, r.pid);
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    eprintln!("world-sim: warning: dropped a malformed message while waiting for agents: {e}");
+                    ls.count_malformed(1);
+                }
+            },
+            Ok(Some(Event::Alive(..))) => {}
+            Ok(Some(Event::Stop(why))) => {
+                stop = Some(why);
+                break;
+            }
+            Ok(None) | Err(_) => {
+                let missing: Vec<u32> = ids.iter().filter(|id| !pids.contains_key(id)).copied().collect();
+                let _ =
+                    control.put(encode(&Body::Control(Control::Shutdown { reason: "agents missing".into() }))).await;
+                bail!(
+                    "agents {missing:?} were not ready within {} s (mission id {})",
+                    args.ready_timeout,
+                    args.mission_id
+                );
+            }
+        }
+    }
+    let wall0 = Instant::now();
+    let mut alive: BTreeSet<usize> = (0..ids.len()).collect();
+    let mut expect: Vec<u32> = Vec::new();
+    let mut next_progress = 0.0;
+    let mut failures = Vec::new();
+    while stop.is_none() {
+        let step = ls.instant();
+        let t = ls.time();
+        let last = ls.is_last_instant();
+        for &i in &alive {
+            let s = ls.sense(i);
+            let msg = Sense {
+                step,
+                t,
+                p: s.p.to_array(),
+                v: s.v.to_array(),
+                target: s.target.map(|(task, p, v)| (task as u32, p.to_array(), v.to_array())),
+                points: s.points.iter().map(|p| p.to_array()).collect(),
+                expect: expect.clone(),
+                last,
+            };
+            sense_pubs[i].put(encode(&Body::Sense(msg))).await.map_err(z)?;
+        }
+        let mut outcomes: BTreeMap<usize, proto::Done> = BTreeMap::new();
+        let mut waiting: BTreeSet<usize> = alive.clone();
+        let wait = match args.clock {
+            ClockKind::Lockstep => Duration::from_secs_f64(args.step_timeout),
+            ClockKind::Realtime => Duration::from_secs_f64((0.1 / args.speed).clamp(0.001, args.step_timeout)),
+        };
+        let deadline = Instant::now() + wait;
+        while !waiting.is_empty() && stop.is_none() {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match tokio::time::timeout(left, rx.recv()).await {
+                Ok(Some(Event::Done(key, bytes))) => match decode(&bytes) {
+                    Ok(Body::Done(d)) if d.step == step => {
+                        if let Some(&i) = index.get(&d.id)
+                            && waiting.remove(&i)
+                        {
+                            outcomes.insert(i, d);
+                        }
+                    }
+                    Ok(_) => {}
+                    Err(e) => {
+                        eprintln!("world-sim: warning: dropped a malformed message on {key}: {e}");
+                        ls.count_malformed(1);
+                    }
+                },
+                Ok(Some(Event::Alive(id, false))) => {
+                    if let Some(&i) = index.get(&id)
+                        && alive.remove(&i)
+                    {
+                        waiting.remove(&i);
+                        eprintln!("world-sim: agent {id} is gone at t = {t:.1} s: its vehicle holds its position");
+                        failures.push(id);
+                        ls.fail(i);
+                    }
+                }
+                Ok(Some(Event::Alive(..))) => {}
+                Ok(Some(Event::Stop(why))) => stop = Some(why),
+                Ok(None) => stop = Some("event channel closed"),
+                Err(_) => {
+                    if args.clock == ClockKind::Lockstep {
+                        for i in std::mem::take(&mut waiting) {
+                            eprintln!(
+                                "world-sim: agent {} did not answer instant {step} within {} s: counted as failed",
+                                ids[i], args.step_timeout
+                            );
+                            alive.remove(&i);
+                            failures.push(ids[i]);
+                            ls.fail(i);
+                        }
+                    }
+                    break;
+                }
+            }
+        }
+        let mut published = Vec::new();
+        for (i, d) in outcomes {
+            let plan = match d.plan.as_deref().map(Plan::from_params) {
+                Some(Ok(p)) => Some(p),
+                Some(Err(e)) => {
+                    eprintln!("world-sim: warning: agent {} sent a plan that cannot be rebuilt: {e}", d.id);
+                    ls.count_malformed(1);
+                    None
+                }
+                None => None,
+            };
+            if d.published.is_some() {
+                published.push(d.id);
+            }
+            let solves =
+                d.solves.iter().map(|s| SolveSample { uav: d.id, report: s.report, wall_ms: s.wall_ms }).collect();
+            let c = d.counts;
+            ls.apply(
+                i,
+                TickOutcome {
+                    plan,
+                    solves,
+                    unresolved: u64::from(d.unresolved),
+                    messages: world::Messages {
+                        sent: c.sent,
+                        received: c.received,
+                        out_of_range: c.out_of_range,
+                        malformed: c.malformed,
+                    },
+                },
+            );
+        }
+        expect = published;
+        if args.progress && t >= next_progress {
+            next_progress = t + 1.0;
+            let p = ls.progress();
+            let line = serde_json::json!({ "t": p.t, "end": p.end, "replans": p.replans, "min_separation_m": p.min_separation });
+            let mut out = std::io::stdout().lock();
+            let _ = writeln!(out, "{line}");
+            let _ = out.flush();
+        }
+        if args.clock == ClockKind::Realtime {
+            let due = Duration::from_secs_f64((t / args.speed).max(0.0));
+            let elapsed = wall0.elapsed();
+            if due > elapsed {
+                tokio::time::sleep(due - elapsed).await;
+            }
+        }
+        if !ls.advance() {
+            break;
+        }
+    }
+    let reason = stop.unwrap_or("completed");
+    let _ = control.put(encode(&Body::Control(Control::Shutdown { reason: reason.to_string() }))).await;
+    let result = ls.finish("multi-process", wall0.elapsed().as_secs_f64());
+    let agents: Vec<results::AgentEntry> =
+        pids.iter().map(|(uav, pid)| results::AgentEntry { uav: *uav, pid: *pid }).collect();
+    results::write(&args.out, &result, &agents).context("writing the results")?;
+    let m = &result.metrics;
+    eprintln!(
+        "world-sim: {reason} at t = {:.1} s; collisions {} UAV-UAV, {} UAV-building; min separation {:.3} m; results in {}",
+        m.sim_time_s,
+        m.collisions.uav_uav,
+        m.collisions.uav_obstacle,
+        m.min_separation_m,
+        args.out.display()
+    );
+    let _ = session.close().await;
+    let safe = m.collisions.uav_uav == 0 && m.collisions.uav_obstacle == 0;
+    Ok(if safe && failures.is_empty() && reason == "completed" { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
