@@ -1,4 +1,4 @@
-//! `launcher`: the user's entry point. Subcommands sample and fly trajectories (missions come in later issues).
+//! `launcher`: the user's entry point: runs missions, checks configs, samples and flies trajectories.
 
 /// Appends one formatted line to a `String` (writing to a `String` cannot fail).
 macro_rules! say {
@@ -10,6 +10,7 @@ macro_rules! say {
 
 mod args;
 mod check;
+mod mission;
 mod solvers;
 mod track;
 mod trajectory;
@@ -20,11 +21,16 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 /// tauswarm: decentralized 4D trajectories for UAV teams with the improved tau-G strategy.
+///
+/// `launcher --uavs 5 configs/urban.toml` flies a mission: world-sim and one agent process per UAV
+/// over Zenoh (or `--in-process`); the subcommands check configs and sample, fly and compare pieces.
 #[derive(Debug, Parser)]
-#[command(name = "launcher", version, about, long_about = None)]
+#[command(name = "launcher", version, about, long_about = None, args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    #[command(flatten)]
+    mission: mission::MissionArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -74,13 +80,14 @@ fn main() -> ExitCode {
         Err(e) => return args::exit_for_clap_error(e),
     };
     let result = match cli.command {
-        Command::Check(a) => check::run(&a),
-        Command::Solvers(a) => solvers::run_cmd(&a),
-        Command::Trajectory(a) => trajectory::run(&a),
-        Command::Track(a) => track::run(&a),
+        None => mission::run_mission(&cli.mission),
+        Some(Command::Check(a)) => check::run(&a).map(|()| ExitCode::SUCCESS),
+        Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
+        Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),
+        Some(Command::Track(a)) => track::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(Failure::Usage(line)) => {
             eprintln!("error: {line}");
             ExitCode::from(2)

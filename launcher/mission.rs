@@ -1,0 +1,426 @@
+//! `launcher --uavs N CONFIG`: runs a whole mission, as processes over Zenoh or in this process.
+
+use std::io::{BufRead, BufReader, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitCode, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, anyhow};
+use clap::{Args, ValueEnum};
+use planner::SolverKind;
+use serde_json::Value;
+use world::{RunOptions, run};
+
+use crate::Failure;
+use crate::solvers::WallClock;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    Sqp,
+    Pso,
+}
+
+impl SolverArg {
+    fn kind(self) -> SolverKind {
+        match self {
+            SolverArg::Sqp => SolverKind::Sqp,
+            SolverArg::Pso => SolverKind::Pso,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            SolverArg::Sqp => "sqp",
+            SolverArg::Pso => "pso",
+        }
+    }
+}
+
+/// Run a mission: `launcher --uavs 5 configs/urban.toml`.
+#[derive(Debug, Clone, Args)]
+pub struct MissionArgs {
+    /// The mission config (TOML), e.g. configs/urban.toml.
+    pub config: Option<PathBuf>,
+    /// How many UAVs fly: the first N of the config (default: all).
+    #[arg(long)]
+    pub uavs: Option<usize>,
+    /// Where to write metrics.json, track.csv and the processes' logs (default: runs/<config>-<time>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Override the config's solver.
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
+    /// Override the config's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Fly in real time at this speed factor instead of lockstep (as fast as possible).
+    #[arg(long, value_name = "X")]
+    pub speed: Option<f64>,
+    /// Run the same mission in this process (the in-process runner) instead of as processes.
+    #[arg(long)]
+    pub in_process: bool,
+}
+
+/// UTC "YYYYmmdd-HHMMSS" (no date library needed for a folder name).
+fn timestamp() -> String {
+    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil from days (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+fn stem(path: &Path) -> String {
+    let s = path.file_stem().map_or("mission".to_string(), |s| s.to_string_lossy().into_owned());
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+}
+
+pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
+    let Some(config) = &a.config else {
+        return Err(Failure::Usage(
+            "no mission config given: try `launcher --uavs 5 configs/urban.toml`, or `launcher --help`".to_string(),
+        ));
+    };
+    let mission = crate::check::load(config)?;
+    let defined = mission.uavs.len();
+    let uavs = a.uavs.unwrap_or(defined);
+    if uavs == 0 || uavs > defined {
+        return Err(Failure::Usage(format!(
+            "--uavs {uavs}: {} defines {defined} UAV(s); choose 1 to {defined}",
+            config.display()
+        )));
+    }
+    if let Some(x) = a.speed
+        && !(x > 0.0 && x.is_finite())
+    {
+        return Err(Failure::Usage(format!("--speed {x}: must be a positive factor")));
+    }
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
+    if a.in_process {
+        let clock = WallClock::new();
+        let opts = RunOptions { uavs, solver: a.solver.map(SolverArg::kind), seed: a.seed, until: None };
+        let mut bar = Progress::new();
+        let result = run(mission, opts, &clock, &mut |p| bar.show(p.t, p.end, p.replans, p.min_separation))
+            .map_err(|e| Failure::Usage(e.to_string()))?;
+        bar.finish();
+        results::write(&out, &result, &[]).map_err(Failure::Other)?;
+        let v = results::metrics_json(&result, &[]);
+        crate::emit(&summary(&v, &out))?;
+        return Ok(exit_for(&v, true));
+    }
+    multi_process(config, uavs, &out, a)
+}
+
+fn exit_for(v: &Value, agents_ok: bool) -> ExitCode {
+    let c = &v["collisions"];
+    let safe = c["uav_uav"].as_u64() == Some(0) && c["uav_obstacle"].as_u64() == Some(0);
+    if safe && agents_ok { ExitCode::SUCCESS } else { ExitCode::FAILURE }
+}
+
+fn free_port() -> anyhow::Result<u16> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port on 127.0.0.1")?;
+    Ok(l.local_addr()?.port())
+}
+
+fn sibling(name: &str) -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe().context("locating the launcher's own executable")?;
+    let path = exe.with_file_name(format!("{name}{}", std::env::consts::EXE_SUFFIX));
+    if !path.exists() {
+        return Err(anyhow!(
+            "{} not found next to the launcher (build all binaries: cargo build --release)",
+            path.display()
+        ));
+    }
+    Ok(path)
+}
+
+fn multi_process(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Result<ExitCode, Failure> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display())).map_err(Failure::Other)?;
+    let port = free_port().map_err(Failure::Other)?;
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mission_id = format!("{}-{}-{}", stem(config), std::process::id(), port);
+    let world_bin = sibling("world-sim").map_err(Failure::Other)?;
+    let agent_bin = sibling("agent").map_err(Failure::Other)?;
+    let log = |name: &str| -> anyhow::Result<Stdio> {
+        let path = out.join(name);
+        Ok(std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?.into())
+    };
+    let mut common: Vec<String> = vec!["--mission-id".into(), mission_id.clone(), "--no-multicast-scouting".into()];
+    if let Some(s) = a.solver {
+        common.extend(["--solver".into(), s.name().into()]);
+    }
+    if let Some(seed) = a.seed {
+        common.extend(["--seed".into(), seed.to_string()]);
+    }
+    let mut wargs: Vec<String> = vec![
+        config.display().to_string(),
+        "--uavs".into(),
+        uavs.to_string(),
+        "--out".into(),
+        out.display().to_string(),
+        "-l".into(),
+        endpoint.clone(),
+        "--progress".into(),
+    ];
+    if let Some(x) = a.speed {
+        wargs.extend(["--clock".into(), "realtime".into(), "--speed".into(), x.to_string()]);
+    }
+    wargs.extend(common.iter().cloned());
+    let mut world = Command::new(&world_bin)
+        .args(&wargs)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(log("world-sim.log").map_err(Failure::Other)?)
+        .spawn()
+        .with_context(|| format!("starting {}", world_bin.display()))
+        .map_err(Failure::Other)?;
+    let ids: Vec<u32> = crate::check::load(config)?.uavs[..uavs].iter().map(|u| u.id).collect();
+    let mut agents: Vec<(u32, Child)> = Vec::new();
+    for id in &ids {
+        let mut args: Vec<String> =
+            vec!["--id".into(), id.to_string(), config.display().to_string(), "-e".into(), endpoint.clone()];
+        args.extend(common.iter().cloned());
+        let child = Command::new(&agent_bin)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log(&format!("agent-{id}.log")).map_err(Failure::Other)?)
+            .spawn();
+        match child {
+            Ok(c) => agents.push((*id, c)),
+            Err(e) => {
+                stop_all(&mut world, &mut agents);
+                return Err(Failure::Other(anyhow!("starting agent {id}: {e}")));
+            }
+        }
+    }
+    // Ctrl-C reaches the whole process group; the launcher stays to collect what the children write.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let stdin = Arc::new(Mutex::new(world.stdin.take()));
+    {
+        let interrupted = interrupted.clone();
+        let stdin = stdin.clone();
+        std::thread::spawn(move || {
+            let Ok(rt) = tokio::runtime::Builder::new_current_thread().enable_all().build() else { return };
+            rt.block_on(async {
+                if tokio::signal::ctrl_c().await.is_ok() {
+                    interrupted.store(true, Ordering::SeqCst);
+                    if let Ok(mut guard) = stdin.lock()
+                        && let Some(pipe) = guard.as_mut()
+                    {
+                        let _ = pipe.write_all(b"stop\n");
+                        let _ = pipe.flush();
+                    }
+                }
+            });
+        });
+    }
+    let mut bar = Progress::new();
+    if let Some(stdout) = world.stdout.take() {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            if let Ok(v) = serde_json::from_str::<Value>(&line) {
+                let f = |k: &str| v[k].as_f64().unwrap_or(f64::INFINITY);
+                bar.show(f("t"), f("end"), f("replans") as u64, f("min_separation_m"));
+            }
+        }
+    }
+    bar.finish();
+    let status = world.wait().context("waiting for world-sim").map_err(Failure::Other)?;
+    let mut agents_ok = true;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    for (id, child) in &mut agents {
+        let code = loop {
+            match child.try_wait() {
+                Ok(Some(s)) => break s.code(),
+                Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+                _ => {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break None;
+                }
+            }
+        };
+        if code != Some(0) {
+            agents_ok = false;
+            eprintln!(
+                "launcher: agent {id} ended with {} (log: {})",
+                code.map_or("a signal or a kill".to_string(), |c| format!("exit status {c}")),
+                out.join(format!("agent-{id}.log")).display()
+            );
+        }
+    }
+    let metrics_path = out.join("metrics.json");
+    let text = match std::fs::read_to_string(&metrics_path) {
+        Ok(t) => t,
+        Err(_) => {
+            let tail = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
+            let tail: Vec<&str> = tail.lines().rev().take(5).collect();
+            let why = tail.into_iter().rev().collect::<Vec<_>>().join("\n  ");
+            return Err(Failure::Other(anyhow!(
+                "world-sim ended ({status}) without writing {}:\n  {why}",
+                metrics_path.display()
+            )));
+        }
+    };
+    let v: Value = serde_json::from_str(&text)
+        .with_context(|| format!("reading {}", metrics_path.display()))
+        .map_err(Failure::Other)?;
+    crate::emit(&summary(&v, out))?;
+    if interrupted.load(Ordering::SeqCst) {
+        eprintln!("launcher: interrupted; the results so far are in {}", out.display());
+        return Ok(ExitCode::FAILURE);
+    }
+    let world_ok = status.success();
+    Ok(exit_for(&v, agents_ok && world_ok))
+}
+
+fn stop_all(world: &mut Child, agents: &mut [(u32, Child)]) {
+    let _ = world.kill();
+    let _ = world.wait();
+    for (_, c) in agents {
+        let _ = c.kill();
+        let _ = c.wait();
+    }
+}
+
+/// A progress bar on a terminal, plain lines every 10 simulated seconds otherwise.
+struct Progress {
+    tty: bool,
+    last_line: f64,
+}
+
+impl Progress {
+    fn new() -> Self {
+        Progress { tty: std::io::stderr().is_terminal(), last_line: -10.0 }
+    }
+
+    fn show(&mut self, t: f64, end: f64, replans: u64, min_sep: f64) {
+        let mut err = std::io::stderr().lock();
+        if self.tty {
+            let frac = if end > 0.0 { (t / end).clamp(0.0, 1.0) } else { 0.0 };
+            let filled = (frac * 30.0).round() as usize;
+            let _ = write!(
+                err,
+                "\r[{}{}] t = {t:6.1} / {end:.1} s  replans {replans:6}  min separation {min_sep:6.3} m",
+                "#".repeat(filled),
+                ".".repeat(30 - filled)
+            );
+            let _ = err.flush();
+        } else if t - self.last_line >= 10.0 || t >= end {
+            self.last_line = t;
+            let _ = writeln!(err, "t = {t:.1} / {end:.1} s, replans {replans}, min separation {min_sep:.3} m");
+        }
+    }
+
+    fn finish(&self) {
+        if self.tty {
+            eprintln!();
+        }
+    }
+}
+
+/// The summary table printed after a mission.
+pub fn summary(v: &Value, out: &Path) -> String {
+    let f = |x: &Value| x.as_f64().unwrap_or(f64::NAN);
+    let mut o = String::new();
+    let sim = f(&v["sim_time_s"]);
+    let wall = f(&v["wall_time_s"]);
+    say!(
+        o,
+        "mission {} ({}, {}, seed {}): {} UAVs, {:.1} s simulated in {:.2} s ({:.0}x real time)",
+        v["config"].as_str().unwrap_or("?"),
+        v["mode"].as_str().unwrap_or("?"),
+        v["solver"].as_str().unwrap_or("?"),
+        v["seed"],
+        v["uavs"],
+        sim,
+        wall,
+        sim / wall.max(1e-9)
+    );
+    say!(
+        o,
+        "{:<22} {} UAV-UAV, {} UAV-building",
+        "collisions",
+        v["collisions"]["uav_uav"],
+        v["collisions"]["uav_obstacle"]
+    );
+    let at = &v["min_separation_at"];
+    say!(
+        o,
+        "{:<22} {:.3} m (t = {:.1} s, U{}-U{})",
+        "min separation",
+        f(&v["min_separation_m"]),
+        f(&at[0]),
+        at[1],
+        at[2]
+    );
+    say!(o, "{:<22} {:.3} m", "min building distance", f(&v["min_obstacle_distance_m"]));
+    say!(o, "arrivals (4D goals):");
+    for a in v["arrivals"].as_array().into_iter().flatten() {
+        let uavs: Vec<String> = a["uavs"].as_array().into_iter().flatten().map(|u| format!("U{u}")).collect();
+        say!(
+            o,
+            "  t = {:6.1} s  task {} ({:<9}) {:<18} position mean {:.4} max {:.4} m, velocity mean {:.4} max {:.4} m/s",
+            f(&a["time_s"]),
+            a["task"],
+            a["kind"].as_str().unwrap_or("?"),
+            uavs.join(","),
+            f(&a["mean_position_error_m"]),
+            f(&a["max_position_error_m"]),
+            f(&a["mean_velocity_error_mps"]),
+            f(&a["max_velocity_error_mps"])
+        );
+    }
+    let fm = &v["formation"];
+    if fm["samples"].as_u64().unwrap_or(0) > 0 {
+        say!(
+            o,
+            "{:<22} {:.3} m mean ({:.3} of the slot spacing)",
+            "formation error",
+            f(&fm["mean_position_error_m"]),
+            f(&fm["mean_normalized_error"])
+        );
+    }
+    say!(
+        o,
+        "{:<22} {:.1} per UAV; unresolved conflicts {}",
+        "replans",
+        f(&v["replans_per_uav_mean"]),
+        v["unresolved_conflicts"]
+    );
+    let ls = &v["local_solve_ms"];
+    say!(
+        o,
+        "{:<22} median {:.3} ms, p99 {:.3} ms, max {:.3} ms ({} solves)",
+        "local problem",
+        f(&ls["median"]),
+        f(&ls["p99"]),
+        f(&ls["max"]),
+        ls["count"]
+    );
+    let m = &v["messages"];
+    say!(
+        o,
+        "{:<22} sent {}, received {}, out of range {}, malformed {}",
+        "messages",
+        m["sent"],
+        m["received"],
+        m["out_of_range"],
+        m["malformed"]
+    );
+    say!(o, "{:<22} {}", "results", out.display());
+    o
+}
+
+#[path = "../common/results.rs"]
+mod results;
