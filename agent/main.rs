@@ -121,7 +121,15 @@ async fn run(args: Args) -> Result<ExitCode> {
         world::setup::solids(&mission),
     );
 
-    let session = args.zenoh.open(net::Mode::Client).await?;
+    // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
+    let give_up = Instant::now() + Duration::from_secs_f64(args.world_timeout);
+    let session = loop {
+        match args.zenoh.open(net::Mode::Client).await {
+            Ok(s) => break s,
+            Err(e) if Instant::now() >= give_up => return Err(e),
+            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+        }
+    };
     let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
     let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
     let t1 = tx.clone();

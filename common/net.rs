@@ -38,8 +38,8 @@ pub struct ZenohArgs {
     #[arg(long)]
     pub no_multicast_scouting: bool,
     /// A Zenoh configuration file (json5); the flags above override it.
-    #[arg(short = 'c', long = "config", value_name = "FILE")]
-    pub config: Option<PathBuf>,
+    #[arg(short = 'c', long = "config", value_name = "FILE", id = "zenoh_config")]
+    pub zenoh_config: Option<PathBuf>,
 }
 
 fn json_list(items: &[String]) -> String {
@@ -49,7 +49,7 @@ fn json_list(items: &[String]) -> String {
 
 impl ZenohArgs {
     pub fn config(&self, default_mode: Mode) -> Result<zenoh::Config> {
-        let mut c = match &self.config {
+        let mut c = match &self.zenoh_config {
             Some(path) => zenoh::Config::from_file(path)
                 .map_err(|e| anyhow::anyhow!("{e}"))
                 .with_context(|| format!("-c {}: not a usable Zenoh configuration", path.display()))?,

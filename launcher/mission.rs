@@ -184,6 +184,16 @@ fn multi_process(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Res
         .spawn()
         .with_context(|| format!("starting {}", world_bin.display()))
         .map_err(Failure::Other)?;
+    // Readiness, not a sleep: the agents start once world-sim's router accepts connections.
+    let listening = Instant::now() + Duration::from_secs(15);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        if Instant::now() > listening || world.try_wait().ok().flatten().is_some() {
+            stop_all(&mut world, &mut []);
+            let log = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
+            return Err(Failure::Other(anyhow!("world-sim did not start listening on {endpoint}: {}", log.trim())));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
     let ids: Vec<u32> = crate::check::load(config)?.uavs[..uavs].iter().map(|u| u.id).collect();
     let mut agents: Vec<(u32, Child)> = Vec::new();
     for id in &ids {

@@ -1,0 +1,34 @@
+//! Every program explains itself: `--help` works (which also runs clap's consistency checks).
+
+use std::process::Command;
+
+#[test]
+fn every_program_has_help() {
+    for (bin, needle) in [
+        (env!("CARGO_BIN_EXE_launcher"), "--uavs"),
+        (env!("CARGO_BIN_EXE_world-sim"), "--mission-id"),
+        (env!("CARGO_BIN_EXE_agent"), "--id"),
+    ] {
+        let out = Command::new(bin).arg("--help").output().unwrap();
+        assert!(out.status.success(), "{bin}: {}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout);
+        for flag in [needle, "--connect", "--listen"] {
+            if bin.ends_with("launcher") && flag != needle {
+                continue;
+            }
+            assert!(text.contains(flag), "{bin} --help lacks {flag}:\n{text}");
+        }
+    }
+}
+
+#[test]
+fn an_unknown_uav_id_is_a_clear_error() {
+    let out = Command::new(env!("CARGO_BIN_EXE_agent"))
+        .args(["--id", "42", "configs/urban.toml"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--id 42") && err.contains("[1, 2, 3, 4, 5]"), "{err}");
+}

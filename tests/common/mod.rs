@@ -1,0 +1,147 @@
+//! Helpers for the multi-process tests: free ports, bounded waits, children killed on drop.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh folder under the target dir for one test's results.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// Kills the child when dropped, so a failing test leaves no orphans.
+pub struct Guard(pub Option<Child>);
+
+impl Guard {
+    pub fn spawn(cmd: &mut Command) -> Guard {
+        Guard(Some(cmd.spawn().expect("spawn")))
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.0.as_ref().map_or(0, Child::id)
+    }
+
+    /// Waits at most `limit`; kills and panics past it.
+    pub fn wait(&mut self, limit: Duration) -> std::process::ExitStatus {
+        let child = self.0.as_mut().expect("child");
+        let t0 = Instant::now();
+        loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                return s;
+            }
+            if t0.elapsed() > limit {
+                let _ = child.kill();
+                panic!("process {} did not finish within {limit:?}", child.id());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    pub fn kill(&mut self) {
+        if let Some(c) = self.0.as_mut() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        if let Some(c) = self.0.as_mut()
+            && c.try_wait().ok().flatten().is_none()
+        {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// Runs the launcher to completion (bounded).
+pub fn launcher(args: &[&str], limit: Duration) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(args)
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            panic!("launcher {args:?} did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+pub fn metrics(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("metrics.json")).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// The metrics without what legitimately differs between runs: wall times, pids, mode.
+pub fn comparable(mut v: serde_json::Value) -> serde_json::Value {
+    if let Some(m) = v.as_object_mut() {
+        for k in ["wall_time_s", "agents", "mode", "local_solve_ms"] {
+            m.remove(k);
+        }
+    }
+    v
+}
+
+/// A short three-UAV mission (head-on plus a crossing) for quick checks.
+pub const SHORT: &str = r#"
+[mission]
+name = "short"
+end_time = 22.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [60.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+
+[[uav]]
+id = 2
+start = [60.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [0.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+
+[[uav]]
+id = 3
+start = [30.0, -30.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [30.0, 30.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+"#;
+
+pub fn short_config(dir: &Path) -> PathBuf {
+    let p = dir.join("short.toml");
+    std::fs::write(&p, SHORT).unwrap();
+    p
+}

@@ -1,0 +1,90 @@
+//! The multi-process system end to end: real world-sim and agent processes over Zenoh on 127.0.0.1.
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::time::Duration;
+
+use common::*;
+
+#[test]
+fn a_short_mission_through_the_launcher() {
+    let dir = scratch("short");
+    let cfg = short_config(&dir);
+    let out = dir.join("run");
+    let o = launcher(&["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(120));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let m = metrics(&out);
+    assert_eq!(m["mode"], "multi-process");
+    assert_eq!(m["collisions"]["uav_uav"], 0);
+    let pids: BTreeSet<u64> = m["agents"].as_array().unwrap().iter().map(|a| a["pid"].as_u64().unwrap()).collect();
+    assert_eq!(pids.len(), 3, "three distinct agent processes: {m}");
+    assert!(out.join("track.csv").exists() && out.join("world-sim.log").exists() && out.join("agent-2.log").exists());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("collisions") && stdout.contains("arrivals"), "{stdout}");
+}
+
+#[test]
+fn urban_multi_process_is_safe_exact_and_identical_to_in_process() {
+    let dir = scratch("urban");
+    let mp = dir.join("mp");
+    let ip = dir.join("ip");
+    let o = launcher(&["--uavs", "5", "configs/urban.toml", "--out", mp.to_str().unwrap()], Duration::from_secs(300));
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = metrics(&mp);
+    assert_eq!(m["agents"].as_array().unwrap().len(), 5);
+    let pids: BTreeSet<u64> = m["agents"].as_array().unwrap().iter().map(|a| a["pid"].as_u64().unwrap()).collect();
+    assert_eq!(pids.len(), 5);
+    assert_eq!(m["collisions"]["uav_uav"], 0);
+    assert_eq!(m["collisions"]["uav_obstacle"], 0);
+    let agg = m["arrivals"].as_array().unwrap().iter().find(|a| a["time_s"] == 91.0).unwrap().clone();
+    assert!(agg["mean_position_error_m"].as_f64().unwrap() < 0.1, "{agg}");
+    assert!(agg["mean_velocity_error_mps"].as_f64().unwrap() < 0.1, "{agg}");
+    // The transport does not change behaviour.
+    let o = launcher(
+        &["--uavs", "5", "configs/urban.toml", "--out", ip.to_str().unwrap(), "--in-process"],
+        Duration::from_secs(300),
+    );
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(comparable(metrics(&mp)), comparable(metrics(&ip)));
+    assert_eq!(std::fs::read(mp.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+}
+
+#[test]
+fn two_lockstep_runs_are_identical() {
+    let dir = scratch("twice");
+    let cfg = short_config(&dir);
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for out in [&a, &b] {
+        let o = launcher(
+            &["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--solver", "pso"],
+            Duration::from_secs(120),
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(comparable(metrics(&a)), comparable(metrics(&b)));
+    assert_eq!(metrics(&a)["solver"], "pso");
+}
+
+#[test]
+fn a_config_error_stops_the_launcher_before_any_process_starts() {
+    let dir = scratch("badcfg");
+    let cfg = dir.join("bad.toml");
+    std::fs::write(&cfg, common::SHORT.replace("end_time = 22.0", "end_time = 22.0\nbogus = 1")).unwrap();
+    let out = dir.join("run");
+    let o = launcher(&["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.toml:") && err.contains("bogus"), "{err}");
+    assert!(!out.exists(), "nothing was started, nothing written");
+    let o = launcher(&["--uavs", "9", "configs/urban.toml", "--out", out.to_str().unwrap()], Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--uavs 9"));
+    assert!(!out.exists());
+}
