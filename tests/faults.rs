@@ -1,0 +1,118 @@
+//! Faults: a killed agent is noticed and its vehicle holds; garbage on a plan key is counted, nothing crashes.
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::*;
+
+fn world_sim(cfg: &str, out: &std::path::Path, port: u16, id: &str, extra: &[&str]) -> Guard {
+    let log = std::fs::File::create(out.with_extension("log")).unwrap();
+    Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_world-sim"))
+            .args([cfg, "--uavs", "3", "--mission-id", id, "--out", out.to_str().unwrap(), "--progress"])
+            .args(["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting", "--step-timeout", "5"])
+            .args(extra)
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(log),
+    )
+}
+
+fn agent(cfg: &str, uav: u32, port: u16, id: &str) -> Guard {
+    Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_agent"))
+            .args(["--id", &uav.to_string(), cfg, "--mission-id", id])
+            .args(["-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+            .current_dir(root())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    )
+}
+
+/// Reads world-sim's progress lines until simulated time reaches `t` (bounded).
+fn wait_for_time(world: &mut Guard, t: f64) -> BufReader<std::process::ChildStdout> {
+    let stdout = world.0.as_mut().unwrap().stdout.take().unwrap();
+    let mut reader = BufReader::new(stdout);
+    let t0 = Instant::now();
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(reader.read_line(&mut line).unwrap() > 0, "world-sim ended before t = {t}");
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        if v["t"].as_f64().unwrap() >= t {
+            return reader;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "no progress to t = {t}");
+    }
+}
+
+#[test]
+fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
+    let dir = scratch("kill");
+    let cfg = short_config(&dir);
+    let cfg = cfg.to_str().unwrap();
+    let port = free_port();
+    let id = format!("kill{port}");
+    let out = dir.join("run");
+    // Real time at 4x so there is a mid-mission to kill in.
+    let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "4"]);
+    let mut agents: Vec<Guard> = (1..=3).map(|u| agent(cfg, u, port, &id)).collect();
+    let mut reader = wait_for_time(&mut world, 6.0);
+    agents[2].kill();
+    let mut rest = String::new();
+    std::thread::spawn(move || {
+        let _ = std::io::Read::read_to_string(&mut reader, &mut rest);
+    });
+    let status = world.wait(Duration::from_secs(60));
+    assert_eq!(status.code(), Some(1), "an agent failed: the mission is not a success");
+    let log = std::fs::read_to_string(out.with_extension("log")).unwrap();
+    assert!(log.contains("agent 3 is gone"), "{log}");
+    let m = metrics(&out);
+    assert_eq!(m["sim_time_s"].as_f64(), Some(22.0), "the others flew on to the end");
+    assert_eq!(m["collisions"]["uav_uav"], 0, "{m}");
+    for a in &mut agents[..2] {
+        assert_eq!(a.wait(Duration::from_secs(20)).code(), Some(0));
+    }
+}
+
+#[test]
+fn garbage_on_a_plan_key_is_counted_and_nothing_crashes() {
+    let dir = scratch("garbage");
+    let cfg = short_config(&dir);
+    let cfg = cfg.to_str().unwrap();
+    let port = free_port();
+    let id = format!("garbage{port}");
+    let out = dir.join("run");
+    let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "4"]);
+    let mut agents: Vec<Guard> = (1..=3).map(|u| agent(cfg, u, port, &id)).collect();
+    let _reader = wait_for_time(&mut world, 3.0);
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
+    rt.block_on(async {
+        let mut c = zenoh::Config::default();
+        c.insert_json5("mode", r#""client""#).unwrap();
+        c.insert_json5("connect/endpoints", &format!(r#"["tcp/127.0.0.1:{port}"]"#)).unwrap();
+        c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+        let s = zenoh::open(c).await.unwrap();
+        for (i, payload) in
+            [b"not postcard".to_vec(), vec![], vec![1, 0, 255, 255, 255], vec![0xff; 64]].into_iter().enumerate()
+        {
+            s.put(format!("tauswarm/{id}/plan/{}", 7 + i), payload.clone()).await.unwrap();
+            s.put(format!("tauswarm/{id}/done/1"), payload).await.unwrap();
+        }
+        // A valid message from another mission must not leak in.
+        s.put("tauswarm/other-mission/plan/1", b"x".to_vec()).await.unwrap();
+        let _ = s.close().await;
+    });
+    let status = world.wait(Duration::from_secs(60));
+    assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(out.with_extension("log")).unwrap());
+    let m = metrics(&out);
+    let malformed = m["messages"]["malformed"].as_u64().unwrap();
+    assert!(malformed >= 4, "garbage is counted: {m}");
+    for a in &mut agents {
+        assert_eq!(a.wait(Duration::from_secs(20)).code(), Some(0));
+    }
+}
