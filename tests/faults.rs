@@ -116,3 +116,48 @@ fn garbage_on_a_plan_key_is_counted_and_nothing_crashes() {
         assert_eq!(a.wait(Duration::from_secs(20)).code(), Some(0));
     }
 }
+
+#[test]
+fn ctrl_c_stops_every_child_cleanly_and_keeps_the_results() {
+    let dir = scratch("ctrlc");
+    let cfg = short_config(&dir);
+    let out = dir.join("run");
+    let mut launcher = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--speed", "1"])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the first progress line: the mission is flying.
+    let stderr = launcher.stderr.take().unwrap();
+    let mut reader = BufReader::new(stderr);
+    let mut line = String::new();
+    let t0 = Instant::now();
+    while !line.starts_with("t = ") {
+        line.clear();
+        assert!(reader.read_line(&mut line).unwrap() > 0, "launcher ended early");
+        assert!(t0.elapsed() < Duration::from_secs(30));
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    let ok = Command::new("kill").args(["-INT", &launcher.id().to_string()]).status().unwrap();
+    assert!(ok.success());
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = launcher.try_wait().unwrap() {
+            break s;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "launcher did not stop after Ctrl-C");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(status.code(), Some(1), "interrupted is not a success");
+    let m = metrics(&out);
+    let t = m["sim_time_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 22.0, "results so far were written: {t}");
+    // No orphans: every agent process is gone.
+    for a in m["agents"].as_array().unwrap() {
+        let pid = a["pid"].as_u64().unwrap().to_string();
+        let alive = Command::new("kill").args(["-0", &pid]).stderr(Stdio::null()).status().unwrap().success();
+        assert!(!alive, "agent {pid} survived the launcher");
+    }
+}
