@@ -161,3 +161,73 @@ fn ctrl_c_stops_every_child_cleanly_and_keeps_the_results() {
         assert!(!alive, "agent {pid} survived the launcher");
     }
 }
+
+#[test]
+fn agents_leave_with_an_error_when_the_world_is_gone() {
+    let dir = scratch("worldgone");
+    let cfg = short_config(&dir);
+    let cfg = cfg.to_str().unwrap();
+    let port = free_port();
+    let id = format!("gone{port}");
+    let out = dir.join("run");
+    let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "1"]);
+    let mut agents: Vec<Guard> = (1..=3)
+        .map(|u| {
+            Guard::spawn(
+                Command::new(env!("CARGO_BIN_EXE_agent"))
+                    .args(["--id", &u.to_string(), cfg, "--mission-id", &id, "--world-timeout", "3"])
+                    .args(["-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+                    .current_dir(root())
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::piped()),
+            )
+        })
+        .collect();
+    let _reader = wait_for_time(&mut world, 1.0);
+    world.kill();
+    for a in &mut agents {
+        let status = a.wait(Duration::from_secs(20));
+        assert_eq!(status.code(), Some(1), "an agent whose world vanished fails");
+    }
+    let mut err = String::new();
+    std::io::Read::read_to_string(agents[0].0.as_mut().unwrap().stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(err.contains("world-sim"), "{err}");
+}
+
+#[test]
+fn world_sim_can_join_an_existing_router() {
+    let dir = scratch("router");
+    let cfg = short_config(&dir);
+    let cfg = cfg.to_str().unwrap();
+    let port = free_port();
+    let id = format!("router{port}");
+    let out = dir.join("run");
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
+    let _router = rt.block_on(async {
+        let mut c = zenoh::Config::default();
+        c.insert_json5("mode", r#""router""#).unwrap();
+        c.insert_json5("listen/endpoints", &format!(r#"["tcp/127.0.0.1:{port}"]"#)).unwrap();
+        c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+        zenoh::open(c).await.unwrap()
+    });
+    let log = std::fs::File::create(dir.join("world.log")).unwrap();
+    let mut world = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_world-sim"))
+            .args([cfg, "--uavs", "3", "--mission-id", &id, "--out", out.to_str().unwrap()])
+            .args(["-m", "client", "-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log),
+    );
+    let mut agents: Vec<Guard> = (1..=3).map(|u| agent(cfg, u, port, &id)).collect();
+    assert!(
+        world.wait(Duration::from_secs(120)).success(),
+        "{}",
+        std::fs::read_to_string(dir.join("world.log")).unwrap()
+    );
+    for a in &mut agents {
+        assert!(a.wait(Duration::from_secs(20)).success());
+    }
+    assert_eq!(metrics(&out)["collisions"]["uav_uav"], 0);
+}

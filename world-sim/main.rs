@@ -250,6 +250,8 @@ async fn run(args: Args) -> Result<ExitCode> {
             sense_pubs[i].put(encode(&Body::Sense(msg))).await.map_err(z)?;
         }
         let mut outcomes: BTreeMap<usize, proto::Done> = BTreeMap::new();
+        // In real time an agent may answer after its instant: its plan still flies, one instant late.
+        let mut late: Vec<(usize, proto::Done)> = Vec::new();
         let mut waiting: BTreeSet<usize> = alive.clone();
         let wait = match args.clock {
             ClockKind::Lockstep => Duration::from_secs_f64(args.step_timeout),
@@ -265,6 +267,13 @@ async fn run(args: Args) -> Result<ExitCode> {
                             && waiting.remove(&i)
                         {
                             outcomes.insert(i, d);
+                        }
+                    }
+                    Ok(Body::Done(d)) if d.step < step && args.clock == ClockKind::Realtime => {
+                        if let Some(&i) = index.get(&d.id)
+                            && alive.contains(&i)
+                        {
+                            late.push((i, d));
                         }
                     }
                     Ok(_) => {}
@@ -303,7 +312,7 @@ async fn run(args: Args) -> Result<ExitCode> {
             }
         }
         let mut published = Vec::new();
-        for (i, d) in outcomes {
+        for (i, d) in late.into_iter().chain(outcomes) {
             let plan = match d.plan.as_deref().map(Plan::from_params) {
                 Some(Ok(p)) => Some(p),
                 Some(Err(e)) => {
