@@ -1,5 +1,7 @@
 //! `agent --id N CONFIG`: one UAV's DRHO planner as its own process, talking over Zenoh.
 
+#[path = "../common/cli.rs"]
+mod cli;
 #[path = "../common/net.rs"]
 mod net;
 
@@ -57,41 +59,18 @@ enum Event {
 }
 
 fn main() -> ExitCode {
-    let args = match Args::try_parse() {
+    let args: Args = match cli::parse() {
         Ok(a) => a,
-        Err(e) => {
-            let _ = e.print();
-            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
-        }
+        Err(code) => return code,
     };
-    let id = args.id;
-    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build() {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("agent {id}: error: starting the runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match runtime.block_on(run(args)) {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("agent {id}: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    let prog = format!("agent {}", args.id);
+    cli::run_main(&prog, 1, run(args))
 }
 
 async fn run(args: Args) -> Result<ExitCode> {
     let id = args.id;
     let shown = args.config.display().to_string();
-    let text = match std::fs::read_to_string(&args.config) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("agent {id}: error: {shown}: cannot read the config: {e}");
-            return Ok(ExitCode::from(2));
-        }
-    };
-    let mission = match scenario::Mission::from_toml(&shown, &text) {
+    let mission = match cli::load_mission(&args.config) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("agent {id}: error: {e}");

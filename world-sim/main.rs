@@ -1,5 +1,7 @@
 //! `world-sim`: owns simulated time and the world; talks to the agents over Zenoh, in lockstep or real time.
 
+#[path = "../common/cli.rs"]
+mod cli;
 #[path = "../common/net.rs"]
 mod net;
 #[path = "../common/results.rs"]
@@ -79,39 +81,14 @@ enum Event {
 }
 
 fn main() -> ExitCode {
-    let args = match Args::try_parse() {
-        Ok(a) => a,
-        Err(e) => {
-            let _ = e.print();
-            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
-        }
-    };
-    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("world-sim: error: starting the runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match runtime.block_on(run(args)) {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("world-sim: error: {e:#}");
-            ExitCode::FAILURE
-        }
+    match cli::parse::<Args>() {
+        Ok(args) => cli::run_main("world-sim", 2, run(args)),
+        Err(code) => code,
     }
 }
 
 async fn run(args: Args) -> Result<ExitCode> {
-    let shown = args.config.display().to_string();
-    let text = match std::fs::read_to_string(&args.config) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("world-sim: error: {shown}: cannot read the config: {e}");
-            return Ok(ExitCode::from(2));
-        }
-    };
-    let mission = match scenario::Mission::from_toml(&shown, &text) {
+    let mission = match cli::load_mission(&args.config) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("world-sim: error: {e}");

@@ -106,39 +106,8 @@ pub fn comparable(mut v: serde_json::Value) -> serde_json::Value {
     v
 }
 
-/// A short three-UAV mission (head-on plus a crossing) for quick checks.
-pub const SHORT: &str = r#"
-[mission]
-name = "short"
-end_time = 22.0
-
-[[uav]]
-id = 1
-start = [0.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [60.0, 0.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-
-[[uav]]
-id = 2
-start = [60.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [0.0, 0.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-
-[[uav]]
-id = 3
-start = [30.0, -30.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [30.0, 30.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-"#;
+/// The short three-UAV mission (head-on plus a crossing) for quick checks.
+pub const SHORT: &str = include_str!("../../configs/crossing.toml");
 
 pub fn short_config(dir: &Path) -> PathBuf {
     let p = dir.join("short.toml");

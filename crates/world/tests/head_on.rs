@@ -3,38 +3,7 @@
 use scenario::Mission;
 use world::{NoClock, RunOptions, run};
 
-const HEAD_ON: &str = r#"
-[mission]
-name = "head-on"
-end_time = 25.0
-
-[[uav]]
-id = 1
-start = [0.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [60.0, 0.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-
-[[uav]]
-id = 2
-start = [60.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [0.0, 0.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-
-[[uav]]
-id = 3
-start = [30.0, -30.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [30.0, 30.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-"#;
+const HEAD_ON: &str = include_str!("../../../configs/crossing.toml");
 
 #[test]
 fn head_on_and_crossing_uavs_keep_their_separation_and_arrive_on_time() {
