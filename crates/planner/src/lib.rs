@@ -1,6 +1,7 @@
 //! The decentralized planner: the local problem, SQP and PSO, conflict detection, the DRHO core. No I/O.
 
 mod conflict;
+mod dmpc;
 mod drho;
 mod obstacle;
 mod plan;
@@ -9,6 +10,7 @@ mod rng;
 mod solve;
 
 pub use conflict::{Conflict, Party, Window, first_conflict};
+pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport};
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};

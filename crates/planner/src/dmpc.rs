@@ -1,0 +1,376 @@
+//! The DMPC baseline's local QP (MATH.md section 7, after Luis and Schoellig, RA-L 2019).
+//!
+//! Discrete double integrator with step h; prediction horizon Np, control
+//! horizon Nc by move blocking (the last input is held to the horizon's end);
+//! cost: terminal tracking Q (raised near the goal), input effort R, input
+//! change S (raised when a collision is predicted), slacks; constraints: input
+//! and velocity boxes per axis, and on-demand linearized separation from
+//! neighbours' predictions and from obstacles, each softened by its own slack
+//! in [slack_min, 0], the lower bound dropped when the QP is infeasible. One QP
+//! (Clarabel) per UAV per period.
+
+// Index loops mirror the formulas (steps k, blocks m, axes a).
+#![allow(clippy::needless_range_loop)]
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::obstacle::Solid;
+
+/// The DMPC tuning, with the published defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DmpcConfig {
+    /// Discretization step and receding period, s.
+    pub h: f64,
+    pub np: usize,
+    pub nc: usize,
+    /// Per-axis acceleration and velocity limits.
+    pub a_max: f64,
+    pub v_max: f64,
+    /// Separation the constraints keep, m.
+    pub r_min: f64,
+    pub q: f64,
+    /// Terminal weight within 1 m of the goal.
+    pub q_near: f64,
+    pub r: f64,
+    pub s: f64,
+    /// Input-change weight when a collision is predicted.
+    pub s_collision: f64,
+    /// Linear and quadratic slack weights.
+    pub zeta: f64,
+    pub rho: f64,
+    /// Lower bound of every slack (a violation it may accept), m.
+    pub slack_min: f64,
+}
+
+impl Default for DmpcConfig {
+    fn default() -> Self {
+        DmpcConfig {
+            h: 0.5,
+            np: 5,
+            nc: 3,
+            a_max: 3.0,
+            v_max: 6.0,
+            r_min: 1.5,
+            q: 1000.0,
+            q_near: 10000.0,
+            r: 1.0,
+            s: 10.0,
+            s_collision: 100.0,
+            zeta: 1.0,
+            rho: 5e4,
+            slack_min: -0.05,
+        }
+    }
+}
+
+/// One UAV's QP inputs at the start of a period.
+#[derive(Debug, Clone)]
+pub struct DmpcProblem<'a> {
+    pub p0: DVec3,
+    pub v0: DVec3,
+    /// The input applied during the last period (for the input-change cost).
+    pub u_prev: DVec3,
+    pub goal: DVec3,
+    /// Own prediction of the previous period at this period's steps (1..=Np), if any.
+    pub previous: Option<&'a [DVec3]>,
+    /// Neighbours' predicted positions at this period's steps (1..=Np).
+    pub neighbours: &'a [Vec<DVec3>],
+    /// Sensed obstacle points.
+    pub points: &'a [DVec3],
+    /// Known solids.
+    pub solids: &'a [Solid],
+    pub cfg: &'a DmpcConfig,
+}
+
+/// The QP's answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DmpcSolution {
+    /// Nc inputs; the first is applied.
+    pub inputs: Vec<DVec3>,
+    /// Predicted positions and velocities at steps 1..=Np.
+    pub positions: Vec<DVec3>,
+    pub velocities: Vec<DVec3>,
+    /// Separation constraints added, and whether their slacks had to be released.
+    pub constraints: usize,
+    pub relaxed: bool,
+    pub iterations: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DmpcError {
+    #[error("the DMPC QP could not be solved ({0})")]
+    Solver(String),
+}
+
+/// The input applied at step j (move blocking).
+fn block(j: usize, nc: usize) -> usize {
+    j.min(nc - 1)
+}
+
+/// Coefficients of p[k] (k = 1..=np) in the inputs: p[k] = p0 + k h v0 + Σ_m lam[k-1][m] U_m.
+fn lambda(cfg: &DmpcConfig) -> Vec<Vec<f64>> {
+    let h2 = cfg.h * cfg.h;
+    (1..=cfg.np)
+        .map(|k| {
+            let mut row = vec![0.0; cfg.nc];
+            for j in 0..k {
+                row[block(j, cfg.nc)] += h2 * (k as f64 - j as f64 - 0.5);
+            }
+            row
+        })
+        .collect()
+}
+
+/// Coefficients of v[k] in the inputs: v[k] = v0 + Σ_m mu[k-1][m] U_m.
+fn mu(cfg: &DmpcConfig) -> Vec<Vec<f64>> {
+    (1..=cfg.np)
+        .map(|k| {
+            let mut row = vec![0.0; cfg.nc];
+            for j in 0..k {
+                row[block(j, cfg.nc)] += cfg.h;
+            }
+            row
+        })
+        .collect()
+}
+
+/// A separation constraint nᵀ p[k] ≥ c + ε_slack on step k.
+struct Separation {
+    k: usize,
+    n: DVec3,
+    c: f64,
+    slack: usize,
+}
+
+fn nearest_on_solid(s: &Solid, p: DVec3) -> (f64, DVec3) {
+    let d = s.signed_distance(p);
+    let e = 1e-4;
+    let g = DVec3::new(
+        s.signed_distance(p + DVec3::X * e) - s.signed_distance(p - DVec3::X * e),
+        s.signed_distance(p + DVec3::Y * e) - s.signed_distance(p - DVec3::Y * e),
+        s.signed_distance(p + DVec3::Z * e) - s.signed_distance(p - DVec3::Z * e),
+    );
+    (d, g.normalize_or(DVec3::X))
+}
+
+impl DmpcProblem<'_> {
+    /// The straight-line guess of the own positions when there is no previous prediction.
+    fn guess(&self) -> Vec<DVec3> {
+        match self.previous {
+            Some(p) if p.len() == self.cfg.np => p.to_vec(),
+            _ => (1..=self.cfg.np).map(|k| self.p0 + self.v0 * (k as f64 * self.cfg.h)).collect(),
+        }
+    }
+
+    /// The on-demand separation constraints and the number of slacks they use: from the first
+    /// step a neighbour's prediction comes closer than r_min to the own guess, on every later step
+    /// (one slack per neighbour); for obstacles, on every step the guess comes that close (one
+    /// slack per obstacle constraint).
+    fn separations(&self) -> (Vec<Separation>, usize) {
+        let r = self.cfg.r_min;
+        let own = self.guess();
+        let mut out = Vec::new();
+        let mut slacks = 0;
+        for nb in self.neighbours {
+            let np = self.cfg.np.min(nb.len());
+            if np == 0 {
+                continue;
+            }
+            // Between steps the two move in straight lines: a crossing can hide between samples.
+            let nb_before = if np > 1 { nb[0] * 2.0 - nb[1] } else { nb[0] };
+            let closest = |k: usize| {
+                let (a0, b0) = if k == 0 { (self.p0, nb_before) } else { (own[k - 1], nb[k - 1]) };
+                let d0 = a0 - b0;
+                let d1 = own[k] - nb[k];
+                let dd = d1 - d0;
+                let tau =
+                    if dd.length_squared() > 0.0 { (-d0.dot(dd) / dd.length_squared()).clamp(0.0, 1.0) } else { 1.0 };
+                (d0 + dd * tau).length()
+            };
+            if let Some(first) = (0..np).find(|&k| closest(k) < r) {
+                // The side the neighbour is on before the conflict: predictions that already
+                // crossed must not turn the constraint into "pass through".
+                let before = if first == 0 { self.p0 - nb_before } else { own[first - 1] - nb[first - 1] };
+                let n = before.normalize_or(DVec3::X);
+                for k in first..np {
+                    out.push(Separation { k, n, c: n.dot(nb[k]) + r, slack: slacks });
+                }
+                slacks += 1;
+            }
+        }
+        for k in 0..self.cfg.np {
+            let p = own[k];
+            if let Some(q) = self.points.iter().copied().min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+                && q.distance(p) < r
+            {
+                let n = (p - q).normalize_or(DVec3::X);
+                out.push(Separation { k, n, c: n.dot(q) + r, slack: slacks });
+                slacks += 1;
+            }
+            for s in self.solids {
+                let (d, n) = nearest_on_solid(s, p);
+                if d < r {
+                    let q = p - n * d;
+                    out.push(Separation { k, n, c: n.dot(q) + r, slack: slacks });
+                    slacks += 1;
+                }
+            }
+        }
+        (out, slacks)
+    }
+
+    pub fn solve(&self) -> Result<DmpcSolution, DmpcError> {
+        match self.solve_with(true) {
+            Ok(s) => Ok(s),
+            // Infeasible with the slacks bounded: release their lower bounds.
+            Err(_) => self.solve_with(false).map(|mut s| {
+                s.relaxed = true;
+                s
+            }),
+        }
+    }
+
+    fn solve_with(&self, bounded_slack: bool) -> Result<DmpcSolution, DmpcError> {
+        let cfg = self.cfg;
+        let (np, nc) = (cfg.np, cfg.nc);
+        let lam = lambda(cfg);
+        let mu = mu(cfg);
+        let (seps, ne) = self.separations();
+        let nu = 3 * nc;
+        let n = nu + ne;
+        let idx = |m: usize, a: usize| 3 * m + a;
+        let mut p = vec![vec![0.0; n]; n];
+        let mut q = vec![0.0; n];
+        let terminal_base = self.p0 + self.v0 * (np as f64 * cfg.h);
+        let w_q = if self.p0.distance(self.goal) < 1.0 { cfg.q_near } else { cfg.q };
+        let w_s = if ne > 0 { cfg.s_collision } else { cfg.s };
+        let l = &lam[np - 1];
+        for a in 0..3 {
+            let off = terminal_base[a] - self.goal[a];
+            for i in 0..nc {
+                q[idx(i, a)] += 2.0 * w_q * off * l[i];
+                for j in 0..nc {
+                    p[idx(i, a)][idx(j, a)] += 2.0 * w_q * l[i] * l[j];
+                }
+                p[idx(i, a)][idx(i, a)] += 2.0 * cfg.r;
+                // Input change: (U_0 - u_prev)² + Σ (U_m - U_{m-1})².
+                p[idx(i, a)][idx(i, a)] += 2.0 * w_s * if i + 1 < nc { 2.0 } else { 1.0 };
+                if i > 0 {
+                    p[idx(i, a)][idx(i - 1, a)] -= 2.0 * w_s;
+                    p[idx(i - 1, a)][idx(i, a)] -= 2.0 * w_s;
+                }
+            }
+            q[idx(0, a)] -= 2.0 * w_s * self.u_prev[a];
+        }
+        for e in 0..ne {
+            p[nu + e][nu + e] = 2.0 * cfg.rho;
+            q[nu + e] = -cfg.zeta;
+        }
+        // Inequalities A x ≤ b.
+        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+        for m in 0..nc {
+            for a in 0..3 {
+                rows.push((vec![(idx(m, a), 1.0)], cfg.a_max));
+                rows.push((vec![(idx(m, a), -1.0)], cfg.a_max));
+            }
+        }
+        for row in &mu {
+            for a in 0..3 {
+                let coeffs: Vec<(usize, f64)> = (0..nc).map(|m| (idx(m, a), row[m])).collect();
+                rows.push((coeffs.clone(), cfg.v_max - self.v0[a]));
+                rows.push((coeffs.iter().map(|(i, c)| (*i, -c)).collect(), cfg.v_max + self.v0[a]));
+            }
+        }
+        for s in &seps {
+            // nᵀ (base_k + Λ_k U) ≥ c + ε   ⇔   -nᵀ Λ_k U + ε ≤ nᵀ base_k - c.
+            let base = self.p0 + self.v0 * ((s.k + 1) as f64 * cfg.h);
+            let mut coeffs: Vec<(usize, f64)> = Vec::new();
+            for m in 0..nc {
+                for a in 0..3 {
+                    coeffs.push((idx(m, a), -s.n[a] * lam[s.k][m]));
+                }
+            }
+            coeffs.push((nu + s.slack, 1.0));
+            rows.push((coeffs, s.n.dot(base) - s.c));
+        }
+        for e in 0..ne {
+            rows.push((vec![(nu + e, 1.0)], 0.0));
+            if bounded_slack {
+                rows.push((vec![(nu + e, -1.0)], -cfg.slack_min));
+            }
+        }
+        let a = csc(&rows, n);
+        let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
+        let p_csc = csc_dense(&p).to_triu();
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(100)
+            .build()
+            .map_err(|e| DmpcError::Solver(format!("{e:?}")))?;
+        let cones = [NonnegativeConeT(b.len())];
+        let mut solver = DefaultSolver::new(&p_csc, &q, &a, &b, &cones, settings)
+            .map_err(|e| DmpcError::Solver(format!("{e:?}")))?;
+        solver.solve();
+        let status = solver.solution.status;
+        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            return Err(DmpcError::Solver(format!("{status:?}")));
+        }
+        let x = &solver.solution.x;
+        let inputs: Vec<DVec3> = (0..nc).map(|m| DVec3::new(x[idx(m, 0)], x[idx(m, 1)], x[idx(m, 2)])).collect();
+        let mut positions = Vec::with_capacity(np);
+        let mut velocities = Vec::with_capacity(np);
+        for k in 0..np {
+            let mut pk = self.p0 + self.v0 * ((k + 1) as f64 * cfg.h);
+            let mut vk = self.v0;
+            for (m, u) in inputs.iter().enumerate() {
+                pk += *u * lam[k][m];
+                vk += *u * mu[k][m];
+            }
+            positions.push(pk);
+            velocities.push(vk);
+        }
+        Ok(DmpcSolution {
+            inputs,
+            positions,
+            velocities,
+            constraints: seps.len(),
+            relaxed: false,
+            iterations: solver.solution.iterations,
+        })
+    }
+}
+
+fn csc(rows: &[(Vec<(usize, f64)>, f64)], n: usize) -> CscMatrix<f64> {
+    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for (r, (coeffs, _)) in rows.iter().enumerate() {
+        for &(c, v) in coeffs {
+            if v != 0.0 {
+                cols[c].push((r, v));
+            }
+        }
+    }
+    build(rows.len(), n, cols)
+}
+
+fn csc_dense(m: &[Vec<f64>]) -> CscMatrix<f64> {
+    let n = m.len();
+    let cols = (0..n).map(|c| (0..n).filter(|&r| m[r][c] != 0.0).map(|r| (r, m[r][c])).collect()).collect();
+    build(n, n, cols)
+}
+
+fn build(m: usize, n: usize, cols: Vec<Vec<(usize, f64)>>) -> CscMatrix<f64> {
+    let mut colptr = vec![0];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for col in cols {
+        for (r, v) in col {
+            rowval.push(r);
+            nzval.push(v);
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}

@@ -1,0 +1,112 @@
+//! The DMPC baseline's QP: a lone agent reaches its goal, two head-on agents keep apart, slacks relax.
+
+use glam::DVec3;
+use planner::{DmpcConfig, DmpcProblem};
+
+/// Applies the first input for one period on the double integrator.
+fn advance(p: DVec3, v: DVec3, u: DVec3, h: f64) -> (DVec3, DVec3) {
+    (p + v * h + u * (0.5 * h * h), v + u * h)
+}
+
+#[test]
+fn a_single_agent_reaches_a_static_goal() {
+    let cfg = DmpcConfig::default();
+    let goal = DVec3::new(20.0, 5.0, -20.0);
+    let (mut p, mut v, mut u) = (DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO, DVec3::ZERO);
+    let mut previous: Option<Vec<DVec3>> = None;
+    for _ in 0..80 {
+        let prob = DmpcProblem {
+            p0: p,
+            v0: v,
+            u_prev: u,
+            goal,
+            previous: previous.as_deref(),
+            neighbours: &[],
+            points: &[],
+            solids: &[],
+            cfg: &cfg,
+        };
+        let s = prob.solve().unwrap();
+        assert_eq!(s.constraints, 0);
+        for u in &s.inputs {
+            assert!(u.abs().max_element() <= cfg.a_max + 1e-6, "{u:?}");
+        }
+        u = s.inputs[0];
+        (p, v) = advance(p, v, u, cfg.h);
+        let mut next = s.positions[1..].to_vec();
+        next.push(s.positions[cfg.np - 1] + s.velocities[cfg.np - 1] * cfg.h);
+        previous = Some(next);
+    }
+    assert!(p.distance(goal) < 0.05 && v.length() < 0.05, "{p:?} {v:?}");
+}
+
+#[test]
+fn two_agents_head_on_keep_their_separation() {
+    let cfg = DmpcConfig::default();
+    let goals = [DVec3::new(20.0, 0.0, -20.0), DVec3::new(0.0, 0.0, -20.0)];
+    let mut p = [DVec3::new(0.0, 0.0, -20.0), DVec3::new(20.0, 0.1, -20.0)];
+    let mut v = [DVec3::ZERO; 2];
+    let mut u = [DVec3::ZERO; 2];
+    let straight = |p: DVec3, v: DVec3| (1..=cfg.np).map(|k| p + v * (k as f64 * cfg.h)).collect::<Vec<_>>();
+    let mut pred = [straight(p[0], v[0]), straight(p[1], v[1])];
+    let mut min_d = f64::INFINITY;
+    for _ in 0..60 {
+        let mut next = pred.clone();
+        let mut inputs = u;
+        for i in 0..2 {
+            let other = vec![pred[1 - i].clone()];
+            let prob = DmpcProblem {
+                p0: p[i],
+                v0: v[i],
+                u_prev: u[i],
+                goal: goals[i],
+                previous: Some(&pred[i]),
+                neighbours: &other,
+                points: &[],
+                solids: &[],
+                cfg: &cfg,
+            };
+            let s = prob.solve().unwrap();
+            inputs[i] = s.inputs[0];
+            let mut shifted = s.positions[1..].to_vec();
+            shifted.push(s.positions[cfg.np - 1] + s.velocities[cfg.np - 1] * cfg.h);
+            next[i] = shifted;
+        }
+        // Both move at once, after both decided on the same information.
+        let steps = 10;
+        for _ in 0..steps {
+            for i in 0..2 {
+                (p[i], v[i]) = advance(p[i], v[i], inputs[i], cfg.h / steps as f64);
+            }
+            min_d = min_d.min(p[0].distance(p[1]));
+        }
+        u = inputs;
+        pred = next;
+    }
+    assert!(min_d > 1.0, "no collision: min distance {min_d}");
+    assert!(p[0].distance(goals[0]) < 0.5 && p[1].distance(goals[1]) < 0.5, "{p:?}");
+}
+
+#[test]
+fn a_slack_that_must_relax_does() {
+    // A neighbour predicted 0.3 m away at every step, the agent at rest: 1.5 m within 0.5 s is out of reach
+    // with 3 m/s², beyond the slack's 5 cm; the QP releases the slack's bound instead of failing.
+    let cfg = DmpcConfig::default();
+    let p0 = DVec3::new(0.0, 0.0, -20.0);
+    let other = vec![vec![p0 + DVec3::new(0.3, 0.0, 0.0); cfg.np]];
+    let prob = DmpcProblem {
+        p0,
+        v0: DVec3::ZERO,
+        u_prev: DVec3::ZERO,
+        goal: DVec3::new(10.0, 0.0, -20.0),
+        previous: None,
+        neighbours: &other,
+        points: &[],
+        solids: &[],
+        cfg: &cfg,
+    };
+    let s = prob.solve().unwrap();
+    assert_eq!(s.constraints, cfg.np, "one per step from the first conflict");
+    assert!(s.relaxed, "the slack had to relax");
+    assert!(s.inputs[0].x < 0.0, "it still pushes away from the neighbour: {:?}", s.inputs[0]);
+}
