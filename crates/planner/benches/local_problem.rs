@@ -104,3 +104,33 @@ fn sqp_crossing(b: Bencher, n: usize) {
 fn pso_crossing(b: Bencher, n: usize) {
     bench(b, SolverKind::Pso, crossing(n));
 }
+
+/// One DMPC QP (the baseline's local problem) with neighbours' predictions crossing the own one.
+#[divan::bench(args = [0, 2, 4, 8])]
+fn dmpc_qp(b: Bencher, n: usize) {
+    use planner::{DmpcConfig, DmpcProblem};
+    let cfg = DmpcConfig::default();
+    let p0 = DVec3::new(0.0, 0.0, -20.0);
+    let v0 = DVec3::new(2.0, 0.5, 0.0);
+    let nbs: Vec<Vec<DVec3>> = (0..n)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / n.max(1) as f64;
+            let from = p0 + DVec3::new(6.0, 2.0, 0.0) + 4.0 * DVec3::new(a.cos(), a.sin(), 0.0);
+            (1..=cfg.np).map(|k| from - DVec3::new(a.cos(), a.sin(), 0.0) * (k as f64)).collect()
+        })
+        .collect();
+    b.bench_local(|| {
+        DmpcProblem {
+            p0,
+            v0,
+            u_prev: DVec3::ZERO,
+            goal: DVec3::new(40.0, 10.0, -20.0),
+            previous: None,
+            neighbours: black_box(&nbs),
+            points: &[],
+            solids: &[],
+            cfg: &cfg,
+        }
+        .solve()
+    });
+}
