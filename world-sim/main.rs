@@ -309,6 +309,7 @@ async fn run(args: Args) -> Result<ExitCode> {
                 i,
                 TickOutcome {
                     plan,
+                    dmpc: None,
                     solves,
                     unresolved: u64::from(d.unresolved),
                     messages: world::Messages {

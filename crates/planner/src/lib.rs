@@ -2,6 +2,7 @@
 
 mod conflict;
 mod dmpc;
+mod dmpc_core;
 mod drho;
 mod obstacle;
 mod plan;
@@ -11,6 +12,7 @@ mod solve;
 
 pub use conflict::{Conflict, Party, Window, first_conflict};
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
+pub use dmpc_core::{DmpcAction, DmpcCore, DmpcTrack, PredictionMessage};
 pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport};
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};

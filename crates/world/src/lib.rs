@@ -1,5 +1,6 @@
 //! The simulated world as a value (vehicles, targets, buildings, sensing, ground truth) and the in-process runner.
 
+mod dmpc_runner;
 mod lockstep;
 mod metrics;
 mod record;
@@ -7,6 +8,7 @@ mod runner;
 pub mod setup;
 mod world;
 
+pub use dmpc_runner::{dmpc_config, run_dmpc};
 pub use lockstep::{Lockstep, TickOutcome};
 pub use metrics::{
     ArrivalMetric, Collisions, Cost, FormationMetric, Messages, Metrics, SolveSample, SolveTimes, UavMetric,

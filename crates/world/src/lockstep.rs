@@ -7,7 +7,7 @@
 //! Zenoh and waits for every live agent's outcome. Either way the world sees
 //! the same sequence, which is why their metrics agree.
 
-use planner::Plan;
+use planner::{DmpcTrack, Plan};
 use scenario::Mission;
 use vehicle::Reference;
 
@@ -21,6 +21,8 @@ use crate::world::{Sensed, World, WorldError};
 pub struct TickOutcome {
     /// The plan to fly from now on, when it published one.
     pub plan: Option<Plan>,
+    /// The DMPC baseline's track instead of a plan.
+    pub dmpc: Option<DmpcTrack>,
     pub solves: Vec<SolveSample>,
     pub unresolved: u64,
     /// Message counters of this tick (added to the run's).
@@ -105,10 +107,13 @@ impl Lockstep {
 
     /// Takes UAV `i`'s tick outcome.
     pub fn apply(&mut self, i: usize, outcome: TickOutcome) {
-        if let Some(plan) = outcome.plan
-            && self.failed[i].is_none()
-        {
-            self.world.set_plan(i, plan);
+        if self.failed[i].is_none() {
+            if let Some(plan) = outcome.plan {
+                self.world.set_plan(i, plan);
+            }
+            if let Some(track) = outcome.dmpc {
+                self.world.set_dmpc(i, track);
+            }
         }
         self.replans[i] += outcome.solves.len() as u64;
         self.solves.extend(outcome.solves);

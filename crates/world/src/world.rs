@@ -1,7 +1,7 @@
 //! The world as a value: every vehicle with its flight controller, the leader, the buildings, sensing.
 
 use glam::DVec3;
-use planner::Plan;
+use planner::{DmpcTrack, Plan};
 use scenario::{Mission, Task};
 use vehicle::{QuadState, Reference, Vehicle};
 
@@ -35,6 +35,8 @@ pub struct World {
     mission: Mission,
     vehicles: Vec<Vehicle>,
     plans: Vec<Option<Plan>>,
+    /// What a DMPC agent asked to fly (the baseline), which takes precedence over a plan.
+    dmpc: Vec<Option<DmpcTrack>>,
     /// A fixed reference that overrides the plan (the failsafe of a vehicle whose agent is gone).
     held: Vec<Option<Reference>>,
     step: u64,
@@ -56,7 +58,15 @@ impl World {
             .map(|u| Vehicle::new(c.vehicle, c.controller, QuadState::at_rest(u.start)))
             .collect();
         let dt = c.physics.step;
-        Ok(World { vehicles, plans: vec![None; uavs], held: vec![None; uavs], step: 0, dt, mission })
+        Ok(World {
+            vehicles,
+            plans: vec![None; uavs],
+            dmpc: vec![None; uavs],
+            held: vec![None; uavs],
+            step: 0,
+            dt,
+            mission,
+        })
     }
 
     pub fn mission(&self) -> &Mission {
@@ -97,6 +107,11 @@ impl World {
         self.plans[i] = Some(plan);
     }
 
+    /// From now on vehicle `i` follows the DMPC track.
+    pub fn set_dmpc(&mut self, i: usize, track: DmpcTrack) {
+        self.dmpc[i] = Some(track);
+    }
+
     /// From now on vehicle `i` holds `reference`, whatever its plan says.
     pub fn hold(&mut self, i: usize, reference: Reference) {
         self.held[i] = Some(reference);
@@ -106,6 +121,10 @@ impl World {
     pub fn reference(&self, i: usize, t: f64) -> Reference {
         if let Some(r) = self.held[i] {
             return r;
+        }
+        if let Some(track) = &self.dmpc[i] {
+            let (p, v, a) = track.state(t);
+            return Reference { p, v, a, yaw: 0.0 };
         }
         match &self.plans[i] {
             Some(plan) => {

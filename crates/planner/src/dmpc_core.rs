@@ -1,0 +1,233 @@
+//! The DMPC baseline as a per-UAV state machine with the DRHO core's shape: events in, actions out.
+//!
+//! Every receding period h it solves one QP (`dmpc.rs`) from the sensed state
+//! towards the task's goal position, flies the first input (the vehicle tracks
+//! the double-integrator trajectory of the inputs) and broadcasts its Np
+//! predicted positions. DMPC tracks positions, not arrival times: towards a
+//! 4D waypoint it heads for the position and waits there; a moving target's
+//! goal is its position predicted at the end of the horizon (MATH.md 7).
+
+use std::collections::BTreeMap;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::dmpc::{DmpcConfig, DmpcProblem};
+use crate::drho::Goal;
+use crate::obstacle::Solid;
+
+/// A DMPC broadcast: the sender's predicted positions at `t + (k + 1) h`, k = 0..Np.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PredictionMessage {
+    pub id: u32,
+    pub t: f64,
+    pub h: f64,
+    pub position: [f64; 3],
+    pub positions: Vec<[f64; 3]>,
+}
+
+/// What the vehicle follows: the double integrator from (p0, v0) at t0 under the inputs, one per
+/// step h, the last held; past the horizon it coasts at the final velocity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DmpcTrack {
+    pub t0: f64,
+    pub h: f64,
+    pub p0: [f64; 3],
+    pub v0: [f64; 3],
+    pub inputs: Vec<[f64; 3]>,
+    pub steps: usize,
+}
+
+impl DmpcTrack {
+    /// Position, velocity, acceleration at absolute time t.
+    pub fn state(&self, t: f64) -> (DVec3, DVec3, DVec3) {
+        let (mut p, mut v) = (DVec3::from_array(self.p0), DVec3::from_array(self.v0));
+        let mut tau = (t - self.t0).max(0.0);
+        for j in 0..self.steps {
+            let u = DVec3::from_array(self.inputs[j.min(self.inputs.len().saturating_sub(1))]);
+            let dt = tau.min(self.h);
+            if tau <= self.h {
+                return (p + v * dt + u * (0.5 * dt * dt), v + u * dt, u);
+            }
+            p += v * self.h + u * (0.5 * self.h * self.h);
+            v += u * self.h;
+            tau -= self.h;
+        }
+        (p + v * tau, v, DVec3::ZERO)
+    }
+}
+
+/// What the DMPC core asks its owner to do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DmpcAction {
+    /// Fly this track and broadcast the prediction.
+    Fly(DmpcTrack, PredictionMessage),
+    /// One QP was solved (iterations), or failed.
+    Solved { t: f64, iterations: u32, ok: bool, relaxed: bool, cost: f64 },
+}
+
+/// One UAV's DMPC planner.
+#[derive(Debug, Clone)]
+pub struct DmpcCore {
+    id: u32,
+    cfg: DmpcConfig,
+    r_comm: f64,
+    goals: Vec<Goal>,
+    task: usize,
+    state: Option<(f64, DVec3, DVec3)>,
+    target: Option<(usize, f64, DVec3, DVec3)>,
+    neighbours: BTreeMap<u32, PredictionMessage>,
+    points: Vec<DVec3>,
+    solids: Vec<Solid>,
+    next_solve: f64,
+    u_prev: DVec3,
+    previous: Option<Vec<DVec3>>,
+}
+
+impl DmpcCore {
+    pub fn new(id: u32, cfg: DmpcConfig, r_comm: f64, goals: Vec<Goal>, solids: Vec<Solid>) -> Self {
+        DmpcCore {
+            id,
+            cfg,
+            r_comm,
+            goals,
+            task: 0,
+            state: None,
+            target: None,
+            neighbours: BTreeMap::new(),
+            points: Vec::new(),
+            solids,
+            next_solve: f64::NEG_INFINITY,
+            u_prev: DVec3::ZERO,
+            previous: None,
+        }
+    }
+
+    pub fn id(&self) -> u32 {
+        self.id
+    }
+
+    pub fn observe_state(&mut self, t: f64, p: DVec3, v: DVec3) {
+        self.state = Some((t, p, v));
+    }
+
+    pub fn observe_target(&mut self, t: f64, task: usize, p: DVec3, v: DVec3) {
+        self.target = Some((task, t, p, v));
+    }
+
+    pub fn observe_obstacles(&mut self, points: &[DVec3]) {
+        self.points.clear();
+        self.points.extend_from_slice(points);
+    }
+
+    /// A neighbour's prediction; false when the sender was beyond R_c (ignored).
+    pub fn observe_neighbour(&mut self, msg: &PredictionMessage) -> bool {
+        if msg.id == self.id {
+            return true;
+        }
+        if let Some((_, p, _)) = self.state
+            && p.distance(DVec3::from_array(msg.position)) > self.r_comm
+        {
+            return false;
+        }
+        self.neighbours.insert(msg.id, msg.clone());
+        true
+    }
+
+    fn goal(&self, t: f64) -> Option<DVec3> {
+        match *self.goals.get(self.task)? {
+            Goal::Fixed { p, .. } => Some(DVec3::from_array(p)),
+            Goal::Moving { arrive, .. } => {
+                let (task, tt, p, v) = self.target?;
+                if task != self.task {
+                    return None;
+                }
+                let at = if t < arrive { arrive } else { t + self.cfg.np as f64 * self.cfg.h };
+                Some(p + v * (at - tt))
+            }
+        }
+    }
+
+    /// A neighbour's predicted position at absolute time `t`, interpolated (extrapolated at the ends).
+    fn predicted(msg: &PredictionMessage, t: f64) -> DVec3 {
+        let pts: Vec<DVec3> =
+            std::iter::once(msg.position).chain(msg.positions.iter().copied()).map(DVec3::from_array).collect();
+        let x = ((t - msg.t) / msg.h).max(0.0);
+        let i = (x.floor() as usize).min(pts.len() - 2);
+        let f = x - i as f64;
+        pts[i] + (pts[i + 1] - pts[i]) * f
+    }
+
+    pub fn tick(&mut self, t: f64) -> Vec<DmpcAction> {
+        let mut out = Vec::new();
+        let Some((_, p, v)) = self.state else { return out };
+        while self.task < self.goals.len() && t >= self.goals[self.task].end_time() - 1e-9 {
+            // A DMPC waypoint is done at its time too: the next goal takes over.
+            self.task += 1;
+        }
+        if t < self.next_solve - 1e-9 {
+            return out;
+        }
+        self.next_solve = t + self.cfg.h;
+        self.neighbours.retain(|_, m| t - m.t <= 2.0);
+        let goal = match self.goal(t) {
+            Some(g) => g,
+            None => p,
+        };
+        let steps: Vec<f64> = (1..=self.cfg.np).map(|k| t + k as f64 * self.cfg.h).collect();
+        let nbs: Vec<Vec<DVec3>> =
+            self.neighbours.values().map(|m| steps.iter().map(|&s| Self::predicted(m, s)).collect()).collect();
+        let problem = DmpcProblem {
+            p0: p,
+            v0: v,
+            u_prev: self.u_prev,
+            goal,
+            previous: self.previous.as_deref(),
+            neighbours: &nbs,
+            points: &self.points,
+            solids: &self.solids,
+            cfg: &self.cfg,
+        };
+        let (inputs, positions, velocities, iterations, ok, relaxed) = match problem.solve() {
+            Ok(s) => (s.inputs, s.positions, s.velocities, s.iterations, true, s.relaxed),
+            Err(_) => {
+                // The fallback: brake at the limit towards rest.
+                let u = (-v / self.cfg.h).clamp(DVec3::splat(-self.cfg.a_max), DVec3::splat(self.cfg.a_max));
+                let track = DmpcTrack {
+                    t0: t,
+                    h: self.cfg.h,
+                    p0: p.to_array(),
+                    v0: v.to_array(),
+                    inputs: vec![u.to_array()],
+                    steps: self.cfg.np,
+                };
+                let pos: Vec<DVec3> = steps.iter().map(|&s| track.state(s).0).collect();
+                let vel: Vec<DVec3> = steps.iter().map(|&s| track.state(s).1).collect();
+                (vec![u; self.cfg.nc], pos, vel, 0, false, false)
+            }
+        };
+        self.u_prev = inputs[0];
+        let mut shifted = positions[1..].to_vec();
+        shifted.push(positions[self.cfg.np - 1] + velocities[self.cfg.np - 1] * self.cfg.h);
+        self.previous = Some(shifted);
+        let cost = positions.last().map_or(0.0, |e| e.distance(goal));
+        out.push(DmpcAction::Solved { t, iterations, ok, relaxed, cost });
+        let track = DmpcTrack {
+            t0: t,
+            h: self.cfg.h,
+            p0: p.to_array(),
+            v0: v.to_array(),
+            inputs: inputs.iter().map(|u| u.to_array()).collect(),
+            steps: self.cfg.np,
+        };
+        let msg = PredictionMessage {
+            id: self.id,
+            t,
+            h: self.cfg.h,
+            position: p.to_array(),
+            positions: positions.iter().map(|q| q.to_array()).collect(),
+        };
+        out.push(DmpcAction::Fly(track, msg));
+        out
+    }
+}

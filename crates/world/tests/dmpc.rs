@@ -1,0 +1,42 @@
+//! The DMPC baseline flies the reference missions in process on the same world (its numbers are
+//! what they are: the checks are that it runs to the end and reports, not that it wins).
+
+use scenario::Mission;
+use world::{NoClock, RunOptions, run_dmpc};
+
+fn mission(name: &str) -> Mission {
+    let path = format!("{}/../../configs/{name}", env!("CARGO_MANIFEST_DIR"));
+    Mission::from_toml(&path, &std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
+#[test]
+fn dmpc_flies_the_missions_to_the_end() {
+    for name in ["crossing.toml", "middle10.toml", "urban.toml"] {
+        let m = mission(name);
+        let n = m.uavs.len();
+        let end = m.end_time;
+        let r =
+            run_dmpc(m, RunOptions { uavs: n, solver: None, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap();
+        let x = &r.metrics;
+        println!(
+            "{name}: collisions {:?}, min sep {:.3} m, min obstacle {:.3} m, arrivals {:?}, formation {:.3} m, replans/uav {:.0}",
+            x.collisions,
+            x.min_separation_m,
+            x.min_obstacle_distance_m,
+            x.arrivals
+                .iter()
+                .map(|a| (
+                    a.time_s,
+                    (a.mean_position_error_m * 1000.0).round() / 1000.0,
+                    (a.mean_velocity_error_mps * 1000.0).round() / 1000.0
+                ))
+                .collect::<Vec<_>>(),
+            x.formation.mean_position_error_m,
+            x.replans_per_uav_mean
+        );
+        assert_eq!(x.planner, "dmpc");
+        assert!((x.sim_time_s - end).abs() < 1e-9);
+        // One QP per UAV per 0.5 s period.
+        assert!((x.replans_per_uav_mean - (end / 0.5).floor()).abs() <= 1.0, "{}", x.replans_per_uav_mean);
+    }
+}
