@@ -38,6 +38,14 @@ impl SolverArg {
     }
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlannerArg {
+    /// Improved tau-G with decentralized receding horizon optimization (this project's method).
+    Taug,
+    /// The DMPC baseline (MATH.md 7).
+    Dmpc,
+}
+
 /// Run a mission: `launcher --uavs 5 configs/urban.toml`.
 #[derive(Debug, Clone, Args)]
 pub struct MissionArgs {
@@ -61,6 +69,9 @@ pub struct MissionArgs {
     /// Run the same mission in this process (the in-process runner) instead of as processes.
     #[arg(long)]
     pub in_process: bool,
+    /// Which planner the UAVs run (DMPC: in process only, for now).
+    #[arg(long, value_enum, default_value_t = PlannerArg::Taug)]
+    pub planner: PlannerArg,
 }
 
 /// UTC "YYYYmmdd-HHMMSS" (no date library needed for a folder name).
@@ -105,13 +116,22 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     {
         return Err(Failure::Usage(format!("--speed {x}: must be a positive factor")));
     }
+    if a.planner == PlannerArg::Dmpc && !a.in_process {
+        return Err(Failure::Usage(
+            "--planner dmpc: the DMPC baseline runs in process only for now; add --in-process".to_string(),
+        ));
+    }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
     if a.in_process {
         let clock = WallClock::new();
         let opts = RunOptions { uavs, solver: a.solver.map(SolverArg::kind), seed: a.seed, until: None };
         let mut bar = Progress::new();
-        let result = run(mission, opts, &clock, &mut |p| bar.show(p.t, p.end, p.replans, p.min_separation))
-            .map_err(|e| Failure::Usage(e.to_string()))?;
+        let mut show = |p: &world::Progress| bar.show(p.t, p.end, p.replans, p.min_separation);
+        let result = match a.planner {
+            PlannerArg::Taug => run(mission, opts, &clock, &mut show),
+            PlannerArg::Dmpc => world::run_dmpc(mission, opts, &clock, &mut show),
+        }
+        .map_err(|e| Failure::Usage(e.to_string()))?;
         bar.finish();
         results::write(&out, &result, &[]).map_err(Failure::Other)?;
         let v = results::metrics_json(&result, &[]);
@@ -347,8 +367,9 @@ pub fn summary(v: &Value, out: &Path) -> String {
     let wall = f(&v["wall_time_s"]);
     say!(
         o,
-        "mission {} ({}, {}, seed {}): {} UAVs, {:.1} s simulated in {:.2} s ({:.0}x real time)",
+        "mission {} ({}, {}, {}, seed {}): {} UAVs, {:.1} s simulated in {:.2} s ({:.0}x real time)",
         v["config"].as_str().unwrap_or("?"),
+        v["planner"].as_str().unwrap_or("?"),
         v["mode"].as_str().unwrap_or("?"),
         v["solver"].as_str().unwrap_or("?"),
         v["seed"],
