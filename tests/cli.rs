@@ -32,3 +32,26 @@ fn an_unknown_uav_id_is_a_clear_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--id 42") && err.contains("[1, 2, 3, 4, 5]"), "{err}");
 }
+
+#[test]
+fn the_dmpc_baseline_runs_in_process_and_says_so() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-dmpc-{}", std::process::id()));
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(["--uavs", "3", "configs/crossing.toml", "--planner", "dmpc", "--out", dir.to_str().unwrap()])
+            .args(extra)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let out = run(&[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--in-process"));
+    let out = run(&["--in-process"]);
+    assert!(out.status.code().is_some_and(|c| c == 0 || c == 1), "completed, safely or not");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["planner"], "dmpc");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(dmpc, in-process"));
+    std::fs::remove_dir_all(&dir).ok();
+}
