@@ -10,6 +10,7 @@ macro_rules! say {
 
 mod args;
 mod check;
+mod compare;
 mod mission;
 mod solvers;
 mod track;
@@ -37,6 +38,8 @@ struct Cli {
 enum Command {
     /// Validate a mission config and summarize it (exit 2 with the precise error if it is invalid).
     Check(check::CheckArgs),
+    /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md.
+    Compare(compare::CompareArgs),
     /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
     Solvers(solvers::SolversArgs),
     /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
@@ -82,6 +85,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => mission::run_mission(&cli.mission),
         Some(Command::Check(a)) => check::run(&a).map(|()| ExitCode::SUCCESS),
+        Some(Command::Compare(a)) => compare::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Track(a)) => track::run(&a).map(|()| ExitCode::SUCCESS),

@@ -141,6 +141,11 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     multi_process(config, uavs, &out, a)
 }
 
+/// Writes a run's metrics.json and track.csv into `dir`.
+pub fn write_results(dir: &Path, result: &world::RunResult) -> Result<(), Failure> {
+    results::write(dir, result, &[]).map_err(Failure::Other)
+}
+
 fn exit_for(v: &Value, agents_ok: bool) -> ExitCode {
     let c = &v["collisions"];
     let safe = c["uav_uav"].as_u64() == Some(0) && c["uav_obstacle"].as_u64() == Some(0);

@@ -55,3 +55,32 @@ fn the_dmpc_baseline_runs_in_process_and_says_so() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("(dmpc, in-process"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn compare_writes_both_runs_the_comparison_and_the_report() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-compare-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["compare", "configs/crossing.toml", "--out", dir.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in
+        ["comparison.json", "report.md", "taug/metrics.json", "dmpc/metrics.json", "taug/track.csv", "dmpc/track.csv"]
+    {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("comparison.json")).unwrap()).unwrap();
+    assert_eq!(c["taug"]["planner"], "taug-drho");
+    assert_eq!(c["dmpc"]["planner"], "dmpc");
+    assert!(c["ratios"]["cost_total"].is_number());
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for table in ["Table 6", "Table 7", "Table 8", "Cost ratio"] {
+        assert!(report.contains(table), "{table}");
+    }
+    // The report's numbers are the runs' numbers.
+    let sep = c["taug"]["min_separation_m"].as_f64().unwrap();
+    assert!(report.contains(&format!("{sep:.3} m")), "{report}");
+    std::fs::remove_dir_all(&dir).ok();
+}

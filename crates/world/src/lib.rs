@@ -14,6 +14,6 @@ pub use metrics::{
     ArrivalMetric, Collisions, Cost, FormationMetric, Messages, Metrics, SolveSample, SolveTimes, UavMetric,
     solve_times,
 };
-pub use record::{Arrival, Recorder, Sample, TrackPoint};
+pub use record::{Arrival, Recorder, Sample, TrackPoint, TrackingTerms};
 pub use runner::{Clock, NoClock, Progress, RunOptions, RunResult, feed, run};
 pub use world::{SCAN_RAYS, Sensed, World, WorldError};

@@ -57,6 +57,8 @@ pub struct FormationMetric {
 pub struct Cost {
     /// Eq. 19 on the flown tracks (weights of the config), summed over UAVs.
     pub total: f64,
+    /// The same while keeping formation slots (the tracking tasks), the length normalized by the slot's own path.
+    pub tracking: f64,
     /// Mean cost of the local problems' chosen plans.
     pub mean_local: f64,
 }
@@ -184,6 +186,17 @@ impl Metrics {
                     + w.limits * rec.speed_excess[i] / sim
             })
             .sum();
+        let tracking: f64 = rec
+            .tracking
+            .iter()
+            .filter(|tr| tr.time > 0.0)
+            .map(|tr| {
+                w.length * tr.flown_length / tr.target_length.max(1.0)
+                    + w.neighbours * tr.conflict_integral / (r2 * tr.time)
+                    + w.obstacles * tr.obstacle_integral / (r2 * tr.time)
+                    + w.limits * tr.speed_excess / tr.time
+            })
+            .sum();
         let feasible_costs: Vec<f64> = solves.iter().map(|s| s.report.cost).filter(|c| c.is_finite()).collect();
         let solver = match crate::setup::settings(m, opts.solver).solver {
             SolverKind::Sqp => "sqp",
@@ -213,6 +226,7 @@ impl Metrics {
             unresolved_conflicts: unresolved,
             cost: Cost {
                 total,
+                tracking,
                 mean_local: if feasible_costs.is_empty() {
                     0.0
                 } else {

@@ -57,7 +57,21 @@ pub struct Recorder {
     pub conflict_integral: Vec<f64>,
     pub obstacle_integral: Vec<f64>,
     pub speed_excess: Vec<f64>,
+    /// The same terms restricted to the tracking tasks (formation keeping), with the slot's own path length.
+    pub tracking: Vec<TrackingTerms>,
     last_p: Vec<DVec3>,
+    last_target: Vec<Option<DVec3>>,
+}
+
+/// Eq. 19's terms accumulated while a UAV keeps its formation slot.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct TrackingTerms {
+    pub time: f64,
+    pub flown_length: f64,
+    pub target_length: f64,
+    pub conflict_integral: f64,
+    pub obstacle_integral: f64,
+    pub speed_excess: f64,
 }
 
 impl Recorder {
@@ -92,6 +106,8 @@ impl Recorder {
             conflict_integral: vec![0.0; n],
             obstacle_integral: vec![0.0; n],
             speed_excess: vec![0.0; n],
+            tracking: vec![TrackingTerms::default(); n],
+            last_target: vec![None; n],
             last_p: (0..n).map(|i| world.vehicle(i).state().p).collect(),
         }
     }
@@ -165,23 +181,40 @@ impl Recorder {
             let s = world.vehicle(i).state();
             let r = world.reference(i, t);
             uavs.push(TrackPoint { p: s.p.to_array(), v: s.v.to_array(), p_ref: r.p.to_array() });
-            self.flown_length[i] += s.p.distance(self.last_p[i]);
+            let step = s.p.distance(self.last_p[i]);
+            self.flown_length[i] += step;
             self.last_p[i] = s.p;
             let over = (s.v.length() - v_max).max(0.0) / v_max;
-            self.speed_excess[i] += over * over * dt;
+            let speed = over * over * dt;
+            self.speed_excess[i] += speed;
+            let mut conflict = 0.0;
             for j in 0..n {
                 if j != i {
                     let d = s.p.distance(world.vehicle(j).state().p);
                     if d < self.r_safe {
-                        self.conflict_integral[i] += (self.r_safe - d).powi(2) * dt;
+                        conflict += (self.r_safe - d).powi(2) * dt;
                     }
                 }
             }
+            self.conflict_integral[i] += conflict;
+            let mut obstacle = 0.0;
             if let Some((_, nr)) = m.nearest_building(s.p)
                 && nr.distance < self.r_safe
             {
-                self.obstacle_integral[i] += (self.r_safe - nr.distance).powi(2) * dt;
+                obstacle = (self.r_safe - nr.distance).powi(2) * dt;
             }
+            self.obstacle_integral[i] += obstacle;
+            let tracking = world.in_formation(i, t).and_then(|task| m.target_state(i, task, t));
+            if let (Some(target), Some(prev)) = (tracking, self.last_target[i]) {
+                let tr = &mut self.tracking[i];
+                tr.time += dt;
+                tr.flown_length += step;
+                tr.target_length += target.p.distance(prev);
+                tr.conflict_integral += conflict;
+                tr.obstacle_integral += obstacle;
+                tr.speed_excess += speed;
+            }
+            self.last_target[i] = tracking.map(|x| x.p);
             if let Some(task) = world.in_formation(i, t)
                 && let (Some(target), Some(f)) = (m.target_state(i, task, t), m.formations.as_ref())
             {
