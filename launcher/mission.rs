@@ -69,7 +69,7 @@ pub struct MissionArgs {
     /// Run the same mission in this process (the in-process runner) instead of as processes.
     #[arg(long)]
     pub in_process: bool,
-    /// Which planner the UAVs run (DMPC: in process only, for now).
+    /// Which planner the UAVs run.
     #[arg(long, value_enum, default_value_t = PlannerArg::Taug)]
     pub planner: PlannerArg,
 }
@@ -115,11 +115,6 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         && !(x > 0.0 && x.is_finite())
     {
         return Err(Failure::Usage(format!("--speed {x}: must be a positive factor")));
-    }
-    if a.planner == PlannerArg::Dmpc && !a.in_process {
-        return Err(Failure::Usage(
-            "--planner dmpc: the DMPC baseline runs in process only for now; add --in-process".to_string(),
-        ));
     }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
     if a.in_process {
@@ -186,6 +181,9 @@ fn multi_process(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Res
     }
     if let Some(seed) = a.seed {
         common.extend(["--seed".into(), seed.to_string()]);
+    }
+    if a.planner == PlannerArg::Dmpc {
+        common.extend(["--planner".into(), "dmpc".into()]);
     }
     let mut wargs: Vec<String> = vec![
         config.display().to_string(),

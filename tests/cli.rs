@@ -34,7 +34,7 @@ fn an_unknown_uav_id_is_a_clear_error() {
 }
 
 #[test]
-fn the_dmpc_baseline_runs_in_process_and_says_so() {
+fn the_dmpc_baseline_runs_and_says_so() {
     let dir = std::env::temp_dir().join(format!("tauswarm-dmpc-{}", std::process::id()));
     let run = |extra: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_launcher"))
@@ -44,9 +44,6 @@ fn the_dmpc_baseline_runs_in_process_and_says_so() {
             .output()
             .unwrap()
     };
-    let out = run(&[]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--in-process"));
     let out = run(&["--in-process"]);
     assert!(out.status.code().is_some_and(|c| c == 0 || c == 1), "completed, safely or not");
     let m: serde_json::Value =

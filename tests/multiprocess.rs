@@ -88,3 +88,20 @@ fn a_config_error_stops_the_launcher_before_any_process_starts() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--uavs 9"));
     assert!(!out.exists());
 }
+
+#[test]
+fn dmpc_multi_process_matches_dmpc_in_process() {
+    let dir = scratch("dmpc");
+    let cfg = short_config(&dir);
+    let (mp, ip) = (dir.join("mp"), dir.join("ip"));
+    for (out, extra) in [(&mp, None), (&ip, Some("--in-process"))] {
+        let mut args = vec!["--uavs", "3", cfg.to_str().unwrap(), "--planner", "dmpc", "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = launcher(&args, Duration::from_secs(120));
+        assert!(o.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (a, b) = (metrics(&mp), metrics(&ip));
+    assert_eq!(a["planner"], "dmpc");
+    assert_eq!(a["agents"].as_array().unwrap().len(), 3);
+    assert_eq!(comparable(a), comparable(b));
+}

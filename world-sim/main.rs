@@ -54,6 +54,9 @@ struct Args {
     /// The solver the agents use (for the metrics' label).
     #[arg(long, value_enum)]
     solver: Option<SolverArg>,
+    /// The planner the agents run (for the metrics' label): taug or dmpc.
+    #[arg(long, default_value = "taug")]
+    planner: String,
     #[arg(long)]
     seed: Option<u64>,
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
@@ -309,7 +312,7 @@ async fn run(args: Args) -> Result<ExitCode> {
                 i,
                 TickOutcome {
                     plan,
-                    dmpc: None,
+                    dmpc: d.dmpc.clone(),
                     solves,
                     unresolved: u64::from(d.unresolved),
                     messages: world::Messages {
@@ -343,7 +346,11 @@ async fn run(args: Args) -> Result<ExitCode> {
     }
     let reason = stop.unwrap_or("completed");
     let _ = control.put(encode(&Body::Control(Control::Shutdown { reason: reason.to_string() }))).await;
-    let result = ls.finish("multi-process", wall0.elapsed().as_secs_f64());
+    let mut result = ls.finish("multi-process", wall0.elapsed().as_secs_f64());
+    if args.planner == "dmpc" {
+        result.metrics.planner = "dmpc".to_string();
+        result.metrics.solver = "clarabel-qp".to_string();
+    }
     let agents: Vec<results::AgentEntry> =
         pids.iter().map(|(uav, pid)| results::AgentEntry { uav: *uav, pid: *pid }).collect();
     results::write(&args.out, &result, &agents).context("writing the results")?;

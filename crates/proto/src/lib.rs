@@ -5,7 +5,7 @@
 //! other-version or malformed payload is a [`DecodeError`] for the receiver to
 //! count and drop.
 
-use planner::{PlanMessage, SolveReport};
+use planner::{DmpcTrack, PlanMessage, PredictionMessage, SolveReport};
 use serde::{Deserialize, Serialize};
 use taug::TrajectoryParams;
 
@@ -53,6 +53,8 @@ pub struct Done {
     pub step: u64,
     /// The plan to fly from now on, when the agent published one (also on its plan key).
     pub plan: Option<Vec<TrajectoryParams>>,
+    /// A DMPC agent's track to fly instead.
+    pub dmpc: Option<DmpcTrack>,
     /// The version it published, so world-sim can tell the others what to wait for.
     pub published: Option<u32>,
     pub solves: Vec<Solve>,
@@ -81,6 +83,8 @@ pub enum Control {
 pub enum Body {
     Sense(Sense),
     Plan(PlanMessage),
+    /// A DMPC agent's broadcast (its predicted positions), on the same plan keys.
+    Prediction(PredictionMessage),
     Done(Done),
     Ready(Ready),
     Control(Control),

@@ -30,6 +30,7 @@ fn samples() -> Vec<Body> {
             id: 2,
             step: 7,
             plan: Some(vec![seg]),
+            dmpc: None,
             published: Some(4),
             solves: vec![Solve {
                 report: SolveReport {
@@ -47,6 +48,13 @@ fn samples() -> Vec<Body> {
             counts: Counts { sent: 1, received: 2, out_of_range: 3, malformed: 0 },
         }),
         Body::Ready(Ready { id: 5, pid: 1234 }),
+        Body::Prediction(planner::PredictionMessage {
+            id: 3,
+            t: 1.0,
+            h: 0.5,
+            position: [1.0; 3],
+            positions: vec![[2.0; 3]; 5],
+        }),
         Body::Control(Control::Start),
         Body::Control(Control::Shutdown { reason: "done".into() }),
     ]
