@@ -13,10 +13,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, bail};
 use clap::{Parser, ValueEnum};
 use glam::DVec3;
-use planner::{Action, Core, DmpcAction, DmpcCore, PlanMessage, PredictionMessage, SolverKind};
+use planner::SolverKind;
 use proto::{Body, Control, Counts, Done, Keys, Ready, Sense, Solve, decode, encode};
 use tokio::sync::mpsc;
-use world::Sensed;
+use world::{Brain, Broadcast, Clock, PlannerKind, Sensed};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
@@ -26,19 +26,6 @@ enum PlannerArg {
     Taug,
     /// The DMPC baseline.
     Dmpc,
-}
-
-/// The planner this UAV runs.
-enum Brain {
-    Drho(Box<Core>),
-    Dmpc(Box<DmpcCore>),
-}
-
-/// A neighbour's broadcast, of either planner.
-#[derive(Clone)]
-enum Heard {
-    Plan(PlanMessage),
-    Prediction(PredictionMessage),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -118,20 +105,11 @@ async fn run(args: Args) -> Result<ExitCode> {
         SolverArg::Pso => SolverKind::Pso,
     });
     let seed = args.seed.unwrap_or(mission.config.mission.seed);
-    let mut brain = match args.planner {
-        PlannerArg::Taug => Brain::Drho(Box::new(Core::new(
-            world::setup::core_config(&mission, index, solver, seed),
-            world::setup::goals(&mission, index),
-            world::setup::solids(&mission),
-        ))),
-        PlannerArg::Dmpc => Brain::Dmpc(Box::new(DmpcCore::new(
-            id,
-            world::dmpc_config(&mission),
-            mission.config.params.r_comm,
-            world::setup::goals(&mission, index),
-            world::setup::solids(&mission),
-        ))),
+    let kind = match args.planner {
+        PlannerArg::Taug => PlannerKind::TauG,
+        PlannerArg::Dmpc => PlannerKind::Dmpc,
     };
+    let mut brain = Brain::new(kind, &mission, index, solver, seed);
 
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
     let give_up = Instant::now() + Duration::from_secs_f64(args.world_timeout);
@@ -198,7 +176,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     let mut heard_world = Instant::now();
     let silence = Duration::from_secs_f64(args.world_timeout);
     // Plans heard, by (sender, instant time bits): the lockstep inbox of the next instant.
-    let mut heard: BTreeMap<(u32, u64), Heard> = BTreeMap::new();
+    let mut heard: BTreeMap<(u32, u64), Broadcast> = BTreeMap::new();
     let mut counts = Counts::default();
     let mut prev_t: Option<f64> = None;
     let mut pending: Option<Sense> = None;
@@ -218,7 +196,7 @@ async fn run(args: Args) -> Result<ExitCode> {
                         s.t
                     );
                 }
-                step(&mut brain, id, &s, prev_t, &mut heard, &mut counts, &plan_pub, &done_pub).await?;
+                step(&mut brain, &s, prev_t, &mut heard, &mut counts, &plan_pub, &done_pub).await?;
                 prev_t = Some(s.t);
                 heard_world = Instant::now();
             } else {
@@ -241,10 +219,10 @@ async fn run(args: Args) -> Result<ExitCode> {
             },
             Ok(Some(Event::Plan(key, bytes))) => match decode(&bytes) {
                 Ok(Body::Plan(m)) if keys.uav_of(&key) == Some(m.id) => {
-                    heard.insert((m.id, m.t.to_bits()), Heard::Plan(m));
+                    heard.insert((m.id, m.t.to_bits()), Broadcast::Plan(m));
                 }
                 Ok(Body::Prediction(m)) if keys.uav_of(&key) == Some(m.id) => {
-                    heard.insert((m.id, m.t.to_bits()), Heard::Prediction(m));
+                    heard.insert((m.id, m.t.to_bits()), Broadcast::Prediction(m));
                 }
                 Ok(_) | Err(_) => {
                     counts.malformed += 1;
@@ -292,21 +270,28 @@ async fn run(args: Args) -> Result<ExitCode> {
     }
 }
 
+/// The process's wall clock, for solve times.
+struct WallClock(Instant);
+
+impl Clock for WallClock {
+    fn now(&self) -> f64 {
+        self.0.elapsed().as_secs_f64()
+    }
+}
+
 /// One lockstep instant: feed the planner, tick, publish, report.
-#[allow(clippy::too_many_arguments)]
 async fn step(
     brain: &mut Brain,
-    id: u32,
     s: &Sense,
     prev_t: Option<f64>,
-    heard: &mut BTreeMap<(u32, u64), Heard>,
+    heard: &mut BTreeMap<(u32, u64), Broadcast>,
     counts: &mut Counts,
     plan_pub: &zenoh::pubsub::Publisher<'_>,
     done_pub: &zenoh::pubsub::Publisher<'_>,
 ) -> Result<()> {
     let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
     // The inbox: what was broadcast at the previous instant, in sender order, as in process.
-    let inbox: Vec<Heard> = match prev_t {
+    let inbox: Vec<Broadcast> = match prev_t {
         Some(pt) => heard.iter().filter(|((_, b), _)| *b == pt.to_bits()).map(|(_, m)| m.clone()).collect(),
         None => Vec::new(),
     };
@@ -318,86 +303,35 @@ async fn step(
         target: s.target.map(|(task, p, v)| (task as usize, DVec3::from_array(p), DVec3::from_array(v))),
         points: s.points.iter().map(|p| DVec3::from_array(*p)).collect(),
     };
+    let (outcome, sent) = brain.step(&sensed, &inbox, &WallClock(Instant::now()));
+    let m = outcome.messages;
     let mut done = Done {
-        id,
+        id: brain.id(),
         step: s.step,
         plan: None,
-        dmpc: None,
+        dmpc: outcome.dmpc,
         published: None,
-        solves: Vec::new(),
-        unresolved: 0,
-        counts: Counts { malformed: counts.malformed, ..Counts::default() },
+        solves: outcome.solves.iter().map(|x| Solve { report: x.report, wall_ms: x.wall_ms }).collect(),
+        unresolved: outcome.unresolved as u32,
+        counts: Counts {
+            sent: m.sent,
+            received: m.received,
+            out_of_range: m.out_of_range,
+            malformed: m.malformed + counts.malformed,
+        },
     };
     counts.malformed = 0;
-    match brain {
-        Brain::Drho(core) => {
-            let plans: Vec<PlanMessage> =
-                inbox.into_iter().filter_map(|h| if let Heard::Plan(m) = h { Some(m) } else { None }).collect();
-            let mut m = world::Messages::default();
-            world::feed(core, &sensed, &plans, &mut m);
-            done.counts.received = m.received;
-            done.counts.out_of_range = m.out_of_range;
-            done.counts.malformed += m.malformed;
-            let before = Instant::now();
-            let actions = core.tick(s.t);
-            let wall_ms = before.elapsed().as_secs_f64() * 1e3;
-            for a in actions {
-                match a {
-                    Action::Publish(msg) => {
-                        done.plan = Some(msg.segments.clone());
-                        done.published = Some(msg.version);
-                        done.counts.sent += 1;
-                        plan_pub.put(encode(&Body::Plan(msg))).await.map_err(z)?;
-                    }
-                    Action::Solved(report) => done.solves.push(Solve { report, wall_ms }),
-                    Action::Unresolved(_) => done.unresolved += 1,
-                    Action::TaskDone { .. } => {}
-                }
-            }
+    match sent {
+        Some(Broadcast::Plan(msg)) => {
+            done.plan = Some(msg.segments.clone());
+            done.published = Some(msg.version);
+            plan_pub.put(encode(&Body::Plan(msg))).await.map_err(z)?;
         }
-        Brain::Dmpc(core) => {
-            core.observe_state(sensed.t, sensed.p, sensed.v);
-            if let Some((task, p, v)) = sensed.target {
-                core.observe_target(sensed.t, task, p, v);
-            }
-            core.observe_obstacles(&sensed.points);
-            for h in inbox {
-                if let Heard::Prediction(m) = h
-                    && m.id != id
-                {
-                    if core.observe_neighbour(&m) {
-                        done.counts.received += 1;
-                    } else {
-                        done.counts.out_of_range += 1;
-                    }
-                }
-            }
-            let before = Instant::now();
-            let actions = core.tick(s.t);
-            let wall_ms = before.elapsed().as_secs_f64() * 1e3;
-            for a in actions {
-                match a {
-                    DmpcAction::Fly(track, msg) => {
-                        done.dmpc = Some(track);
-                        done.published = Some(0);
-                        done.counts.sent += 1;
-                        plan_pub.put(encode(&Body::Prediction(msg))).await.map_err(z)?;
-                    }
-                    DmpcAction::Solved { t, iterations, ok, cost, .. } => done.solves.push(Solve {
-                        report: planner::SolveReport {
-                            t,
-                            reason: planner::Reason::TargetChanged,
-                            shape: planner::Shape::Single,
-                            evaluations: iterations,
-                            iterations,
-                            cost,
-                            feasible: ok,
-                        },
-                        wall_ms,
-                    }),
-                }
-            }
+        Some(Broadcast::Prediction(msg)) => {
+            done.published = Some(0);
+            plan_pub.put(encode(&Body::Prediction(msg))).await.map_err(z)?;
         }
+        None => {}
     }
     done_pub.put(encode(&Body::Done(done))).await.map_err(z)?;
     Ok(())

@@ -1,14 +1,14 @@
-//! The in-process runner: the world and N DRHO cores wired with plain calls, in simulated time,
-//! on the lockstep schedule of `lockstep.rs`.
+//! The in-process runners: the world and one planner per UAV wired with plain calls, in simulated
+//! time, on the lockstep schedule of `lockstep.rs`.
 
-use planner::{Action, Core, Heard, PlanMessage, SolverKind};
+use planner::SolverKind;
 use scenario::Mission;
 
-use crate::lockstep::{Lockstep, TickOutcome};
-use crate::metrics::{Messages, Metrics, SolveSample};
+use crate::brain::{Brain, Broadcast, PlannerKind};
+use crate::lockstep::Lockstep;
+use crate::metrics::{Metrics, SolveSample};
 use crate::record::Recorder;
-use crate::setup;
-use crate::world::{Sensed, WorldError};
+use crate::world::WorldError;
 
 /// Wall-clock time supplied by the program (libraries read no clocks), in seconds.
 pub trait Clock {
@@ -52,8 +52,19 @@ pub struct RunResult {
     pub solves: Vec<SolveSample>,
 }
 
-/// Flies `mission` in this process.
+/// Flies `mission` in this process with tau-G DRHO.
 pub fn run(
+    mission: Mission,
+    opts: RunOptions,
+    clock: &dyn Clock,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunResult, WorldError> {
+    run_planner(PlannerKind::TauG, mission, opts, clock, progress)
+}
+
+/// Flies `mission` in this process with the given planner.
+pub fn run_planner(
+    kind: PlannerKind,
     mission: Mission,
     opts: RunOptions,
     clock: &dyn Clock,
@@ -64,34 +75,17 @@ pub fn run(
     let m = ls.world().mission().clone();
     let n = ls.world().len();
     let seed = ls.seed();
-    let mut cores: Vec<Core> = (0..n)
-        .map(|i| Core::new(setup::core_config(&m, i, opts.solver, seed), setup::goals(&m, i), setup::solids(&m)))
-        .collect();
-    let mut mailbox: Vec<PlanMessage> = Vec::new();
+    let mut brains: Vec<Brain> = (0..n).map(|i| Brain::new(kind, &m, i, opts.solver, seed)).collect();
+    let mut mailbox: Vec<Broadcast> = Vec::new();
     let mut next_progress = 0.0;
     loop {
         let t = ls.time();
         let inbox = std::mem::take(&mut mailbox);
-        for (i, core) in cores.iter_mut().enumerate() {
+        for (i, brain) in brains.iter_mut().enumerate() {
             let sensed = ls.sense(i);
-            let mut out = TickOutcome::default();
-            feed(core, &sensed, &inbox, &mut out.messages);
-            let before = clock.now();
-            let actions = core.tick(t);
-            let wall_ms = (clock.now() - before) * 1e3;
-            for a in actions {
-                match a {
-                    Action::Publish(msg) => {
-                        out.plan = core.plan().cloned();
-                        out.messages.sent += 1;
-                        mailbox.push(msg);
-                    }
-                    Action::Solved(report) => out.solves.push(SolveSample { uav: m.uavs[i].id, report, wall_ms }),
-                    Action::Unresolved(_) => out.unresolved += 1,
-                    Action::TaskDone { .. } => {}
-                }
-            }
-            ls.apply(i, out);
+            let (outcome, sent) = brain.step(&sensed, &inbox, clock);
+            mailbox.extend(sent);
+            ls.apply(i, outcome);
         }
         if t >= next_progress {
             next_progress = t + 1.0;
@@ -101,22 +95,10 @@ pub fn run(
             break;
         }
     }
-    Ok(ls.finish("in-process", clock.now() - wall0))
-}
-
-/// Hands a core what its UAV senses and the plans heard since the last instant (in sender order).
-pub fn feed(core: &mut Core, sensed: &Sensed, inbox: &[PlanMessage], counts: &mut Messages) {
-    core.observe_state(sensed.t, sensed.p, sensed.v);
-    if let Some((task, p, v)) = sensed.target {
-        core.observe_target(sensed.t, task, p, v);
+    let mut result = ls.finish("in-process", clock.now() - wall0);
+    if kind == PlannerKind::Dmpc {
+        result.metrics.planner = kind.label().to_string();
+        result.metrics.solver = "clarabel-qp".to_string();
     }
-    core.observe_obstacles(&sensed.points);
-    for msg in inbox {
-        match core.observe_neighbour(msg) {
-            Ok(Heard::Accepted) => counts.received += 1,
-            Ok(Heard::OutOfRange) => counts.out_of_range += 1,
-            Ok(Heard::Own) => {}
-            Err(_) => counts.malformed += 1,
-        }
-    }
+    Ok(result)
 }
