@@ -8,7 +8,7 @@ uavs=${2:-5}
 out=$(mktemp -d)
 target/release/launcher --uavs "$uavs" "$config" --out "$out" > "$out/summary.txt" 2>/dev/null &
 launcher=$!
-declare -A peak
+declare -A peak names
 while kill -0 "$launcher" 2>/dev/null; do
   for p in $(pgrep -f "target/release/(agent|world-sim)"); do
     h=$(awk '/VmHWM/ {print $2}' "/proc/$p/status" 2>/dev/null)
