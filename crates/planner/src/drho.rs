@@ -401,7 +401,7 @@ impl Core {
             let via = Problem { shape: Shape::Via, ..problem.clone() };
             let mut x0 = vec![warm[0], warm[1], warm[2], warm[0], warm[1], warm[2], 0.0, 0.0, 0.0];
             // Nudge the via point sideways so a symmetric head-on start is not a saddle.
-            x0[7] = if self.cfg.id % 2 == 0 { 1.0 } else { -1.0 };
+            x0[7] = if self.cfg.id.is_multiple_of(2) { 1.0 } else { -1.0 };
             if let Some(sol) = solve(&via, &x0, seed ^ 1) {
                 candidates.push((Shape::Via, sol));
             }

@@ -169,7 +169,7 @@ impl Lockstep {
         loop {
             self.world.step();
             self.recorder.after_step(&self.world);
-            if self.world.steps() % self.sense_every == 0 {
+            if self.world.steps().is_multiple_of(self.sense_every) {
                 return true;
             }
             if self.world.steps() >= self.end_step {

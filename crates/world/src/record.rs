@@ -151,7 +151,7 @@ impl Recorder {
             }
         }
         // Buildings at 100 Hz: parry queries cost more than the pair distances.
-        if world.steps() % 10 == 0 {
+        if world.steps().is_multiple_of(10) {
             for (i, &id) in ids.iter().enumerate() {
                 let p = world.vehicle(i).state().p;
                 let nearest = m.nearest_building(p);
