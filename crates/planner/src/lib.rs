@@ -20,4 +20,4 @@ pub use problem::{
     Evaluation, Neighbour, Prepared, Problem, Settings, Shape, SolverKind, Weights, edge_weight, k_range,
 };
 pub use rng::Rng;
-pub use solve::{Solution, SolveStats, penalised, solve};
+pub use solve::{Solution, penalised, solve};

@@ -2,8 +2,6 @@
 
 use std::cell::RefCell;
 
-use serde::Serialize;
-
 use crate::plan::Plan;
 use crate::problem::{Evaluation, INVALID_COST, Prepared, Problem, SolverKind};
 use crate::rng::Rng;
@@ -17,15 +15,6 @@ pub struct Solution {
     /// Objective evaluations spent (each finite-difference gradient costs dim + 1).
     pub evaluations: u32,
     pub iterations: u32,
-}
-
-/// Counters of one solve, for the statistics.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct SolveStats {
-    pub evaluations: u32,
-    pub iterations: u32,
-    pub cost: f64,
-    pub feasible: bool,
 }
 
 /// Solves with the configured solver from the warm start `x0` (clamped into the bounds).
