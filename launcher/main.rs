@@ -12,6 +12,9 @@ mod args;
 mod check;
 mod compare;
 mod mission;
+mod readback;
+#[path = "../common/results.rs"]
+mod results;
 mod solvers;
 mod track;
 mod trajectory;
@@ -38,7 +41,7 @@ struct Cli {
 enum Command {
     /// Validate a mission config and summarize it (exit 2 with the precise error if it is invalid).
     Check(check::CheckArgs),
-    /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md.
+    /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md, plots.
     Compare(compare::CompareArgs),
     /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
     Solvers(solvers::SolversArgs),
@@ -85,7 +88,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => mission::run_mission(&cli.mission),
         Some(Command::Check(a)) => check::run(&a).map(|()| ExitCode::SUCCESS),
-        Some(Command::Compare(a)) => compare::run_cmd(&a).map(|()| ExitCode::SUCCESS),
+        Some(Command::Compare(a)) => compare::run_cmd(&a),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Track(a)) => track::run(&a).map(|()| ExitCode::SUCCESS),

@@ -13,8 +13,8 @@ use planner::SolverKind;
 use serde_json::Value;
 use world::{RunOptions, run};
 
-use crate::Failure;
 use crate::solvers::WallClock;
+use crate::{Failure, results};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum SolverArg {
@@ -123,25 +123,43 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         let mut bar = Progress::new();
         let mut show = |p: &world::Progress| bar.show(p.t, p.end, p.replans, p.min_separation);
         let result = match a.planner {
-            PlannerArg::Taug => run(mission, opts, &clock, &mut show),
-            PlannerArg::Dmpc => world::run_dmpc(mission, opts, &clock, &mut show),
+            PlannerArg::Taug => run(mission.clone(), opts, &clock, &mut show),
+            PlannerArg::Dmpc => world::run_dmpc(mission.clone(), opts, &clock, &mut show),
         }
         .map_err(|e| Failure::Usage(e.to_string()))?;
         bar.finish();
-        results::write(&out, &result, &[]).map_err(Failure::Other)?;
+        results::write(&out, &mission, &result, &[]).map_err(Failure::Other)?;
         let v = results::metrics_json(&result, &[]);
         crate::emit(&summary(&v, &out))?;
         return Ok(exit_for(&v, true));
     }
-    multi_process(config, uavs, &out, a)
+    let flown = fly_processes(config, uavs, &out, a)?;
+    crate::emit(&summary(&flown.metrics, &out))?;
+    if flown.interrupted {
+        eprintln!("launcher: interrupted; the results so far are in {}", out.display());
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(exit_for(&flown.metrics, flown.agents_ok && flown.world_ok))
 }
 
-/// Writes a run's metrics.json and track.csv into `dir`.
-pub fn write_results(dir: &Path, result: &world::RunResult) -> Result<(), Failure> {
-    results::write(dir, result, &[]).map_err(Failure::Other)
+/// What a mission flown as processes left behind.
+pub struct Flown {
+    /// `metrics.json` as world-sim wrote it.
+    pub metrics: Value,
+    /// Every agent exited with status 0.
+    pub agents_ok: bool,
+    /// world-sim exited with status 0 (it does not after a collision or a lost agent).
+    pub world_ok: bool,
+    /// Ctrl-C stopped it early.
+    pub interrupted: bool,
 }
 
-fn exit_for(v: &Value, agents_ok: bool) -> ExitCode {
+/// Writes a run's metrics.json, track.csv and plots into `dir`.
+pub fn write_results(dir: &Path, mission: &scenario::Mission, result: &world::RunResult) -> Result<(), Failure> {
+    results::write(dir, mission, result, &[]).map_err(Failure::Other)
+}
+
+pub fn exit_for(v: &Value, agents_ok: bool) -> ExitCode {
     let c = &v["collisions"];
     let safe = c["uav_uav"].as_u64() == Some(0) && c["uav_obstacle"].as_u64() == Some(0);
     if safe && agents_ok { ExitCode::SUCCESS } else { ExitCode::FAILURE }
@@ -164,7 +182,8 @@ fn sibling(name: &str) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
-fn multi_process(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Result<ExitCode, Failure> {
+/// Flies the mission as world-sim and one agent per UAV over Zenoh on 127.0.0.1; results land in `out`.
+pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Result<Flown, Failure> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display())).map_err(Failure::Other)?;
     let port = free_port().map_err(Failure::Other)?;
     let endpoint = format!("tcp/127.0.0.1:{port}");
@@ -308,13 +327,7 @@ fn multi_process(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Res
     let v: Value = serde_json::from_str(&text)
         .with_context(|| format!("reading {}", metrics_path.display()))
         .map_err(Failure::Other)?;
-    crate::emit(&summary(&v, out))?;
-    if interrupted.load(Ordering::SeqCst) {
-        eprintln!("launcher: interrupted; the results so far are in {}", out.display());
-        return Ok(ExitCode::FAILURE);
-    }
-    let world_ok = status.success();
-    Ok(exit_for(&v, agents_ok && world_ok))
+    Ok(Flown { metrics: v, agents_ok, world_ok: status.success(), interrupted: interrupted.load(Ordering::SeqCst) })
 }
 
 fn stop_all(world: &mut Child, agents: &mut [(u32, Child)]) {
@@ -455,6 +468,3 @@ pub fn summary(v: &Value, out: &Path) -> String {
     say!(o, "{:<22} {}", "results", out.display());
     o
 }
-
-#[path = "../common/results.rs"]
-mod results;

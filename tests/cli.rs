@@ -54,30 +54,57 @@ fn the_dmpc_baseline_runs_and_says_so() {
 }
 
 #[test]
-fn compare_writes_both_runs_the_comparison_and_the_report() {
-    let dir = std::env::temp_dir().join(format!("tauswarm-compare-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
-        .args(["compare", "configs/crossing.toml", "--out", dir.to_str().unwrap()])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in
-        ["comparison.json", "report.md", "taug/metrics.json", "dmpc/metrics.json", "taug/track.csv", "dmpc/track.csv"]
-    {
-        assert!(dir.join(f).exists(), "{f}");
+fn compare_writes_both_runs_the_comparison_the_report_and_the_plots() {
+    // As processes over Zenoh (the default) and in process.
+    for (mode, extra) in [("multi-process", None), ("in-process", Some("--in-process"))] {
+        let dir = std::env::temp_dir().join(format!("tauswarm-compare-{mode}-{}", std::process::id()));
+        let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(["compare", "configs/crossing.toml", "--out", dir.to_str().unwrap()])
+            .args(extra)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{mode}: {}", String::from_utf8_lossy(&out.stderr));
+        let mut files: Vec<String> = [
+            "comparison.json",
+            "report.md",
+            "taug/metrics.json",
+            "dmpc/metrics.json",
+            "taug/track.csv",
+            "dmpc/track.csv",
+        ]
+        .map(String::from)
+        .to_vec();
+        for fig in ["tracks", "separation", "uav1", "buildings", "speeds"] {
+            for folder in ["plots", "taug/plots", "dmpc/plots"] {
+                files.extend(["png", "svg"].map(|ext| format!("{folder}/{fig}.{ext}")));
+            }
+        }
+        files.extend(
+            ["plots/cost_ratio.png", "taug/plots/tracking_cost.png", "dmpc/plots/tracking_cost.svg"].map(String::from),
+        );
+        for f in &files {
+            let bytes = std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{mode}: {f}: {e}"));
+            if f.ends_with(".png") {
+                assert!(
+                    bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 5000,
+                    "{mode}: {f} is not a drawn PNG"
+                );
+            }
+        }
+        let c: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("comparison.json")).unwrap()).unwrap();
+        assert_eq!(c["mode"], mode);
+        assert_eq!(c["taug"]["planner"], "taug-drho");
+        assert_eq!(c["dmpc"]["planner"], "dmpc");
+        assert!(c["ratios"]["cost_total"].is_number());
+        let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        for part in ["Table 6", "Table 7", "Table 8", "Cost ratio", "Which planner", "](plots/tracks.png)"] {
+            assert!(report.contains(part), "{mode}: {part}");
+        }
+        // The report's numbers are the runs' numbers.
+        let sep = c["taug"]["min_separation_m"].as_f64().unwrap();
+        assert!(report.contains(&format!("{sep:.3} m")), "{report}");
+        std::fs::remove_dir_all(&dir).ok();
     }
-    let c: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("comparison.json")).unwrap()).unwrap();
-    assert_eq!(c["taug"]["planner"], "taug-drho");
-    assert_eq!(c["dmpc"]["planner"], "dmpc");
-    assert!(c["ratios"]["cost_total"].is_number());
-    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    for table in ["Table 6", "Table 7", "Table 8", "Cost ratio"] {
-        assert!(report.contains(table), "{table}");
-    }
-    // The report's numbers are the runs' numbers.
-    let sep = c["taug"]["min_separation_m"].as_f64().unwrap();
-    assert!(report.contains(&format!("{sep:.3} m")), "{report}");
-    std::fs::remove_dir_all(&dir).ok();
 }

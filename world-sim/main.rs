@@ -346,6 +346,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     }
     let reason = stop.unwrap_or("completed");
     let _ = control.put(encode(&Body::Control(Control::Shutdown { reason: reason.to_string() }))).await;
+    let mission = ls.world().mission().clone();
     let mut result = ls.finish("multi-process", wall0.elapsed().as_secs_f64());
     if args.planner == "dmpc" {
         result.metrics.planner = "dmpc".to_string();
@@ -353,7 +354,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     }
     let agents: Vec<results::AgentEntry> =
         pids.iter().map(|(uav, pid)| results::AgentEntry { uav: *uav, pid: *pid }).collect();
-    results::write(&args.out, &result, &agents).context("writing the results")?;
+    results::write(&args.out, &mission, &result, &agents).context("writing the results")?;
     let m = &result.metrics;
     eprintln!(
         "world-sim: {reason} at t = {:.1} s; collisions {} UAV-UAV, {} UAV-building; min separation {:.3} m; results in {}",

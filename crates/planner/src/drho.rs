@@ -425,18 +425,35 @@ impl Core {
             return;
         };
         let mut chosen = (best.plan.clone(), best.evaluation);
-        if !best.evaluation.conflict_free(&s) {
-            // The documented fallback: whichever candidate keeps the most separation.
-            let separation = |e: &Evaluation| e.min_neighbour_distance.min(e.min_obstacle_distance);
-            for (_, c) in &candidates {
-                if separation(&c.evaluation) > separation(&chosen.1) {
-                    chosen = (c.plan.clone(), c.evaluation);
-                }
+        // An infeasible candidate (too fast, too sharp a start, or in conflict) never replaces a
+        // current plan to the same goal that the same problem rates better: a solver stopped early
+        // would otherwise swap a good plan for a wild one.
+        if !best.evaluation.feasible(&s)
+            && self.planned_goal == Some(goal)
+            && let Some(current) = &self.plan
+        {
+            let e = problem.evaluate_plan(current);
+            if penalised(&problem, &e) < penalised(&problem, &chosen.1) {
+                chosen = (current.clone(), e);
             }
+        }
+        if !chosen.1.conflict_free(&s) {
+            // The documented fallback: whichever candidate keeps the most separation. Separation
+            // counts up to R_safe, and gains under 5 cm do not outweigh the rest of the cost: a 1 cm
+            // PAZ graze is not worth a detour at three times v_max.
+            let margin = |e: &Evaluation| e.min_neighbour_distance.min(e.min_obstacle_distance).min(s.r_safe);
+            let better = |c: &Evaluation, than: &Evaluation| {
+                let gain = margin(c) - margin(than);
+                gain > 0.05 || (gain > -0.05 && penalised(&problem, c) < penalised(&problem, than))
+            };
+            let mut others: Vec<(Plan, Evaluation)> =
+                candidates.iter().map(|(_, c)| (c.plan.clone(), c.evaluation)).collect();
             if let Some(current) = &self.plan {
-                let e = problem.evaluate_plan(current);
-                if separation(&e) > separation(&chosen.1) {
-                    chosen = (current.clone(), e);
+                others.push((current.clone(), problem.evaluate_plan(current)));
+            }
+            for (plan, e) in others {
+                if better(&e, &chosen.1) {
+                    chosen = (plan, e);
                 }
             }
             let window = Window { t0: t, length: s.look_ahead, dt: s.sample_dt };

@@ -17,4 +17,4 @@ pub use config::{MissionConfig, Solver};
 pub use error::{ConfigError, FieldPath, Seg};
 pub use formation::{Change, Formation, Formations};
 pub use mission::{Mission, TargetState, Task, Uav, moving_slot};
-pub use path::{Path, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate};
+pub use path::{Leg, Path, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate};

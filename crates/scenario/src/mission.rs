@@ -195,6 +195,15 @@ impl Mission {
         }
     }
 
+    /// The path a tracking task follows (the leader's or its target's); None for waypoints.
+    pub fn task_path(&self, uav: usize, task: usize) -> Option<&Path> {
+        match *self.uavs.get(uav)?.tasks.get(task)? {
+            Task::Waypoint { .. } => None,
+            Task::Formation { .. } => self.leader.as_ref(),
+            Task::Follow { target, .. } => self.targets.get(target).map(|(_, p)| p),
+        }
+    }
+
     /// The index of the task UAV `uav` works on at time `t` (the first whose end is still ahead), if any.
     pub fn task_at(&self, uav: usize, t: f64) -> Option<usize> {
         self.uavs.get(uav)?.tasks.iter().position(|task| t < task.end_time())

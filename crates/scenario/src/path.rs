@@ -69,6 +69,14 @@ struct Piece {
     motion: Motion,
 }
 
+/// One piece of a compiled path, as reports name it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leg {
+    pub t0: f64,
+    pub t1: f64,
+    pub kind: &'static str,
+}
+
 /// Why a path cannot be built; `segment` is the index in `segment`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PathError {
@@ -205,6 +213,34 @@ impl Path {
         // Few pieces: a linear scan is as fast as a search.
         let piece = self.pieces.iter().find(|pc| t < pc.t1).unwrap_or(&self.pieces[self.pieces.len() - 1]);
         piece.state(t)
+    }
+
+    /// The pieces as legs: (start, end, "straight" | "arc" | "hold"), in order.
+    pub fn legs(&self) -> Vec<Leg> {
+        self.pieces
+            .iter()
+            .map(|p| Leg {
+                t0: p.t0,
+                t1: p.t1,
+                kind: match p.motion {
+                    Motion::Arc { .. } => "arc",
+                    Motion::Straight { .. } if p.speed0 == 0.0 && self.speed_at_end(p) == 0.0 => "hold",
+                    Motion::Straight { .. } => "straight",
+                },
+            })
+            .collect()
+    }
+
+    /// Which leg `t` falls in (None before the start and after the end).
+    pub fn leg_at(&self, t: f64) -> Option<usize> {
+        if t < self.start_time || t > self.end_time {
+            return None;
+        }
+        Some(self.pieces.iter().position(|pc| t < pc.t1).unwrap_or(self.pieces.len().saturating_sub(1)))
+    }
+
+    fn speed_at_end(&self, p: &Piece) -> f64 {
+        p.state(p.t1).v.length()
     }
 
     /// Arc centres, for summaries: (centre, radius).

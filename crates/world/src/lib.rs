@@ -13,7 +13,7 @@ pub use brain::{Brain, Broadcast, PlannerKind};
 pub use dmpc_runner::{dmpc_config, run_dmpc};
 pub use lockstep::{Lockstep, TickOutcome};
 pub use metrics::{
-    ArrivalMetric, Collisions, Cost, FormationMetric, Messages, Metrics, SolveSample, SolveTimes, UavMetric,
+    ArrivalMetric, Collisions, Cost, FormationMetric, LegCost, Messages, Metrics, SolveSample, SolveTimes, UavMetric,
     solve_times,
 };
 pub use record::{Arrival, Recorder, Sample, TrackPoint, TrackingTerms};

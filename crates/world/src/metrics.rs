@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use planner::{SolveReport, SolverKind};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::record::Recorder;
 use crate::runner::RunOptions;
@@ -53,12 +53,28 @@ pub struct FormationMetric {
     pub samples: u64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// Eq. 19 over one leg of a tracking task (paper Fig. 12), summed over the UAVs that tracked it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LegCost {
+    /// 1-based task number and 1-based leg of the path the task follows.
+    pub task: usize,
+    pub leg: usize,
+    /// The leg's motion: straight, arc or hold.
+    pub kind: String,
+    pub t0_s: f64,
+    pub t1_s: f64,
+    pub uavs: usize,
+    pub cost: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cost {
     /// Eq. 19 on the flown tracks (weights of the config), summed over UAVs.
     pub total: f64,
-    /// The same while keeping formation slots (the tracking tasks), the length normalized by the slot's own path.
+    /// The same while keeping formation slots (the tracking tasks), the length normalized by the slot's own
+    /// path: the sum of `tracking_legs`.
     pub tracking: f64,
+    pub tracking_legs: Vec<LegCost>,
     /// Mean cost of the local problems' chosen plans.
     pub mean_local: f64,
 }
@@ -77,6 +93,7 @@ pub struct UavMetric {
     pub uav: u32,
     pub replans: u64,
     pub flown_length_m: f64,
+    pub max_speed_mps: f64,
 }
 
 /// Everything the project reports about one run (the `metrics.json` file).
@@ -186,17 +203,31 @@ impl Metrics {
                     + w.limits * rec.speed_excess[i] / sim
             })
             .sum();
-        let tracking: f64 = rec
-            .tracking
-            .iter()
-            .filter(|tr| tr.time > 0.0)
-            .map(|tr| {
-                w.length * tr.flown_length / tr.target_length.max(1.0)
+        let mut legs: BTreeMap<(usize, usize), LegCost> = BTreeMap::new();
+        for (i, per_leg) in rec.tracking.iter().enumerate() {
+            for (&(task, leg), tr) in per_leg.iter().filter(|(_, tr)| tr.time > 0.0) {
+                let c = w.length * tr.flown_length / tr.target_length.max(1.0)
                     + w.neighbours * tr.conflict_integral / (r2 * tr.time)
                     + w.obstacles * tr.obstacle_integral / (r2 * tr.time)
-                    + w.limits * tr.speed_excess / tr.time
-            })
-            .sum();
+                    + w.limits * tr.speed_excess / tr.time;
+                let entry = legs.entry((task, leg)).or_insert_with(|| {
+                    let l = m.task_path(i, task).and_then(|p| p.legs().get(leg).copied());
+                    LegCost {
+                        task: task + 1,
+                        leg: leg + 1,
+                        kind: l.map_or("?", |l| l.kind).to_string(),
+                        t0_s: l.map_or(f64::NAN, |l| l.t0),
+                        t1_s: l.map_or(f64::NAN, |l| l.t1),
+                        uavs: 0,
+                        cost: 0.0,
+                    }
+                });
+                entry.uavs += 1;
+                entry.cost += c;
+            }
+        }
+        let tracking_legs: Vec<LegCost> = legs.into_values().collect();
+        let tracking = tracking_legs.iter().map(|l| l.cost).sum();
         let feasible_costs: Vec<f64> = solves.iter().map(|s| s.report.cost).filter(|c| c.is_finite()).collect();
         let solver = match crate::setup::settings(m, opts.solver).solver {
             SolverKind::Sqp => "sqp",
@@ -227,6 +258,7 @@ impl Metrics {
             cost: Cost {
                 total,
                 tracking,
+                tracking_legs,
                 mean_local: if feasible_costs.is_empty() {
                     0.0
                 } else {
@@ -241,7 +273,12 @@ impl Metrics {
             },
             messages,
             per_uav: (0..n)
-                .map(|i| UavMetric { uav: m.uavs[i].id, replans: replans[i], flown_length_m: rec.flown_length[i] })
+                .map(|i| UavMetric {
+                    uav: m.uavs[i].id,
+                    replans: replans[i],
+                    flown_length_m: rec.flown_length[i],
+                    max_speed_mps: rec.max_speed[i],
+                })
                 .collect(),
         }
     }

@@ -1,5 +1,7 @@
 //! Ground truth as the run goes: separations, collisions, arrival errors, formation errors, the 10 Hz track.
 
+use std::collections::BTreeMap;
+
 use glam::DVec3;
 use serde::Serialize;
 
@@ -10,8 +12,9 @@ use crate::world::World;
 pub struct TrackPoint {
     pub p: [f64; 3],
     pub v: [f64; 3],
-    /// Where its plan (or hover point) wanted it.
+    /// Where its plan (or hover point) wanted it, and how fast.
     pub p_ref: [f64; 3],
+    pub v_ref: [f64; 3],
 }
 
 /// One 10 Hz sample of every vehicle.
@@ -57,8 +60,10 @@ pub struct Recorder {
     pub conflict_integral: Vec<f64>,
     pub obstacle_integral: Vec<f64>,
     pub speed_excess: Vec<f64>,
-    /// The same terms restricted to the tracking tasks (formation keeping), with the slot's own path length.
-    pub tracking: Vec<TrackingTerms>,
+    /// The fastest each UAV flew (10 Hz samples), m/s.
+    pub max_speed: Vec<f64>,
+    /// The same terms while tracking, per (task, leg of the path it follows), with the slot's own path length.
+    pub tracking: Vec<BTreeMap<(usize, usize), TrackingTerms>>,
     last_p: Vec<DVec3>,
     last_target: Vec<Option<DVec3>>,
 }
@@ -106,7 +111,8 @@ impl Recorder {
             conflict_integral: vec![0.0; n],
             obstacle_integral: vec![0.0; n],
             speed_excess: vec![0.0; n],
-            tracking: vec![TrackingTerms::default(); n],
+            max_speed: vec![0.0; n],
+            tracking: vec![BTreeMap::new(); n],
             last_target: vec![None; n],
             last_p: (0..n).map(|i| world.vehicle(i).state().p).collect(),
         }
@@ -180,10 +186,16 @@ impl Recorder {
         for i in 0..n {
             let s = world.vehicle(i).state();
             let r = world.reference(i, t);
-            uavs.push(TrackPoint { p: s.p.to_array(), v: s.v.to_array(), p_ref: r.p.to_array() });
+            uavs.push(TrackPoint {
+                p: s.p.to_array(),
+                v: s.v.to_array(),
+                p_ref: r.p.to_array(),
+                v_ref: r.v.to_array(),
+            });
             let step = s.p.distance(self.last_p[i]);
             self.flown_length[i] += step;
             self.last_p[i] = s.p;
+            self.max_speed[i] = self.max_speed[i].max(s.v.length());
             let over = (s.v.length() - v_max).max(0.0) / v_max;
             let speed = over * over * dt;
             self.speed_excess[i] += speed;
@@ -205,8 +217,9 @@ impl Recorder {
             }
             self.obstacle_integral[i] += obstacle;
             let tracking = world.in_formation(i, t).and_then(|task| m.target_state(i, task, t));
-            if let (Some(target), Some(prev)) = (tracking, self.last_target[i]) {
-                let tr = &mut self.tracking[i];
+            let leg = world.in_formation(i, t).and_then(|task| Some((task, m.task_path(i, task)?.leg_at(t)?)));
+            if let (Some(target), Some(prev), Some(leg)) = (tracking, self.last_target[i], leg) {
+                let tr = self.tracking[i].entry(leg).or_default();
                 tr.time += dt;
                 tr.flown_length += step;
                 tr.target_length += target.p.distance(prev);

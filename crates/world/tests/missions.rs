@@ -19,6 +19,10 @@ fn assert_safe(m: &Metrics) {
     assert_eq!(m.collisions.uav_obstacle, 0, "{m:#?}");
     assert!(m.min_separation_m > 1.0, "{}", m.min_separation_m);
     assert!(m.min_obstacle_distance_m > 1.0, "{}", m.min_obstacle_distance_m);
+    // v_max = 6 m/s in both configs; a conflict manoeuvre may briefly exceed it (6.6 m/s flown on urban).
+    for u in &m.per_uav {
+        assert!(u.max_speed_mps < 6.0 * 1.15, "UAV {} flew at {:.2} m/s", u.uav, u.max_speed_mps);
+    }
 }
 
 #[test]

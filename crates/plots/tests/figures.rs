@@ -1,0 +1,165 @@
+//! The figures of real runs: every file decodes, is the promised size, is not blank, shows each UAV's
+//! colour, and the same run gives the same bytes.
+
+use glam::DVec3;
+use plots::{Figure, PlotError, Run, horizontal_distance};
+use scenario::{BuildingSpec, Mission};
+use world::{NoClock, RunOptions, RunResult, run, run_dmpc};
+
+fn mission(name: &str) -> Mission {
+    let path = format!("{}/../../configs/{name}", env!("CARGO_MANIFEST_DIR"));
+    Mission::from_toml(&path, &std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
+fn as_run(label: &str, r: &RunResult) -> Run {
+    let m = &r.metrics;
+    Run {
+        label: label.to_string(),
+        ids: m.per_uav.iter().map(|u| u.uav).collect(),
+        samples: r.recorder.samples.clone(),
+        legs: m.cost.tracking_legs.clone(),
+        closest_pair: (m.min_separation_at.1, m.min_separation_at.2),
+        cost_total: m.cost.total,
+        cost_tracking: m.cost.tracking,
+    }
+}
+
+/// Urban through the aggregation at 91 s and into the first tracking leg.
+fn urban(dmpc: bool) -> (Mission, Run) {
+    let m = mission("urban.toml");
+    let opts = RunOptions { uavs: 5, solver: None, seed: None, until: Some(100.0) };
+    let r = if dmpc {
+        run_dmpc(m.clone(), opts, &NoClock, &mut |_| {})
+    } else {
+        run(m.clone(), opts, &NoClock, &mut |_| {})
+    };
+    (m, as_run(if dmpc { "DMPC" } else { "tau-G DRHO" }, &r.unwrap()))
+}
+
+/// Decodes the PNG: (width, height, RGB bytes).
+fn decode(f: &Figure) -> (u32, u32, Vec<u8>) {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(&f.png)).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb, "{}", f.name);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+fn pixels_of(rgb: &[u8], c: [u8; 3]) -> usize {
+    rgb.chunks_exact(3).filter(|p| *p == c).count()
+}
+
+const UAV_COLOURS: [[u8; 3]; 5] = [[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189]];
+
+fn assert_drawn(f: &Figure, min_ink: f64) {
+    let (w, h, rgb) = decode(f);
+    assert!(w >= 800 && h >= 500, "{}: {w}x{h}", f.name);
+    let ink = rgb.chunks_exact(3).filter(|p| *p != [255, 255, 255]).count() as f64 / (w * h) as f64;
+    assert!(ink > min_ink, "{}: only {:.4} of the pixels are drawn", f.name, ink);
+    assert!(f.svg.starts_with("<svg") && f.svg.trim_end().ends_with("</svg>"), "{}: not an SVG document", f.name);
+    assert!(f.svg.contains("<text"), "{}: the SVG has no text", f.name);
+}
+
+#[test]
+fn a_single_run_gives_every_figure_with_each_uav_drawn() {
+    let (m, r) = urban(false);
+    let figs = plots::single(&m, &r).unwrap();
+    let names: Vec<&str> = figs.iter().map(|f| f.name).collect();
+    assert_eq!(names, ["tracks", "separation", "uav1", "buildings", "speeds", "tracking_cost"]);
+    for f in &figs {
+        assert_drawn(f, 0.01);
+        assert!(!f.caption.is_empty());
+    }
+    // Each UAV's line appears in its colour where the figure has one line per UAV.
+    for name in ["tracks", "buildings", "speeds"] {
+        let (_, _, rgb) = decode(figs.iter().find(|f| f.name == name).unwrap());
+        for (k, c) in UAV_COLOURS.iter().enumerate() {
+            assert!(pixels_of(&rgb, *c) > 200, "{name}: UAV {} not drawn", k + 1);
+        }
+    }
+    // The separation figure draws the four other UAVs, not the focus one.
+    let (_, _, rgb) = decode(&figs[1]);
+    let focus = r.ids.iter().position(|&id| id == r.closest_pair.0).unwrap();
+    let drawn = UAV_COLOURS.iter().filter(|c| pixels_of(&rgb, **c) > 200).count();
+    assert_eq!(drawn, 4, "focus UAV {} plus four others", focus + 1);
+    // Buildings' footprints are filled grey on the map.
+    let (_, _, rgb) = decode(&figs[0]);
+    assert!(pixels_of(&rgb, [205, 205, 205]) > 2000, "building footprints");
+    // The first tracking leg began at 91 s: one bar.
+    assert_eq!(r.legs.len(), 1, "{:?}", r.legs);
+    assert!(figs[5].svg.contains("91–121 s straight") || figs[5].svg.contains("91&#8211;121"), "leg label");
+}
+
+#[test]
+fn compare_puts_the_runs_side_by_side_and_adds_the_ratio() {
+    let (m, a) = urban(false);
+    let (_, b) = urban(true);
+    let figs = plots::compare(&m, &a, &b).unwrap();
+    let names: Vec<&str> = figs.iter().map(|f| f.name).collect();
+    assert_eq!(names, ["tracks", "separation", "uav1", "buildings", "speeds", "cost_ratio"]);
+    let single = plots::single(&m, &a).unwrap();
+    for (two, one) in figs.iter().zip(&single).take(5) {
+        assert_drawn(two, 0.01);
+        let ((w2, h2, _), (w1, h1, _)) = (decode(two), decode(one));
+        assert_eq!((w2, h2), (2 * w1, h1), "{}: two panels of the single size", two.name);
+        assert!(two.svg.contains("tau-G DRHO") && two.svg.contains("DMPC"), "{}: both panels titled", two.name);
+    }
+    let ratio = &figs[5];
+    assert_drawn(ratio, 0.01);
+    assert!(ratio.svg.contains("whole mission") && ratio.svg.contains("all tracking"));
+}
+
+#[test]
+fn the_same_run_draws_the_same_bytes() {
+    let (m, r) = urban(false);
+    let a = plots::single(&m, &r).unwrap();
+    let b = plots::single(&m, &r).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn a_mission_without_buildings_or_tracking_says_so() {
+    let m = mission("crossing.toml");
+    let r =
+        run(m.clone(), RunOptions { uavs: 3, solver: None, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap();
+    let figs = plots::single(&m, &as_run("tau-G DRHO", &r)).unwrap();
+    let text = |name: &str| figs.iter().find(|f| f.name == name).unwrap().svg.clone();
+    assert!(text("buildings").contains("no buildings in this mission"));
+    assert!(text("tracking_cost").contains("no tracking tasks in this mission"));
+    for f in &figs {
+        assert_drawn(f, 0.002);
+    }
+}
+
+#[test]
+fn an_empty_run_is_an_error_not_a_panic() {
+    let m = mission("crossing.toml");
+    let r = Run {
+        label: "empty".to_string(),
+        ids: vec![1, 2, 3],
+        samples: Vec::new(),
+        legs: Vec::new(),
+        closest_pair: (1, 2),
+        cost_total: 0.0,
+        cost_tracking: 0.0,
+    };
+    assert_eq!(plots::single(&m, &r).unwrap_err(), PlotError::Empty { label: "empty".to_string() });
+}
+
+#[test]
+fn horizontal_distance_follows_the_cross_section_at_altitude() {
+    let cuboid =
+        BuildingSpec::Cuboid { id: "A".into(), center: [0.0, 0.0], size: [10.0, 4.0], height: 30.0, yaw_deg: 90.0 };
+    // Rotated 90°: 4 m along x, 10 m along y.
+    assert!((horizontal_distance(&cuboid, DVec3::new(5.0, 0.0, -10.0)).unwrap() - 3.0).abs() < 1e-9);
+    assert!((horizontal_distance(&cuboid, DVec3::new(0.0, 8.0, -10.0)).unwrap() - 3.0).abs() < 1e-9);
+    assert_eq!(horizontal_distance(&cuboid, DVec3::new(0.0, 0.0, -10.0)), Some(0.0));
+    assert_eq!(horizontal_distance(&cuboid, DVec3::new(0.0, 0.0, -31.0)), None, "above the roof");
+    let cone = BuildingSpec::Cone { id: "C".into(), center: [0.0, 0.0], radius: 12.0, height: 35.0 };
+    // At 20 m up the cone's radius is 12 (1 - 20/35) = 5.14 m.
+    let d = horizontal_distance(&cone, DVec3::new(10.0, 0.0, -20.0)).unwrap();
+    assert!((d - (10.0 - 12.0 * 15.0 / 35.0)).abs() < 1e-9, "{d}");
+    let cyl = BuildingSpec::Cylinder { id: "Y".into(), center: [1.0, 1.0], radius: 2.0, height: 5.0 };
+    assert!((horizontal_distance(&cyl, DVec3::new(1.0, 6.0, -1.0)).unwrap() - 3.0).abs() < 1e-9);
+}
