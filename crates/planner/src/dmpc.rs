@@ -201,21 +201,43 @@ impl DmpcProblem<'_> {
                 slacks += 1;
             }
         }
-        for k in 0..self.cfg.np {
-            let p = own[k];
-            if let Some(q) = self.points.iter().copied().min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
-                && q.distance(p) < r
-            {
-                let n = (p - q).normalize_or(DVec3::X);
-                out.push(Separation { k, n, c: n.dot(q) + r, slack: slacks });
-                slacks += 1;
+        // Obstacles: the swept segment of each step, not only its end, so a corner cannot hide
+        // between two samples 3 m apart. The tangent plane at the segment's nearest approach is
+        // imposed on both of its ends: the shapes are convex, so the whole segment then stays
+        // outside. The trigger is a little wider than r_min for the same reason.
+        let trigger = r + 0.5;
+        let mut constrain = |k: usize, n: DVec3, q: DVec3, out: &mut Vec<Separation>| {
+            out.push(Separation { k, n, c: n.dot(q) + r, slack: slacks });
+            if k > 0 {
+                out.push(Separation { k: k - 1, n, c: n.dot(q) + r, slack: slacks });
             }
-            for s in self.solids {
-                let (d, n) = nearest_on_solid(s, p);
-                if d < r {
-                    let q = p - n * d;
-                    out.push(Separation { k, n, c: n.dot(q) + r, slack: slacks });
-                    slacks += 1;
+            slacks += 1;
+        };
+        const ALONG: usize = 6;
+        for k in 0..self.cfg.np {
+            let a = if k == 0 { self.p0 } else { own[k - 1] };
+            let b = own[k];
+            let along = |i: usize| a + (b - a) * (i as f64 / ALONG as f64);
+            let nearest_point = (0..=ALONG)
+                .flat_map(|i| self.points.iter().map(move |q| (along(i).distance(*q), along(i), *q)))
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            if let Some((d, p, q)) = nearest_point
+                && d < trigger
+            {
+                constrain(k, (p - q).normalize_or(DVec3::X), q, &mut out);
+            }
+            for solid in self.solids {
+                let nearest = (0..=ALONG)
+                    .map(|i| {
+                        let p = along(i);
+                        let (d, n) = nearest_on_solid(solid, p);
+                        (d, p, n)
+                    })
+                    .min_by(|x, y| x.0.total_cmp(&y.0));
+                if let Some((d, p, n)) = nearest
+                    && d < trigger
+                {
+                    constrain(k, n, p - n * d, &mut out);
                 }
             }
         }

@@ -110,3 +110,39 @@ fn a_slack_that_must_relax_does() {
     assert!(s.relaxed, "the slack had to relax");
     assert!(s.inputs[0].x < 0.0, "it still pushes away from the neighbour: {:?}", s.inputs[0]);
 }
+
+#[test]
+fn a_lone_agent_keeps_clear_of_a_building_corner_between_steps() {
+    // The straight line from start to goal cuts the box's corner; every point of the flown path
+    // (not only the 0.5 s steps) must stay about r_min from it.
+    let cfg = DmpcConfig::default();
+    let solid = planner::Solid::Box { center: [10.0, 13.0], half: [2.0, 2.0], height: 40.0, yaw: 0.0 };
+    let goal = DVec3::new(24.0, 24.0, -20.0);
+    let (mut p, mut v, mut u) = (DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO, DVec3::ZERO);
+    let mut previous: Option<Vec<DVec3>> = None;
+    let mut closest = f64::INFINITY;
+    for _ in 0..80 {
+        let prob = DmpcProblem {
+            p0: p,
+            v0: v,
+            u_prev: u,
+            goal,
+            previous: previous.as_deref(),
+            neighbours: &[],
+            points: &[],
+            solids: &[solid],
+            cfg: &cfg,
+        };
+        let s = prob.solve().unwrap();
+        u = s.inputs[0];
+        for _ in 0..10 {
+            (p, v) = advance(p, v, u, cfg.h / 10.0);
+            closest = closest.min(solid.signed_distance(p));
+        }
+        let mut next = s.positions[1..].to_vec();
+        next.push(s.positions[cfg.np - 1] + s.velocities[cfg.np - 1] * cfg.h);
+        previous = Some(next);
+    }
+    assert!(closest > cfg.r_min - 0.1, "came within {closest} m of the corner");
+    assert!(p.distance(goal) < 0.1, "{p:?}");
+}
