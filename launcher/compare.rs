@@ -284,8 +284,18 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
     for (name, a, b, lower) in rows {
         say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner(a, b, lower));
     }
-    let (ma, mb) = (f(&t["local_solve_ms"]["median"]), f(&d["local_solve_ms"]["median"]));
-    say!(o, "| computation per local problem (median, ms) | {ma:.4} | {mb:.4} | {} |", winner(ma, mb, true));
+    let total = |x: &Value| f(&x["local_solve_ms"]["mean"]) * f(&x["local_solve_ms"]["count"]);
+    for (name, a, b) in [
+        (
+            "computation per local problem, median (ms)",
+            f(&t["local_solve_ms"]["median"]),
+            f(&d["local_solve_ms"]["median"]),
+        ),
+        ("computation per local problem, p99 (ms)", f(&t["local_solve_ms"]["p99"]), f(&d["local_solve_ms"]["p99"])),
+        ("computation over the run (ms)", total(t), total(d)),
+    ] {
+        say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner(a, b, true));
+    }
     say!(o, "\n## Figures\n");
     for fig in figures {
         say!(o, "![{}](plots/{}.png)\n", fig.caption, fig.name);
