@@ -19,7 +19,7 @@ use crate::{Failure, results};
 pub struct CompareArgs {
     /// The mission config, e.g. configs/urban.toml.
     pub config: PathBuf,
-    /// Where to write both runs, comparison.json, report.md and plots/ (default: runs/compare-<config>).
+    /// Where to write both runs, comparison.json, report.md and plots/ (default: runs/compare-<mission>-<UTC time>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Override the config's seed (both planners get the same).
@@ -44,7 +44,10 @@ fn ratio(a: f64, b: f64) -> Value {
 pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
     let mission = crate::check::load(&a.config)?;
     let name = mission.name().to_string();
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{name}")));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{name}-{}", crate::mission::timestamp())));
     let defined = mission.uavs.len();
     let uavs = a.uavs.unwrap_or(defined);
     if uavs == 0 || uavs > defined {

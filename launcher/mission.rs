@@ -75,7 +75,7 @@ pub struct MissionArgs {
 }
 
 /// UTC "YYYYmmdd-HHMMSS" (no date library needed for a folder name).
-fn timestamp() -> String {
+pub fn timestamp() -> String {
     let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
     let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
     // Civil from days (Howard Hinnant's algorithm).

@@ -54,6 +54,14 @@ fn urban_multi_process_is_safe_exact_and_identical_to_in_process() {
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(comparable(metrics(&mp)), comparable(metrics(&ip)));
     assert_eq!(std::fs::read(mp.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+    // world-sim draws the same figures the in-process run does.
+    for fig in ["tracks", "separation", "uav1", "buildings", "speeds", "tracking_cost"] {
+        for ext in ["png", "svg"] {
+            let name = format!("plots/{fig}.{ext}");
+            let (a, b) = (std::fs::read(mp.join(&name)).unwrap(), std::fs::read(ip.join(&name)).unwrap());
+            assert!(a == b && a.len() > 5000, "{name}: {} and {} bytes", a.len(), b.len());
+        }
+    }
 }
 
 #[test]

@@ -13,7 +13,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::dmpc::{DmpcConfig, DmpcProblem};
-use crate::drho::Goal;
+use crate::drho::{Goal, TargetSeen};
 use crate::obstacle::Solid;
 
 /// A DMPC broadcast: the sender's predicted positions at `t + (k + 1) h`, k = 0..Np.
@@ -75,7 +75,7 @@ pub struct DmpcCore {
     goals: Vec<Goal>,
     task: usize,
     state: Option<(f64, DVec3, DVec3)>,
-    target: Option<(usize, f64, DVec3, DVec3)>,
+    target: Option<TargetSeen>,
     neighbours: BTreeMap<u32, PredictionMessage>,
     points: Vec<DVec3>,
     solids: Vec<Solid>,
@@ -135,17 +135,8 @@ impl DmpcCore {
     }
 
     fn goal(&self, t: f64) -> Option<DVec3> {
-        match *self.goals.get(self.task)? {
-            Goal::Fixed { p, .. } => Some(DVec3::from_array(p)),
-            Goal::Moving { arrive, .. } => {
-                let (task, tt, p, v) = self.target?;
-                if task != self.task {
-                    return None;
-                }
-                let at = if t < arrive { arrive } else { t + self.cfg.np as f64 * self.cfg.h };
-                Some(p + v * (at - tt))
-            }
-        }
+        let horizon = self.cfg.np as f64 * self.cfg.h;
+        self.goals.get(self.task)?.state_at(self.task, self.target, t, horizon).map(|g| g.1)
     }
 
     /// A neighbour's predicted position at absolute time `t`, interpolated (extrapolated at the ends).

@@ -40,11 +40,31 @@ pub enum Goal {
     Moving { arrive: f64, until: f64 },
 }
 
+/// The latest sensed state of a task's moving target: (task index, time, position, velocity).
+pub type TargetSeen = (usize, f64, DVec3, DVec3);
+
 impl Goal {
     pub fn end_time(&self) -> f64 {
         match *self {
             Goal::Fixed { time, .. } => time,
             Goal::Moving { until, .. } => until,
+        }
+    }
+
+    /// What task `task` (this goal) asks for at `t`: (time, position, velocity). A moving target is
+    /// predicted at constant velocity (MATH.md 6) to its arrival time, or `horizon` ahead once
+    /// arrived; None until the target of this very task has been sensed. Both cores use this.
+    pub fn state_at(&self, task: usize, seen: Option<TargetSeen>, t: f64, horizon: f64) -> Option<(f64, DVec3, DVec3)> {
+        match *self {
+            Goal::Fixed { p, v, time } => Some((time, DVec3::from_array(p), DVec3::from_array(v))),
+            Goal::Moving { arrive, .. } => {
+                let (of, tt, p, v) = seen?;
+                if of != task {
+                    return None;
+                }
+                let at = if t < arrive - 1e-9 { arrive } else { t + horizon };
+                Some((at, p + v * (at - tt), v))
+            }
         }
     }
 }
@@ -140,7 +160,7 @@ pub struct Core {
     goals: Vec<Goal>,
     task: usize,
     state: Option<(f64, DVec3, DVec3)>,
-    target: Option<(usize, f64, DVec3, DVec3)>,
+    target: Option<TargetSeen>,
     neighbours: BTreeMap<u32, Known>,
     obstacles: Vec<DVec3>,
     solids: Vec<Solid>,
@@ -227,18 +247,7 @@ impl Core {
 
     /// The goal state and its time at `t` for the current task, if it can be known.
     fn goal(&self, t: f64) -> Option<(f64, DVec3, DVec3)> {
-        match *self.goals.get(self.task)? {
-            Goal::Fixed { p, v, time } => Some((time, DVec3::from_array(p), DVec3::from_array(v))),
-            Goal::Moving { arrive, .. } => {
-                let (task, tt, p, v) = self.target?;
-                if task != self.task {
-                    return None;
-                }
-                // Constant-velocity prediction of the target (MATH.md 6).
-                let at = if t < arrive - 1e-9 { arrive } else { t + self.cfg.target_horizon };
-                Some((at, p + v * (at - tt), v))
-            }
-        }
+        self.goals.get(self.task)?.state_at(self.task, self.target, t, self.cfg.target_horizon)
     }
 
     fn neighbour_list(&self, t: f64, here: DVec3) -> Vec<Neighbour> {

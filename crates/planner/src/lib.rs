@@ -13,7 +13,7 @@ mod solve;
 pub use conflict::{Conflict, Party, Window, first_conflict};
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use dmpc_core::{DmpcAction, DmpcCore, DmpcTrack, PredictionMessage};
-pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport};
+pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport, TargetSeen};
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{
