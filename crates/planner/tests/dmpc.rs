@@ -1,17 +1,22 @@
-//! The DMPC baseline's QP: a lone agent reaches its goal, two head-on agents keep apart, slacks relax.
+//! The DMPC baseline's QP: a lone agent reaches its goal and clears a corner, two head-on agents keep apart, slacks relax.
 
 use glam::DVec3;
-use planner::{DmpcConfig, DmpcProblem};
+use planner::{DmpcConfig, DmpcProblem, DmpcSolution, Solid};
 
 /// Applies the first input for one period on the double integrator.
 fn advance(p: DVec3, v: DVec3, u: DVec3, h: f64) -> (DVec3, DVec3) {
     (p + v * h + u * (0.5 * h * h), v + u * h)
 }
 
-#[test]
-fn a_single_agent_reaches_a_static_goal() {
+/// One agent alone for 80 periods from (0, 0, -20) at rest: `on_solve` sees every QP's solution,
+/// `on_move` every position at a tenth of a period. Returns the final position and velocity.
+fn fly_alone(
+    goal: DVec3,
+    solids: &[Solid],
+    mut on_solve: impl FnMut(&DmpcSolution),
+    mut on_move: impl FnMut(DVec3),
+) -> (DVec3, DVec3) {
     let cfg = DmpcConfig::default();
-    let goal = DVec3::new(20.0, 5.0, -20.0);
     let (mut p, mut v, mut u) = (DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO, DVec3::ZERO);
     let mut previous: Option<Vec<DVec3>> = None;
     for _ in 0..80 {
@@ -23,20 +28,34 @@ fn a_single_agent_reaches_a_static_goal() {
             previous: previous.as_deref(),
             neighbours: &[],
             points: &[],
-            solids: &[],
+            solids,
             cfg: &cfg,
         };
         let s = prob.solve().unwrap();
-        assert_eq!(s.constraints, 0);
-        for u in &s.inputs {
-            assert!(u.abs().max_element() <= cfg.a_max + 1e-6, "{u:?}");
-        }
+        on_solve(&s);
         u = s.inputs[0];
-        (p, v) = advance(p, v, u, cfg.h);
+        for _ in 0..10 {
+            (p, v) = advance(p, v, u, cfg.h / 10.0);
+            on_move(p);
+        }
         let mut next = s.positions[1..].to_vec();
         next.push(s.positions[cfg.np - 1] + s.velocities[cfg.np - 1] * cfg.h);
         previous = Some(next);
     }
+    (p, v)
+}
+
+#[test]
+fn a_single_agent_reaches_a_static_goal() {
+    let a_max = DmpcConfig::default().a_max;
+    let goal = DVec3::new(20.0, 5.0, -20.0);
+    let on_solve = |s: &DmpcSolution| {
+        assert_eq!(s.constraints, 0);
+        for u in &s.inputs {
+            assert!(u.abs().max_element() <= a_max + 1e-6, "{u:?}");
+        }
+    };
+    let (p, v) = fly_alone(goal, &[], on_solve, |_| {});
     assert!(p.distance(goal) < 0.05 && v.length() < 0.05, "{p:?} {v:?}");
 }
 
@@ -115,34 +134,11 @@ fn a_slack_that_must_relax_does() {
 fn a_lone_agent_keeps_clear_of_a_building_corner_between_steps() {
     // The straight line from start to goal cuts the box's corner; every point of the flown path
     // (not only the 0.5 s steps) must stay about r_min from it.
-    let cfg = DmpcConfig::default();
-    let solid = planner::Solid::Box { center: [10.0, 13.0], half: [2.0, 2.0], height: 40.0, yaw: 0.0 };
+    let r_min = DmpcConfig::default().r_min;
+    let solid = Solid::Box { center: [10.0, 13.0], half: [2.0, 2.0], height: 40.0, yaw: 0.0 };
     let goal = DVec3::new(24.0, 24.0, -20.0);
-    let (mut p, mut v, mut u) = (DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO, DVec3::ZERO);
-    let mut previous: Option<Vec<DVec3>> = None;
     let mut closest = f64::INFINITY;
-    for _ in 0..80 {
-        let prob = DmpcProblem {
-            p0: p,
-            v0: v,
-            u_prev: u,
-            goal,
-            previous: previous.as_deref(),
-            neighbours: &[],
-            points: &[],
-            solids: &[solid],
-            cfg: &cfg,
-        };
-        let s = prob.solve().unwrap();
-        u = s.inputs[0];
-        for _ in 0..10 {
-            (p, v) = advance(p, v, u, cfg.h / 10.0);
-            closest = closest.min(solid.signed_distance(p));
-        }
-        let mut next = s.positions[1..].to_vec();
-        next.push(s.positions[cfg.np - 1] + s.velocities[cfg.np - 1] * cfg.h);
-        previous = Some(next);
-    }
-    assert!(closest > cfg.r_min - 0.1, "came within {closest} m of the corner");
+    let (p, _) = fly_alone(goal, &[solid], |_| {}, |p| closest = closest.min(solid.signed_distance(p)));
+    assert!(closest > r_min - 0.1, "came within {closest} m of the corner");
     assert!(p.distance(goal) < 0.1, "{p:?}");
 }
