@@ -108,6 +108,17 @@ fn color(i: usize) -> RGBColor {
 }
 
 const GRID: RGBColor = RGBColor(238, 238, 238);
+/// A building's footprint on the ground, and its cross-section at the flight altitude.
+const FOOTPRINT: RGBColor = RGBColor(228, 228, 228);
+const SECTION: RGBColor = RGBColor(190, 190, 190);
+
+/// The median altitude flown (m, up), where the map's cross-sections are cut.
+fn flight_altitude(runs: &[&Run]) -> f64 {
+    let mut alts: Vec<f64> =
+        runs.iter().flat_map(|r| r.samples.iter().flat_map(|s| s.uavs.iter().map(|u| -u.p[2]))).collect();
+    alts.sort_by(f64::total_cmp);
+    alts.get(alts.len() / 2).copied().unwrap_or(0.0)
+}
 
 pub(crate) fn draw<DB: DrawingBackend>(kind: Kind, root: &Area<DB>, m: &Mission, runs: &[&Run]) -> Result<(), String> {
     root.fill(&WHITE).d()?;
@@ -279,13 +290,26 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
         .build_cartesian_2d(mid[0] - hx..mid[0] + hx, mid[1] - hy..mid[1] + hy)
         .d()?;
     chart.configure_mesh().x_desc("y, east (m)").y_desc("x, north (m)").light_line_style(GRID).draw().d()?;
+    // Footprints light, the cross-section at the flight altitude dark (a cone narrows with height).
+    let alt = flight_altitude(runs);
     for b in &m.buildings {
         let pts: Vec<(f64, f64)> = b.footprint().iter().map(|q| (q[1], q[0])).collect();
         let mut outline = pts.clone();
         outline.extend(pts.first().copied());
-        chart.draw_series(std::iter::once(Polygon::new(pts, RGBColor(205, 205, 205).filled()))).d()?;
+        chart.draw_series(std::iter::once(Polygon::new(pts.clone(), FOOTPRINT.filled()))).d()?;
+        let spec = b.spec();
+        let shrink = match spec {
+            BuildingSpec::Cone { height, .. } => 1.0 - alt / height,
+            _ => 1.0,
+        };
+        if alt < spec.height() {
+            let c = spec.center();
+            let section: Vec<(f64, f64)> =
+                pts.iter().map(|&(e, n)| (c[1] + (e - c[1]) * shrink, c[0] + (n - c[0]) * shrink)).collect();
+            chart.draw_series(std::iter::once(Polygon::new(section, SECTION.filled()))).d()?;
+        }
         chart.draw_series(std::iter::once(PathElement::new(outline, RGBColor(110, 110, 110)))).d()?;
-        let c = b.spec().center();
+        let c = spec.center();
         chart
             .draw_series(std::iter::once(plotters::element::Text::new(b.id().to_string(), (c[1], c[0]), centered(15))))
             .d()?;
@@ -301,6 +325,13 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
             .label(format!("UAV {id}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart.draw_series(start.map(|p| Circle::new(p, 5, c.filled()))).d()?;
+    }
+    if !m.buildings.is_empty() {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .d()?
+            .label(format!("building at {alt:.0} m up (light: footprint)"))
+            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], SECTION.filled()));
     }
     let middles = middle_points(m);
     if !middles.is_empty() {

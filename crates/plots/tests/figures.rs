@@ -83,9 +83,10 @@ fn a_single_run_gives_every_figure_with_each_uav_drawn() {
     let focus = r.ids.iter().position(|&id| id == r.closest_pair.0).unwrap();
     let drawn = UAV_COLOURS.iter().filter(|c| pixels_of(&rgb, **c) > 200).count();
     assert_eq!(drawn, 4, "focus UAV {} plus four others", focus + 1);
-    // Buildings' footprints are filled grey on the map.
+    // Buildings are on the map: footprints light grey, cross-sections at the flight altitude darker.
     let (_, _, rgb) = decode(&figs[0]);
-    assert!(pixels_of(&rgb, [205, 205, 205]) > 2000, "building footprints");
+    assert!(pixels_of(&rgb, [228, 228, 228]) > 500, "building footprints");
+    assert!(pixels_of(&rgb, [190, 190, 190]) > 2000, "building cross-sections");
     // The first tracking leg began at 91 s: one bar.
     assert_eq!(r.legs.len(), 1, "{:?}", r.legs);
     assert!(figs[5].svg.contains("91–121 s straight") || figs[5].svg.contains("91&#8211;121"), "leg label");
