@@ -1,5 +1,7 @@
 //! `agent --id N CONFIG`: one UAV's DRHO planner as its own process, talking over Zenoh.
 
+#[path = "../common/choices.rs"]
+mod choices;
 #[path = "../common/cli.rs"]
 mod cli;
 #[path = "../common/net.rs"]
@@ -11,28 +13,14 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
-use clap::{Parser, ValueEnum};
+use choices::{PlannerArg, SolverArg};
+use clap::Parser;
 use glam::DVec3;
-use planner::SolverKind;
 use proto::{Body, Control, Counts, Done, Keys, Ready, Sense, Solve, decode, encode};
 use tokio::sync::mpsc;
-use world::{Brain, Broadcast, Clock, PlannerKind, Sensed};
+use world::{Brain, Broadcast, Clock, Sensed};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum PlannerArg {
-    /// Improved tau-G DRHO.
-    Taug,
-    /// The DMPC baseline.
-    Dmpc,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum SolverArg {
-    Sqp,
-    Pso,
-}
 
 /// One UAV of a tauswarm mission: plans with improved tau-G DRHO, hears only neighbours within R_c.
 #[derive(Debug, Parser)]
@@ -100,16 +88,9 @@ async fn run(args: Args) -> Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
-    let solver = args.solver.map(|s| match s {
-        SolverArg::Sqp => SolverKind::Sqp,
-        SolverArg::Pso => SolverKind::Pso,
-    });
+    let solver = args.solver.map(SolverArg::kind);
     let seed = args.seed.unwrap_or(mission.config.mission.seed);
-    let kind = match args.planner {
-        PlannerArg::Taug => PlannerKind::TauG,
-        PlannerArg::Dmpc => PlannerKind::Dmpc,
-    };
-    let mut brain = Brain::new(kind, &mission, index, solver, seed);
+    let mut brain = Brain::new(args.planner.kind(), &mission, index, solver, seed);
 
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
     let give_up = Instant::now() + Duration::from_secs_f64(args.world_timeout);

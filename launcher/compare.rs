@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 use serde_json::{Value, json};
-use world::{RunOptions, run, run_dmpc};
+use world::RunOptions;
 
 use crate::mission::{MissionArgs, PlannerArg, fly_processes};
 use crate::solvers::WallClock;
@@ -67,11 +67,8 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
         if a.in_process {
             let opts = RunOptions { uavs, solver: None, seed: a.seed, until: None };
             let clock = WallClock::new();
-            let result = match planner {
-                PlannerArg::Taug => run(mission.clone(), opts, &clock, &mut |_| {}),
-                PlannerArg::Dmpc => run_dmpc(mission.clone(), opts, &clock, &mut |_| {}),
-            }
-            .map_err(|e| Failure::Usage(e.to_string()))?;
+            let result = world::run_planner(planner.kind(), mission.clone(), opts, &clock, &mut |_| {})
+                .map_err(|e| Failure::Usage(e.to_string()))?;
             crate::mission::write_results(&dir, &mission, &result)?;
         } else {
             let args = MissionArgs {
@@ -165,7 +162,7 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
     say!(o, "# tau-G DRHO against DMPC on `{}`\n", c["config"].as_str().unwrap_or("?"));
     say!(
         o,
-        "Both planners flew the same mission, seed ({}) and world, {}. Every figure below is read from the two \
+        "Both planners flew the same mission, seed ({}) and world, {}. Every number below is read from the two \
          results folders (`taug/`, `dmpc/`).\n",
         c["seed"],
         match c["mode"].as_str() {

@@ -10,6 +10,8 @@ macro_rules! say {
 
 mod args;
 mod check;
+#[path = "../common/choices.rs"]
+mod choices;
 mod compare;
 mod mission;
 mod readback;

@@ -8,43 +8,13 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, anyhow};
-use clap::{Args, ValueEnum};
-use planner::SolverKind;
+use clap::Args;
 use serde_json::Value;
-use world::{RunOptions, run};
+use world::RunOptions;
 
+pub use crate::choices::{PlannerArg, SolverArg};
 use crate::solvers::WallClock;
 use crate::{Failure, results};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SolverArg {
-    Sqp,
-    Pso,
-}
-
-impl SolverArg {
-    fn kind(self) -> SolverKind {
-        match self {
-            SolverArg::Sqp => SolverKind::Sqp,
-            SolverArg::Pso => SolverKind::Pso,
-        }
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            SolverArg::Sqp => "sqp",
-            SolverArg::Pso => "pso",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PlannerArg {
-    /// Improved tau-G with decentralized receding horizon optimization (this project's method).
-    Taug,
-    /// The DMPC baseline (MATH.md 7).
-    Dmpc,
-}
 
 /// Run a mission: `launcher --uavs 5 configs/urban.toml`.
 #[derive(Debug, Clone, Args)]
@@ -122,11 +92,8 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         let opts = RunOptions { uavs, solver: a.solver.map(SolverArg::kind), seed: a.seed, until: None };
         let mut bar = Progress::new();
         let mut show = |p: &world::Progress| bar.show(p.t, p.end, p.replans, p.min_separation);
-        let result = match a.planner {
-            PlannerArg::Taug => run(mission.clone(), opts, &clock, &mut show),
-            PlannerArg::Dmpc => world::run_dmpc(mission.clone(), opts, &clock, &mut show),
-        }
-        .map_err(|e| Failure::Usage(e.to_string()))?;
+        let result = world::run_planner(a.planner.kind(), mission.clone(), opts, &clock, &mut show)
+            .map_err(|e| Failure::Usage(e.to_string()))?;
         bar.finish();
         results::write(&out, &mission, &result, &[]).map_err(Failure::Other)?;
         let v = results::metrics_json(&result, &[]);
@@ -165,6 +132,11 @@ pub fn exit_for(v: &Value, agents_ok: bool) -> ExitCode {
     if safe && agents_ok { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 
+/// A choice as the command line spells it, for the child processes.
+fn arg_name(v: impl clap::ValueEnum) -> String {
+    v.to_possible_value().map_or(String::new(), |p| p.get_name().to_string())
+}
+
 fn free_port() -> anyhow::Result<u16> {
     let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port on 127.0.0.1")?;
     Ok(l.local_addr()?.port())
@@ -196,14 +168,12 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     };
     let mut common: Vec<String> = vec!["--mission-id".into(), mission_id.clone(), "--no-multicast-scouting".into()];
     if let Some(s) = a.solver {
-        common.extend(["--solver".into(), s.name().into()]);
+        common.extend(["--solver".into(), arg_name(s)]);
     }
     if let Some(seed) = a.seed {
         common.extend(["--seed".into(), seed.to_string()]);
     }
-    if a.planner == PlannerArg::Dmpc {
-        common.extend(["--planner".into(), "dmpc".into()]);
-    }
+    common.extend(["--planner".into(), arg_name(a.planner)]);
     let mut wargs: Vec<String> = vec![
         config.display().to_string(),
         "--uavs".into(),

@@ -1,5 +1,7 @@
 //! `world-sim`: owns simulated time and the world; talks to the agents over Zenoh, in lockstep or real time.
 
+#[path = "../common/choices.rs"]
+mod choices;
 #[path = "../common/cli.rs"]
 mod cli;
 #[path = "../common/net.rs"]
@@ -14,11 +16,14 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
+use choices::{PlannerArg, SolverArg};
 use clap::{Parser, ValueEnum};
-use planner::{Plan, SolverKind};
+use planner::Plan;
 use proto::{Body, Control, Keys, Sense, decode, encode};
 use tokio::sync::mpsc;
 use world::{Lockstep, RunOptions, SolveSample, TickOutcome};
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
@@ -28,12 +33,6 @@ enum ClockKind {
     Lockstep,
     /// Paced to the wall clock times `--speed`; late agents are not waited for.
     Realtime,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum SolverArg {
-    Sqp,
-    Pso,
 }
 
 /// The simulated world of a tauswarm mission: vehicles, leader, buildings, sensing, ground truth.
@@ -54,9 +53,9 @@ struct Args {
     /// The solver the agents use (for the metrics' label).
     #[arg(long, value_enum)]
     solver: Option<SolverArg>,
-    /// The planner the agents run (for the metrics' label): taug or dmpc.
-    #[arg(long, default_value = "taug")]
-    planner: String,
+    /// The planner the agents run (for the metrics' label).
+    #[arg(long, value_enum, default_value_t = PlannerArg::Taug)]
+    planner: PlannerArg,
     #[arg(long)]
     seed: Option<u64>,
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
@@ -105,11 +104,7 @@ async fn run(args: Args) -> Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
-    let solver = args.solver.map(|s| match s {
-        SolverArg::Sqp => SolverKind::Sqp,
-        SolverArg::Pso => SolverKind::Pso,
-    });
-    let opts = RunOptions { uavs: args.uavs, solver, seed: args.seed, until: None };
+    let opts = RunOptions { uavs: args.uavs, solver: args.solver.map(SolverArg::kind), seed: args.seed, until: None };
     let mut ls = match Lockstep::new(mission, opts) {
         Ok(ls) => ls,
         Err(e) => {
@@ -118,213 +113,17 @@ async fn run(args: Args) -> Result<ExitCode> {
         }
     };
     let ids: Vec<u32> = ls.world().mission().uavs[..args.uavs].iter().map(|u| u.id).collect();
-    let index: BTreeMap<u32, usize> = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
-
-    let session = args.zenoh.open(net::Mode::Router).await?;
-    let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
-    let _token = session.liveliness().declare_token(keys.alive_world()).await.map_err(z)?;
-    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
-    let tx_done = tx.clone();
-    let _dones = session
-        .declare_subscriber(keys.dones())
-        .callback(move |s| {
-            let _ = tx_done.send(Event::Done(s.key_expr().to_string(), s.payload().to_bytes().into_owned()));
-        })
-        .await
-        .map_err(z)?;
-    let tx_alive = tx.clone();
-    let alive_keys = keys.clone();
-    let _alive = session
-        .liveliness()
-        .declare_subscriber(keys.alives())
-        .history(true)
-        .callback(move |s| {
-            if let Some(id) = alive_keys.uav_of(s.key_expr().as_str()) {
-                let _ = tx_alive.send(Event::Alive(id, s.kind() == SampleKind::Put));
-            }
-        })
-        .await
-        .map_err(z)?;
-    let tx_stop = tx.clone();
-    tokio::spawn(async move {
-        if tokio::signal::ctrl_c().await.is_ok() {
-            let _ = tx_stop.send(Event::Stop("interrupted"));
-        }
-    });
-    // The launcher asks for a clean stop by writing "stop" on our standard input.
-    let tx_stdin = tx.clone();
-    std::thread::spawn(move || {
-        let mut line = String::new();
-        while std::io::stdin().read_line(&mut line).is_ok_and(|n| n > 0) {
-            if line.trim() == "stop" {
-                let _ = tx_stdin.send(Event::Stop("stopped by the launcher"));
-                return;
-            }
-            line.clear();
-        }
-    });
-    let mut sense_pubs = Vec::new();
-    for id in &ids {
-        sense_pubs.push(
-            session.declare_publisher(keys.sense(*id)).congestion_control(CongestionControl::Block).await.map_err(z)?,
-        );
-    }
-    let control =
-        session.declare_publisher(keys.control()).congestion_control(CongestionControl::Block).await.map_err(z)?;
-
-    // Every agent must say it is ready (subscribed) before the first instant.
-    let mut pids: BTreeMap<u32, u32> = BTreeMap::new();
-    let deadline = Instant::now() + Duration::from_secs_f64(args.ready_timeout);
-    let mut stop: Option<&'static str> = None;
-    while pids.len() < ids.len() {
-        let left = deadline.saturating_duration_since(Instant::now());
-        match tokio::time::timeout(left, rx.recv()).await {
-            Ok(Some(Event::Done(_, bytes))) => match decode(&bytes) {
-                Ok(Body::Ready(r)) if index.contains_key(&r.id) => {
-                    pids.insert(r.id, r.pid);
-                }
-                Ok(_) => {}
-                Err(e) => {
-                    eprintln!("world-sim: warning: dropped a malformed message while waiting for agents: {e}");
-                    ls.count_malformed(1);
-                }
-            },
-            Ok(Some(Event::Alive(..))) => {}
-            Ok(Some(Event::Stop(why))) => {
-                stop = Some(why);
-                break;
-            }
-            Ok(None) | Err(_) => {
-                let missing: Vec<u32> = ids.iter().filter(|id| !pids.contains_key(id)).copied().collect();
-                let _ =
-                    control.put(encode(&Body::Control(Control::Shutdown { reason: "agents missing".into() }))).await;
-                bail!(
-                    "agents {missing:?} were not ready within {} s (mission id {})",
-                    args.ready_timeout,
-                    args.mission_id
-                );
-            }
-        }
-    }
+    let mut net = Net::open(&args, &keys, &ids).await?;
+    let mut fleet = Fleet::new(ids);
+    let (pids, mut stop) = wait_ready(&mut net, &mut ls, &fleet, &args).await?;
     let wall0 = Instant::now();
-    let mut alive: BTreeSet<usize> = (0..ids.len()).collect();
     let mut expect: Vec<u32> = Vec::new();
     let mut next_progress = 0.0;
-    let mut failures = Vec::new();
     while stop.is_none() {
-        let step = ls.instant();
         let t = ls.time();
-        let last = ls.is_last_instant();
-        for &i in &alive {
-            let s = ls.sense(i);
-            let msg = Sense {
-                step,
-                t,
-                p: s.p.to_array(),
-                v: s.v.to_array(),
-                target: s.target.map(|(task, p, v)| (task as u32, p.to_array(), v.to_array())),
-                points: s.points.iter().map(|p| p.to_array()).collect(),
-                expect: expect.clone(),
-                last,
-            };
-            sense_pubs[i].put(encode(&Body::Sense(msg))).await.map_err(z)?;
-        }
-        let mut outcomes: BTreeMap<usize, proto::Done> = BTreeMap::new();
-        // In real time an agent may answer after its instant: its plan still flies, one instant late.
-        let mut late: Vec<(usize, proto::Done)> = Vec::new();
-        let mut waiting: BTreeSet<usize> = alive.clone();
-        let wait = match args.clock {
-            ClockKind::Lockstep => Duration::from_secs_f64(args.step_timeout),
-            ClockKind::Realtime => Duration::from_secs_f64((0.1 / args.speed).clamp(0.001, args.step_timeout)),
-        };
-        let deadline = Instant::now() + wait;
-        while !waiting.is_empty() && stop.is_none() {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match tokio::time::timeout(left, rx.recv()).await {
-                Ok(Some(Event::Done(key, bytes))) => match decode(&bytes) {
-                    Ok(Body::Done(d)) if d.step == step => {
-                        if let Some(&i) = index.get(&d.id)
-                            && waiting.remove(&i)
-                        {
-                            outcomes.insert(i, d);
-                        }
-                    }
-                    Ok(Body::Done(d)) if d.step < step && args.clock == ClockKind::Realtime => {
-                        if let Some(&i) = index.get(&d.id)
-                            && alive.contains(&i)
-                        {
-                            late.push((i, d));
-                        }
-                    }
-                    Ok(_) => {}
-                    Err(e) => {
-                        eprintln!("world-sim: warning: dropped a malformed message on {key}: {e}");
-                        ls.count_malformed(1);
-                    }
-                },
-                Ok(Some(Event::Alive(id, false))) => {
-                    if let Some(&i) = index.get(&id)
-                        && alive.remove(&i)
-                    {
-                        waiting.remove(&i);
-                        eprintln!("world-sim: agent {id} is gone at t = {t:.1} s: its vehicle holds its position");
-                        failures.push(id);
-                        ls.fail(i);
-                    }
-                }
-                Ok(Some(Event::Alive(..))) => {}
-                Ok(Some(Event::Stop(why))) => stop = Some(why),
-                Ok(None) => stop = Some("event channel closed"),
-                Err(_) => {
-                    if args.clock == ClockKind::Lockstep {
-                        for i in std::mem::take(&mut waiting) {
-                            eprintln!(
-                                "world-sim: agent {} did not answer instant {step} within {} s: counted as failed",
-                                ids[i], args.step_timeout
-                            );
-                            alive.remove(&i);
-                            failures.push(ids[i]);
-                            ls.fail(i);
-                        }
-                    }
-                    break;
-                }
-            }
-        }
-        let mut published = Vec::new();
-        for (i, d) in late.into_iter().chain(outcomes) {
-            let plan = match d.plan.as_deref().map(Plan::from_params) {
-                Some(Ok(p)) => Some(p),
-                Some(Err(e)) => {
-                    eprintln!("world-sim: warning: agent {} sent a plan that cannot be rebuilt: {e}", d.id);
-                    ls.count_malformed(1);
-                    None
-                }
-                None => None,
-            };
-            if d.published.is_some() {
-                published.push(d.id);
-            }
-            let solves =
-                d.solves.iter().map(|s| SolveSample { uav: d.id, report: s.report, wall_ms: s.wall_ms }).collect();
-            let c = d.counts;
-            ls.apply(
-                i,
-                TickOutcome {
-                    plan,
-                    dmpc: d.dmpc.clone(),
-                    solves,
-                    unresolved: u64::from(d.unresolved),
-                    messages: world::Messages {
-                        sent: c.sent,
-                        received: c.received,
-                        out_of_range: c.out_of_range,
-                        malformed: c.malformed,
-                    },
-                },
-            );
-        }
-        expect = published;
+        send_senses(&net, &ls, &fleet, &expect).await?;
+        let answers = gather(&mut net, &mut ls, &mut fleet, &args, &mut stop).await;
+        expect = apply(&mut ls, answers);
         if args.progress && t >= next_progress {
             next_progress = t + 1.0;
             let p = ls.progress();
@@ -345,13 +144,9 @@ async fn run(args: Args) -> Result<ExitCode> {
         }
     }
     let reason = stop.unwrap_or("completed");
-    let _ = control.put(encode(&Body::Control(Control::Shutdown { reason: reason.to_string() }))).await;
+    net.shutdown(reason).await;
     let mission = ls.world().mission().clone();
-    let mut result = ls.finish("multi-process", wall0.elapsed().as_secs_f64());
-    if args.planner == "dmpc" {
-        result.metrics.planner = "dmpc".to_string();
-        result.metrics.solver = "clarabel-qp".to_string();
-    }
+    let result = ls.finish("multi-process", args.planner.kind(), wall0.elapsed().as_secs_f64());
     let agents: Vec<results::AgentEntry> =
         pids.iter().map(|(uav, pid)| results::AgentEntry { uav: *uav, pid: *pid }).collect();
     results::write(&args.out, &mission, &result, &agents).context("writing the results")?;
@@ -364,7 +159,286 @@ async fn run(args: Args) -> Result<ExitCode> {
         m.min_separation_m,
         args.out.display()
     );
-    let _ = session.close().await;
+    let _ = net.session.close().await;
     let safe = m.collisions.uav_uav == 0 && m.collisions.uav_obstacle == 0;
-    Ok(if safe && failures.is_empty() && reason == "completed" { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    Ok(if safe && fleet.failures.is_empty() && reason == "completed" { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+fn z(e: zenoh::Error) -> anyhow::Error {
+    anyhow::anyhow!("{e}")
+}
+
+/// What world-sim keeps open on the network while it runs: the router session, the subscriptions
+/// and signal watchers feeding `rx`, and the publishers.
+struct Net {
+    session: zenoh::Session,
+    _token: LivelinessToken,
+    _dones: Subscriber<()>,
+    _alive: Subscriber<()>,
+    sense: Vec<Publisher<'static>>,
+    control: Publisher<'static>,
+    rx: mpsc::UnboundedReceiver<Event>,
+}
+
+impl Net {
+    async fn open(args: &Args, keys: &Keys, ids: &[u32]) -> Result<Net> {
+        let session = args.zenoh.open(net::Mode::Router).await?;
+        let token = session.liveliness().declare_token(keys.alive_world()).await.map_err(z)?;
+        let (tx, rx) = mpsc::unbounded_channel::<Event>();
+        let tx_done = tx.clone();
+        let dones = session
+            .declare_subscriber(keys.dones())
+            .callback(move |s| {
+                let _ = tx_done.send(Event::Done(s.key_expr().to_string(), s.payload().to_bytes().into_owned()));
+            })
+            .await
+            .map_err(z)?;
+        let tx_alive = tx.clone();
+        let alive_keys = keys.clone();
+        let alive = session
+            .liveliness()
+            .declare_subscriber(keys.alives())
+            .history(true)
+            .callback(move |s| {
+                if let Some(id) = alive_keys.uav_of(s.key_expr().as_str()) {
+                    let _ = tx_alive.send(Event::Alive(id, s.kind() == SampleKind::Put));
+                }
+            })
+            .await
+            .map_err(z)?;
+        let tx_stop = tx.clone();
+        tokio::spawn(async move {
+            if tokio::signal::ctrl_c().await.is_ok() {
+                let _ = tx_stop.send(Event::Stop("interrupted"));
+            }
+        });
+        // The launcher asks for a clean stop by writing "stop" on our standard input.
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            while std::io::stdin().read_line(&mut line).is_ok_and(|n| n > 0) {
+                if line.trim() == "stop" {
+                    let _ = tx.send(Event::Stop("stopped by the launcher"));
+                    return;
+                }
+                line.clear();
+            }
+        });
+        let mut sense = Vec::new();
+        for id in ids {
+            sense.push(
+                session
+                    .declare_publisher(keys.sense(*id))
+                    .congestion_control(CongestionControl::Block)
+                    .await
+                    .map_err(z)?,
+            );
+        }
+        let control =
+            session.declare_publisher(keys.control()).congestion_control(CongestionControl::Block).await.map_err(z)?;
+        Ok(Net { session, _token: token, _dones: dones, _alive: alive, sense, control, rx })
+    }
+
+    /// Tells every agent the mission is over (best effort: a gone agent cannot hear it).
+    async fn shutdown(&self, reason: &str) {
+        let _ = self.control.put(encode(&Body::Control(Control::Shutdown { reason: reason.to_string() }))).await;
+    }
+}
+
+/// The UAVs and which of them still have an agent.
+struct Fleet {
+    ids: Vec<u32>,
+    index: BTreeMap<u32, usize>,
+    alive: BTreeSet<usize>,
+    /// Ids of the agents lost, in order.
+    failures: Vec<u32>,
+}
+
+impl Fleet {
+    fn new(ids: Vec<u32>) -> Fleet {
+        let index = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
+        let alive = (0..ids.len()).collect();
+        Fleet { ids, index, alive, failures: Vec::new() }
+    }
+
+    /// Its vehicle holds its position from now on.
+    fn lose(&mut self, i: usize, ls: &mut Lockstep) {
+        if self.alive.remove(&i) {
+            self.failures.push(self.ids[i]);
+            ls.fail(i);
+        }
+    }
+}
+
+/// Waits until every agent said it is ready (subscribed); returns their pids, and why to stop if
+/// a stop came first.
+async fn wait_ready(
+    net: &mut Net,
+    ls: &mut Lockstep,
+    fleet: &Fleet,
+    args: &Args,
+) -> Result<(BTreeMap<u32, u32>, Option<&'static str>)> {
+    let mut pids: BTreeMap<u32, u32> = BTreeMap::new();
+    let deadline = Instant::now() + Duration::from_secs_f64(args.ready_timeout);
+    while pids.len() < fleet.ids.len() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match tokio::time::timeout(left, net.rx.recv()).await {
+            Ok(Some(Event::Done(_, bytes))) => match decode(&bytes) {
+                Ok(Body::Ready(r)) if fleet.index.contains_key(&r.id) => {
+                    pids.insert(r.id, r.pid);
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    eprintln!("world-sim: warning: dropped a malformed message while waiting for agents: {e}");
+                    ls.count_malformed(1);
+                }
+            },
+            Ok(Some(Event::Alive(..))) => {}
+            Ok(Some(Event::Stop(why))) => return Ok((pids, Some(why))),
+            Ok(None) | Err(_) => {
+                let missing: Vec<u32> = fleet.ids.iter().filter(|id| !pids.contains_key(id)).copied().collect();
+                net.shutdown("agents missing").await;
+                bail!(
+                    "agents {missing:?} were not ready within {} s (mission id {})",
+                    args.ready_timeout,
+                    args.mission_id
+                );
+            }
+        }
+    }
+    Ok((pids, None))
+}
+
+/// Sends each live agent what its UAV senses now, and whose plans to wait for.
+async fn send_senses(net: &Net, ls: &Lockstep, fleet: &Fleet, expect: &[u32]) -> Result<()> {
+    let (step, t, last) = (ls.instant(), ls.time(), ls.is_last_instant());
+    for &i in &fleet.alive {
+        let s = ls.sense(i);
+        let msg = Sense {
+            step,
+            t,
+            p: s.p.to_array(),
+            v: s.v.to_array(),
+            target: s.target.map(|(task, p, v)| (task as u32, p.to_array(), v.to_array())),
+            points: s.points.iter().map(|p| p.to_array()).collect(),
+            expect: expect.to_vec(),
+            last,
+        };
+        net.sense[i].put(encode(&Body::Sense(msg))).await.map_err(z)?;
+    }
+    Ok(())
+}
+
+/// One instant's answers, by UAV index.
+struct Answers {
+    on_time: BTreeMap<usize, proto::Done>,
+    /// In real time an agent may answer after its instant: its plan still flies, one instant late.
+    late: Vec<(usize, proto::Done)>,
+}
+
+/// Collects this instant's `Done`s until every live agent answered or the wait is over; an agent
+/// whose liveliness ends, or that stays silent past `--step-timeout` in lockstep, is lost.
+async fn gather(
+    net: &mut Net,
+    ls: &mut Lockstep,
+    fleet: &mut Fleet,
+    args: &Args,
+    stop: &mut Option<&'static str>,
+) -> Answers {
+    let (step, t) = (ls.instant(), ls.time());
+    let mut answers = Answers { on_time: BTreeMap::new(), late: Vec::new() };
+    let mut waiting: BTreeSet<usize> = fleet.alive.clone();
+    let wait = match args.clock {
+        ClockKind::Lockstep => Duration::from_secs_f64(args.step_timeout),
+        ClockKind::Realtime => Duration::from_secs_f64((0.1 / args.speed).clamp(0.001, args.step_timeout)),
+    };
+    let deadline = Instant::now() + wait;
+    while !waiting.is_empty() && stop.is_none() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match tokio::time::timeout(left, net.rx.recv()).await {
+            Ok(Some(Event::Done(key, bytes))) => match decode(&bytes) {
+                Ok(Body::Done(d)) if d.step == step => {
+                    if let Some(&i) = fleet.index.get(&d.id)
+                        && waiting.remove(&i)
+                    {
+                        answers.on_time.insert(i, d);
+                    }
+                }
+                Ok(Body::Done(d)) if d.step < step && args.clock == ClockKind::Realtime => {
+                    if let Some(&i) = fleet.index.get(&d.id)
+                        && fleet.alive.contains(&i)
+                    {
+                        answers.late.push((i, d));
+                    }
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    eprintln!("world-sim: warning: dropped a malformed message on {key}: {e}");
+                    ls.count_malformed(1);
+                }
+            },
+            Ok(Some(Event::Alive(id, false))) => {
+                if let Some(&i) = fleet.index.get(&id)
+                    && fleet.alive.contains(&i)
+                {
+                    waiting.remove(&i);
+                    eprintln!("world-sim: agent {id} is gone at t = {t:.1} s: its vehicle holds its position");
+                    fleet.lose(i, ls);
+                }
+            }
+            Ok(Some(Event::Alive(..))) => {}
+            Ok(Some(Event::Stop(why))) => *stop = Some(why),
+            Ok(None) => *stop = Some("event channel closed"),
+            Err(_) => {
+                if args.clock == ClockKind::Lockstep {
+                    for i in std::mem::take(&mut waiting) {
+                        eprintln!(
+                            "world-sim: agent {} did not answer instant {step} within {} s: counted as failed",
+                            fleet.ids[i], args.step_timeout
+                        );
+                        fleet.lose(i, ls);
+                    }
+                }
+                break;
+            }
+        }
+    }
+    answers
+}
+
+/// Applies the answers (late ones first, then in id order); returns the UAVs that published a plan,
+/// which the next instant's agents must wait for.
+fn apply(ls: &mut Lockstep, answers: Answers) -> Vec<u32> {
+    let mut published = Vec::new();
+    for (i, d) in answers.late.into_iter().chain(answers.on_time) {
+        let plan = match d.plan.as_deref().map(Plan::from_params) {
+            Some(Ok(p)) => Some(p),
+            Some(Err(e)) => {
+                eprintln!("world-sim: warning: agent {} sent a plan that cannot be rebuilt: {e}", d.id);
+                ls.count_malformed(1);
+                None
+            }
+            None => None,
+        };
+        if d.published.is_some() {
+            published.push(d.id);
+        }
+        let solves = d.solves.iter().map(|s| SolveSample { uav: d.id, report: s.report, wall_ms: s.wall_ms }).collect();
+        let c = d.counts;
+        ls.apply(
+            i,
+            TickOutcome {
+                plan,
+                dmpc: d.dmpc.clone(),
+                solves,
+                unresolved: u64::from(d.unresolved),
+                messages: world::Messages {
+                    sent: c.sent,
+                    received: c.received,
+                    out_of_range: c.out_of_range,
+                    malformed: c.malformed,
+                },
+            },
+        );
+    }
+    published
 }

@@ -11,6 +11,7 @@ use planner::{DmpcTrack, Plan};
 use scenario::Mission;
 use vehicle::Reference;
 
+use crate::brain::PlannerKind;
 use crate::metrics::{Messages, Metrics, SolveSample};
 use crate::record::Recorder;
 use crate::runner::{Progress, RunOptions, RunResult};
@@ -178,7 +179,8 @@ impl Lockstep {
         }
     }
 
-    pub fn finish(self, mode: &str, wall_time_s: f64) -> RunResult {
+    /// The run's results; `planner` names who flew it in the metrics.
+    pub fn finish(self, mode: &str, planner: PlannerKind, wall_time_s: f64) -> RunResult {
         let mut metrics = Metrics::build(
             &self.world,
             &self.recorder,
@@ -191,6 +193,10 @@ impl Lockstep {
             wall_time_s,
         );
         metrics.mode = mode.to_string();
+        metrics.planner = planner.label().to_string();
+        if planner == PlannerKind::Dmpc {
+            metrics.solver = "clarabel-qp".to_string();
+        }
         RunResult { metrics, recorder: self.recorder, solves: self.solves }
     }
 }

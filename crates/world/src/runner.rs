@@ -95,10 +95,5 @@ pub fn run_planner(
             break;
         }
     }
-    let mut result = ls.finish("in-process", clock.now() - wall0);
-    if kind == PlannerKind::Dmpc {
-        result.metrics.planner = kind.label().to_string();
-        result.metrics.solver = "clarabel-qp".to_string();
-    }
-    Ok(result)
+    Ok(ls.finish("in-process", kind, clock.now() - wall0))
 }
