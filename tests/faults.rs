@@ -50,17 +50,31 @@ fn wait_for_time(world: &mut Guard, t: f64) -> BufReader<std::process::ChildStdo
     }
 }
 
-#[test]
-fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
-    let dir = scratch("kill");
+/// The short mission flown by world-sim and three agents on a fresh port, in real time at 4x so
+/// that there is a mid-mission to break things in.
+struct Flight {
+    out: std::path::PathBuf,
+    port: u16,
+    id: String,
+    world: Guard,
+    agents: Vec<Guard>,
+}
+
+fn fly(name: &str) -> Flight {
+    let dir = scratch(name);
     let cfg = short_config(&dir);
     let cfg = cfg.to_str().unwrap();
     let port = free_port();
-    let id = format!("kill{port}");
+    let id = format!("{name}{port}");
     let out = dir.join("run");
-    // Real time at 4x so there is a mid-mission to kill in.
-    let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "4"]);
-    let mut agents: Vec<Guard> = (1..=3).map(|u| agent(cfg, u, port, &id)).collect();
+    let world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "4"]);
+    let agents = (1..=3).map(|u| agent(cfg, u, port, &id)).collect();
+    Flight { out, port, id, world, agents }
+}
+
+#[test]
+fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
+    let Flight { out, mut world, mut agents, .. } = fly("kill");
     let mut reader = wait_for_time(&mut world, 6.0);
     agents[2].kill();
     let mut rest = String::new();
@@ -81,14 +95,7 @@ fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
 
 #[test]
 fn garbage_on_a_plan_key_is_counted_and_nothing_crashes() {
-    let dir = scratch("garbage");
-    let cfg = short_config(&dir);
-    let cfg = cfg.to_str().unwrap();
-    let port = free_port();
-    let id = format!("garbage{port}");
-    let out = dir.join("run");
-    let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "4"]);
-    let mut agents: Vec<Guard> = (1..=3).map(|u| agent(cfg, u, port, &id)).collect();
+    let Flight { out, port, id, mut world, mut agents } = fly("garbage");
     let _reader = wait_for_time(&mut world, 3.0);
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
     rt.block_on(async {
