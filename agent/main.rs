@@ -19,7 +19,6 @@ use glam::DVec3;
 use proto::{Body, Control, Counts, Done, Keys, Ready, Sense, Solve, decode, encode};
 use tokio::sync::mpsc;
 use world::{Brain, Broadcast, Clock, Sensed};
-use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
 /// One UAV of a tauswarm mission: plans with improved tau-G DRHO, hears only neighbours within R_c.
@@ -103,51 +102,25 @@ async fn run(args: Args) -> Result<ExitCode> {
     };
     let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
     let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
-    let t1 = tx.clone();
-    let _sense = session
-        .declare_subscriber(keys.sense(id))
-        .callback(move |s| {
-            let _ = t1.send(Event::Sense(s.payload().to_bytes().into_owned()));
-        })
-        .await
-        .map_err(z)?;
-    let t2 = tx.clone();
-    let _plans = session
-        .declare_subscriber(keys.plans())
-        .callback(move |s| {
-            let _ = t2.send(Event::Plan(s.key_expr().to_string(), s.payload().to_bytes().into_owned()));
-        })
-        .await
-        .map_err(z)?;
-    let t3 = tx.clone();
-    let _control = session
-        .declare_subscriber(keys.control())
-        .callback(move |s| {
-            let _ = t3.send(Event::Control(s.payload().to_bytes().into_owned()));
-        })
-        .await
-        .map_err(z)?;
-    let t4 = tx.clone();
-    let world_key = keys.alive_world();
-    let _world = session
-        .liveliness()
-        .declare_subscriber(&world_key)
-        .history(true)
-        .callback(move |s| {
-            let _ = t4.send(Event::WorldAlive(s.kind() == SampleKind::Put));
-        })
-        .await
-        .map_err(z)?;
+    let _sense =
+        net::forward(&session, keys.sense(id), &tx, |s| Event::Sense(s.payload().to_bytes().into_owned())).await?;
+    let _plans = net::forward(&session, keys.plans(), &tx, |s| {
+        Event::Plan(s.key_expr().to_string(), s.payload().to_bytes().into_owned())
+    })
+    .await?;
+    let _control =
+        net::forward(&session, keys.control(), &tx, |s| Event::Control(s.payload().to_bytes().into_owned())).await?;
+    let _world =
+        net::forward_liveliness(&session, keys.alive_world(), &tx, |s| Event::WorldAlive(s.kind() == SampleKind::Put))
+            .await?;
     let t5 = tx.clone();
     tokio::spawn(async move {
         if tokio::signal::ctrl_c().await.is_ok() {
             let _ = t5.send(Event::Interrupted);
         }
     });
-    let plan_pub =
-        session.declare_publisher(keys.plan(id)).congestion_control(CongestionControl::Block).await.map_err(z)?;
-    let done_pub =
-        session.declare_publisher(keys.done(id)).congestion_control(CongestionControl::Block).await.map_err(z)?;
+    let plan_pub = net::publisher(&session, keys.plan(id)).await?;
+    let done_pub = net::publisher(&session, keys.done(id)).await?;
     let _token = session.liveliness().declare_token(keys.alive(id)).await.map_err(z)?;
 
     let ready = encode(&Body::Ready(Ready { id, pid: std::process::id() }));

@@ -78,3 +78,50 @@ impl ZenohArgs {
         })
     }
 }
+
+/// Subscribes to `key` and sends `wrap(sample)` into `tx` for each sample: the programs handle every
+/// input in one event loop. A closed channel drops the sample (the program is ending).
+pub async fn forward<E: Send + 'static>(
+    session: &zenoh::Session,
+    key: String,
+    tx: &tokio::sync::mpsc::UnboundedSender<E>,
+    wrap: impl Fn(&zenoh::sample::Sample) -> E + Send + Sync + 'static,
+) -> Result<zenoh::pubsub::Subscriber<()>> {
+    let tx = tx.clone();
+    session
+        .declare_subscriber(key.clone())
+        .callback(move |s| {
+            let _ = tx.send(wrap(&s));
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))
+}
+
+/// The same for liveliness tokens on `key`, the ones already alive included.
+pub async fn forward_liveliness<E: Send + 'static>(
+    session: &zenoh::Session,
+    key: String,
+    tx: &tokio::sync::mpsc::UnboundedSender<E>,
+    wrap: impl Fn(&zenoh::sample::Sample) -> E + Send + Sync + 'static,
+) -> Result<zenoh::pubsub::Subscriber<()>> {
+    let tx = tx.clone();
+    session
+        .liveliness()
+        .declare_subscriber(key.clone())
+        .history(true)
+        .callback(move |s| {
+            let _ = tx.send(wrap(&s));
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("watching liveliness on {key}: {e}"))
+}
+
+/// A publisher on `key` that blocks rather than drops when the network is congested: lockstep
+/// needs every message.
+pub async fn publisher(session: &zenoh::Session, key: String) -> Result<zenoh::pubsub::Publisher<'static>> {
+    session
+        .declare_publisher(key.clone())
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .await
+        .map_err(|e| anyhow::anyhow!("publishing on {key}: {e}"))
+}

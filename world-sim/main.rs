@@ -24,7 +24,6 @@ use tokio::sync::mpsc;
 use world::{Lockstep, RunOptions, SolveSample, TickOutcome};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
-use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -78,7 +77,8 @@ struct Args {
 
 enum Event {
     Done(String, Vec<u8>),
-    Alive(u32, bool),
+    /// A UAV's agent token appeared (true) or vanished (false); None for a key that names no UAV.
+    Alive(Option<u32>, bool),
     Stop(&'static str),
 }
 
@@ -185,27 +185,16 @@ impl Net {
         let session = args.zenoh.open(net::Mode::Router).await?;
         let token = session.liveliness().declare_token(keys.alive_world()).await.map_err(z)?;
         let (tx, rx) = mpsc::unbounded_channel::<Event>();
-        let tx_done = tx.clone();
-        let dones = session
-            .declare_subscriber(keys.dones())
-            .callback(move |s| {
-                let _ = tx_done.send(Event::Done(s.key_expr().to_string(), s.payload().to_bytes().into_owned()));
-            })
-            .await
-            .map_err(z)?;
-        let tx_alive = tx.clone();
+        let dones = net::forward(&session, keys.dones(), &tx, |s| {
+            Event::Done(s.key_expr().to_string(), s.payload().to_bytes().into_owned())
+        })
+        .await?;
         let alive_keys = keys.clone();
-        let alive = session
-            .liveliness()
-            .declare_subscriber(keys.alives())
-            .history(true)
-            .callback(move |s| {
-                if let Some(id) = alive_keys.uav_of(s.key_expr().as_str()) {
-                    let _ = tx_alive.send(Event::Alive(id, s.kind() == SampleKind::Put));
-                }
-            })
-            .await
-            .map_err(z)?;
+        let alive = net::forward_liveliness(&session, keys.alives(), &tx, move |s| {
+            // A token outside the UAV pattern cannot happen under our key prefix; map it to no one.
+            Event::Alive(alive_keys.uav_of(s.key_expr().as_str()), s.kind() == SampleKind::Put)
+        })
+        .await?;
         let tx_stop = tx.clone();
         tokio::spawn(async move {
             if tokio::signal::ctrl_c().await.is_ok() {
@@ -225,16 +214,9 @@ impl Net {
         });
         let mut sense = Vec::new();
         for id in ids {
-            sense.push(
-                session
-                    .declare_publisher(keys.sense(*id))
-                    .congestion_control(CongestionControl::Block)
-                    .await
-                    .map_err(z)?,
-            );
+            sense.push(net::publisher(&session, keys.sense(*id)).await?);
         }
-        let control =
-            session.declare_publisher(keys.control()).congestion_control(CongestionControl::Block).await.map_err(z)?;
+        let control = net::publisher(&session, keys.control()).await?;
         Ok(Net { session, _token: token, _dones: dones, _alive: alive, sense, control, rx })
     }
 
@@ -376,7 +358,7 @@ async fn gather(
                     ls.count_malformed(1);
                 }
             },
-            Ok(Some(Event::Alive(id, false))) => {
+            Ok(Some(Event::Alive(Some(id), false))) => {
                 if let Some(&i) = fleet.index.get(&id)
                     && fleet.alive.contains(&i)
                 {
