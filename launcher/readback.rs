@@ -73,3 +73,65 @@ fn read_track(path: &Path, ids: &[u32]) -> Result<Vec<Sample>> {
     }
     Ok(samples)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn crossing() -> (scenario::Mission, world::RunResult) {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/crossing.toml");
+        let m = scenario::Mission::from_toml(path, &std::fs::read_to_string(path).unwrap()).unwrap();
+        let opts = world::RunOptions { uavs: 3, solver: None, seed: None, until: None };
+        let r = world::run(m.clone(), opts, &world::NoClock, &mut |_| {}).unwrap();
+        (m, r)
+    }
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("tauswarm-readback-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn a_written_run_reads_back_exactly() {
+        let (m, r) = crossing();
+        let dir = scratch("roundtrip");
+        crate::results::write(&dir, &m, &r, &[]).unwrap();
+        let (metrics, run) = read_run(&dir).unwrap();
+        assert_eq!(metrics["planner"], "taug-drho");
+        assert_eq!(run.label, "tau-G DRHO");
+        assert_eq!(run.ids, vec![1, 2, 3]);
+        assert_eq!(run.samples, r.recorder.samples, "every float reads back to the same bits");
+        assert_eq!(run.closest_pair, (r.metrics.min_separation_at.1, r.metrics.min_separation_at.2));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_damaged_track_is_an_error_naming_the_file_and_line() {
+        let (m, r) = crossing();
+        let dir = scratch("damaged");
+        crate::results::write(&dir, &m, &r, &[]).unwrap();
+        let track = dir.join("track.csv");
+        let good = std::fs::read_to_string(&track).unwrap();
+        let lines: Vec<String> = good.lines().map(String::from).collect();
+        type Damage = Box<dyn Fn(&mut Vec<String>)>;
+        let cases: Vec<(Damage, &str)> = vec![
+            (Box::new(|l| l[0] = "t,uav,x".to_string()), "track.csv:1: header"),
+            (Box::new(|l| l[2] = l[2].replacen(',', ",x", 2)), "track.csv:3: `x"),
+            (Box::new(|l| l[1] = l[1].replacen(",1,", ",9,", 1)), "track.csv:2: unknown UAV 9"),
+            (Box::new(|l| l[2] = l[2].rsplitn(2, ',').nth(1).unwrap().to_string()), "track.csv:3: 13 fields"),
+            (Box::new(|l| l.truncate(l.len() - 1)), "a sample lacks some of the UAVs"),
+        ];
+        for (damage, expect) in cases {
+            let mut l = lines.clone();
+            damage(&mut l);
+            std::fs::write(&track, l.join("\n") + "\n").unwrap();
+            let e = format!("{:#}", read_run(&dir).unwrap_err());
+            assert!(e.contains(expect), "{expect}: {e}");
+        }
+        std::fs::write(dir.join("metrics.json"), "{ not json").unwrap();
+        let e = format!("{:#}", read_run(&dir).unwrap_err());
+        assert!(e.contains("metrics.json: not valid JSON"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
