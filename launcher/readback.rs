@@ -119,7 +119,7 @@ mod tests {
             (Box::new(|l| l[0] = "t,uav,x".to_string()), "track.csv:1: header"),
             (Box::new(|l| l[2] = l[2].replacen(',', ",x", 2)), "track.csv:3: `x"),
             (Box::new(|l| l[1] = l[1].replacen(",1,", ",9,", 1)), "track.csv:2: unknown UAV 9"),
-            (Box::new(|l| l[2] = l[2].rsplitn(2, ',').nth(1).unwrap().to_string()), "track.csv:3: 13 fields"),
+            (Box::new(|l| l[2] = l[2].rsplit_once(',').unwrap().0.to_string()), "track.csv:3: 13 fields"),
             (Box::new(|l| l.truncate(l.len() - 1)), "a sample lacks some of the UAVs"),
         ];
         for (damage, expect) in cases {
