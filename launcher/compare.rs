@@ -140,12 +140,23 @@ fn leg_ratios(t: &Value, d: &Value) -> Value {
     Value::Array(list)
 }
 
+/// A distance in metres, or `none` when the run had nothing to measure it against (JSON null).
+fn metres(v: &Value, none: &str) -> String {
+    v.as_f64().map_or(none.to_string(), |d| format!("{d:.3} m"))
+}
+
 /// Which planner a metric favours: `lower` says whether smaller is better.
 fn winner(a: f64, b: f64, lower: bool) -> &'static str {
+    winner_within(a, b, lower, 1e-9)
+}
+
+/// The same, calling values within `rel` of each other (relative) a tie: wall-clock times vary by
+/// a few percent from run to run.
+fn winner_within(a: f64, b: f64, lower: bool, rel: f64) -> &'static str {
     if !(a.is_finite() && b.is_finite()) {
         return "n/a";
     }
-    let tol = 1e-9 * a.abs().max(b.abs()).max(1.0);
+    let tol = rel * a.abs().max(b.abs()).max(if rel < 1e-6 { 1.0 } else { 0.0 });
     if (a - b).abs() <= tol {
         "tie"
     } else if (a < b) == lower {
@@ -194,16 +205,22 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
         f(&t["replans_per_uav_mean"]),
         f(&d["replans_per_uav_mean"])
     );
+    let has_tracking = t["cost"]["tracking_legs"].as_array().is_some_and(|l| !l.is_empty());
+    let has_formation = f(&t["formation"]["samples"]) > 0.0;
     say!(o, "## Formation keeping (paper Table 7)\n");
-    say!(o, "| planner | mean error | normalized by the slot spacing |");
-    say!(o, "|---|---|---|");
-    for (name, x) in [("tau-G", t), ("DMPC", d)] {
-        say!(
-            o,
-            "| {name} | {:.3} m | {:.3} |",
-            f(&x["formation"]["mean_position_error_m"]),
-            f(&x["formation"]["mean_normalized_error"])
-        );
+    if has_formation {
+        say!(o, "| planner | mean error | normalized by the slot spacing |");
+        say!(o, "|---|---|---|");
+        for (name, x) in [("tau-G", t), ("DMPC", d)] {
+            say!(
+                o,
+                "| {name} | {:.3} m | {:.3} |",
+                f(&x["formation"]["mean_position_error_m"]),
+                f(&x["formation"]["mean_normalized_error"])
+            );
+        }
+    } else {
+        say!(o, "This mission keeps no formation.");
     }
     say!(o, "\n## The whole run (paper Table 8)\n");
     say!(
@@ -215,14 +232,14 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
         let ls = &x["local_solve_ms"];
         say!(
             o,
-            "| {name} | {:.3} / {:.3} ms | {:.1} ms | {:.4} | {:.4} | {:.3} m | {:.3} m | {} / {} |",
+            "| {name} | {:.3} / {:.3} ms | {:.1} ms | {:.4} | {} | {} | {} | {} / {} |",
             f(&ls["median"]),
             f(&ls["p99"]),
             f(&ls["mean"]) * f(&ls["count"]),
             f(&x["cost"]["total"]),
-            f(&x["cost"]["tracking"]),
-            f(&x["min_separation_m"]),
-            f(&x["min_obstacle_distance_m"]),
+            if has_tracking { format!("{:.4}", f(&x["cost"]["tracking"])) } else { "none".to_string() },
+            metres(&x["min_separation_m"], "none"),
+            metres(&x["min_obstacle_distance_m"], "no buildings"),
             x["collisions"]["uav_uav"],
             x["collisions"]["uav_obstacle"]
         );
@@ -282,7 +299,13 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
     say!(o, "| metric | tau-G | DMPC | better |");
     say!(o, "|---|---|---|---|");
     for (name, a, b, lower) in rows {
-        say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner(a, b, lower));
+        // What the mission does not have is left out rather than called a tie.
+        let absent = (name == "formation error" && !has_formation)
+            || (name == "tracking cost (eq. 19)" && !has_tracking)
+            || !(a.is_finite() && b.is_finite());
+        if !absent {
+            say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner(a, b, lower));
+        }
     }
     let total = |x: &Value| f(&x["local_solve_ms"]["mean"]) * f(&x["local_solve_ms"]["count"]);
     for (name, a, b) in [
@@ -294,8 +317,9 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
         ("computation per local problem, p99 (ms)", f(&t["local_solve_ms"]["p99"]), f(&d["local_solve_ms"]["p99"])),
         ("computation over the run (ms)", total(t), total(d)),
     ] {
-        say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner(a, b, true));
+        say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner_within(a, b, true, 0.05));
     }
+    say!(o, "\nComputation times within 5 % of each other count as a tie: wall clock varies from run to run.");
     say!(o, "\n## Figures\n");
     for fig in figures {
         say!(o, "![{}](plots/{}.png)\n", fig.caption, fig.name);

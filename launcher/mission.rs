@@ -372,16 +372,22 @@ pub fn summary(v: &Value, out: &Path) -> String {
         v["collisions"]["uav_obstacle"]
     );
     let at = &v["min_separation_at"];
-    say!(
-        o,
-        "{:<22} {:.3} m (t = {:.1} s, U{}-U{})",
-        "min separation",
-        f(&v["min_separation_m"]),
-        f(&at[0]),
-        at[1],
-        at[2]
-    );
-    say!(o, "{:<22} {:.3} m", "min building distance", f(&v["min_obstacle_distance_m"]));
+    match v["min_separation_m"].as_f64() {
+        Some(d) => say!(o, "{:<22} {d:.3} m (t = {:.1} s, U{}-U{})", "min separation", f(&at[0]), at[1], at[2]),
+        None => say!(o, "{:<22} none (a single UAV)", "min separation"),
+    }
+    let at = &v["min_obstacle_at"];
+    match v["min_obstacle_distance_m"].as_f64() {
+        Some(d) => say!(
+            o,
+            "{:<22} {d:.3} m (t = {:.1} s, U{} to {})",
+            "min building distance",
+            f(&at[0]),
+            at[1],
+            at[2].as_str().unwrap_or("?")
+        ),
+        None => say!(o, "{:<22} none (no buildings)", "min building distance"),
+    }
     say!(o, "arrivals (4D goals):");
     for a in v["arrivals"].as_array().into_iter().flatten() {
         let uavs: Vec<String> = a["uavs"].as_array().into_iter().flatten().map(|u| format!("U{u}")).collect();

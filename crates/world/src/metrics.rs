@@ -227,7 +227,8 @@ impl Metrics {
             }
         }
         let tracking_legs: Vec<LegCost> = legs.into_values().collect();
-        let tracking = tracking_legs.iter().map(|l| l.cost).sum();
+        // fold, not sum: an empty f64 sum is -0.0.
+        let tracking = tracking_legs.iter().map(|l| l.cost).fold(0.0, |a, b| a + b);
         let feasible_costs: Vec<f64> = solves.iter().map(|s| s.report.cost).filter(|c| c.is_finite()).collect();
         let solver = match crate::setup::settings(m, opts.solver).solver {
             SolverKind::Sqp => "sqp",
