@@ -28,6 +28,7 @@ fn a_short_mission_through_the_launcher() {
     assert!(out.join("track.csv").exists() && out.join("world-sim.log").exists() && out.join("agent-2.log").exists());
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("collisions") && stdout.contains("arrivals"), "{stdout}");
+    assert!(stdout.contains("min building distance  none (no buildings)"), "{stdout}");
 }
 
 #[test]
