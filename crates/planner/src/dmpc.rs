@@ -43,6 +43,10 @@ pub struct DmpcConfig {
     pub rho: f64,
     /// Lower bound of every slack (a violation it may accept), m.
     pub slack_min: f64,
+    /// A neighbour is constrained once its prediction comes within r_min plus this, m.
+    pub trigger_margin: f64,
+    /// The neighbours' separation normals turn this far (degrees) so that agents pass on the right.
+    pub keep_right_deg: f64,
 }
 
 impl Default for DmpcConfig {
@@ -62,6 +66,8 @@ impl Default for DmpcConfig {
             zeta: 1.0,
             rho: 5e4,
             slack_min: -0.05,
+            trigger_margin: 1.0,
+            keep_right_deg: 15.0,
         }
     }
 }
@@ -145,6 +151,15 @@ struct Separation {
     slack: usize,
 }
 
+/// Turns a separation normal by `deg` about the vertical (NED z, down) so that the constraint is
+/// eased by moving to one's right: two agents that meet head-on, whatever their headings, both
+/// veer right and pass, instead of braking nose to nose (the symmetric deadlock of on-demand
+/// DMPC). Both sides of a pair turn the same way, so they agree.
+fn keep_right(n: DVec3, deg: f64) -> DVec3 {
+    let (s, c) = (-deg.to_radians()).sin_cos();
+    DVec3::new(n.x * c - n.y * s, n.x * s + n.y * c, n.z)
+}
+
 fn nearest_on_solid(s: &Solid, p: DVec3) -> (f64, DVec3) {
     let d = s.signed_distance(p);
     let e = 1e-4;
@@ -190,11 +205,11 @@ impl DmpcProblem<'_> {
                     if dd.length_squared() > 0.0 { (-d0.dot(dd) / dd.length_squared()).clamp(0.0, 1.0) } else { 1.0 };
                 (d0 + dd * tau).length()
             };
-            if let Some(first) = (0..np).find(|&k| closest(k) < r) {
+            if let Some(first) = (0..np).find(|&k| closest(k) < r + self.cfg.trigger_margin) {
                 // The side the neighbour is on before the conflict: predictions that already
                 // crossed must not turn the constraint into "pass through".
                 let before = if first == 0 { self.p0 - nb_before } else { own[first - 1] - nb[first - 1] };
-                let n = before.normalize_or(DVec3::X);
+                let n = keep_right(before.normalize_or(DVec3::X), self.cfg.keep_right_deg);
                 for k in first..np {
                     out.push(Separation { k, n, c: n.dot(nb[k]) + r, slack: slacks });
                 }

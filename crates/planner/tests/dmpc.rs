@@ -61,9 +61,17 @@ fn a_single_agent_reaches_a_static_goal() {
 
 #[test]
 fn two_agents_head_on_keep_their_separation() {
+    // Slightly offset, and exactly on one line: the second is the symmetric deadlock that keeping
+    // right resolves (both veer right and pass).
+    for offset in [0.1, 0.0] {
+        head_on(offset);
+    }
+}
+
+fn head_on(offset: f64) {
     let cfg = DmpcConfig::default();
     let goals = [DVec3::new(20.0, 0.0, -20.0), DVec3::new(0.0, 0.0, -20.0)];
-    let mut p = [DVec3::new(0.0, 0.0, -20.0), DVec3::new(20.0, 0.1, -20.0)];
+    let mut p = [DVec3::new(0.0, 0.0, -20.0), DVec3::new(20.0, offset, -20.0)];
     let mut v = [DVec3::ZERO; 2];
     let mut u = [DVec3::ZERO; 2];
     let straight = |p: DVec3, v: DVec3| (1..=cfg.np).map(|k| p + v * (k as f64 * cfg.h)).collect::<Vec<_>>();
@@ -102,8 +110,8 @@ fn two_agents_head_on_keep_their_separation() {
         u = inputs;
         pred = next;
     }
-    assert!(min_d > 1.0, "no collision: min distance {min_d}");
-    assert!(p[0].distance(goals[0]) < 0.5 && p[1].distance(goals[1]) < 0.5, "{p:?}");
+    assert!(min_d > cfg.r_min - 0.1, "offset {offset}: min distance {min_d}");
+    assert!(p[0].distance(goals[0]) < 0.5 && p[1].distance(goals[1]) < 0.5, "offset {offset}: {p:?}");
 }
 
 #[test]

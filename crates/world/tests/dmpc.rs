@@ -1,5 +1,5 @@
 //! The DMPC baseline flies the reference missions in process on the same world (its numbers are
-//! what they are: the checks are that it runs to the end and reports, not that it wins).
+//! what they are: the checks are that it runs to the end, safely, and reports, not that it wins).
 
 use scenario::Mission;
 use world::{NoClock, RunOptions, run_dmpc};
@@ -36,6 +36,9 @@ fn dmpc_flies_the_missions_to_the_end() {
         );
         assert_eq!(x.planner, "dmpc");
         assert!((x.sim_time_s - end).abs() < 1e-9);
+        // The tuning flies every reference mission without a collision (the swept obstacle check made
+        // urban's corner cut go away): a change that breaks this weakens the baseline.
+        assert_eq!((x.collisions.uav_uav, x.collisions.uav_obstacle), (0, 0), "{name}: {:?}", x.collisions);
         // One QP per UAV per 0.5 s period.
         assert!((x.replans_per_uav_mean - (end / 0.5).floor()).abs() <= 1.0, "{}", x.replans_per_uav_mean);
     }
