@@ -23,13 +23,18 @@ fn world_sim(cfg: &str, out: &std::path::Path, port: u16, id: &str, extra: &[&st
 }
 
 fn agent(cfg: &str, uav: u32, port: u16, id: &str) -> Guard {
+    agent_with(cfg, uav, port, id, &[], Stdio::null())
+}
+
+fn agent_with(cfg: &str, uav: u32, port: u16, id: &str, extra: &[&str], stderr: Stdio) -> Guard {
     Guard::spawn(
         Command::new(env!("CARGO_BIN_EXE_agent"))
             .args(["--id", &uav.to_string(), cfg, "--mission-id", id])
             .args(["-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+            .args(extra)
             .current_dir(root())
             .stdout(Stdio::null())
-            .stderr(Stdio::null()),
+            .stderr(stderr),
     )
 }
 
@@ -178,18 +183,8 @@ fn agents_leave_with_an_error_when_the_world_is_gone() {
     let id = format!("gone{port}");
     let out = dir.join("run");
     let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "1"]);
-    let mut agents: Vec<Guard> = (1..=3)
-        .map(|u| {
-            Guard::spawn(
-                Command::new(env!("CARGO_BIN_EXE_agent"))
-                    .args(["--id", &u.to_string(), cfg, "--mission-id", &id, "--world-timeout", "3"])
-                    .args(["-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
-                    .current_dir(root())
-                    .stdout(Stdio::null())
-                    .stderr(Stdio::piped()),
-            )
-        })
-        .collect();
+    let mut agents: Vec<Guard> =
+        (1..=3).map(|u| agent_with(cfg, u, port, &id, &["--world-timeout", "3"], Stdio::piped())).collect();
     let _reader = wait_for_time(&mut world, 1.0);
     world.kill();
     for a in &mut agents {

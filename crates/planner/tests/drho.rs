@@ -20,6 +20,25 @@ fn goal(p: [f64; 3], time: f64) -> Vec<Goal> {
     vec![Goal::Fixed { p, v: [0.0; 3], time }]
 }
 
+/// UAV 1's first plan, heard at t = 0: from rest at `from` to rest at `to` in `duration` s.
+fn neighbour_1(from: [f64; 3], to: [f64; 3], duration: f64) -> PlanMessage {
+    PlanMessage {
+        id: 1,
+        version: 1,
+        t: 0.0,
+        position: from,
+        segments: vec![taug::TrajectoryParams {
+            t_start: 0.0,
+            duration,
+            p0: from,
+            v0: [0.0; 3],
+            p_goal: to,
+            v_goal: [0.0; 3],
+            k: [0.3; 3],
+        }],
+    }
+}
+
 /// Ticks at 10 Hz with the vehicle exactly on its plan; returns every action.
 fn drive(core: &mut Core, from: f64, to: f64, extra: &[PlanMessage]) -> Vec<(f64, Action)> {
     let mut out = Vec::new();
@@ -62,21 +81,7 @@ fn a_lone_uav_plans_once_and_then_only_rebroadcasts() {
 #[test]
 fn the_same_events_give_the_same_actions() {
     for solver in [SolverKind::Sqp, SolverKind::Pso] {
-        let other = PlanMessage {
-            id: 1,
-            version: 1,
-            t: 0.0,
-            position: [40.0, 0.0, -20.0],
-            segments: vec![taug::TrajectoryParams {
-                t_start: 0.0,
-                duration: 20.0,
-                p0: [40.0, 0.0, -20.0],
-                v0: [0.0; 3],
-                p_goal: [0.0, 0.0, -20.0],
-                v_goal: [0.0; 3],
-                k: [0.3; 3],
-            }],
-        };
+        let other = neighbour_1([40.0, 0.0, -20.0], [0.0, 0.0, -20.0], 20.0);
         let run = || {
             let mut core = Core::new(config(2, solver), goal([40.0, 0.0, -20.0], 20.0), vec![]);
             drive(&mut core, 0.0, 6.0, std::slice::from_ref(&other))
@@ -90,21 +95,7 @@ fn the_same_events_give_the_same_actions() {
 #[test]
 fn an_unresolvable_conflict_is_reported_and_the_safest_plan_flown() {
     // UAV 1 (higher priority) hovers on UAV 2's goal: no plan of UAV 2 can arrive there safely.
-    let squatter = PlanMessage {
-        id: 1,
-        version: 1,
-        t: 0.0,
-        position: [20.0, 0.0, -20.0],
-        segments: vec![taug::TrajectoryParams {
-            t_start: 0.0,
-            duration: 30.0,
-            p0: [20.0, 0.0, -20.0],
-            v0: [0.0; 3],
-            p_goal: [20.0, 0.0, -20.0],
-            v_goal: [0.0; 3],
-            k: [0.3; 3],
-        }],
-    };
+    let squatter = neighbour_1([20.0, 0.0, -20.0], [20.0, 0.0, -20.0], 30.0);
     let mut core = Core::new(config(2, SolverKind::Sqp), goal([20.0, 0.0, -20.0], 8.0), vec![]);
     let actions = drive(&mut core, 0.0, 7.0, std::slice::from_ref(&squatter));
     assert!(actions.iter().any(|(_, a)| matches!(a, Action::Unresolved(_))), "reported");
@@ -115,21 +106,7 @@ fn an_unresolvable_conflict_is_reported_and_the_safest_plan_flown() {
 fn messages_from_beyond_the_communication_range_are_ignored() {
     let mut core = Core::new(config(2, SolverKind::Sqp), goal([40.0, 0.0, -20.0], 20.0), vec![]);
     core.observe_state(0.0, DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO);
-    let far = PlanMessage {
-        id: 1,
-        version: 1,
-        t: 0.0,
-        position: [100.0, 0.0, -20.0],
-        segments: vec![taug::TrajectoryParams {
-            t_start: 0.0,
-            duration: 5.0,
-            p0: [100.0, 0.0, -20.0],
-            v0: [0.0; 3],
-            p_goal: [100.0, 0.0, -20.0],
-            v_goal: [0.0; 3],
-            k: [0.3; 3],
-        }],
-    };
+    let far = neighbour_1([100.0, 0.0, -20.0], [100.0, 0.0, -20.0], 5.0);
     assert_eq!(core.observe_neighbour(&far), Ok(Heard::OutOfRange));
     let near = PlanMessage { position: [10.0, 0.0, -20.0], ..far.clone() };
     assert_eq!(core.observe_neighbour(&near), Ok(Heard::Accepted));
