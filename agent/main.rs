@@ -16,7 +16,7 @@ use anyhow::{Result, bail};
 use choices::{PlannerArg, SolverArg};
 use clap::Parser;
 use glam::DVec3;
-use proto::{Body, Control, Counts, Done, Keys, Ready, Sense, Solve, decode, encode};
+use proto::{Body, Control, Counts, Done, Ready, Sense, Solve, decode, encode};
 use tokio::sync::mpsc;
 use world::{Brain, Broadcast, Clock, Sensed};
 use zenoh::sample::SampleKind;
@@ -68,24 +68,19 @@ fn main() -> ExitCode {
 async fn run(args: Args) -> Result<ExitCode> {
     let id = args.id;
     let shown = args.config.display().to_string();
-    let mission = match cli::load_mission(&args.config) {
+    let prog = format!("agent {id}");
+    let mission = match cli::mission_or_exit(&prog, &args.config) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("agent {id}: error: {e}");
-            return Ok(ExitCode::from(2));
-        }
+        Err(code) => return Ok(code),
     };
     let Some(index) = mission.uavs.iter().position(|u| u.id == id) else {
         let known: Vec<u32> = mission.uavs.iter().map(|u| u.id).collect();
         eprintln!("agent {id}: error: --id {id}: {shown} defines no UAV with this id (it has {known:?})");
         return Ok(ExitCode::from(2));
     };
-    let keys = match Keys::new(&args.mission_id) {
+    let keys = match cli::keys_or_exit(&prog, &args.mission_id) {
         Ok(k) => k,
-        Err(e) => {
-            eprintln!("agent {id}: error: --mission-id: {e}");
-            return Ok(ExitCode::from(2));
-        }
+        Err(code) => return Ok(code),
     };
     let solver = args.solver.map(SolverArg::kind);
     let seed = args.seed.unwrap_or(mission.config.mission.seed);

@@ -30,6 +30,22 @@ pub fn parse<T: clap::Parser>() -> Result<T, ExitCode> {
     })
 }
 
+/// The mission config, or its error printed as `prog: error: ...` and exit 2.
+pub fn mission_or_exit(prog: &str, path: &Path) -> Result<scenario::Mission, ExitCode> {
+    load_mission(path).map_err(|e| {
+        eprintln!("{prog}: error: {e}");
+        ExitCode::from(2)
+    })
+}
+
+/// The mission's Zenoh keys, or the `--mission-id` error printed and exit 2.
+pub fn keys_or_exit(prog: &str, mission_id: &str) -> Result<proto::Keys, ExitCode> {
+    proto::Keys::new(mission_id).map_err(|e| {
+        eprintln!("{prog}: error: --mission-id: {e}");
+        ExitCode::from(2)
+    })
+}
+
 /// Reads and validates a mission config; the error (printed by the caller, exit 2) names the file.
 pub fn load_mission(path: &Path) -> Result<scenario::Mission, String> {
     let shown = path.display().to_string();

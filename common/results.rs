@@ -68,7 +68,6 @@ pub fn write(dir: &Path, mission: &Mission, result: &RunResult, agents: &[AgentE
         legs: m.cost.tracking_legs.clone(),
         closest_pair: (m.min_separation_at.1, m.min_separation_at.2),
         cost_total: m.cost.total,
-        cost_tracking: m.cost.tracking,
     };
     let figures = plots::single(mission, &run).context("drawing the figures")?;
     write_figures(&dir.join("plots"), &figures)

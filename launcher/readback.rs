@@ -32,7 +32,6 @@ pub fn read_run(dir: &Path) -> Result<(Value, plots::Run)> {
         legs,
         closest_pair: (id(&pair[1]), id(&pair[2])),
         cost_total: m["cost"]["total"].as_f64().unwrap_or(f64::NAN),
-        cost_tracking: m["cost"]["tracking"].as_f64().unwrap_or(f64::NAN),
     };
     Ok((m, run))
 }

@@ -90,19 +90,13 @@ fn main() -> ExitCode {
 }
 
 async fn run(args: Args) -> Result<ExitCode> {
-    let mission = match cli::load_mission(&args.config) {
+    let mission = match cli::mission_or_exit("world-sim", &args.config) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("world-sim: error: {e}");
-            return Ok(ExitCode::from(2));
-        }
+        Err(code) => return Ok(code),
     };
-    let keys = match Keys::new(&args.mission_id) {
+    let keys = match cli::keys_or_exit("world-sim", &args.mission_id) {
         Ok(k) => k,
-        Err(e) => {
-            eprintln!("world-sim: error: --mission-id: {e}");
-            return Ok(ExitCode::from(2));
-        }
+        Err(code) => return Ok(code),
     };
     let opts = RunOptions { uavs: args.uavs, solver: args.solver.map(SolverArg::kind), seed: args.seed, until: None };
     let mut ls = match Lockstep::new(mission, opts) {

@@ -689,7 +689,9 @@ fn cost_ratio<DB: DrawingBackend>(area: &Area<DB>, runs: &[&Run]) -> Result<(), 
         }
     }
     if !out.is_empty() {
-        let r = ratio(a.cost_tracking, b.cost_tracking);
+        // Summed in the metrics' order, so it is the metrics' `cost.tracking` to the bit.
+        let tracking = |r: &Run| r.legs.iter().map(|l| l.cost).fold(0.0, |x, y| x + y);
+        let r = ratio(tracking(a), tracking(b));
         out.push(("all tracking".to_string(), r, paint(r)));
     }
     let r = ratio(a.cost_total, b.cost_total);

@@ -27,9 +27,8 @@ pub struct Run {
     pub legs: Vec<LegCost>,
     /// The two UAVs that came closest: the first is "the most dangerous UAV" of Fig. 9.
     pub closest_pair: (u32, u32),
-    /// Eq. 19 over the whole run and over the tracking tasks.
+    /// Eq. 19 over the whole run (over the tracking tasks it is the sum of `legs`).
     pub cost_total: f64,
-    pub cost_tracking: f64,
 }
 
 /// One rendered figure.

@@ -20,7 +20,6 @@ fn as_run(label: &str, r: &RunResult) -> Run {
         legs: m.cost.tracking_legs.clone(),
         closest_pair: (m.min_separation_at.1, m.min_separation_at.2),
         cost_total: m.cost.total,
-        cost_tracking: m.cost.tracking,
     }
 }
 
@@ -143,7 +142,6 @@ fn an_empty_run_is_an_error_not_a_panic() {
         legs: Vec::new(),
         closest_pair: (1, 2),
         cost_total: 0.0,
-        cost_tracking: 0.0,
     };
     assert_eq!(plots::single(&m, &r).unwrap_err(), PlotError::Empty { label: "empty".to_string() });
 }
