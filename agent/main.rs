@@ -1,25 +1,28 @@
-//! `agent --id N CONFIG`: one UAV's DRHO planner as its own process, talking over Zenoh.
+//! `agent --id N CONFIG`: one UAV's planner as its own process, talking over Zenoh.
+//!
+//! It links the planner, the protocol and the programs' boundary, not the simulator: this is
+//! the program that would run on a UAV's own computer.
 
-#[path = "../common/choices.rs"]
-mod choices;
-#[path = "../common/cli.rs"]
-mod cli;
-#[path = "../common/net.rs"]
-mod net;
+mod inbox;
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
-use choices::{PlannerArg, SolverArg};
-use clap::Parser;
-use glam::DVec3;
-use proto::{Body, Control, Counts, Done, Ready, Sense, Solve, decode, encode};
+use app::choices::Planning;
+use app::clock::WallClock;
+use app::{cli, net};
+use brain::Brain;
+use clap::{Args as ClapArgs, Parser};
+use inbox::Inbox;
+use proto::{Body, Control, Done, Keys, Ready, decode, encode};
 use tokio::sync::mpsc;
-use world::{Brain, Broadcast, Clock, Sensed};
+use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
+
+/// Between two attempts to reach world-sim's router while it starts.
+const CONNECT_RETRY: Duration = Duration::from_millis(100);
 
 /// One UAV of a tauswarm mission: plans with improved tau-G DRHO, hears only neighbours within R_c.
 #[derive(Debug, Parser)]
@@ -33,24 +36,58 @@ struct Args {
     /// Names this mission's Zenoh keys (as world-sim's).
     #[arg(long, default_value = "default")]
     mission_id: String,
-    /// Override the config's solver.
-    #[arg(long, value_enum)]
-    solver: Option<SolverArg>,
-    /// The planner: improved tau-G DRHO or the DMPC baseline.
-    #[arg(long, value_enum, default_value_t = PlannerArg::Taug)]
-    planner: PlannerArg,
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Leave with an error when world-sim has been silent (or gone) this long, s.
-    #[arg(long, default_value_t = 15.0)]
-    world_timeout: f64,
+    #[command(flatten)]
+    planning: Planning,
+    #[command(flatten)]
+    timeouts: Timeouts,
     #[command(flatten)]
     zenoh: net::ZenohArgs,
 }
 
+/// How long the agent waits for what, in seconds.
+#[derive(Debug, Clone, Copy, ClapArgs)]
+struct Timeouts {
+    /// Leave with an error when world-sim has been silent (or gone) this long, s.
+    #[arg(long, default_value_t = 15.0)]
+    world_timeout: f64,
+    /// Step an instant without the neighbours' broadcasts that have not arrived after this long, s.
+    #[arg(long, default_value_t = 5.0)]
+    plan_timeout: f64,
+    /// Repeat the readiness message this often until world-sim starts the mission, s.
+    #[arg(long, default_value_t = 0.25)]
+    ready_interval: f64,
+}
+
+impl Timeouts {
+    fn check(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("--world-timeout", self.world_timeout),
+            ("--plan-timeout", self.plan_timeout),
+            ("--ready-interval", self.ready_interval),
+        ] {
+            if !(v > 0.0 && v.is_finite() && v < 1e6) {
+                return Err(format!("{name} {v}: must be a positive number of seconds"));
+            }
+        }
+        Ok(())
+    }
+
+    fn world(&self) -> Duration {
+        Duration::from_secs_f64(self.world_timeout)
+    }
+
+    fn plan(&self) -> Duration {
+        Duration::from_secs_f64(self.plan_timeout)
+    }
+
+    fn ready(&self) -> Duration {
+        Duration::from_secs_f64(self.ready_interval)
+    }
+}
+
 enum Event {
     Sense(Vec<u8>),
-    Plan(String, Vec<u8>),
+    Broadcast(String, Vec<u8>),
     Control(Vec<u8>),
     WorldAlive(bool),
     Interrupted,
@@ -67,221 +104,187 @@ fn main() -> ExitCode {
 
 async fn run(args: Args) -> Result<ExitCode> {
     let id = args.id;
-    let shown = args.config.display().to_string();
     let prog = format!("agent {id}");
+    if let Err(e) = args.timeouts.check() {
+        eprintln!("{prog}: error: {e}");
+        return Ok(ExitCode::from(cli::USAGE));
+    }
     let mission = match cli::mission_or_exit(&prog, &args.config) {
         Ok(m) => m,
         Err(code) => return Ok(code),
     };
     let Some(index) = mission.uavs.iter().position(|u| u.id == id) else {
         let known: Vec<u32> = mission.uavs.iter().map(|u| u.id).collect();
-        eprintln!("agent {id}: error: --id {id}: {shown} defines no UAV with this id (it has {known:?})");
-        return Ok(ExitCode::from(2));
+        eprintln!("{prog}: error: --id {id}: {} defines no UAV with this id (it has {known:?})", args.config.display());
+        return Ok(ExitCode::from(cli::USAGE));
     };
     let keys = match cli::keys_or_exit(&prog, &args.mission_id) {
         Ok(k) => k,
         Err(code) => return Ok(code),
     };
-    let solver = args.solver.map(SolverArg::kind);
-    let seed = args.seed.unwrap_or(mission.config.mission.seed);
-    let mut brain = Brain::new(args.planner.kind(), &mission, index, solver, seed);
-
+    let p = args.planning;
+    let brain = Brain::new(p.planner(), &mission, index, p.solver(), p.seed.unwrap_or(mission.config.mission.seed));
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
-    let give_up = Instant::now() + Duration::from_secs_f64(args.world_timeout);
-    let session = loop {
-        match args.zenoh.open(net::Mode::Client).await {
-            Ok(s) => break s,
-            Err(e) if Instant::now() >= give_up => return Err(e),
-            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+    let session = args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY).await?;
+    let (net, rx) = Net::open(session, &keys, id).await?;
+    let mut agent = Agent { id, brain, inbox: Inbox::new(id), malformed: 0, net, keys };
+    let end = agent.run(rx, args.timeouts).await;
+    let _ = agent.net.session.close().await;
+    match end? {
+        End::Shutdown(reason) => {
+            eprintln!("{prog}: world-sim ended the mission ({reason}); leaving");
+            Ok(ExitCode::SUCCESS)
         }
-    };
-    let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
-    let (tx, mut rx) = mpsc::unbounded_channel::<Event>();
-    let _sense =
-        net::forward(&session, keys.sense(id), &tx, |s| Event::Sense(s.payload().to_bytes().into_owned())).await?;
-    let _plans = net::forward(&session, keys.plans(), &tx, |s| {
-        Event::Plan(s.key_expr().to_string(), s.payload().to_bytes().into_owned())
-    })
-    .await?;
-    let _control =
-        net::forward(&session, keys.control(), &tx, |s| Event::Control(s.payload().to_bytes().into_owned())).await?;
-    let _world =
-        net::forward_liveliness(&session, keys.alive_world(), &tx, |s| Event::WorldAlive(s.kind() == SampleKind::Put))
-            .await?;
-    let t5 = tx.clone();
-    tokio::spawn(async move {
-        if tokio::signal::ctrl_c().await.is_ok() {
-            let _ = t5.send(Event::Interrupted);
+        End::Interrupted => {
+            eprintln!("{prog}: interrupted; leaving");
+            Ok(ExitCode::from(130))
         }
-    });
-    let plan_pub = net::publisher(&session, keys.plan(id)).await?;
-    let done_pub = net::publisher(&session, keys.done(id)).await?;
-    let _token = session.liveliness().declare_token(keys.alive(id)).await.map_err(z)?;
+        End::WorldGone => bail!("world-sim is gone (its liveliness token disappeared)"),
+        End::WorldSilent { started } => bail!(
+            "world-sim has been silent for {} s ({}); is it running with the same --mission-id {}?",
+            args.timeouts.world_timeout,
+            if started { "mid-mission" } else { "never heard" },
+            args.mission_id
+        ),
+    }
+}
 
-    let ready = encode(&Body::Ready(Ready { id, pid: std::process::id() }));
-    done_pub.put(ready.clone()).await.map_err(z)?;
-    let mut started = false;
-    let mut last_ready = Instant::now();
-    let mut heard_world = Instant::now();
-    let silence = Duration::from_secs_f64(args.world_timeout);
-    // Plans heard, by (sender, instant time bits): the lockstep inbox of the next instant.
-    let mut heard: BTreeMap<(u32, u64), Broadcast> = BTreeMap::new();
-    let mut counts = Counts::default();
-    let mut prev_t: Option<f64> = None;
-    let mut pending: Option<Sense> = None;
-    loop {
-        // A Sense is processed once every plan it says to expect has arrived.
-        if let Some(s) = pending.take() {
-            let missing: Vec<u32> = match prev_t {
-                Some(pt) => {
-                    s.expect.iter().copied().filter(|j| *j != id && !heard.contains_key(&(*j, pt.to_bits()))).collect()
-                }
-                None => Vec::new(),
-            };
-            if missing.is_empty() || heard_world.elapsed() > Duration::from_secs(5) {
-                if !missing.is_empty() {
+/// What the agent keeps open on the network: the client session, the subscriptions feeding the
+/// event loop, its publishers and its liveliness token.
+struct Net {
+    session: zenoh::Session,
+    _subscribers: Vec<Subscriber<()>>,
+    _token: zenoh::liveliness::LivelinessToken,
+    plan: Publisher<'static>,
+    done: Publisher<'static>,
+}
+
+impl Net {
+    async fn open(session: zenoh::Session, keys: &Keys, id: u32) -> Result<(Net, mpsc::UnboundedReceiver<Event>)> {
+        let (tx, rx) = mpsc::unbounded_channel::<Event>();
+        let bytes = |s: &zenoh::sample::Sample| s.payload().to_bytes().into_owned();
+        let subscribers = vec![
+            net::forward(&session, keys.sense(id), &tx, move |s| Event::Sense(bytes(s))).await?,
+            net::forward(&session, keys.plans(), &tx, move |s| Event::Broadcast(s.key_expr().to_string(), bytes(s)))
+                .await?,
+            net::forward(&session, keys.control(), &tx, move |s| Event::Control(bytes(s))).await?,
+            net::forward_liveliness(&session, keys.alive_world(), &tx, |s| {
+                Event::WorldAlive(s.kind() == SampleKind::Put)
+            })
+            .await?,
+        ];
+        tokio::spawn(async move {
+            if tokio::signal::ctrl_c().await.is_ok() {
+                let _ = tx.send(Event::Interrupted);
+            }
+        });
+        let plan = net::publisher(&session, keys.plan(id)).await?;
+        let done = net::publisher(&session, keys.done(id)).await?;
+        let token = net::token(&session, keys.alive(id)).await?;
+        Ok((Net { session, _subscribers: subscribers, _token: token, plan, done }, rx))
+    }
+}
+
+/// Why the agent's loop ended.
+enum End {
+    Shutdown(String),
+    Interrupted,
+    WorldGone,
+    WorldSilent { started: bool },
+}
+
+/// One UAV's planner on the network.
+struct Agent {
+    id: u32,
+    brain: Brain,
+    inbox: Inbox,
+    /// Undecodable payloads since the last `Done` (reported in it).
+    malformed: u64,
+    net: Net,
+    keys: Keys,
+}
+
+impl Agent {
+    /// The event loop: announce readiness until world-sim starts, then step every instant it
+    /// sends once its inbox is ready.
+    async fn run(&mut self, mut rx: mpsc::UnboundedReceiver<Event>, limits: Timeouts) -> Result<End> {
+        let ready = encode(&Body::Ready(Ready { id: self.id, pid: std::process::id() }));
+        net::put(&self.net.done, ready.clone()).await?;
+        let mut started = false;
+        let mut next_ready = Instant::now() + limits.ready();
+        let mut heard_world = Instant::now();
+        let mut waiting_since = Instant::now();
+        loop {
+            let force = self.inbox.is_waiting() && waiting_since.elapsed() > limits.plan();
+            if let Some(r) = self.inbox.take(force) {
+                if !r.missing.is_empty() {
                     eprintln!(
-                        "agent {id}: warning: plans of {missing:?} did not arrive for t = {:.1} s; ticking without them",
-                        s.t
+                        "agent {}: warning: plans of {:?} did not arrive for t = {:.1} s; stepping without them",
+                        self.id, r.missing, r.sense.sensed.t
                     );
                 }
-                step(&mut brain, &s, prev_t, &mut heard, &mut counts, &plan_pub, &done_pub).await?;
-                prev_t = Some(s.t);
+                self.step(r).await?;
                 heard_world = Instant::now();
-            } else {
-                pending = Some(s);
+            }
+            // Sleep until the next thing that can happen without an event.
+            let mut wake = heard_world + limits.world();
+            if !started {
+                wake = wake.min(next_ready);
+            }
+            if self.inbox.is_waiting() {
+                wake = wake.min(waiting_since + limits.plan());
+            }
+            let timeout = wake.saturating_duration_since(Instant::now());
+            match tokio::time::timeout(timeout, rx.recv()).await {
+                Ok(Some(Event::Sense(bytes))) => match decode(&bytes) {
+                    Ok(Body::Sense(s)) => {
+                        started = true;
+                        heard_world = Instant::now();
+                        waiting_since = Instant::now();
+                        self.inbox.sense(s);
+                    }
+                    Ok(_) | Err(_) => self.drop_malformed(&self.keys.sense(self.id)),
+                },
+                Ok(Some(Event::Broadcast(key, bytes))) => match decode(&bytes) {
+                    Ok(Body::Broadcast(b)) if self.keys.uav_of(&key) == Some(b.sender()) => self.inbox.hear(b),
+                    Ok(_) | Err(_) => self.drop_malformed(&key),
+                },
+                Ok(Some(Event::Control(bytes))) => match decode(&bytes) {
+                    Ok(Body::Control(Control::Shutdown { reason })) => return Ok(End::Shutdown(reason)),
+                    Ok(_) => {}
+                    Err(_) => self.malformed += 1,
+                },
+                Ok(Some(Event::WorldAlive(true))) => heard_world = Instant::now(),
+                Ok(Some(Event::WorldAlive(false))) if started => return Ok(End::WorldGone),
+                Ok(Some(Event::WorldAlive(false))) => {}
+                Ok(Some(Event::Interrupted)) => return Ok(End::Interrupted),
+                Ok(None) => bail!("the event channel closed"),
+                Err(_) => {}
+            }
+            if !started && Instant::now() >= next_ready {
+                // World-sim may have subscribed after our first Ready.
+                net::put(&self.net.done, ready.clone()).await?;
+                next_ready = Instant::now() + limits.ready();
+            }
+            if heard_world.elapsed() > limits.world() {
+                return Ok(End::WorldSilent { started });
             }
         }
-        let wait = if pending.is_some() { Duration::from_millis(20) } else { Duration::from_millis(200) };
-        let event = tokio::time::timeout(wait, rx.recv()).await;
-        match event {
-            Ok(Some(Event::Sense(bytes))) => match decode(&bytes) {
-                Ok(Body::Sense(s)) => {
-                    started = true;
-                    heard_world = Instant::now();
-                    pending = Some(s);
-                }
-                Ok(_) | Err(_) => {
-                    counts.malformed += 1;
-                    eprintln!("agent {id}: warning: dropped a malformed message on {}", keys.sense(id));
-                }
-            },
-            Ok(Some(Event::Plan(key, bytes))) => match decode(&bytes) {
-                Ok(Body::Plan(m)) if keys.uav_of(&key) == Some(m.id) => {
-                    heard.insert((m.id, m.t.to_bits()), Broadcast::Plan(m));
-                }
-                Ok(Body::Prediction(m)) if keys.uav_of(&key) == Some(m.id) => {
-                    heard.insert((m.id, m.t.to_bits()), Broadcast::Prediction(m));
-                }
-                Ok(_) | Err(_) => {
-                    counts.malformed += 1;
-                    eprintln!("agent {id}: warning: dropped a malformed message on {key}");
-                }
-            },
-            Ok(Some(Event::Control(bytes))) => match decode(&bytes) {
-                Ok(Body::Control(Control::Shutdown { reason })) => {
-                    eprintln!("agent {id}: world-sim ended the mission ({reason}); leaving");
-                    let _ = session.close().await;
-                    return Ok(ExitCode::SUCCESS);
-                }
-                Ok(_) => {}
-                Err(_) => counts.malformed += 1,
-            },
-            Ok(Some(Event::WorldAlive(true))) => heard_world = Instant::now(),
-            Ok(Some(Event::WorldAlive(false))) => {
-                if started {
-                    let _ = session.close().await;
-                    bail!("world-sim is gone (its liveliness token disappeared)");
-                }
-            }
-            Ok(Some(Event::Interrupted)) => {
-                eprintln!("agent {id}: interrupted; leaving");
-                let _ = session.close().await;
-                return Ok(ExitCode::from(130));
-            }
-            Ok(None) => bail!("the event channel closed"),
-            Err(_) => {}
-        }
-        if !started && last_ready.elapsed() > Duration::from_millis(250) {
-            // World-sim may have subscribed after our first Ready.
-            done_pub.put(ready.clone()).await.map_err(z)?;
-            last_ready = Instant::now();
-        }
-        if heard_world.elapsed() > silence {
-            let _ = session.close().await;
-            bail!(
-                "world-sim has been silent for {} s ({}); is it running with the same --mission-id {}?",
-                args.world_timeout,
-                if started { "mid-mission" } else { "never heard" },
-                args.mission_id
-            );
-        }
     }
-}
 
-/// The process's wall clock, for solve times.
-struct WallClock(Instant);
-
-impl Clock for WallClock {
-    fn now(&self) -> f64 {
-        self.0.elapsed().as_secs_f64()
+    fn drop_malformed(&mut self, key: &str) {
+        self.malformed += 1;
+        eprintln!("agent {}: warning: dropped a malformed message on {key}", self.id);
     }
-}
 
-/// One lockstep instant: feed the planner, tick, publish, report.
-async fn step(
-    brain: &mut Brain,
-    s: &Sense,
-    prev_t: Option<f64>,
-    heard: &mut BTreeMap<(u32, u64), Broadcast>,
-    counts: &mut Counts,
-    plan_pub: &zenoh::pubsub::Publisher<'_>,
-    done_pub: &zenoh::pubsub::Publisher<'_>,
-) -> Result<()> {
-    let z = |e: zenoh::Error| anyhow::anyhow!("{e}");
-    // The inbox: what was broadcast at the previous instant, in sender order, as in process.
-    let inbox: Vec<Broadcast> = match prev_t {
-        Some(pt) => heard.iter().filter(|((_, b), _)| *b == pt.to_bits()).map(|(_, m)| m.clone()).collect(),
-        None => Vec::new(),
-    };
-    heard.retain(|(_, b), _| f64::from_bits(*b) > s.t - 1.0);
-    let sensed = Sensed {
-        t: s.t,
-        p: DVec3::from_array(s.p),
-        v: DVec3::from_array(s.v),
-        target: s.target.map(|(task, p, v)| (task as usize, DVec3::from_array(p), DVec3::from_array(v))),
-        points: s.points.iter().map(|p| DVec3::from_array(*p)).collect(),
-    };
-    let (outcome, sent) = brain.step(&sensed, &inbox, &WallClock(Instant::now()));
-    let m = outcome.messages;
-    let mut done = Done {
-        id: brain.id(),
-        step: s.step,
-        plan: None,
-        dmpc: outcome.dmpc,
-        published: None,
-        solves: outcome.solves.iter().map(|x| Solve { report: x.report, wall_ms: x.wall_ms }).collect(),
-        unresolved: outcome.unresolved as u32,
-        counts: Counts {
-            sent: m.sent,
-            received: m.received,
-            out_of_range: m.out_of_range,
-            malformed: m.malformed + counts.malformed,
-        },
-    };
-    counts.malformed = 0;
-    match sent {
-        Some(Broadcast::Plan(msg)) => {
-            done.plan = Some(msg.segments.clone());
-            done.published = Some(msg.version);
-            plan_pub.put(encode(&Body::Plan(msg))).await.map_err(z)?;
+    /// One lockstep instant: step the planner, broadcast, report.
+    async fn step(&mut self, r: inbox::Ready) -> Result<()> {
+        let mut outcome = self.brain.step(&r.sense.sensed, &r.inbox, &WallClock::new());
+        outcome.messages.malformed += std::mem::take(&mut self.malformed);
+        if let Some(b) = outcome.broadcast() {
+            net::put(&self.net.plan, encode(&Body::Broadcast(b))).await?;
         }
-        Some(Broadcast::Prediction(msg)) => {
-            done.published = Some(0);
-            plan_pub.put(encode(&Body::Prediction(msg))).await.map_err(z)?;
-        }
-        None => {}
+        let done = Done { id: self.id, step: r.sense.step, outcome };
+        net::put(&self.net.done, encode(&Body::Done(done))).await
     }
-    done_pub.put(encode(&Body::Done(done))).await.map_err(z)?;
-    Ok(())
 }

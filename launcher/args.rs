@@ -1,6 +1,4 @@
-//! Shared argument parsing: vectors as "X,Y,Z", finite numbers only, and one-line usage errors.
-
-use std::process::ExitCode;
+//! Shared argument parsing: vectors as "X,Y,Z", finite numbers only.
 
 /// Parses "X,Y,Z" into three finite numbers.
 pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
@@ -24,29 +22,6 @@ pub fn parse_finite(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// Help and version go to stdout with status 0; every other clap error becomes one line and status 2.
-pub fn exit_for_clap_error(e: clap::Error) -> ExitCode {
-    use clap::error::ErrorKind;
-    match e.kind() {
-        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            let _ = e.print();
-            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                return ExitCode::from(2);
-            }
-            ExitCode::SUCCESS
-        }
-        _ => {
-            eprintln!("{} (see --help)", one_line(&e.render().to_string()));
-            ExitCode::from(2)
-        }
-    }
-}
-
-/// clap's message up to its first blank line, folded onto one line.
-fn one_line(rendered: &str) -> String {
-    rendered.lines().take_while(|l| !l.trim().is_empty()).map(str::trim).collect::<Vec<_>>().join(" ")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -58,11 +33,5 @@ mod tests {
         assert!(parse_vec3("1,x,3").unwrap_err().contains("'x'"));
         assert!(parse_vec3("1,nan,3").unwrap_err().contains("finite"));
         assert!(parse_vec3("1,2,3,4").is_err());
-    }
-
-    #[test]
-    fn folding() {
-        let text = "error: the following required arguments were not provided:\n  --T <SECONDS>\n\nUsage: x\n";
-        assert_eq!(one_line(text), "error: the following required arguments were not provided: --T <SECONDS>");
     }
 }

@@ -1,9 +1,9 @@
 //! `launcher check CONFIG`: validates a mission config and prints what it encodes.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
-use scenario::{BuildingSpec, Mission, Task};
+use scenario::{BuildingSpec, Task};
 
 use crate::Failure;
 
@@ -11,14 +11,6 @@ use crate::Failure;
 pub struct CheckArgs {
     /// The mission config (TOML), e.g. configs/urban.toml.
     pub config: PathBuf,
-}
-
-/// Reads and validates a config; every failure is a one-line usage error naming the file.
-pub fn load(path: &Path) -> Result<Mission, Failure> {
-    let shown = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| Failure::Usage(format!("{shown}: cannot read the config: {e}")))?;
-    Mission::from_toml(&shown, &text).map_err(|e| Failure::Usage(e.to_string()))
 }
 
 fn v3(v: glam::DVec3) -> String {
@@ -33,7 +25,7 @@ fn fmt(x: f64) -> String {
 }
 
 pub fn run(args: &CheckArgs) -> Result<(), Failure> {
-    let m = load(&args.config)?;
+    let m = app::cli::load_mission(&args.config)?;
     let mut o = String::new();
     let c = &m.config;
     let p = &c.params;

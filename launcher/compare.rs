@@ -4,16 +4,21 @@
 //! side-by-side figures are then built from the two results folders alone, so every number in them
 //! is read from what the runs wrote.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
+use app::choices::{PlannerArg, Planning};
+use app::clock::WallClock;
+use app::store;
 use clap::Args;
-use serde_json::{Value, json};
+use planner::PlannerKind;
+use results::{Metrics, RunMode};
+use scenario::LegKind;
+use serde::Serialize;
 use world::RunOptions;
 
-use crate::mission::{MissionArgs, PlannerArg, fly_processes};
-use crate::solvers::WallClock;
-use crate::{Failure, results};
+use crate::Failure;
+use crate::mission::{MissionArgs, fly_processes};
 
 #[derive(Debug, Args)]
 pub struct CompareArgs {
@@ -33,16 +38,82 @@ pub struct CompareArgs {
     pub in_process: bool,
 }
 
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or(f64::NAN)
+/// `comparison.json`: both runs' metrics side by side and the ratios tau-G / DMPC.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct Comparison {
+    config: String,
+    mode: RunMode,
+    seed: u64,
+    taug: Metrics,
+    dmpc: Metrics,
+    ratios: Ratios,
 }
 
-fn ratio(a: f64, b: f64) -> Value {
-    if b.abs() > 0.0 && a.is_finite() && b.is_finite() { json!(a / b) } else { Value::Null }
+/// tau-G / DMPC; None (`null`) where DMPC's value is zero or either is not a number.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct Ratios {
+    cost_total: Option<f64>,
+    cost_tracking: Option<f64>,
+    cost_tracking_legs: Vec<LegRatio>,
+    replans_per_uav: Option<f64>,
+    solve_ms_median: Option<f64>,
+    solve_ms_p99: Option<f64>,
+    formation_error: Option<f64>,
+}
+
+/// One tracking leg flown in both runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct LegRatio {
+    task: usize,
+    leg: usize,
+    kind: LegKind,
+    t0_s: f64,
+    t1_s: f64,
+    taug: f64,
+    dmpc: f64,
+    ratio: Option<f64>,
+}
+
+fn ratio(a: f64, b: f64) -> Option<f64> {
+    (b.abs() > 0.0 && a.is_finite() && b.is_finite()).then(|| a / b)
+}
+
+impl Comparison {
+    fn new(taug: Metrics, dmpc: Metrics) -> Comparison {
+        let (t, d) = (&taug, &dmpc);
+        let legs = t
+            .cost
+            .tracking_legs
+            .iter()
+            .filter_map(|l| {
+                let o = d.cost.tracking_legs.iter().find(|o| o.task == l.task && o.leg == l.leg)?;
+                Some(LegRatio {
+                    task: l.task,
+                    leg: l.leg,
+                    kind: l.kind,
+                    t0_s: l.t0_s,
+                    t1_s: l.t1_s,
+                    taug: l.cost,
+                    dmpc: o.cost,
+                    ratio: ratio(l.cost, o.cost),
+                })
+            })
+            .collect();
+        let ratios = Ratios {
+            cost_total: ratio(t.cost.total, d.cost.total),
+            cost_tracking: ratio(t.cost.tracking, d.cost.tracking),
+            cost_tracking_legs: legs,
+            replans_per_uav: ratio(t.replans_per_uav_mean, d.replans_per_uav_mean),
+            solve_ms_median: ratio(t.local_solve_ms.median, d.local_solve_ms.median),
+            solve_ms_p99: ratio(t.local_solve_ms.p99, d.local_solve_ms.p99),
+            formation_error: ratio(t.formation.mean_position_error_m, d.formation.mean_position_error_m),
+        };
+        Comparison { config: t.config.clone(), mode: t.mode, seed: t.seed, ratios, taug, dmpc }
+    }
 }
 
 pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
-    let mission = crate::check::load(&a.config)?;
+    let mission = app::cli::load_mission(&a.config)?;
     let name = mission.name().to_string();
     let out = a
         .out
@@ -59,27 +130,20 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
     let mut ok = true;
     for (planner, dir) in [(PlannerArg::Taug, "taug"), (PlannerArg::Dmpc, "dmpc")] {
         let dir = out.join(dir);
-        eprintln!(
-            "launcher: flying {} into {}",
-            if planner == PlannerArg::Taug { "tau-G DRHO" } else { "DMPC" },
-            dir.display()
-        );
+        eprintln!("launcher: flying {} into {}", planner.kind().label(), dir.display());
         if a.in_process {
-            let opts = RunOptions { uavs, solver: None, seed: a.seed, until: None };
-            let clock = WallClock::new();
-            let result = world::run_planner(planner.kind(), mission.clone(), opts, &clock, &mut |_| {})
+            let opts = RunOptions { seed: a.seed, ..RunOptions::new(planner.kind(), uavs) };
+            let result = world::run(mission.clone(), opts, &WallClock::new(), &mut |_| {})
                 .map_err(|e| Failure::Usage(e.to_string()))?;
-            crate::mission::write_results(&dir, &mission, &result)?;
+            store::write_run(&dir, &mission, &result.metrics, &result.recorder.samples)?;
         } else {
             let args = MissionArgs {
                 config: Some(a.config.clone()),
                 uavs: Some(uavs),
                 out: Some(dir.clone()),
-                solver: None,
-                seed: a.seed,
                 speed: None,
                 in_process: false,
-                planner,
+                planning: Planning { planner, solver: None, seed: a.seed },
             };
             let flown = fly_processes(&a.config, uavs, &dir, &args)?;
             if flown.interrupted {
@@ -90,59 +154,45 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
             ok &= flown.agents_ok;
         }
     }
-    let (t, taug) = crate::readback::read_run(&out.join("taug"))?;
-    let (d, dmpc) = crate::readback::read_run(&out.join("dmpc"))?;
-    let comparison = json!({
-        "config": name,
-        "mode": t["mode"],
-        "seed": t["seed"],
-        "taug": t,
-        "dmpc": d,
-        "ratios": {
-            "cost_total": ratio(f(&t["cost"]["total"]), f(&d["cost"]["total"])),
-            "cost_tracking": ratio(f(&t["cost"]["tracking"]), f(&d["cost"]["tracking"])),
-            "cost_tracking_legs": leg_ratios(&t, &d),
-            "replans_per_uav": ratio(f(&t["replans_per_uav_mean"]), f(&d["replans_per_uav_mean"])),
-            "solve_ms_median": ratio(f(&t["local_solve_ms"]["median"]), f(&d["local_solve_ms"]["median"])),
-            "solve_ms_p99": ratio(f(&t["local_solve_ms"]["p99"]), f(&d["local_solve_ms"]["p99"])),
-            "formation_error": ratio(f(&t["formation"]["mean_position_error_m"]), f(&d["formation"]["mean_position_error_m"])),
-        },
-    });
-    let write = |path: &Path, text: &str| -> Result<(), Failure> {
-        std::fs::write(path, text).map_err(|e| Failure::Other(anyhow::anyhow!("writing {}: {e}", path.display())))
-    };
-    let text = serde_json::to_string_pretty(&comparison).map_err(anyhow::Error::from)?;
-    write(&out.join("comparison.json"), &format!("{text}\n"))?;
-    let figures = plots::compare(&mission, &taug, &dmpc).map_err(|e| anyhow::anyhow!("drawing the figures: {e}"))?;
-    results::write_figures(&out.join("plots"), &figures)?;
+    let taug = store::read_run(&out.join("taug"))?;
+    let dmpc = store::read_run(&out.join("dmpc"))?;
+    for (run, planner) in [(&taug, PlannerKind::TauG), (&dmpc, PlannerKind::Dmpc)] {
+        if run.metrics.planner != planner {
+            return Err(Failure::Other(anyhow::anyhow!(
+                "{}: flown by {}, expected {planner}",
+                out.join(planner_dir(planner)).join("metrics.json").display(),
+                run.metrics.planner
+            )));
+        }
+    }
+    let figures = plots::compare(&mission, &taug.figures_input(), &dmpc.figures_input())
+        .map_err(|e| anyhow::anyhow!("drawing the figures: {e}"))?;
+    let comparison = Comparison::new(taug.metrics, dmpc.metrics);
+    store::write_json(&out.join("comparison.json"), &comparison)?;
+    store::write_figures(&out.join("plots"), &figures)?;
     let report = report(&comparison, &figures);
-    write(&out.join("report.md"), &report)?;
+    let path = out.join("report.md");
+    std::fs::write(&path, &report).map_err(|e| Failure::Other(anyhow::anyhow!("writing {}: {e}", path.display())))?;
     crate::emit(&format!("{report}\nwritten: {}/{{comparison.json,report.md,plots/,taug/,dmpc/}}\n", out.display()))?;
     Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
-/// tau-G / DMPC per tracking leg present in both runs.
-fn leg_ratios(t: &Value, d: &Value) -> Value {
-    let empty = Vec::new();
-    let dl = d["cost"]["tracking_legs"].as_array().unwrap_or(&empty);
-    let list: Vec<Value> = t["cost"]["tracking_legs"]
-        .as_array()
-        .unwrap_or(&empty)
-        .iter()
-        .filter_map(|l| {
-            let o = dl.iter().find(|o| o["task"] == l["task"] && o["leg"] == l["leg"])?;
-            Some(json!({
-                "task": l["task"], "leg": l["leg"], "kind": l["kind"], "t0_s": l["t0_s"], "t1_s": l["t1_s"],
-                "taug": l["cost"], "dmpc": o["cost"], "ratio": ratio(f(&l["cost"]), f(&o["cost"])),
-            }))
-        })
-        .collect();
-    Value::Array(list)
+/// The folder each planner's run is written to.
+fn planner_dir(p: PlannerKind) -> &'static str {
+    match p {
+        PlannerKind::TauG => "taug",
+        PlannerKind::Dmpc => "dmpc",
+    }
 }
 
-/// A distance in metres, or `none` when the run had nothing to measure it against (JSON null).
-fn metres(v: &Value, none: &str) -> String {
-    v.as_f64().map_or(none.to_string(), |d| format!("{d:.3} m"))
+/// A distance in metres, or `none` when the run had nothing to measure it against.
+fn metres(v: Option<f64>, none: &str) -> String {
+    v.map_or(none.to_string(), |d| format!("{d:.3} m"))
+}
+
+/// A number as JSON writes it (`91.0`, not `91`), as the report has always shown times.
+fn json_number(x: f64) -> String {
+    serde_json::to_string(&x).unwrap_or_else(|_| x.to_string())
 }
 
 /// Which planner a metric favours: `lower` says whether smaller is better.
@@ -167,46 +217,44 @@ fn winner_within(a: f64, b: f64, lower: bool, rel: f64) -> &'static str {
 }
 
 /// The paper's tables from the two runs: every number is read from them.
-fn report(c: &Value, figures: &[plots::Figure]) -> String {
-    let (t, d) = (&c["taug"], &c["dmpc"]);
+fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
+    let (t, d) = (&c.taug, &c.dmpc);
     let mut o = String::new();
-    say!(o, "# tau-G DRHO against DMPC on `{}`\n", c["config"].as_str().unwrap_or("?"));
+    say!(o, "# tau-G DRHO against DMPC on `{}`\n", c.config);
     say!(
         o,
         "Both planners flew the same mission, seed ({}) and world, {}. Every number below is read from the two \
          results folders (`taug/`, `dmpc/`).\n",
-        c["seed"],
-        match c["mode"].as_str() {
-            Some("multi-process") => "each as world-sim and one agent process per UAV over Zenoh",
-            _ => "in one process",
+        c.seed,
+        match c.mode {
+            RunMode::MultiProcess => "each as world-sim and one agent process per UAV over Zenoh",
+            RunMode::InProcess => "in one process",
         }
     );
     say!(o, "## Receding optimizations and arrivals (paper Table 6)\n");
     say!(o, "| arrival | tau-G position error | tau-G velocity error | DMPC position error | DMPC velocity error |");
     say!(o, "|---|---|---|---|---|");
-    let (ta, da) =
-        (t["arrivals"].as_array().cloned().unwrap_or_default(), d["arrivals"].as_array().cloned().unwrap_or_default());
-    for (x, y) in ta.iter().zip(&da) {
+    for (x, y) in t.arrivals.iter().zip(&d.arrivals) {
         say!(
             o,
             "| t = {} s, task {} ({}) | {:.4} m | {:.4} m/s | {:.4} m | {:.4} m/s |",
-            x["time_s"],
-            x["task"],
-            x["kind"].as_str().unwrap_or("?"),
-            f(&x["mean_position_error_m"]),
-            f(&x["mean_velocity_error_mps"]),
-            f(&y["mean_position_error_m"]),
-            f(&y["mean_velocity_error_mps"])
+            json_number(x.time_s),
+            x.task,
+            x.kind,
+            x.mean_position_error_m,
+            x.mean_velocity_error_mps,
+            y.mean_position_error_m,
+            y.mean_velocity_error_mps
         );
     }
     say!(
         o,
         "\nReceding optimizations per UAV (tau-G: DRHO replans; DMPC: one QP per period): tau-G {:.1}, DMPC {:.1}.\n",
-        f(&t["replans_per_uav_mean"]),
-        f(&d["replans_per_uav_mean"])
+        t.replans_per_uav_mean,
+        d.replans_per_uav_mean
     );
-    let has_tracking = t["cost"]["tracking_legs"].as_array().is_some_and(|l| !l.is_empty());
-    let has_formation = f(&t["formation"]["samples"]) > 0.0;
+    let has_tracking = !t.cost.tracking_legs.is_empty();
+    let has_formation = t.formation.samples > 0;
     say!(o, "## Formation keeping (paper Table 7)\n");
     if has_formation {
         say!(o, "| planner | mean error | normalized by the slot spacing |");
@@ -215,8 +263,8 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
             say!(
                 o,
                 "| {name} | {:.3} m | {:.3} |",
-                f(&x["formation"]["mean_position_error_m"]),
-                f(&x["formation"]["mean_normalized_error"])
+                x.formation.mean_position_error_m,
+                x.formation.mean_normalized_error
             );
         }
     } else {
@@ -229,72 +277,79 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
     );
     say!(o, "|---|---|---|---|---|---|---|---|");
     for (name, x) in [("tau-G", t), ("DMPC", d)] {
-        let ls = &x["local_solve_ms"];
+        let ls = &x.local_solve_ms;
         say!(
             o,
             "| {name} | {:.3} / {:.3} ms | {:.1} ms | {:.4} | {} | {} | {} | {} / {} |",
-            f(&ls["median"]),
-            f(&ls["p99"]),
-            f(&ls["mean"]) * f(&ls["count"]),
-            f(&x["cost"]["total"]),
-            if has_tracking { format!("{:.4}", f(&x["cost"]["tracking"])) } else { "none".to_string() },
-            metres(&x["min_separation_m"], "none"),
-            metres(&x["min_obstacle_distance_m"], "no buildings"),
-            x["collisions"]["uav_uav"],
-            x["collisions"]["uav_obstacle"]
+            ls.median,
+            ls.p99,
+            ls.total(),
+            x.cost.total,
+            if has_tracking { format!("{:.4}", x.cost.tracking) } else { "none".to_string() },
+            metres(x.min_separation_m, "none"),
+            metres(x.min_obstacle_distance_m, "no buildings"),
+            x.collisions.uav_uav,
+            x.collisions.uav_obstacle
         );
     }
-    let r = &c["ratios"];
+    let r = &c.ratios;
     say!(o, "\n## Cost per tracking leg (paper Fig. 12)\n");
-    let legs = r["cost_tracking_legs"].as_array().cloned().unwrap_or_default();
-    if legs.is_empty() {
+    if r.cost_tracking_legs.is_empty() {
         say!(o, "This mission has no tracking tasks.");
     } else {
         say!(o, "| task, leg | time | tau-G | DMPC | tau-G / DMPC |");
         say!(o, "|---|---|---|---|---|");
-        for l in &legs {
+        for l in &r.cost_tracking_legs {
             say!(
                 o,
                 "| task {}, leg {} ({}) | {:.0}–{:.0} s | {:.4} | {:.4} | {:.3} |",
-                l["task"],
-                l["leg"],
-                l["kind"].as_str().unwrap_or("?"),
-                f(&l["t0_s"]),
-                f(&l["t1_s"]),
-                f(&l["taug"]),
-                f(&l["dmpc"]),
-                f(&l["ratio"])
+                l.task,
+                l.leg,
+                l.kind,
+                l.t0_s,
+                l.t1_s,
+                l.taug,
+                l.dmpc,
+                l.ratio.unwrap_or(f64::NAN)
             );
         }
     }
     say!(o, "\n## Cost ratio tau-G / DMPC\n");
-    let pct = |v: &Value| {
-        v.as_f64().map_or("n/a".to_string(), |x| {
+    let pct = |v: Option<f64>| {
+        v.map_or("n/a".to_string(), |x| {
             format!("{:.1} % {}", (1.0 - x).abs() * 100.0, if x < 1.0 { "lower for tau-G" } else { "higher for tau-G" })
         })
     };
-    say!(o, "- tracking tasks: {} (paper: 16.8 % lower)", pct(&r["cost_tracking"]));
-    say!(o, "- whole mission: {} (paper: 18.1 % lower)", pct(&r["cost_total"]));
+    say!(o, "- tracking tasks: {} (paper: 16.8 % lower)", pct(r.cost_tracking));
+    say!(o, "- whole mission: {} (paper: 18.1 % lower)", pct(r.cost_total));
     say!(o, "\n## Which planner each metric favours\n");
-    let last = |x: &Value, k: &str| {
-        x["arrivals"].as_array().and_then(|a| a.iter().map(|y| f(&y[k])).reduce(f64::max)).unwrap_or(f64::NAN)
-    };
-    let collisions = |x: &Value| f(&x["collisions"]["uav_uav"]) + f(&x["collisions"]["uav_obstacle"]);
+    let nan = f64::NAN;
+    let collisions = |x: &Metrics| f64::from(x.collisions.uav_uav) + f64::from(x.collisions.uav_obstacle);
     let rows: [(&str, f64, f64, bool); 9] = [
         ("collisions", collisions(t), collisions(d), true),
-        ("minimum separation", f(&t["min_separation_m"]), f(&d["min_separation_m"]), false),
-        ("minimum distance to buildings", f(&t["min_obstacle_distance_m"]), f(&d["min_obstacle_distance_m"]), false),
-        ("worst arrival position error", last(t, "max_position_error_m"), last(d, "max_position_error_m"), true),
-        ("worst arrival velocity error", last(t, "max_velocity_error_mps"), last(d, "max_velocity_error_mps"), true),
+        ("minimum separation", t.min_separation_m.unwrap_or(nan), d.min_separation_m.unwrap_or(nan), false),
         (
-            "formation error",
-            f(&t["formation"]["mean_position_error_m"]),
-            f(&d["formation"]["mean_position_error_m"]),
+            "minimum distance to buildings",
+            t.min_obstacle_distance_m.unwrap_or(nan),
+            d.min_obstacle_distance_m.unwrap_or(nan),
+            false,
+        ),
+        (
+            "worst arrival position error",
+            t.worst_arrival_position_m().unwrap_or(nan),
+            d.worst_arrival_position_m().unwrap_or(nan),
             true,
         ),
-        ("receding optimizations per UAV", f(&t["replans_per_uav_mean"]), f(&d["replans_per_uav_mean"]), true),
-        ("tracking cost (eq. 19)", f(&t["cost"]["tracking"]), f(&d["cost"]["tracking"]), true),
-        ("whole-run cost (eq. 19)", f(&t["cost"]["total"]), f(&d["cost"]["total"]), true),
+        (
+            "worst arrival velocity error",
+            t.worst_arrival_velocity_mps().unwrap_or(nan),
+            d.worst_arrival_velocity_mps().unwrap_or(nan),
+            true,
+        ),
+        ("formation error", t.formation.mean_position_error_m, d.formation.mean_position_error_m, true),
+        ("receding optimizations per UAV", t.replans_per_uav_mean, d.replans_per_uav_mean, true),
+        ("tracking cost (eq. 19)", t.cost.tracking, d.cost.tracking, true),
+        ("whole-run cost (eq. 19)", t.cost.total, d.cost.total, true),
     ];
     say!(o, "| metric | tau-G | DMPC | better |");
     say!(o, "|---|---|---|---|");
@@ -307,15 +362,11 @@ fn report(c: &Value, figures: &[plots::Figure]) -> String {
             say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner(a, b, lower));
         }
     }
-    let total = |x: &Value| f(&x["local_solve_ms"]["mean"]) * f(&x["local_solve_ms"]["count"]);
+    let (ts, ds) = (&t.local_solve_ms, &d.local_solve_ms);
     for (name, a, b) in [
-        (
-            "computation per local problem, median (ms)",
-            f(&t["local_solve_ms"]["median"]),
-            f(&d["local_solve_ms"]["median"]),
-        ),
-        ("computation per local problem, p99 (ms)", f(&t["local_solve_ms"]["p99"]), f(&d["local_solve_ms"]["p99"])),
-        ("computation over the run (ms)", total(t), total(d)),
+        ("computation per local problem, median (ms)", ts.median, ds.median),
+        ("computation per local problem, p99 (ms)", ts.p99, ds.p99),
+        ("computation over the run (ms)", ts.total(), ds.total()),
     ] {
         say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner_within(a, b, true, 0.05));
     }

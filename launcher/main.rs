@@ -10,13 +10,8 @@ macro_rules! say {
 
 mod args;
 mod check;
-#[path = "../common/choices.rs"]
-mod choices;
 mod compare;
 mod mission;
-mod readback;
-#[path = "../common/results.rs"]
-mod results;
 mod solvers;
 mod track;
 mod trajectory;
@@ -82,10 +77,23 @@ impl From<std::io::Error> for Failure {
     }
 }
 
+impl From<app::store::StoreError> for Failure {
+    fn from(e: app::store::StoreError) -> Self {
+        Failure::Other(e.into())
+    }
+}
+
+impl From<app::cli::LoadError> for Failure {
+    /// A config that cannot be read or flown is the user's input: exit 2, one line.
+    fn from(e: app::cli::LoadError) -> Self {
+        Failure::Usage(e.to_string())
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => return args::exit_for_clap_error(e),
+        Err(e) => return app::cli::exit_for_clap_error(e),
     };
     let result = match cli.command {
         None => mission::run_mission(&cli.mission),
@@ -99,7 +107,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(Failure::Usage(line)) => {
             eprintln!("error: {line}");
-            ExitCode::from(2)
+            ExitCode::from(app::cli::USAGE)
         }
         Err(Failure::Other(e)) => {
             // A closed pipe (e.g. `| head`) is not a failure of ours.

@@ -8,13 +8,14 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, anyhow};
+use app::choices::Planning;
+use app::clock::WallClock;
+use app::store;
 use clap::Args;
-use serde_json::Value;
+use results::{Metrics, Progress};
 use world::RunOptions;
 
-pub use crate::choices::{PlannerArg, SolverArg};
-use crate::solvers::WallClock;
-use crate::{Failure, results};
+use crate::Failure;
 
 /// Run a mission: `launcher --uavs 5 configs/urban.toml`.
 #[derive(Debug, Clone, Args)]
@@ -27,21 +28,14 @@ pub struct MissionArgs {
     /// Where to write metrics.json, track.csv and the processes' logs (default: runs/<config>-<time>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Override the config's solver.
-    #[arg(long, value_enum)]
-    pub solver: Option<SolverArg>,
-    /// Override the config's seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
     /// Fly in real time at this speed factor instead of lockstep (as fast as possible).
     #[arg(long, value_name = "X")]
     pub speed: Option<f64>,
     /// Run the same mission in this process (the in-process runner) instead of as processes.
     #[arg(long)]
     pub in_process: bool,
-    /// Which planner the UAVs run.
-    #[arg(long, value_enum, default_value_t = PlannerArg::Taug)]
-    pub planner: PlannerArg,
+    #[command(flatten)]
+    pub planning: Planning,
 }
 
 /// UTC "YYYYmmdd-HHMMSS" (no date library needed for a folder name).
@@ -72,7 +66,7 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
             "no mission config given: try `launcher --uavs 5 configs/urban.toml`, or `launcher --help`".to_string(),
         ));
     };
-    let mission = crate::check::load(config)?;
+    let mission = app::cli::load_mission(config)?;
     let defined = mission.uavs.len();
     let uavs = a.uavs.unwrap_or(defined);
     if uavs == 0 || uavs > defined {
@@ -88,17 +82,13 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
     if a.in_process {
-        let clock = WallClock::new();
-        let opts = RunOptions { uavs, solver: a.solver.map(SolverArg::kind), seed: a.seed, until: None };
-        let mut bar = Progress::new();
-        let mut show = |p: &world::Progress| bar.show(p.t, p.end, p.replans, p.min_separation);
-        let result = world::run_planner(a.planner.kind(), mission.clone(), opts, &clock, &mut show)
+        let mut bar = Bar::new();
+        let result = world::run(mission.clone(), a.options(uavs), &WallClock::new(), &mut |p| bar.show(p))
             .map_err(|e| Failure::Usage(e.to_string()))?;
         bar.finish();
-        results::write(&out, &mission, &result, &[]).map_err(Failure::Other)?;
-        let v = results::metrics_json(&result, &[]);
-        crate::emit(&summary(&v, &out))?;
-        return Ok(exit_for(&v, true));
+        store::write_run(&out, &mission, &result.metrics, &result.recorder.samples)?;
+        crate::emit(&summary(&result.metrics, &out))?;
+        return Ok(exit_for(&result.metrics, true));
     }
     let flown = fly_processes(config, uavs, &out, a)?;
     crate::emit(&summary(&flown.metrics, &out))?;
@@ -109,10 +99,18 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     Ok(exit_for(&flown.metrics, flown.agents_ok && flown.world_ok))
 }
 
+impl MissionArgs {
+    /// What the in-process runner is asked to fly.
+    pub fn options(&self, uavs: usize) -> RunOptions {
+        let p = &self.planning;
+        RunOptions { planner: p.planner(), uavs, solver: p.solver(), seed: p.seed, until: None }
+    }
+}
+
 /// What a mission flown as processes left behind.
 pub struct Flown {
     /// `metrics.json` as world-sim wrote it.
-    pub metrics: Value,
+    pub metrics: Metrics,
     /// Every agent exited with status 0.
     pub agents_ok: bool,
     /// world-sim exited with status 0 (it does not after a collision or a lost agent).
@@ -121,20 +119,8 @@ pub struct Flown {
     pub interrupted: bool,
 }
 
-/// Writes a run's metrics.json, track.csv and plots into `dir`.
-pub fn write_results(dir: &Path, mission: &scenario::Mission, result: &world::RunResult) -> Result<(), Failure> {
-    results::write(dir, mission, result, &[]).map_err(Failure::Other)
-}
-
-pub fn exit_for(v: &Value, agents_ok: bool) -> ExitCode {
-    let c = &v["collisions"];
-    let safe = c["uav_uav"].as_u64() == Some(0) && c["uav_obstacle"].as_u64() == Some(0);
-    if safe && agents_ok { ExitCode::SUCCESS } else { ExitCode::FAILURE }
-}
-
-/// A choice as the command line spells it, for the child processes.
-fn arg_name(v: impl clap::ValueEnum) -> String {
-    v.to_possible_value().map_or(String::new(), |p| p.get_name().to_string())
+pub fn exit_for(m: &Metrics, agents_ok: bool) -> ExitCode {
+    if m.safe() && agents_ok { ExitCode::SUCCESS } else { ExitCode::FAILURE }
 }
 
 fn free_port() -> anyhow::Result<u16> {
@@ -167,13 +153,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         Ok(std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?.into())
     };
     let mut common: Vec<String> = vec!["--mission-id".into(), mission_id.clone(), "--no-multicast-scouting".into()];
-    if let Some(s) = a.solver {
-        common.extend(["--solver".into(), arg_name(s)]);
-    }
-    if let Some(seed) = a.seed {
-        common.extend(["--seed".into(), seed.to_string()]);
-    }
-    common.extend(["--planner".into(), arg_name(a.planner)]);
+    common.extend(a.planning.to_args());
     let mut wargs: Vec<String> = vec![
         config.display().to_string(),
         "--uavs".into(),
@@ -206,7 +186,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let ids: Vec<u32> = crate::check::load(config)?.uavs[..uavs].iter().map(|u| u.id).collect();
+    let ids: Vec<u32> = app::cli::load_mission(config)?.uavs[..uavs].iter().map(|u| u.id).collect();
     let mut agents: Vec<(u32, Child)> = Vec::new();
     for id in &ids {
         let mut args: Vec<String> =
@@ -247,12 +227,12 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
             });
         });
     }
-    let mut bar = Progress::new();
+    let mut bar = Bar::new();
     if let Some(stdout) = world.stdout.take() {
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            if let Ok(v) = serde_json::from_str::<Value>(&line) {
-                let f = |k: &str| v[k].as_f64().unwrap_or(f64::INFINITY);
-                bar.show(f("t"), f("end"), f("replans") as u64, f("min_separation_m"));
+            // world-sim prints one `results::Progress` per line; anything else is not ours to show.
+            if let Ok(p) = serde_json::from_str::<Progress>(&line) {
+                bar.show(&p);
             }
         }
     }
@@ -282,22 +262,17 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         }
     }
     let metrics_path = out.join("metrics.json");
-    let text = match std::fs::read_to_string(&metrics_path) {
-        Ok(t) => t,
-        Err(_) => {
-            let tail = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
-            let tail: Vec<&str> = tail.lines().rev().take(5).collect();
-            let why = tail.into_iter().rev().collect::<Vec<_>>().join("\n  ");
-            return Err(Failure::Other(anyhow!(
-                "world-sim ended ({status}) without writing {}:\n  {why}",
-                metrics_path.display()
-            )));
-        }
-    };
-    let v: Value = serde_json::from_str(&text)
-        .with_context(|| format!("reading {}", metrics_path.display()))
-        .map_err(Failure::Other)?;
-    Ok(Flown { metrics: v, agents_ok, world_ok: status.success(), interrupted: interrupted.load(Ordering::SeqCst) })
+    if !metrics_path.exists() {
+        let tail = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
+        let tail: Vec<&str> = tail.lines().rev().take(5).collect();
+        let why = tail.into_iter().rev().collect::<Vec<_>>().join("\n  ");
+        return Err(Failure::Other(anyhow!(
+            "world-sim ended ({status}) without writing {}:\n  {why}",
+            metrics_path.display()
+        )));
+    }
+    let metrics = store::read_metrics(&metrics_path)?;
+    Ok(Flown { metrics, agents_ok, world_ok: status.success(), interrupted: interrupted.load(Ordering::SeqCst) })
 }
 
 fn stop_all(world: &mut Child, agents: &mut [(u32, Child)]) {
@@ -310,17 +285,19 @@ fn stop_all(world: &mut Child, agents: &mut [(u32, Child)]) {
 }
 
 /// A progress bar on a terminal, plain lines every 10 simulated seconds otherwise.
-struct Progress {
+struct Bar {
     tty: bool,
     last_line: f64,
 }
 
-impl Progress {
+impl Bar {
     fn new() -> Self {
-        Progress { tty: std::io::stderr().is_terminal(), last_line: -10.0 }
+        Bar { tty: std::io::stderr().is_terminal(), last_line: -10.0 }
     }
 
-    fn show(&mut self, t: f64, end: f64, replans: u64, min_sep: f64) {
+    fn show(&mut self, p: &Progress) {
+        let (t, end, replans) = (p.t, p.end, p.replans);
+        let min_sep = p.min_separation.unwrap_or(f64::INFINITY);
         let mut err = std::io::stderr().lock();
         if self.tty {
             let frac = if end > 0.0 { (t / end).clamp(0.0, 1.0) } else { 0.0 };
@@ -346,100 +323,80 @@ impl Progress {
 }
 
 /// The summary table printed after a mission.
-pub fn summary(v: &Value, out: &Path) -> String {
-    let f = |x: &Value| x.as_f64().unwrap_or(f64::NAN);
+pub fn summary(m: &Metrics, out: &Path) -> String {
     let mut o = String::new();
-    let sim = f(&v["sim_time_s"]);
-    let wall = f(&v["wall_time_s"]);
     say!(
         o,
         "mission {} ({}, {}, {}, seed {}): {} UAVs, {:.1} s simulated in {:.2} s ({:.0}x real time)",
-        v["config"].as_str().unwrap_or("?"),
-        v["planner"].as_str().unwrap_or("?"),
-        v["mode"].as_str().unwrap_or("?"),
-        v["solver"].as_str().unwrap_or("?"),
-        v["seed"],
-        v["uavs"],
-        sim,
-        wall,
-        sim / wall.max(1e-9)
+        m.config,
+        m.planner,
+        m.mode,
+        m.solver,
+        m.seed,
+        m.uavs,
+        m.sim_time_s,
+        m.wall_time_s,
+        m.sim_time_s / m.wall_time_s.max(1e-9)
     );
-    say!(
-        o,
-        "{:<22} {} UAV-UAV, {} UAV-building",
-        "collisions",
-        v["collisions"]["uav_uav"],
-        v["collisions"]["uav_obstacle"]
-    );
-    let at = &v["min_separation_at"];
-    match v["min_separation_m"].as_f64() {
-        Some(d) => say!(o, "{:<22} {d:.3} m (t = {:.1} s, U{}-U{})", "min separation", f(&at[0]), at[1], at[2]),
-        None => say!(o, "{:<22} none (a single UAV)", "min separation"),
+    say!(o, "{:<22} {} UAV-UAV, {} UAV-building", "collisions", m.collisions.uav_uav, m.collisions.uav_obstacle);
+    match (m.min_separation_m, m.min_separation_at) {
+        (Some(d), Some(at)) => {
+            say!(o, "{:<22} {d:.3} m (t = {:.1} s, U{}-U{})", "min separation", at.t_s, at.uavs[0], at.uavs[1])
+        }
+        _ => say!(o, "{:<22} none (a single UAV)", "min separation"),
     }
-    let at = &v["min_obstacle_at"];
-    match v["min_obstacle_distance_m"].as_f64() {
-        Some(d) => say!(
-            o,
-            "{:<22} {d:.3} m (t = {:.1} s, U{} to {})",
-            "min building distance",
-            f(&at[0]),
-            at[1],
-            at[2].as_str().unwrap_or("?")
-        ),
-        None => say!(o, "{:<22} none (no buildings)", "min building distance"),
+    match (m.min_obstacle_distance_m, &m.min_obstacle_at) {
+        (Some(d), Some(at)) => {
+            say!(o, "{:<22} {d:.3} m (t = {:.1} s, U{} to {})", "min building distance", at.t_s, at.uav, at.building)
+        }
+        _ => say!(o, "{:<22} none (no buildings)", "min building distance"),
     }
     say!(o, "arrivals (4D goals):");
-    for a in v["arrivals"].as_array().into_iter().flatten() {
-        let uavs: Vec<String> = a["uavs"].as_array().into_iter().flatten().map(|u| format!("U{u}")).collect();
+    for a in &m.arrivals {
+        let uavs: Vec<String> = a.uavs.iter().map(|u| format!("U{u}")).collect();
         say!(
             o,
             "  t = {:6.1} s  task {} ({:<9}) {:<18} position mean {:.4} max {:.4} m, velocity mean {:.4} max {:.4} m/s",
-            f(&a["time_s"]),
-            a["task"],
-            a["kind"].as_str().unwrap_or("?"),
+            a.time_s,
+            a.task,
+            a.kind,
             uavs.join(","),
-            f(&a["mean_position_error_m"]),
-            f(&a["max_position_error_m"]),
-            f(&a["mean_velocity_error_mps"]),
-            f(&a["max_velocity_error_mps"])
+            a.mean_position_error_m,
+            a.max_position_error_m,
+            a.mean_velocity_error_mps,
+            a.max_velocity_error_mps
         );
     }
-    let fm = &v["formation"];
-    if fm["samples"].as_u64().unwrap_or(0) > 0 {
+    let fm = &m.formation;
+    if fm.samples > 0 {
         say!(
             o,
             "{:<22} {:.3} m mean ({:.3} of the slot spacing)",
             "formation error",
-            f(&fm["mean_position_error_m"]),
-            f(&fm["mean_normalized_error"])
+            fm.mean_position_error_m,
+            fm.mean_normalized_error
         );
     }
-    say!(
-        o,
-        "{:<22} {:.1} per UAV; unresolved conflicts {}",
-        "replans",
-        f(&v["replans_per_uav_mean"]),
-        v["unresolved_conflicts"]
-    );
-    let ls = &v["local_solve_ms"];
+    say!(o, "{:<22} {:.1} per UAV; unresolved conflicts {}", "replans", m.replans_per_uav_mean, m.unresolved_conflicts);
+    let ls = &m.local_solve_ms;
     say!(
         o,
         "{:<22} median {:.3} ms, p99 {:.3} ms, max {:.3} ms ({} solves)",
         "local problem",
-        f(&ls["median"]),
-        f(&ls["p99"]),
-        f(&ls["max"]),
-        ls["count"]
+        ls.median,
+        ls.p99,
+        ls.max,
+        ls.count
     );
-    let m = &v["messages"];
+    let msg = &m.messages;
     say!(
         o,
         "{:<22} sent {}, received {}, out of range {}, malformed {}",
         "messages",
-        m["sent"],
-        m["received"],
-        m["out_of_range"],
-        m["malformed"]
+        msg.sent,
+        msg.received,
+        msg.out_of_range,
+        msg.malformed
     );
     say!(o, "{:<22} {}", "results", out.display());
     o

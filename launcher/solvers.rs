@@ -1,12 +1,13 @@
 //! `launcher solvers CONFIG`: the paper's Table 4, the mission flown in process once with SQP and once with PSO.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
+use app::clock::WallClock;
 use clap::Args;
-use planner::SolverKind;
-use serde_json::json;
-use world::{Clock, Metrics, RunOptions, run};
+use planner::{PlannerKind, SolverKind};
+use results::Metrics;
+use serde::Serialize;
+use world::{RunOptions, run};
 
 use crate::Failure;
 
@@ -22,48 +23,57 @@ pub struct SolversArgs {
     pub seed: Option<u64>,
 }
 
-/// The program's wall clock, handed to the libraries (which read none themselves).
-pub struct WallClock(Instant);
+/// One solver's line of the table (and of `--json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct Row {
+    solves: u64,
+    mean_ms: f64,
+    median_ms: f64,
+    p99_ms: f64,
+    mean_cost: f64,
+    unresolved_conflicts: u64,
+    collisions: u32,
+    min_separation_m: Option<f64>,
+    mean_evaluations: f64,
+    wall_time_s: f64,
+}
 
-impl WallClock {
-    pub fn new() -> Self {
-        WallClock(Instant::now())
+impl Row {
+    fn of(m: &Metrics) -> Row {
+        Row {
+            solves: m.local_solve_ms.count,
+            mean_ms: m.local_solve_ms.mean,
+            median_ms: m.local_solve_ms.median,
+            p99_ms: m.local_solve_ms.p99,
+            mean_cost: m.cost.mean_local,
+            unresolved_conflicts: m.unresolved_conflicts,
+            collisions: m.collisions.total(),
+            min_separation_m: m.min_separation_m,
+            mean_evaluations: m.local_solve_evaluations_mean,
+            wall_time_s: m.wall_time_s,
+        }
     }
 }
 
-impl Clock for WallClock {
-    fn now(&self) -> f64 {
-        self.0.elapsed().as_secs_f64()
-    }
-}
-
-fn row(m: &Metrics) -> serde_json::Value {
-    json!({
-        "solves": m.local_solve_ms.count,
-        "mean_ms": m.local_solve_ms.mean,
-        "median_ms": m.local_solve_ms.median,
-        "p99_ms": m.local_solve_ms.p99,
-        "mean_cost": m.cost.mean_local,
-        "unresolved_conflicts": m.unresolved_conflicts,
-        "collisions": m.collisions.uav_uav + m.collisions.uav_obstacle,
-        "min_separation_m": m.min_separation_m,
-        "mean_evaluations": m.local_solve_evaluations_mean,
-        "wall_time_s": m.wall_time_s,
-    })
+/// The `--json` object: one row per solver.
+#[derive(Debug, Serialize)]
+struct Table {
+    sqp: Row,
+    pso: Row,
 }
 
 pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
-    let mission = crate::check::load(&args.config)?;
+    let mission = app::cli::load_mission(&args.config)?;
     let uavs = mission.uavs.len();
-    let mut out = serde_json::Map::new();
-    for (name, kind) in [("sqp", SolverKind::Sqp), ("pso", SolverKind::Pso)] {
-        let clock = WallClock::new();
-        let opts = RunOptions { uavs, solver: Some(kind), seed: args.seed, until: None };
-        let result = run(mission.clone(), opts, &clock, &mut |_| {}).map_err(|e| Failure::Usage(e.to_string()))?;
-        out.insert(name.to_string(), row(&result.metrics));
-    }
+    let fly = |kind: SolverKind| -> Result<Row, Failure> {
+        let opts = RunOptions { solver: Some(kind), seed: args.seed, ..RunOptions::new(PlannerKind::TauG, uavs) };
+        let result =
+            run(mission.clone(), opts, &WallClock::new(), &mut |_| {}).map_err(|e| Failure::Usage(e.to_string()))?;
+        Ok(Row::of(&result.metrics))
+    };
+    let table = Table { sqp: fly(SolverKind::Sqp)?, pso: fly(SolverKind::Pso)? };
     if args.json {
-        let text = serde_json::to_string_pretty(&serde_json::Value::Object(out)).map_err(anyhow::Error::from)?;
+        let text = serde_json::to_string_pretty(&table).map_err(anyhow::Error::from)?;
         return crate::emit(&format!("{text}\n"));
     }
     let mut o = String::new();
@@ -81,20 +91,19 @@ pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
         "collisions",
         "min sep m"
     );
-    for (name, v) in &out {
-        let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    for (name, r) in [("sqp", &table.sqp), ("pso", &table.pso)] {
         say!(
             o,
             "{:<6} {:>7} {:>9.3} {:>10.3} {:>8.3} {:>10.4} {:>11} {:>10} {:>9.3}",
             name,
-            f("solves"),
-            f("mean_ms"),
-            f("median_ms"),
-            f("p99_ms"),
-            f("mean_cost"),
-            f("unresolved_conflicts"),
-            f("collisions"),
-            f("min_separation_m")
+            r.solves,
+            r.mean_ms,
+            r.median_ms,
+            r.p99_ms,
+            r.mean_cost,
+            r.unresolved_conflicts,
+            r.collisions,
+            r.min_separation_m.unwrap_or(f64::NAN)
         );
     }
     crate::emit(&o)

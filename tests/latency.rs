@@ -7,6 +7,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
+use brain::Broadcast;
 use planner::PlanMessage;
 use proto::{Body, encode};
 use taug::TrajectoryParams;
@@ -30,7 +31,8 @@ fn plan_to_neighbour_latency() {
         let a = zenoh::open(config("client", port, false)).await.unwrap();
         let b = zenoh::open(config("client", port, false)).await.unwrap();
         let seg = TrajectoryParams { t_start: 1.0, duration: 10.0, p0: [1.0; 3], v0: [0.0; 3], p_goal: [9.0; 3], v_goal: [1.0; 3], k: [0.3; 3] };
-        let payload = encode(&Body::Plan(PlanMessage { id: 1, version: 1, t: 0.0, position: [0.0; 3], segments: vec![seg, seg] }));
+        let plan = PlanMessage { id: 1, version: 1, t: 0.0, position: [0.0; 3], segments: vec![seg, seg] };
+        let payload = encode(&Body::Broadcast(Broadcast::Plan(plan)));
         // b echoes a's plans back.
         let pub_b = b.declare_publisher("lat/back").await.unwrap();
         let sub_b = b.declare_subscriber("lat/plan").await.unwrap();

@@ -1,27 +1,20 @@
 //! `world-sim`: owns simulated time and the world; talks to the agents over Zenoh, in lockstep or real time.
 
-#[path = "../common/choices.rs"]
-mod choices;
-#[path = "../common/cli.rs"]
-mod cli;
-#[path = "../common/net.rs"]
-mod net;
-#[path = "../common/results.rs"]
-mod results;
-
 use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use choices::{PlannerArg, SolverArg};
+use app::choices::Planning;
+use app::{cli, net, store};
 use clap::{Parser, ValueEnum};
-use planner::Plan;
 use proto::{Body, Control, Keys, Sense, decode, encode};
+use results::{AgentEntry, RunMode};
 use tokio::sync::mpsc;
-use world::{Lockstep, RunOptions, SolveSample, TickOutcome};
+use world::{Lockstep, RunOptions};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
@@ -49,14 +42,9 @@ struct Args {
     /// Where to write metrics.json and track.csv.
     #[arg(long, default_value = "runs/world-sim")]
     out: PathBuf,
-    /// The solver the agents use (for the metrics' label).
-    #[arg(long, value_enum)]
-    solver: Option<SolverArg>,
-    /// The planner the agents run (for the metrics' label).
-    #[arg(long, value_enum, default_value_t = PlannerArg::Taug)]
-    planner: PlannerArg,
-    #[arg(long)]
-    seed: Option<u64>,
+    /// What the agents were told (the metrics name it).
+    #[command(flatten)]
+    planning: Planning,
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
     clock: ClockKind,
     /// Real-time speed factor (with --clock realtime).
@@ -79,7 +67,30 @@ enum Event {
     Done(String, Vec<u8>),
     /// A UAV's agent token appeared (true) or vanished (false); None for a key that names no UAV.
     Alive(Option<u32>, bool),
-    Stop(&'static str),
+    Stop(Stop),
+}
+
+/// Why the mission ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stop {
+    Completed,
+    /// Ctrl-C.
+    Interrupted,
+    /// The launcher wrote "stop" on standard input.
+    ByLauncher,
+    /// The event loop's channel closed (the program is ending anyway).
+    ChannelClosed,
+}
+
+impl fmt::Display for Stop {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Stop::Completed => "completed",
+            Stop::Interrupted => "interrupted",
+            Stop::ByLauncher => "stopped by the launcher",
+            Stop::ChannelClosed => "event channel closed",
+        })
+    }
 }
 
 fn main() -> ExitCode {
@@ -98,7 +109,8 @@ async fn run(args: Args) -> Result<ExitCode> {
         Ok(k) => k,
         Err(code) => return Ok(code),
     };
-    let opts = RunOptions { uavs: args.uavs, solver: args.solver.map(SolverArg::kind), seed: args.seed, until: None };
+    let p = args.planning;
+    let opts = RunOptions { planner: p.planner(), uavs: args.uavs, solver: p.solver(), seed: p.seed, until: None };
     let mut ls = match Lockstep::new(mission, opts) {
         Ok(ls) => ls,
         Err(e) => {
@@ -120,11 +132,12 @@ async fn run(args: Args) -> Result<ExitCode> {
         expect = apply(&mut ls, answers);
         if args.progress && t >= next_progress {
             next_progress = t + 1.0;
-            let p = ls.progress();
-            let line = serde_json::json!({ "t": p.t, "end": p.end, "replans": p.replans, "min_separation_m": p.min_separation });
-            let mut out = std::io::stdout().lock();
-            let _ = writeln!(out, "{line}");
-            let _ = out.flush();
+            // One JSON line per simulated second: the launcher reads it back as `results::Progress`.
+            if let Ok(line) = serde_json::to_string(&ls.progress()) {
+                let mut out = std::io::stdout().lock();
+                let _ = writeln!(out, "{line}");
+                let _ = out.flush();
+            }
         }
         if args.clock == ClockKind::Realtime {
             let due = Duration::from_secs_f64((t / args.speed).max(0.0));
@@ -137,29 +150,24 @@ async fn run(args: Args) -> Result<ExitCode> {
             break;
         }
     }
-    let reason = stop.unwrap_or("completed");
+    let reason = stop.unwrap_or(Stop::Completed);
     net.shutdown(reason).await;
     let mission = ls.world().mission().clone();
-    let result = ls.finish("multi-process", args.planner.kind(), wall0.elapsed().as_secs_f64());
-    let agents: Vec<results::AgentEntry> =
-        pids.iter().map(|(uav, pid)| results::AgentEntry { uav: *uav, pid: *pid }).collect();
-    results::write(&args.out, &mission, &result, &agents).context("writing the results")?;
+    let mut result = ls.finish(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
+    result.metrics.agents = pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
     let m = &result.metrics;
+    store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;
     eprintln!(
         "world-sim: {reason} at t = {:.1} s; collisions {} UAV-UAV, {} UAV-building; min separation {:.3} m; results in {}",
         m.sim_time_s,
         m.collisions.uav_uav,
         m.collisions.uav_obstacle,
-        m.min_separation_m,
+        m.min_separation_m.unwrap_or(f64::INFINITY),
         args.out.display()
     );
     let _ = net.session.close().await;
-    let safe = m.collisions.uav_uav == 0 && m.collisions.uav_obstacle == 0;
-    Ok(if safe && fleet.failures.is_empty() && reason == "completed" { ExitCode::SUCCESS } else { ExitCode::FAILURE })
-}
-
-fn z(e: zenoh::Error) -> anyhow::Error {
-    anyhow::anyhow!("{e}")
+    let ok = m.safe() && fleet.failures.is_empty() && reason == Stop::Completed;
+    Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
 /// What world-sim keeps open on the network while it runs: the router session, the subscriptions
@@ -177,7 +185,7 @@ struct Net {
 impl Net {
     async fn open(args: &Args, keys: &Keys, ids: &[u32]) -> Result<Net> {
         let session = args.zenoh.open(net::Mode::Router).await?;
-        let token = session.liveliness().declare_token(keys.alive_world()).await.map_err(z)?;
+        let token = net::token(&session, keys.alive_world()).await?;
         let (tx, rx) = mpsc::unbounded_channel::<Event>();
         let dones = net::forward(&session, keys.dones(), &tx, |s| {
             Event::Done(s.key_expr().to_string(), s.payload().to_bytes().into_owned())
@@ -192,7 +200,7 @@ impl Net {
         let tx_stop = tx.clone();
         tokio::spawn(async move {
             if tokio::signal::ctrl_c().await.is_ok() {
-                let _ = tx_stop.send(Event::Stop("interrupted"));
+                let _ = tx_stop.send(Event::Stop(Stop::Interrupted));
             }
         });
         // The launcher asks for a clean stop by writing "stop" on our standard input.
@@ -200,7 +208,7 @@ impl Net {
             let mut line = String::new();
             while std::io::stdin().read_line(&mut line).is_ok_and(|n| n > 0) {
                 if line.trim() == "stop" {
-                    let _ = tx.send(Event::Stop("stopped by the launcher"));
+                    let _ = tx.send(Event::Stop(Stop::ByLauncher));
                     return;
                 }
                 line.clear();
@@ -215,7 +223,7 @@ impl Net {
     }
 
     /// Tells every agent the mission is over (best effort: a gone agent cannot hear it).
-    async fn shutdown(&self, reason: &str) {
+    async fn shutdown(&self, reason: impl fmt::Display) {
         let _ = self.control.put(encode(&Body::Control(Control::Shutdown { reason: reason.to_string() }))).await;
     }
 }
@@ -252,7 +260,7 @@ async fn wait_ready(
     ls: &mut Lockstep,
     fleet: &Fleet,
     args: &Args,
-) -> Result<(BTreeMap<u32, u32>, Option<&'static str>)> {
+) -> Result<(BTreeMap<u32, u32>, Option<Stop>)> {
     let mut pids: BTreeMap<u32, u32> = BTreeMap::new();
     let deadline = Instant::now() + Duration::from_secs_f64(args.ready_timeout);
     while pids.len() < fleet.ids.len() {
@@ -284,22 +292,12 @@ async fn wait_ready(
     Ok((pids, None))
 }
 
-/// Sends each live agent what its UAV senses now, and whose plans to wait for.
+/// Sends each live agent what its UAV senses now, and whose broadcasts to wait for.
 async fn send_senses(net: &Net, ls: &Lockstep, fleet: &Fleet, expect: &[u32]) -> Result<()> {
-    let (step, t, last) = (ls.instant(), ls.time(), ls.is_last_instant());
+    let (step, last) = (ls.instant(), ls.is_last_instant());
     for &i in &fleet.alive {
-        let s = ls.sense(i);
-        let msg = Sense {
-            step,
-            t,
-            p: s.p.to_array(),
-            v: s.v.to_array(),
-            target: s.target.map(|(task, p, v)| (task as u32, p.to_array(), v.to_array())),
-            points: s.points.iter().map(|p| p.to_array()).collect(),
-            expect: expect.to_vec(),
-            last,
-        };
-        net.sense[i].put(encode(&Body::Sense(msg))).await.map_err(z)?;
+        let msg = Sense { step, sensed: ls.sense(i), expect: expect.to_vec(), last };
+        net::put(&net.sense[i], encode(&Body::Sense(msg))).await?;
     }
     Ok(())
 }
@@ -313,13 +311,7 @@ struct Answers {
 
 /// Collects this instant's `Done`s until every live agent answered or the wait is over; an agent
 /// whose liveliness ends, or that stays silent past `--step-timeout` in lockstep, is lost.
-async fn gather(
-    net: &mut Net,
-    ls: &mut Lockstep,
-    fleet: &mut Fleet,
-    args: &Args,
-    stop: &mut Option<&'static str>,
-) -> Answers {
+async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args, stop: &mut Option<Stop>) -> Answers {
     let (step, t) = (ls.instant(), ls.time());
     let mut answers = Answers { on_time: BTreeMap::new(), late: Vec::new() };
     let mut waiting: BTreeSet<usize> = fleet.alive.clone();
@@ -363,7 +355,7 @@ async fn gather(
             }
             Ok(Some(Event::Alive(..))) => {}
             Ok(Some(Event::Stop(why))) => *stop = Some(why),
-            Ok(None) => *stop = Some("event channel closed"),
+            Ok(None) => *stop = Some(Stop::ChannelClosed),
             Err(_) => {
                 if args.clock == ClockKind::Lockstep {
                     for i in std::mem::take(&mut waiting) {
@@ -381,40 +373,17 @@ async fn gather(
     answers
 }
 
-/// Applies the answers (late ones first, then in id order); returns the UAVs that published a plan,
+/// Applies the answers (late ones first, then in id order); returns the UAVs that broadcast,
 /// which the next instant's agents must wait for.
 fn apply(ls: &mut Lockstep, answers: Answers) -> Vec<u32> {
     let mut published = Vec::new();
     for (i, d) in answers.late.into_iter().chain(answers.on_time) {
-        let plan = match d.plan.as_deref().map(Plan::from_params) {
-            Some(Ok(p)) => Some(p),
-            Some(Err(e)) => {
-                eprintln!("world-sim: warning: agent {} sent a plan that cannot be rebuilt: {e}", d.id);
-                ls.count_malformed(1);
-                None
-            }
-            None => None,
-        };
-        if d.published.is_some() {
+        if d.outcome.fly.is_some() {
             published.push(d.id);
         }
-        let solves = d.solves.iter().map(|s| SolveSample { uav: d.id, report: s.report, wall_ms: s.wall_ms }).collect();
-        let c = d.counts;
-        ls.apply(
-            i,
-            TickOutcome {
-                plan,
-                dmpc: d.dmpc.clone(),
-                solves,
-                unresolved: u64::from(d.unresolved),
-                messages: world::Messages {
-                    sent: c.sent,
-                    received: c.received,
-                    out_of_range: c.out_of_range,
-                    malformed: c.malformed,
-                },
-            },
-        );
+        if let Err(e) = ls.apply(i, d.outcome) {
+            eprintln!("world-sim: warning: agent {} sent a plan that cannot be rebuilt: {e}", d.id);
+        }
     }
     published
 }

@@ -13,7 +13,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::dmpc::{DmpcConfig, DmpcProblem};
-use crate::drho::{Goal, TargetSeen};
+use crate::goal::{Goal, TargetSeen};
 use crate::obstacle::Solid;
 
 /// A DMPC broadcast: the sender's predicted positions at `t + (k + 1) h`, k = 0..Np.
@@ -62,8 +62,22 @@ impl DmpcTrack {
 pub enum DmpcAction {
     /// Fly this track and broadcast the prediction.
     Fly(DmpcTrack, PredictionMessage),
-    /// One QP was solved (iterations), or failed.
-    Solved { t: f64, iterations: u32, ok: bool, relaxed: bool, cost: f64 },
+    /// One QP was solved, or failed.
+    Solved(DmpcSolve),
+}
+
+/// One DMPC period's QP, as reported.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DmpcSolve {
+    pub t: f64,
+    /// Interior-point iterations (0 when the QP failed and the braking fallback flew).
+    pub iterations: u32,
+    /// The QP was solved (false: the braking fallback flew).
+    pub ok: bool,
+    /// The separation slacks had to be released to make it feasible.
+    pub relaxed: bool,
+    /// Distance from the last predicted position to the goal, m.
+    pub cost: f64,
 }
 
 /// One UAV's DMPC planner.
@@ -74,7 +88,8 @@ pub struct DmpcCore {
     r_comm: f64,
     goals: Vec<Goal>,
     task: usize,
-    state: Option<(f64, DVec3, DVec3)>,
+    /// The sensed position and velocity.
+    state: Option<(DVec3, DVec3)>,
     target: Option<TargetSeen>,
     neighbours: BTreeMap<u32, PredictionMessage>,
     points: Vec<DVec3>,
@@ -107,12 +122,12 @@ impl DmpcCore {
         self.id
     }
 
-    pub fn observe_state(&mut self, t: f64, p: DVec3, v: DVec3) {
-        self.state = Some((t, p, v));
+    pub fn observe_state(&mut self, p: DVec3, v: DVec3) {
+        self.state = Some((p, v));
     }
 
-    pub fn observe_target(&mut self, t: f64, task: usize, p: DVec3, v: DVec3) {
-        self.target = Some((task, t, p, v));
+    pub fn observe_target(&mut self, seen: TargetSeen) {
+        self.target = Some(seen);
     }
 
     pub fn observe_obstacles(&mut self, points: &[DVec3]) {
@@ -125,7 +140,7 @@ impl DmpcCore {
         if msg.id == self.id {
             return true;
         }
-        if let Some((_, p, _)) = self.state
+        if let Some((p, _)) = self.state
             && p.distance(DVec3::from_array(msg.position)) > self.r_comm
         {
             return false;
@@ -136,7 +151,7 @@ impl DmpcCore {
 
     fn goal(&self, t: f64) -> Option<DVec3> {
         let horizon = self.cfg.np as f64 * self.cfg.h;
-        self.goals.get(self.task)?.state_at(self.task, self.target, t, horizon).map(|g| g.1)
+        self.goals.get(self.task)?.state_at(self.task, self.target, t, horizon).map(|g| g.p)
     }
 
     /// A neighbour's predicted position at absolute time `t`, interpolated (extrapolated at the ends).
@@ -151,7 +166,7 @@ impl DmpcCore {
 
     pub fn tick(&mut self, t: f64) -> Vec<DmpcAction> {
         let mut out = Vec::new();
-        let Some((_, p, v)) = self.state else { return out };
+        let Some((p, v)) = self.state else { return out };
         while self.task < self.goals.len() && t >= self.goals[self.task].end_time() - 1e-9 {
             // A DMPC waypoint is done at its time too: the next goal takes over.
             self.task += 1;
@@ -202,7 +217,7 @@ impl DmpcCore {
         shifted.push(positions[self.cfg.np - 1] + velocities[self.cfg.np - 1] * self.cfg.h);
         self.previous = Some(shifted);
         let cost = positions.last().map_or(0.0, |e| e.distance(goal));
-        out.push(DmpcAction::Solved { t, iterations, ok, relaxed, cost });
+        out.push(DmpcAction::Solved(DmpcSolve { t, iterations, ok, relaxed, cost }));
         let track = DmpcTrack {
             t0: t,
             h: self.cfg.h,

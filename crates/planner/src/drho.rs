@@ -26,48 +26,11 @@ use serde::{Deserialize, Serialize};
 use taug::TrajectoryParams;
 
 use crate::conflict::{Conflict, Party, Window, first_conflict};
+use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
 use crate::problem::{Evaluation, Neighbour, Problem, Settings, Shape, edge_weight};
 use crate::solve::{Solution, penalised, solve};
-
-/// What a task asks the planner for.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Goal {
-    /// A static 4D waypoint.
-    Fixed { p: [f64; 3], v: [f64; 3], time: f64 },
-    /// A moving target reached exactly at `arrive` and followed until `until`.
-    Moving { arrive: f64, until: f64 },
-}
-
-/// The latest sensed state of a task's moving target: (task index, time, position, velocity).
-pub type TargetSeen = (usize, f64, DVec3, DVec3);
-
-impl Goal {
-    pub fn end_time(&self) -> f64 {
-        match *self {
-            Goal::Fixed { time, .. } => time,
-            Goal::Moving { until, .. } => until,
-        }
-    }
-
-    /// What task `task` (this goal) asks for at `t`: (time, position, velocity). A moving target is
-    /// predicted at constant velocity (MATH.md 6) to its arrival time, or `horizon` ahead once
-    /// arrived; None until the target of this very task has been sensed. Both cores use this.
-    pub fn state_at(&self, task: usize, seen: Option<TargetSeen>, t: f64, horizon: f64) -> Option<(f64, DVec3, DVec3)> {
-        match *self {
-            Goal::Fixed { p, v, time } => Some((time, DVec3::from_array(p), DVec3::from_array(v))),
-            Goal::Moving { arrive, .. } => {
-                let (of, tt, p, v) = seen?;
-                if of != task {
-                    return None;
-                }
-                let at = if t < arrive - 1e-9 { arrive } else { t + horizon };
-                Some((at, p + v * (at - tt), v))
-            }
-        }
-    }
-}
 
 /// The core's parameters besides the local problem's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -145,6 +108,13 @@ pub enum Heard {
     Own,
 }
 
+/// The UAV's own state as last sensed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Observed {
+    p: DVec3,
+    v: DVec3,
+}
+
 #[derive(Debug, Clone)]
 struct Known {
     plan: Plan,
@@ -159,14 +129,14 @@ pub struct Core {
     cfg: CoreConfig,
     goals: Vec<Goal>,
     task: usize,
-    state: Option<(f64, DVec3, DVec3)>,
+    state: Option<Observed>,
     target: Option<TargetSeen>,
     neighbours: BTreeMap<u32, Known>,
     obstacles: Vec<DVec3>,
     solids: Vec<Solid>,
     plan: Option<Plan>,
     version: u32,
-    planned_goal: Option<(f64, DVec3, DVec3)>,
+    planned_goal: Option<GoalState>,
     next_sample: f64,
     neighbour_replanned: bool,
     /// Since when a conflict with a larger id has been waiting for that UAV to resolve it.
@@ -210,13 +180,13 @@ impl Core {
     }
 
     /// The UAV's own sensed position and velocity.
-    pub fn observe_state(&mut self, t: f64, p: DVec3, v: DVec3) {
-        self.state = Some((t, p, v));
+    pub fn observe_state(&mut self, p: DVec3, v: DVec3) {
+        self.state = Some(Observed { p, v });
     }
 
-    /// The current state of the moving target of task `task`.
-    pub fn observe_target(&mut self, t: f64, task: usize, p: DVec3, v: DVec3) {
-        self.target = Some((task, t, p, v));
+    /// The current state of the moving target of a task.
+    pub fn observe_target(&mut self, seen: TargetSeen) {
+        self.target = Some(seen);
     }
 
     /// The obstacle points the distance sensor reports now.
@@ -231,8 +201,8 @@ impl Core {
             return Ok(Heard::Own);
         }
         let sender = DVec3::from_array(msg.position);
-        if let Some((_, p, _)) = self.state
-            && p.distance(sender) > self.cfg.settings.r_comm
+        if let Some(me) = self.state
+            && me.p.distance(sender) > self.cfg.settings.r_comm
         {
             return Ok(Heard::OutOfRange);
         }
@@ -246,7 +216,7 @@ impl Core {
     }
 
     /// The goal state and its time at `t` for the current task, if it can be known.
-    fn goal(&self, t: f64) -> Option<(f64, DVec3, DVec3)> {
+    fn goal(&self, t: f64) -> Option<GoalState> {
         self.goals.get(self.task)?.state_at(self.task, self.target, t, self.cfg.target_horizon)
     }
 
@@ -266,7 +236,7 @@ impl Core {
     /// Advances to time `t`: moves through the tasks, detects conflicts, replans when needed.
     pub fn tick(&mut self, t: f64) -> Vec<Action> {
         let mut actions = Vec::new();
-        let Some((_, p, v)) = self.state else { return actions };
+        let Some(Observed { p, v }) = self.state else { return actions };
         self.neighbours.retain(|_, k| t - k.heard <= self.cfg.neighbour_timeout);
         let mut reason = None;
         while self.task < self.goals.len() && t >= self.goals[self.task].end_time() - 1e-9 {
@@ -289,7 +259,7 @@ impl Core {
         }
         let fixed_arrival = matches!(self.goals[self.task], Goal::Fixed { .. })
             || matches!(self.goals[self.task], Goal::Moving { arrive, .. } if t < arrive);
-        let frozen = fixed_arrival && goal.0 - t < self.cfg.freeze;
+        let frozen = fixed_arrival && goal.time - t < self.cfg.freeze;
         // Conflict alarm, at every tick.
         let window = Window { t0: t, length: s.look_ahead, dt: s.sample_dt };
         let conflict = self
@@ -328,7 +298,7 @@ impl Core {
             self.neighbour_replanned = false;
         }
         let replanned = match reason {
-            Some(reason) if goal.0 - t >= 0.2 => {
+            Some(reason) if goal.time - t >= 0.2 => {
                 self.replan(t, p, v, goal, reason, &neighbours, &mut actions);
                 true
             }
@@ -354,11 +324,13 @@ impl Core {
         }
     }
 
-    fn goal_changed(&self, goal: (f64, DVec3, DVec3)) -> bool {
+    fn goal_changed(&self, goal: GoalState) -> bool {
         match self.planned_goal {
             None => true,
-            Some((t, p, v)) => {
-                (t - goal.0).abs() > 1e-6 || (p - goal.1).length() > 1e-3 || (v - goal.2).length() > 1e-3
+            Some(was) => {
+                (was.time - goal.time).abs() > 1e-6
+                    || (was.p - goal.p).length() > 1e-3
+                    || (was.v - goal.v).length() > 1e-3
             }
         }
     }
@@ -369,7 +341,7 @@ impl Core {
         t: f64,
         p: DVec3,
         v: DVec3,
-        goal: (f64, DVec3, DVec3),
+        goal: GoalState,
         reason: Reason,
         neighbours: &[Neighbour],
         actions: &mut Vec<Action>,
@@ -379,18 +351,18 @@ impl Core {
             Some(ps) if (ps.p - p).length() <= self.cfg.tracking_error_bound => (ps.p, ps.v),
             _ => (p, v),
         };
-        let chord = (goal.1 - p0).length();
+        let chord = (goal.p - p0).length();
         // Only the solids the plan can reach matter.
-        let reach = s.v_max * (goal.0 - t).min(s.look_ahead) + chord + s.r_safe;
+        let reach = s.v_max * (goal.time - t).min(s.look_ahead) + chord + s.r_safe;
         let solids: Vec<Solid> = self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect();
         let lateral = (0.5 * chord).clamp(5.0, 25.0);
         let problem = Problem {
             t0: t,
             p0,
             v0,
-            t_goal: goal.0,
-            p_goal: goal.1,
-            v_goal: goal.2,
+            t_goal: goal.time,
+            p_goal: goal.p,
+            v_goal: goal.v,
             neighbours,
             obstacles: &self.obstacles,
             solids: &solids,

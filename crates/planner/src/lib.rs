@@ -1,9 +1,11 @@
-//! The decentralized planner: the local problem, SQP and PSO, conflict detection, the DRHO core. No I/O.
+//! The decentralized planners: the local problem, SQP and PSO, conflict detection, the DRHO core, the DMPC baseline. No I/O.
 
 mod conflict;
 mod dmpc;
 mod dmpc_core;
 mod drho;
+mod goal;
+mod kind;
 mod obstacle;
 mod plan;
 mod problem;
@@ -12,8 +14,10 @@ mod solve;
 
 pub use conflict::{Conflict, Party, Window, first_conflict};
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
-pub use dmpc_core::{DmpcAction, DmpcCore, DmpcTrack, PredictionMessage};
-pub use drho::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, SolveReport, TargetSeen};
+pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessage};
+pub use drho::{Action, Core, CoreConfig, Heard, PlanMessage, Reason, SolveReport};
+pub use goal::{Goal, GoalState, TargetSeen};
+pub use kind::PlannerKind;
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{

@@ -17,7 +17,8 @@ pub struct Weights {
 }
 
 /// Which optimizer solves the local problem.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SolverKind {
     Sqp,
     Pso,

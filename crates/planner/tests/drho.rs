@@ -52,7 +52,7 @@ fn drive(core: &mut Core, from: f64, to: f64, extra: &[PlanMessage]) -> Vec<(f64
             }
             None => (DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO),
         };
-        core.observe_state(t, p, v);
+        core.observe_state(p, v);
         for m in extra {
             core.observe_neighbour(&PlanMessage { t, ..m.clone() }).unwrap();
         }
@@ -105,7 +105,7 @@ fn an_unresolvable_conflict_is_reported_and_the_safest_plan_flown() {
 #[test]
 fn messages_from_beyond_the_communication_range_are_ignored() {
     let mut core = Core::new(config(2, SolverKind::Sqp), goal([40.0, 0.0, -20.0], 20.0), vec![]);
-    core.observe_state(0.0, DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO);
+    core.observe_state(DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO);
     let far = neighbour_1([100.0, 0.0, -20.0], [100.0, 0.0, -20.0], 5.0);
     assert_eq!(core.observe_neighbour(&far), Ok(Heard::OutOfRange));
     let near = PlanMessage { position: [10.0, 0.0, -20.0], ..far.clone() };

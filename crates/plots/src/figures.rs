@@ -67,20 +67,20 @@ impl Kind {
             Kind::CostRatio => format!(
                 "Eq. 19 cost ratio {} / {} per tracking leg, over all tracking and over the whole mission (Fig. 12); \
                  below 1 the first is cheaper",
-                runs.first().map_or("?", |r| r.label.as_str()),
-                runs.get(1).map_or("?", |r| r.label.as_str())
+                runs.first().map_or("?", |r| r.label),
+                runs.get(1).map_or("?", |r| r.label)
             ),
         }
     }
 }
 
-/// plotters' errors are generic over the backend; the figure only needs their text.
-trait Text<T> {
-    fn d(self) -> Result<T, String>;
+/// plotters' errors are generic over the backend; a figure only needs their text.
+trait ErrText<T> {
+    fn err_text(self) -> Result<T, String>;
 }
 
-impl<T, E: std::fmt::Display> Text<T> for Result<T, E> {
-    fn d(self) -> Result<T, String> {
+impl<T, E: std::fmt::Display> ErrText<T> for Result<T, E> {
+    fn err_text(self) -> Result<T, String> {
         self.map_err(|e| e.to_string())
     }
 }
@@ -121,7 +121,7 @@ fn flight_altitude(runs: &[&Run]) -> f64 {
 }
 
 pub(crate) fn draw<DB: DrawingBackend>(kind: Kind, root: &Area<DB>, m: &Mission, runs: &[&Run]) -> Result<(), String> {
-    root.fill(&WHITE).d()?;
+    root.fill(&WHITE).err_text()?;
     match kind {
         Kind::LegCosts => return leg_costs(root, runs[0]),
         Kind::CostRatio => return cost_ratio(root, runs),
@@ -146,7 +146,7 @@ fn end_time(runs: &[&Run]) -> f64 {
 }
 
 /// One UAV's values over time; samples missing the UAV are skipped.
-fn series(run: &Run, j: usize, f: impl Fn(&world::TrackPoint) -> f64) -> Vec<(f64, f64)> {
+fn series(run: &Run, j: usize, f: impl Fn(&results::TrackPoint) -> f64) -> Vec<(f64, f64)> {
     run.samples.iter().filter_map(|s| s.uavs.get(j).map(|u| (s.t, f(u)))).collect()
 }
 
@@ -159,9 +159,9 @@ fn centered(size: u32) -> TextStyle<'static> {
 }
 
 fn message<DB: DrawingBackend>(area: &Area<DB>, title: &str, text: &str) -> Result<(), String> {
-    let body = area.titled(title, caption_style()).d()?;
+    let body = area.titled(title, caption_style()).err_text()?;
     let (w, h) = body.dim_in_pixel();
-    body.draw(&plotters::element::Text::new(text.to_string(), (w as i32 / 2, h as i32 / 2), centered(18))).d()
+    body.draw(&plotters::element::Text::new(text.to_string(), (w as i32 / 2, h as i32 / 2), centered(18))).err_text()
 }
 
 /// What a legend lists: a label, a colour, and whether the line is dashed.
@@ -175,13 +175,13 @@ fn with_legend<DB: DrawingBackend>(area: &Area<DB>, entries: &[Entry]) -> Result
         let y = 70 + 24 * k as i32;
         if *dashed {
             for x in [8, 20, 32] {
-                side.draw(&PathElement::new(vec![(x, y), (x + 7, y)], c.stroke_width(2))).d()?;
+                side.draw(&PathElement::new(vec![(x, y), (x + 7, y)], c.stroke_width(2))).err_text()?;
             }
         } else {
-            side.draw(&PathElement::new(vec![(8, y), (39, y)], c.stroke_width(2))).d()?;
+            side.draw(&PathElement::new(vec![(8, y), (39, y)], c.stroke_width(2))).err_text()?;
         }
         let style = TextStyle::from((FONT, 14).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-        side.draw(&plotters::element::Text::new(label.clone(), (46, y), style)).d()?;
+        side.draw(&plotters::element::Text::new(label.clone(), (46, y), style)).err_text()?;
     }
     Ok(chart)
 }
@@ -245,7 +245,7 @@ fn key_times(m: &Mission, t_end: f64) -> Vec<f64> {
     ts
 }
 
-fn nearest_sample(run: &Run, t: f64) -> Option<&world::Sample> {
+fn nearest_sample<'a>(run: &Run<'a>, t: f64) -> Option<&'a results::Sample> {
     let i = run.samples.partition_point(|s| s.t < t);
     [i.checked_sub(1), Some(i)]
         .into_iter()
@@ -265,7 +265,7 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
         }
     };
     for r in runs {
-        for s in &r.samples {
+        for s in r.samples {
             for u in &s.uavs {
                 grow(u.p[1], u.p[0]);
             }
@@ -288,15 +288,15 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
         .x_label_area_size(45)
         .y_label_area_size(55)
         .build_cartesian_2d(mid[0] - hx..mid[0] + hx, mid[1] - hy..mid[1] + hy)
-        .d()?;
-    chart.configure_mesh().x_desc("y, east (m)").y_desc("x, north (m)").light_line_style(GRID).draw().d()?;
+        .err_text()?;
+    chart.configure_mesh().x_desc("y, east (m)").y_desc("x, north (m)").light_line_style(GRID).draw().err_text()?;
     // Footprints light, the cross-section at the flight altitude dark (a cone narrows with height).
     let alt = flight_altitude(runs);
     for b in &m.buildings {
         let pts: Vec<(f64, f64)> = b.footprint().iter().map(|q| (q[1], q[0])).collect();
         let mut outline = pts.clone();
         outline.extend(pts.first().copied());
-        chart.draw_series(std::iter::once(Polygon::new(pts.clone(), FOOTPRINT.filled()))).d()?;
+        chart.draw_series(std::iter::once(Polygon::new(pts.clone(), FOOTPRINT.filled()))).err_text()?;
         let spec = b.spec();
         let shrink = match spec {
             BuildingSpec::Cone { height, .. } => 1.0 - alt / height,
@@ -306,13 +306,13 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
             let c = spec.center();
             let section: Vec<(f64, f64)> =
                 pts.iter().map(|&(e, n)| (c[1] + (e - c[1]) * shrink, c[0] + (n - c[0]) * shrink)).collect();
-            chart.draw_series(std::iter::once(Polygon::new(section, SECTION.filled()))).d()?;
+            chart.draw_series(std::iter::once(Polygon::new(section, SECTION.filled()))).err_text()?;
         }
-        chart.draw_series(std::iter::once(PathElement::new(outline, RGBColor(110, 110, 110)))).d()?;
+        chart.draw_series(std::iter::once(PathElement::new(outline, RGBColor(110, 110, 110)))).err_text()?;
         let c = spec.center();
         chart
             .draw_series(std::iter::once(plotters::element::Text::new(b.id().to_string(), (c[1], c[0]), centered(15))))
-            .d()?;
+            .err_text()?;
     }
     for (j, id) in run.ids.iter().enumerate() {
         let c = color(j);
@@ -321,15 +321,15 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
         let start = line.first().copied();
         chart
             .draw_series(LineSeries::new(line, c.stroke_width(2)))
-            .d()?
+            .err_text()?
             .label(format!("UAV {id}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart.draw_series(start.map(|p| Circle::new(p, 5, c.filled()))).d()?;
+        chart.draw_series(start.map(|p| Circle::new(p, 5, c.filled()))).err_text()?;
     }
     if !m.buildings.is_empty() {
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-            .d()?
+            .err_text()?
             .label(format!("building at {alt:.0} m up (light: footprint)"))
             .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], SECTION.filled()));
     }
@@ -337,7 +337,7 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
     if !middles.is_empty() {
         chart
             .draw_series(middles.iter().map(|p| TriangleMarker::new((p.y, p.x), 9, BLACK.filled())))
-            .d()?
+            .err_text()?
             .label("middle point")
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
     }
@@ -348,7 +348,7 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
     for t in key_times(m, end_time(&[run])) {
         let Some(s) = nearest_sample(run, t) else { continue };
         let pts: Vec<(f64, f64)> = s.uavs.iter().map(|u| (u.p[1], u.p[0])).collect();
-        let dots = chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLACK.filled()))).d()?;
+        let dots = chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLACK.filled()))).err_text()?;
         if first {
             dots.label("formation at key times").legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
             first = false;
@@ -364,7 +364,7 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
     let style = TextStyle::from((FONT, 14).into_font()).pos(Pos::new(HPos::Right, VPos::Center));
     chart
         .draw_series(labels.into_iter().map(|(at, text)| plotters::element::Text::new(text, at, style.clone())))
-        .d()?;
+        .err_text()?;
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperLeft)
@@ -372,7 +372,7 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
         .border_style(BLACK)
         .label_font((FONT, 14))
         .draw()
-        .d()
+        .err_text()
 }
 
 /// One labelled line of a distance chart, in pieces (gaps where it is undefined).
@@ -403,17 +403,19 @@ impl DistanceChart<'_> {
             .x_label_area_size(45)
             .y_label_area_size(65)
             .build_cartesian_2d(0.0..self.t_end, (lo..hi).log_scale())
-            .d()?;
-        chart.configure_mesh().x_desc("time (s)").y_desc(self.y_desc).light_line_style(GRID).draw().d()?;
+            .err_text()?;
+        chart.configure_mesh().x_desc("time (s)").y_desc(self.y_desc).light_line_style(GRID).draw().err_text()?;
         for (_, c, pieces) in self.lines {
             for piece in pieces {
                 chart
                     .draw_series(LineSeries::new(piece.into_iter().map(|(t, d)| (t, d.max(lo))), c.stroke_width(2)))
-                    .d()?;
+                    .err_text()?;
             }
         }
         for (r, c, _) in limits {
-            chart.draw_series(DashedLineSeries::new(vec![(0.0, r), (self.t_end, r)], 10, 6, c.stroke_width(2))).d()?;
+            chart
+                .draw_series(DashedLineSeries::new(vec![(0.0, r), (self.t_end, r)], 10, 6, c.stroke_width(2)))
+                .err_text()?;
         }
         Ok(())
     }
@@ -425,7 +427,7 @@ fn bounds(lines: &[Line]) -> (f64, f64) {
 }
 
 fn separation_lines(run: &Run) -> (u32, Vec<Line>) {
-    let focus = run.ids.iter().position(|&id| id == run.closest_pair.0).unwrap_or(0);
+    let focus = run.ids.iter().position(|&id| Some(id) == run.closest).unwrap_or(0);
     let lines = (0..run.ids.len())
         .filter(|&j| j != focus)
         .map(|j| {
@@ -490,7 +492,7 @@ fn building_lines(m: &Mission, run: &Run) -> Vec<Line> {
     (0..run.ids.len())
         .map(|j| {
             let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-            for s in &run.samples {
+            for s in run.samples {
                 let Some(u) = s.uavs.get(j) else { continue };
                 let p = DVec3::from_array(u.p);
                 let d = m.buildings.iter().filter_map(|b| horizontal_distance(b.spec(), p)).reduce(f64::min);
@@ -532,7 +534,7 @@ fn buildings<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k:
 fn speeds<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: usize) -> Result<(), String> {
     let run = runs[k];
     let v_max = m.config.params.v_max;
-    let speed = |u: &world::TrackPoint| DVec3::from_array(u.v).length();
+    let speed = |u: &results::TrackPoint| DVec3::from_array(u.v).length();
     let top = runs.iter().flat_map(|r| r.samples.iter().flat_map(|s| s.uavs.iter().map(speed))).fold(v_max, f64::max);
     let t_end = end_time(runs);
     let red = RGBColor(200, 0, 0);
@@ -546,16 +548,18 @@ fn speeds<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
         .x_label_area_size(45)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..t_end, 0.0..top * 1.1)
-        .d()?;
-    chart.configure_mesh().x_desc("time (s)").y_desc("speed (m/s)").light_line_style(GRID).draw().d()?;
+        .err_text()?;
+    chart.configure_mesh().x_desc("time (s)").y_desc("speed (m/s)").light_line_style(GRID).draw().err_text()?;
     for j in 0..run.ids.len() {
-        chart.draw_series(LineSeries::new(series(run, j, speed), color(j).stroke_width(2))).d()?;
+        chart.draw_series(LineSeries::new(series(run, j, speed), color(j).stroke_width(2))).err_text()?;
     }
-    chart.draw_series(DashedLineSeries::new(vec![(0.0, v_max), (t_end, v_max)], 10, 6, red.stroke_width(2))).d()?;
+    chart
+        .draw_series(DashedLineSeries::new(vec![(0.0, v_max), (t_end, v_max)], 10, 6, red.stroke_width(2)))
+        .err_text()?;
     Ok(())
 }
 
-type Component = (&'static str, fn(&world::TrackPoint) -> f64, fn(&world::TrackPoint) -> f64);
+type Component = (&'static str, fn(&results::TrackPoint) -> f64, fn(&results::TrackPoint) -> f64);
 
 /// North, east and altitude (up), then their rates: what a reader compares with the reference.
 const COMPONENTS: [Component; 6] = [
@@ -571,13 +575,13 @@ fn uav1<DB: DrawingBackend>(area: &Area<DB>, runs: &[&Run], k: usize) -> Result<
     let run = runs[k];
     let id = run.ids.first().copied().unwrap_or(1);
     let title = format!("{}: UAV {id} (solid, colour) against its reference (dashed, black)", run.label);
-    let body = area.titled(&title, caption_style()).d()?;
+    let body = area.titled(&title, caption_style()).err_text()?;
     let cells = body.split_evenly((2, 3));
     let t_end = end_time(runs);
     for (cell, (name, flown, wanted)) in cells.iter().zip(COMPONENTS) {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for r in runs {
-            for s in &r.samples {
+            for s in r.samples {
                 if let Some(u) = s.uavs.first() {
                     for v in [flown(u), wanted(u)] {
                         lo = lo.min(v);
@@ -593,15 +597,15 @@ fn uav1<DB: DrawingBackend>(area: &Area<DB>, runs: &[&Run], k: usize) -> Result<
             .x_label_area_size(35)
             .y_label_area_size(50)
             .build_cartesian_2d(0.0..t_end, lo - pad..hi + pad)
-            .d()?;
-        chart.configure_mesh().x_desc("time (s)").light_line_style(GRID).label_style((FONT, 12)).draw().d()?;
-        chart.draw_series(LineSeries::new(series(run, 0, flown), color(0).stroke_width(2))).d()?;
-        chart.draw_series(DashedLineSeries::new(series(run, 0, wanted), 6, 4, BLACK.stroke_width(1))).d()?;
+            .err_text()?;
+        chart.configure_mesh().x_desc("time (s)").light_line_style(GRID).label_style((FONT, 12)).draw().err_text()?;
+        chart.draw_series(LineSeries::new(series(run, 0, flown), color(0).stroke_width(2))).err_text()?;
+        chart.draw_series(DashedLineSeries::new(series(run, 0, wanted), 6, 4, BLACK.stroke_width(1))).err_text()?;
     }
     Ok(())
 }
 
-fn leg_label(l: &world::LegCost, with_task: bool) -> String {
+fn leg_label(l: &results::LegCost, with_task: bool) -> String {
     let task = if with_task { format!("task {} ", l.task) } else { String::new() };
     format!("{task}{:.0}–{:.0} s {}", l.t0_s, l.t1_s, l.kind)
 }
@@ -632,7 +636,7 @@ fn bars<DB: DrawingBackend>(
         .x_label_area_size(45)
         .y_label_area_size(65)
         .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..top)
-        .d()?;
+        .err_text()?;
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -642,22 +646,22 @@ fn bars<DB: DrawingBackend>(
         .y_desc(y_desc)
         .light_line_style(GRID)
         .draw()
-        .d()?;
+        .err_text()?;
     for (i, (_, v, c)) in bars.iter().enumerate() {
         if !v.is_finite() {
             continue;
         }
         let x = i as f64;
-        chart.draw_series(std::iter::once(Rectangle::new([(x - 0.32, 0.0), (x + 0.32, *v)], c.filled()))).d()?;
+        chart.draw_series(std::iter::once(Rectangle::new([(x - 0.32, 0.0), (x + 0.32, *v)], c.filled()))).err_text()?;
         let above = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Center, VPos::Bottom));
         chart
             .draw_series(std::iter::once(plotters::element::Text::new(format!("{v:.3}"), (x, *v + top * 0.01), above)))
-            .d()?;
+            .err_text()?;
     }
     if let Some(y) = line_at {
         chart
             .draw_series(DashedLineSeries::new(vec![(-0.5, y), (n as f64 - 0.5, y)], 10, 6, BLACK.stroke_width(1)))
-            .d()?;
+            .err_text()?;
     }
     Ok(())
 }
@@ -682,7 +686,7 @@ fn cost_ratio<DB: DrawingBackend>(area: &Area<DB>, runs: &[&Run]) -> Result<(), 
     let paint = |r: f64| if r < 1.0 { RGBColor(44, 160, 44) } else { RGBColor(214, 39, 40) };
     let with_task = a.legs.iter().any(|l| l.task != a.legs[0].task);
     let mut out: Vec<(String, f64, RGBColor)> = Vec::new();
-    for l in &a.legs {
+    for l in a.legs {
         if let Some(o) = b.legs.iter().find(|o| o.task == l.task && o.leg == l.leg) {
             let r = ratio(l.cost, o.cost);
             out.push((leg_label(l, with_task), r, paint(r)));

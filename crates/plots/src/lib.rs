@@ -9,26 +9,39 @@ mod figures;
 use std::sync::OnceLock;
 
 use plotters::prelude::*;
+use results::{LegCost, Metrics, Sample};
 use scenario::Mission;
-use world::{LegCost, Sample};
 
 pub use figures::horizontal_distance;
 
-/// What the figures need of one run.
+/// What the figures need of one run: its metrics and its 10 Hz track.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Run {
+pub struct Run<'a> {
     /// How panels and legends name the run, e.g. "tau-G DRHO".
-    pub label: String,
+    label: &'static str,
     /// UAV ids, in the order of each sample's `uavs`.
-    pub ids: Vec<u32>,
-    /// The 10 Hz track.
-    pub samples: Vec<Sample>,
+    ids: Vec<u32>,
+    samples: &'a [Sample],
     /// Eq. 19 per leg of the tracking tasks.
-    pub legs: Vec<LegCost>,
-    /// The two UAVs that came closest: the first is "the most dangerous UAV" of Fig. 9.
-    pub closest_pair: (u32, u32),
+    legs: &'a [LegCost],
+    /// The first of the two UAVs that came closest: "the most dangerous UAV" of Fig. 9.
+    closest: Option<u32>,
     /// Eq. 19 over the whole run (over the tracking tasks it is the sum of `legs`).
-    pub cost_total: f64,
+    cost_total: f64,
+}
+
+impl<'a> Run<'a> {
+    /// A run as its `metrics.json` and `track.csv` describe it.
+    pub fn new(metrics: &'a Metrics, samples: &'a [Sample]) -> Run<'a> {
+        Run {
+            label: metrics.planner.label(),
+            ids: metrics.ids(),
+            samples,
+            legs: &metrics.cost.tracking_legs,
+            closest: metrics.min_separation_at.map(|p| p.uavs[0]),
+            cost_total: metrics.cost.total,
+        }
+    }
 }
 
 /// One rendered figure.
@@ -45,7 +58,7 @@ pub struct Figure {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlotError {
     #[error("run `{label}` has no samples to plot")]
-    Empty { label: String },
+    Empty { label: &'static str },
     #[error("no runs to plot")]
     NoRuns,
     #[error("the compiled-in font could not be loaded")]
@@ -90,7 +103,7 @@ fn render(kind: figures::Kind, mission: &Mission, runs: &[&Run]) -> Result<Figur
         return Err(PlotError::NoRuns);
     }
     if let Some(r) = runs.iter().find(|r| r.samples.is_empty() || r.ids.is_empty()) {
-        return Err(PlotError::Empty { label: r.label.clone() });
+        return Err(PlotError::Empty { label: r.label });
     }
     let name = kind.name();
     let (w, h) = kind.size(runs.len());

@@ -1,38 +1,28 @@
 //! The figures of real runs: every file decodes, is the promised size, is not blank, shows each UAV's
 //! colour, and the same run gives the same bytes.
 
+use brain::NoClock;
 use glam::DVec3;
+use planner::PlannerKind;
 use plots::{Figure, PlotError, Run, horizontal_distance};
 use scenario::{BuildingSpec, Mission};
-use world::{NoClock, RunOptions, RunResult, run, run_dmpc};
+use world::{RunOptions, RunResult, run};
 
 fn mission(name: &str) -> Mission {
     let path = format!("{}/../../configs/{name}", env!("CARGO_MANIFEST_DIR"));
     Mission::from_toml(&path, &std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
-fn as_run(label: &str, r: &RunResult) -> Run {
-    let m = &r.metrics;
-    Run {
-        label: label.to_string(),
-        ids: m.per_uav.iter().map(|u| u.uav).collect(),
-        samples: r.recorder.samples.clone(),
-        legs: m.cost.tracking_legs.clone(),
-        closest_pair: (m.min_separation_at.1, m.min_separation_at.2),
-        cost_total: m.cost.total,
-    }
+fn as_run(r: &RunResult) -> Run<'_> {
+    Run::new(&r.metrics, &r.recorder.samples)
 }
 
 /// Urban through the aggregation at 91 s and into the first tracking leg.
-fn urban(dmpc: bool) -> (Mission, Run) {
+fn urban(planner: PlannerKind) -> (Mission, RunResult) {
     let m = mission("urban.toml");
-    let opts = RunOptions { uavs: 5, solver: None, seed: None, until: Some(100.0) };
-    let r = if dmpc {
-        run_dmpc(m.clone(), opts, &NoClock, &mut |_| {})
-    } else {
-        run(m.clone(), opts, &NoClock, &mut |_| {})
-    };
-    (m, as_run(if dmpc { "DMPC" } else { "tau-G DRHO" }, &r.unwrap()))
+    let opts = RunOptions { until: Some(100.0), ..RunOptions::new(planner, 5) };
+    let r = run(m.clone(), opts, &NoClock, &mut |_| {}).unwrap();
+    (m, r)
 }
 
 /// Decodes the PNG: (width, height, RGB bytes).
@@ -62,8 +52,8 @@ fn assert_drawn(f: &Figure, min_ink: f64) {
 
 #[test]
 fn a_single_run_gives_every_figure_with_each_uav_drawn() {
-    let (m, r) = urban(false);
-    let figs = plots::single(&m, &r).unwrap();
+    let (m, r) = urban(PlannerKind::TauG);
+    let figs = plots::single(&m, &as_run(&r)).unwrap();
     let names: Vec<&str> = figs.iter().map(|f| f.name).collect();
     assert_eq!(names, ["tracks", "separation", "uav1", "buildings", "speeds", "tracking_cost"]);
     for f in &figs {
@@ -79,7 +69,8 @@ fn a_single_run_gives_every_figure_with_each_uav_drawn() {
     }
     // The separation figure draws the four other UAVs, not the focus one.
     let (_, _, rgb) = decode(&figs[1]);
-    let focus = r.ids.iter().position(|&id| id == r.closest_pair.0).unwrap();
+    let ids = r.metrics.ids();
+    let focus = ids.iter().position(|&id| id == r.metrics.min_separation_at.unwrap().uavs[0]).unwrap();
     let drawn = UAV_COLOURS.iter().filter(|c| pixels_of(&rgb, **c) > 200).count();
     assert_eq!(drawn, 4, "focus UAV {} plus four others", focus + 1);
     // Buildings are on the map: footprints light grey, cross-sections at the flight altitude darker.
@@ -87,14 +78,16 @@ fn a_single_run_gives_every_figure_with_each_uav_drawn() {
     assert!(pixels_of(&rgb, [228, 228, 228]) > 500, "building footprints");
     assert!(pixels_of(&rgb, [190, 190, 190]) > 2000, "building cross-sections");
     // The first tracking leg began at 91 s: one bar.
-    assert_eq!(r.legs.len(), 1, "{:?}", r.legs);
+    let legs = &r.metrics.cost.tracking_legs;
+    assert_eq!(legs.len(), 1, "{legs:?}");
     assert!(figs[5].svg.contains("91–121 s straight") || figs[5].svg.contains("91&#8211;121"), "leg label");
 }
 
 #[test]
 fn compare_puts_the_runs_side_by_side_and_adds_the_ratio() {
-    let (m, a) = urban(false);
-    let (_, b) = urban(true);
+    let (m, a) = urban(PlannerKind::TauG);
+    let (_, b) = urban(PlannerKind::Dmpc);
+    let (a, b) = (as_run(&a), as_run(&b));
     let figs = plots::compare(&m, &a, &b).unwrap();
     let names: Vec<&str> = figs.iter().map(|f| f.name).collect();
     assert_eq!(names, ["tracks", "separation", "uav1", "buildings", "speeds", "cost_ratio"]);
@@ -112,18 +105,17 @@ fn compare_puts_the_runs_side_by_side_and_adds_the_ratio() {
 
 #[test]
 fn the_same_run_draws_the_same_bytes() {
-    let (m, r) = urban(false);
-    let a = plots::single(&m, &r).unwrap();
-    let b = plots::single(&m, &r).unwrap();
+    let (m, r) = urban(PlannerKind::TauG);
+    let a = plots::single(&m, &as_run(&r)).unwrap();
+    let b = plots::single(&m, &as_run(&r)).unwrap();
     assert_eq!(a, b);
 }
 
 #[test]
 fn a_mission_without_buildings_or_tracking_says_so() {
     let m = mission("crossing.toml");
-    let r =
-        run(m.clone(), RunOptions { uavs: 3, solver: None, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap();
-    let figs = plots::single(&m, &as_run("tau-G DRHO", &r)).unwrap();
+    let r = run(m.clone(), RunOptions::new(PlannerKind::TauG, 3), &NoClock, &mut |_| {}).unwrap();
+    let figs = plots::single(&m, &as_run(&r)).unwrap();
     let text = |name: &str| figs.iter().find(|f| f.name == name).unwrap().svg.clone();
     assert!(text("buildings").contains("no buildings in this mission"));
     assert!(text("tracking_cost").contains("no tracking tasks in this mission"));
@@ -135,15 +127,11 @@ fn a_mission_without_buildings_or_tracking_says_so() {
 #[test]
 fn an_empty_run_is_an_error_not_a_panic() {
     let m = mission("crossing.toml");
-    let r = Run {
-        label: "empty".to_string(),
-        ids: vec![1, 2, 3],
-        samples: Vec::new(),
-        legs: Vec::new(),
-        closest_pair: (1, 2),
-        cost_total: 0.0,
-    };
-    assert_eq!(plots::single(&m, &r).unwrap_err(), PlotError::Empty { label: "empty".to_string() });
+    let r =
+        run(m.clone(), RunOptions { until: Some(1.0), ..RunOptions::new(PlannerKind::TauG, 3) }, &NoClock, &mut |_| {})
+            .unwrap();
+    let empty = Run::new(&r.metrics, &[]);
+    assert_eq!(plots::single(&m, &empty).unwrap_err(), PlotError::Empty { label: "tau-G DRHO" });
 }
 
 #[test]

@@ -5,45 +5,24 @@
 //! other-version or malformed payload is a [`DecodeError`] for the receiver to
 //! count and drop.
 
-use planner::{DmpcTrack, PlanMessage, PredictionMessage, SolveReport};
+use brain::{Broadcast, Outcome, Sensed};
 use serde::{Deserialize, Serialize};
-use taug::TrajectoryParams;
 
-/// Bumped whenever a message changes shape.
-pub const PROTOCOL_VERSION: u16 = 1;
+/// Bumped whenever a message changes shape (2: `Sense` carries `Sensed`, `Done` an `Outcome`).
+pub const PROTOCOL_VERSION: u16 = 2;
 
-/// What UAV `id` senses at one lockstep instant, from world-sim.
+/// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sense {
+    /// The instant's index.
     pub step: u64,
-    pub t: f64,
-    pub p: [f64; 3],
-    pub v: [f64; 3],
-    /// The active task's index and its moving target's state.
-    pub target: Option<(u32, [f64; 3], [f64; 3])>,
-    /// Obstacle points within R_view.
-    pub points: Vec<[f64; 3]>,
-    /// The UAVs that published a plan at the previous instant: wait for those plans
-    /// (their `t` is that instant's) before ticking.
+    /// The planner's input, as the in-process runner passes it.
+    pub sensed: Sensed,
+    /// The UAVs that broadcast at the previous instant: wait for those broadcasts (their `t` is
+    /// that instant's) before stepping.
     pub expect: Vec<u32>,
     /// The instant's plans are the last: the mission ends after this instant.
     pub last: bool,
-}
-
-/// Message counters of one tick.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct Counts {
-    pub sent: u64,
-    pub received: u64,
-    pub out_of_range: u64,
-    pub malformed: u64,
-}
-
-/// One local problem as reported by an agent.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Solve {
-    pub report: SolveReport,
-    pub wall_ms: f64,
 }
 
 /// An agent's outcome of one instant, to world-sim.
@@ -51,15 +30,8 @@ pub struct Solve {
 pub struct Done {
     pub id: u32,
     pub step: u64,
-    /// The plan to fly from now on, when the agent published one (also on its plan key).
-    pub plan: Option<Vec<TrajectoryParams>>,
-    /// A DMPC agent's track to fly instead.
-    pub dmpc: Option<DmpcTrack>,
-    /// The version it published, so world-sim can tell the others what to wait for.
-    pub published: Option<u32>,
-    pub solves: Vec<Solve>,
-    pub unresolved: u32,
-    pub counts: Counts,
+    /// Exactly what the in-process runner would apply (its broadcast also went out on the plan key).
+    pub outcome: Outcome,
 }
 
 /// An agent is up and subscribed.
@@ -82,9 +54,8 @@ pub enum Control {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Body {
     Sense(Sense),
-    Plan(PlanMessage),
-    /// A DMPC agent's broadcast (its predicted positions), on the same plan keys.
-    Prediction(PredictionMessage),
+    /// A plan (tau-G) or a prediction (DMPC), on the sender's plan key.
+    Broadcast(Broadcast),
     Done(Done),
     Ready(Ready),
     Control(Control),

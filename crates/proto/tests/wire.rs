@@ -1,7 +1,9 @@
 //! Every message round-trips; garbage, truncation and other versions are errors, never panics.
 
-use planner::{PlanMessage, Reason, Shape, SolveReport};
-use proto::{Body, Control, Counts, DecodeError, Done, PROTOCOL_VERSION, Ready, Sense, Solve, decode, encode};
+use brain::{Broadcast, Fly, Messages, Outcome, Sensed, Solve, SolveSample};
+use glam::DVec3;
+use planner::{DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, Reason, Shape, SolveReport, TargetSeen};
+use proto::{Body, Control, DecodeError, Done, PROTOCOL_VERSION, Ready, Sense, decode, encode};
 use taug::TrajectoryParams;
 
 fn samples() -> Vec<Body> {
@@ -14,47 +16,72 @@ fn samples() -> Vec<Body> {
         v_goal: [2.0, 0.0, 0.0],
         k: [0.3, 0.2, 0.4],
     };
+    let plan = PlanMessage { id: 2, version: 4, t: 0.6, position: [1.0; 3], segments: vec![seg, seg] };
+    let prediction = PredictionMessage { id: 3, t: 1.0, h: 0.5, position: [1.0; 3], positions: vec![[2.0; 3]; 5] };
+    let counts = Messages { sent: 1, received: 2, out_of_range: 3, malformed: 0 };
     vec![
         Body::Sense(Sense {
             step: 7,
-            t: 0.7,
-            p: [1.0, 2.0, -20.0],
-            v: [0.0; 3],
-            target: Some((1, [3.0; 3], [1.0, 0.0, 0.0])),
-            points: vec![[5.0, 5.0, -20.0]; 3],
+            sensed: Sensed {
+                t: 0.7,
+                p: DVec3::new(1.0, 2.0, -20.0),
+                v: DVec3::ZERO,
+                target: Some(TargetSeen { task: 1, t: 0.7, p: DVec3::splat(3.0), v: DVec3::X }),
+                points: vec![DVec3::new(5.0, 5.0, -20.0); 3],
+            },
             expect: vec![2, 3],
             last: false,
         }),
-        Body::Plan(PlanMessage { id: 2, version: 4, t: 0.6, position: [1.0; 3], segments: vec![seg, seg] }),
+        Body::Broadcast(Broadcast::Plan(plan.clone())),
+        Body::Broadcast(Broadcast::Prediction(prediction.clone())),
         Body::Done(Done {
             id: 2,
             step: 7,
-            plan: Some(vec![seg]),
-            dmpc: None,
-            published: Some(4),
-            solves: vec![Solve {
-                report: SolveReport {
-                    t: 0.7,
-                    reason: Reason::Conflict,
-                    shape: Shape::Via,
-                    evaluations: 80,
-                    iterations: 9,
-                    cost: 1.2,
-                    feasible: true,
-                },
-                wall_ms: 0.4,
-            }],
-            unresolved: 1,
-            counts: Counts { sent: 1, received: 2, out_of_range: 3, malformed: 0 },
+            outcome: Outcome {
+                fly: Some(Fly::Plan(plan)),
+                solves: vec![SolveSample {
+                    uav: 2,
+                    solve: Solve::Drho(SolveReport {
+                        t: 0.7,
+                        reason: Reason::Conflict,
+                        shape: Shape::Via,
+                        evaluations: 80,
+                        iterations: 9,
+                        cost: 1.2,
+                        feasible: true,
+                    }),
+                    wall_ms: 0.4,
+                }],
+                unresolved: 1,
+                messages: counts,
+            },
         }),
-        Body::Ready(Ready { id: 5, pid: 1234 }),
-        Body::Prediction(planner::PredictionMessage {
+        Body::Done(Done {
             id: 3,
-            t: 1.0,
-            h: 0.5,
-            position: [1.0; 3],
-            positions: vec![[2.0; 3]; 5],
+            step: 8,
+            outcome: Outcome {
+                fly: Some(Fly::Dmpc {
+                    track: DmpcTrack {
+                        t0: 1.0,
+                        h: 0.5,
+                        p0: [1.0; 3],
+                        v0: [0.0; 3],
+                        inputs: vec![[0.5, 0.0, 0.0]; 3],
+                        steps: 5,
+                    },
+                    prediction,
+                }),
+                solves: vec![SolveSample {
+                    uav: 3,
+                    solve: Solve::Dmpc(DmpcSolve { t: 1.0, iterations: 12, ok: true, relaxed: false, cost: 3.5 }),
+                    wall_ms: 0.1,
+                }],
+                unresolved: 0,
+                messages: counts,
+            },
         }),
+        Body::Done(Done { id: 4, step: 9, outcome: Outcome::default() }),
+        Body::Ready(Ready { id: 5, pid: 1234 }),
         Body::Control(Control::Start),
         Body::Control(Control::Shutdown { reason: "done".into() }),
     ]

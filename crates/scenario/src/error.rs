@@ -132,3 +132,13 @@ pub fn key_spans(text: &str, name: &str) -> Vec<Range<usize>> {
     out.sort_by_key(|r| r.start);
     out
 }
+
+/// A validation failure before it is located in the file.
+pub(crate) struct Invalid {
+    pub path: FieldPath,
+    pub message: String,
+}
+
+pub(crate) fn invalid(path: FieldPath, message: impl Into<String>) -> Invalid {
+    Invalid { path, message: message.into() }
+}

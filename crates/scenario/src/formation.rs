@@ -5,8 +5,7 @@ use std::collections::BTreeMap;
 use glam::DVec3;
 
 use crate::config::MissionConfig;
-use crate::error::FieldPath;
-use crate::mission::{Invalid, invalid};
+use crate::error::{FieldPath, Invalid, invalid};
 
 /// A formation's slots by UAV id.
 #[derive(Debug, Clone, PartialEq)]

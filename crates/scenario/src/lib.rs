@@ -10,11 +10,15 @@ mod error;
 mod formation;
 mod mission;
 mod path;
+mod task;
 mod validate;
 
 pub use building::{Building, BuildingSpec, Nearest};
 pub use config::{MissionConfig, Solver};
 pub use error::{ConfigError, FieldPath, Seg};
 pub use formation::{Change, Formation, Formations};
-pub use mission::{Mission, TargetState, Task, Uav, moving_slot};
-pub use path::{Leg, Path, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate};
+pub use mission::{Mission, TargetState, moving_slot};
+pub use path::{
+    Leg, LegKind, Path, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate,
+};
+pub use task::{Task, TaskKind, Uav};

@@ -3,61 +3,17 @@
 use glam::DVec3;
 
 use crate::building::Building;
-use crate::config::{MissionConfig, TaskSpec};
-use crate::error::{ConfigError, FieldPath, line_col, span_of};
+use crate::config::MissionConfig;
+use crate::error::{ConfigError, FieldPath, invalid, line_col, span_of};
 use crate::formation::Formations;
 use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
+use crate::task::{Task, Uav};
 
 /// Position and velocity a UAV is asked to have.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TargetState {
     pub p: DVec3,
     pub v: DVec3,
-}
-
-/// What a task asks for, compiled.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Task {
-    /// A static 4D waypoint.
-    Waypoint { position: DVec3, velocity: DVec3, time: f64 },
-    /// Reach the formation slot at `arrive`, keep it until `until`.
-    Formation { arrive: f64, until: f64 },
-    /// Reach the target (index into `Mission::targets`) plus offset at `arrive`, follow it until `until`.
-    Follow { target: usize, offset: DVec3, arrive: f64, until: f64 },
-}
-
-impl Task {
-    /// The time by which the task's goal state must be reached exactly.
-    pub fn arrival_time(&self) -> f64 {
-        match *self {
-            Task::Waypoint { time, .. } => time,
-            Task::Formation { arrive, .. } | Task::Follow { arrive, .. } => arrive,
-        }
-    }
-
-    /// When the task is over (for a waypoint: at its time).
-    pub fn end_time(&self) -> f64 {
-        match *self {
-            Task::Waypoint { time, .. } => time,
-            Task::Formation { until, .. } | Task::Follow { until, .. } => until,
-        }
-    }
-
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Task::Waypoint { .. } => "waypoint",
-            Task::Formation { .. } => "formation",
-            Task::Follow { .. } => "follow",
-        }
-    }
-}
-
-/// One UAV of the mission.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Uav {
-    pub id: u32,
-    pub start: DVec3,
-    pub tasks: Vec<Task>,
 }
 
 /// A mission that passed every check.
@@ -72,16 +28,6 @@ pub struct Mission {
     pub uavs: Vec<Uav>,
     /// When the mission ends, s.
     pub end_time: f64,
-}
-
-/// A validation failure before it is located in the file.
-pub(crate) struct Invalid {
-    pub path: FieldPath,
-    pub message: String,
-}
-
-pub(crate) fn invalid(path: FieldPath, message: impl Into<String>) -> Invalid {
-    Invalid { path, message: message.into() }
 }
 
 impl Mission {
@@ -116,7 +62,7 @@ impl Mission {
         })
     }
 
-    fn from_config(config: MissionConfig) -> Result<Mission, Invalid> {
+    fn from_config(config: MissionConfig) -> Result<Mission, crate::error::Invalid> {
         let root = FieldPath::root();
         crate::validate::params(&config)?;
         crate::validate::uav_ids(&config)?;
@@ -232,13 +178,5 @@ pub fn moving_slot(s: &PathState, offset: DVec3, offset_rate: DVec3) -> TargetSt
     TargetState {
         p: s.p + rotate_offset(offset, s.heading),
         v: s.v + s.heading_rate * rotate_offset_rate(offset, s.heading) + rotate_offset(offset_rate, s.heading),
-    }
-}
-
-/// Used by validation to resolve a task's kind-specific times.
-pub(crate) fn task_times(spec: &TaskSpec) -> (f64, Option<f64>) {
-    match *spec {
-        TaskSpec::Waypoint { time, .. } => (time, None),
-        TaskSpec::Formation { arrive, until } | TaskSpec::Follow { arrive, until, .. } => (arrive, until),
     }
 }

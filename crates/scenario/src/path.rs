@@ -69,12 +69,38 @@ struct Piece {
     motion: Motion,
 }
 
+/// How a leg of a path moves, as reports name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LegKind {
+    Straight,
+    Arc,
+    /// A straight piece that starts and ends at rest.
+    Hold,
+}
+
+impl LegKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LegKind::Straight => "straight",
+            LegKind::Arc => "arc",
+            LegKind::Hold => "hold",
+        }
+    }
+}
+
+impl std::fmt::Display for LegKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
 /// One piece of a compiled path, as reports name it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Leg {
     pub t0: f64,
     pub t1: f64,
-    pub kind: &'static str,
+    pub kind: LegKind,
 }
 
 /// Why a path cannot be built; `segment` is the index in `segment`.
@@ -215,7 +241,7 @@ impl Path {
         piece.state(t)
     }
 
-    /// The pieces as legs: (start, end, "straight" | "arc" | "hold"), in order.
+    /// The pieces as legs (start, end, kind), in order.
     pub fn legs(&self) -> Vec<Leg> {
         self.pieces
             .iter()
@@ -223,9 +249,9 @@ impl Path {
                 t0: p.t0,
                 t1: p.t1,
                 kind: match p.motion {
-                    Motion::Arc { .. } => "arc",
-                    Motion::Straight { .. } if p.speed0 == 0.0 && self.speed_at_end(p) == 0.0 => "hold",
-                    Motion::Straight { .. } => "straight",
+                    Motion::Arc { .. } => LegKind::Arc,
+                    Motion::Straight { .. } if p.speed0 == 0.0 && self.speed_at_end(p) == 0.0 => LegKind::Hold,
+                    Motion::Straight { .. } => LegKind::Straight,
                 },
             })
             .collect()

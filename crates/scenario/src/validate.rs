@@ -4,10 +4,10 @@ use glam::DVec3;
 
 use crate::building::Building;
 use crate::config::{MissionConfig, TaskSpec};
-use crate::error::FieldPath;
+use crate::error::{FieldPath, Invalid, invalid};
 use crate::formation::Formations;
-use crate::mission::{Invalid, Task, Uav, invalid, task_times};
 use crate::path::Path;
+use crate::task::{Task, Uav, task_times};
 
 fn positive(at: FieldPath, value: f64) -> Result<(), Invalid> {
     if value > 0.0 && value.is_finite() { Ok(()) } else { Err(invalid(at, format!("{value}: must be positive"))) }

@@ -1,21 +1,20 @@
-//! The simulated world as a value (vehicles, targets, buildings, sensing, ground truth) and the in-process runner.
+//! The simulated world as a value (vehicles, targets, buildings, sensing, ground truth), the
+//! lockstep schedule every runner keeps, and the in-process runner.
+//!
+//! Modules depend on each other in one direction only: `world` (the vehicles) ← `record`
+//! (ground truth) ← `metrics` (the results) ← `lockstep` (the schedule) ← `in_process` (the
+//! runner), with `run` holding what a run is asked and returns.
 
-mod brain;
-mod dmpc_runner;
+mod in_process;
 mod lockstep;
 mod metrics;
 mod record;
-mod runner;
-pub mod setup;
+mod run;
 mod world;
 
-pub use brain::{Brain, Broadcast, PlannerKind};
-pub use dmpc_runner::{dmpc_config, run_dmpc};
-pub use lockstep::{Lockstep, TickOutcome};
-pub use metrics::{
-    ArrivalMetric, Collisions, Cost, FormationMetric, LegCost, Messages, Metrics, SolveSample, SolveTimes, UavMetric,
-    solve_times,
-};
-pub use record::{Arrival, Recorder, Sample, TrackPoint, TrackingTerms};
-pub use runner::{Clock, NoClock, Progress, RunOptions, RunResult, run, run_planner};
-pub use world::{SCAN_RAYS, Sensed, World, WorldError};
+pub use in_process::run;
+pub use lockstep::Lockstep;
+pub use metrics::solve_times;
+pub use record::{Arrival, Recorder, TrackingTerms};
+pub use run::{RunOptions, RunResult};
+pub use world::{SCAN_RAYS, World, WorldError};

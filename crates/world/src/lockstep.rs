@@ -1,44 +1,29 @@
-//! The lockstep schedule both runners keep: sense, tick every UAV, apply, advance the physics.
+//! The lockstep schedule every runner keeps: sense, apply each UAV's outcome, advance the physics.
 //!
 //! Every `1 / sense_rate` s each UAV gets what it senses and the plans
-//! published at the previous instant, then ticks; the plan it publishes flies
+//! published at the previous instant, then steps; the plan it publishes flies
 //! at once and reaches the others at the next instant. The in-process runner
-//! ticks DRHO cores with plain calls; `world-sim` sends the same inputs over
+//! steps the brains with plain calls; `world-sim` sends the same inputs over
 //! Zenoh and waits for every live agent's outcome. Either way the world sees
-//! the same sequence, which is why their metrics agree.
+//! the same sequence, which is why their results agree.
 
-use planner::{DmpcTrack, Plan};
+use brain::{Fly, Outcome, Sensed};
+use planner::{Plan, PlanError};
+use results::{Progress, RunMode};
 use scenario::Mission;
 use vehicle::Reference;
 
-use crate::brain::PlannerKind;
-use crate::metrics::{Messages, Metrics, SolveSample};
+use crate::metrics::{Tally, build};
 use crate::record::Recorder;
-use crate::runner::{Progress, RunOptions, RunResult};
-use crate::world::{Sensed, World, WorldError};
-
-/// What one UAV's tick produced, as the world needs it.
-#[derive(Debug, Clone, Default)]
-pub struct TickOutcome {
-    /// The plan to fly from now on, when it published one.
-    pub plan: Option<Plan>,
-    /// The DMPC baseline's track instead of a plan.
-    pub dmpc: Option<DmpcTrack>,
-    pub solves: Vec<SolveSample>,
-    pub unresolved: u64,
-    /// Message counters of this tick (added to the run's).
-    pub messages: Messages,
-}
+use crate::run::{RunOptions, RunResult};
+use crate::world::{World, WorldError};
 
 /// A mission being flown in lockstep.
 #[derive(Debug)]
 pub struct Lockstep {
     world: World,
     recorder: Recorder,
-    solves: Vec<SolveSample>,
-    replans: Vec<u64>,
-    messages: Messages,
-    unresolved: u64,
+    tally: Tally,
     end_step: u64,
     sense_every: u64,
     seed: u64,
@@ -55,19 +40,7 @@ impl Lockstep {
         let sense_every = ((1.0 / world.mission().config.physics.sense_rate) / world.dt()).round().max(1.0) as u64;
         let recorder = Recorder::new(&world);
         let n = world.len();
-        Ok(Lockstep {
-            world,
-            recorder,
-            solves: Vec::new(),
-            replans: vec![0; n],
-            messages: Messages::default(),
-            unresolved: 0,
-            end_step,
-            sense_every,
-            seed,
-            opts,
-            failed: vec![None; n],
-        })
+        Ok(Lockstep { world, recorder, tally: Tally::new(n), end_step, sense_every, seed, opts, failed: vec![None; n] })
     }
 
     pub fn world(&self) -> &World {
@@ -106,24 +79,26 @@ impl Lockstep {
         s
     }
 
-    /// Takes UAV `i`'s tick outcome.
-    pub fn apply(&mut self, i: usize, outcome: TickOutcome) {
+    /// Takes UAV `i`'s outcome: its new plan or track flies from now on, its counters add up. A
+    /// plan whose parameters do not rebuild is counted as malformed and returned as the error;
+    /// the vehicle keeps its previous plan.
+    pub fn apply(&mut self, i: usize, outcome: Outcome) -> Result<(), PlanError> {
+        let mut rebuilt = Ok(());
         if self.failed[i].is_none() {
-            if let Some(plan) = outcome.plan {
-                self.world.set_plan(i, plan);
-            }
-            if let Some(track) = outcome.dmpc {
-                self.world.set_dmpc(i, track);
+            match outcome.fly {
+                Some(Fly::Plan(msg)) => match Plan::from_params(&msg.segments) {
+                    Ok(plan) => self.world.set_plan(i, plan),
+                    Err(e) => rebuilt = Err(e),
+                },
+                Some(Fly::Dmpc { track, .. }) => self.world.set_dmpc(i, track),
+                None => {}
             }
         }
-        self.replans[i] += outcome.solves.len() as u64;
-        self.solves.extend(outcome.solves);
-        self.unresolved += outcome.unresolved;
-        let m = &mut self.messages;
-        m.sent += outcome.messages.sent;
-        m.received += outcome.messages.received;
-        m.out_of_range += outcome.messages.out_of_range;
-        m.malformed += outcome.messages.malformed;
+        if rebuilt.is_err() {
+            self.tally.messages.malformed += 1;
+        }
+        self.tally.add(i, outcome.solves, outcome.unresolved, outcome.messages);
+        rebuilt
     }
 
     /// UAV `i`'s agent is gone: its vehicle holds where it is (the failsafe), others sense it.
@@ -144,15 +119,16 @@ impl Lockstep {
 
     /// Counts messages seen by the world itself (e.g. garbage on its keys).
     pub fn count_malformed(&mut self, n: u64) {
-        self.messages.malformed += n;
+        self.tally.messages.malformed += n;
     }
 
     pub fn progress(&self) -> Progress {
+        let sep = self.recorder.min_separation;
         Progress {
             t: self.world.time(),
             end: self.end_time(),
-            replans: self.replans.iter().sum(),
-            min_separation: self.recorder.min_separation,
+            replans: self.tally.replans.iter().sum(),
+            min_separation: sep.is_finite().then_some(sep),
         }
     }
 
@@ -179,24 +155,9 @@ impl Lockstep {
         }
     }
 
-    /// The run's results; `planner` names who flew it in the metrics.
-    pub fn finish(self, mode: &str, planner: PlannerKind, wall_time_s: f64) -> RunResult {
-        let mut metrics = Metrics::build(
-            &self.world,
-            &self.recorder,
-            &self.solves,
-            &self.replans,
-            self.messages,
-            self.unresolved,
-            self.seed,
-            self.opts,
-            wall_time_s,
-        );
-        metrics.mode = mode.to_string();
-        metrics.planner = planner.label().to_string();
-        if planner == PlannerKind::Dmpc {
-            metrics.solver = "clarabel-qp".to_string();
-        }
-        RunResult { metrics, recorder: self.recorder, solves: self.solves }
+    /// The run's results, as flown in `mode`.
+    pub fn finish(self, mode: RunMode, wall_time_s: f64) -> RunResult {
+        let metrics = build(&self.world, &self.recorder, &self.tally, &self.opts, self.seed, mode, wall_time_s);
+        RunResult { metrics, recorder: self.recorder, solves: self.tally.solves }
     }
 }

@@ -3,33 +3,17 @@
 use std::collections::BTreeMap;
 
 use glam::DVec3;
-use serde::Serialize;
+use results::{BuildingAt, PairAt, Sample, TrackPoint};
+use scenario::TaskKind;
 
 use crate::world::World;
 
-/// One vehicle's state in the 10 Hz track.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct TrackPoint {
-    pub p: [f64; 3],
-    pub v: [f64; 3],
-    /// Where its plan (or hover point) wanted it, and how fast.
-    pub p_ref: [f64; 3],
-    pub v_ref: [f64; 3],
-}
-
-/// One 10 Hz sample of every vehicle.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Sample {
-    pub t: f64,
-    pub uavs: Vec<TrackPoint>,
-}
-
 /// The error of one UAV at one of its arrival times.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Arrival {
     pub uav: u32,
     pub task: usize,
-    pub kind: &'static str,
+    pub kind: TaskKind,
     pub time: f64,
     pub position_error: f64,
     pub velocity_error: f64,
@@ -40,11 +24,12 @@ pub struct Arrival {
 pub struct Recorder {
     r_collision: f64,
     r_safe: f64,
+    /// The smallest separation so far (infinite until two UAVs were compared), and where.
     pub min_separation: f64,
-    pub min_separation_at: (f64, u32, u32),
+    pub min_separation_at: Option<PairAt>,
+    /// The closest approach to a building so far (infinite without buildings), and where.
     pub min_obstacle_distance: f64,
-    /// When, which UAV and which building, for the closest approach to a building.
-    pub min_obstacle_at: (f64, u32, String),
+    pub min_obstacle_at: Option<BuildingAt>,
     pub uav_uav_collisions: u32,
     pub uav_obstacle_collisions: u32,
     pair_in_collision: Vec<bool>,
@@ -69,7 +54,7 @@ pub struct Recorder {
 }
 
 /// Eq. 19's terms accumulated while a UAV keeps its formation slot.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TrackingTerms {
     pub time: f64,
     pub flown_length: f64,
@@ -94,9 +79,9 @@ impl Recorder {
             r_collision: p.r_collision,
             r_safe: p.r_safe,
             min_separation: f64::INFINITY,
-            min_separation_at: (0.0, 0, 0),
+            min_separation_at: None,
             min_obstacle_distance: f64::INFINITY,
-            min_obstacle_at: (0.0, 0, String::new()),
+            min_obstacle_at: None,
             uav_uav_collisions: 0,
             uav_obstacle_collisions: 0,
             pair_in_collision: vec![false; n * n],
@@ -130,7 +115,7 @@ impl Recorder {
                 let d = pi.distance(world.vehicle(j).state().p);
                 if d < self.min_separation {
                     self.min_separation = d;
-                    self.min_separation_at = (t, ids[i], ids[j]);
+                    self.min_separation_at = Some(PairAt { t_s: t, uavs: [ids[i], ids[j]] });
                 }
                 let hit = d < self.r_collision;
                 if hit && !self.pair_in_collision[i * n + j] {
@@ -162,10 +147,12 @@ impl Recorder {
                 let p = world.vehicle(i).state().p;
                 let nearest = m.nearest_building(p);
                 let d = nearest.map_or(f64::INFINITY, |(_, nr)| nr.distance);
-                if d < self.min_obstacle_distance {
+                if let Some((k, _)) = nearest
+                    && d < self.min_obstacle_distance
+                {
                     self.min_obstacle_distance = d;
-                    let b = nearest.map_or(String::new(), |(k, _)| m.buildings[k].id().to_string());
-                    self.min_obstacle_at = (t, id, b);
+                    self.min_obstacle_at =
+                        Some(BuildingAt { t_s: t, uav: id, building: m.buildings[k].id().to_string() });
                 }
                 let hit = d < self.r_collision;
                 if hit && !self.obstacle_in_collision[i] {

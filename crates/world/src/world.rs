@@ -1,21 +1,10 @@
 //! The world as a value: every vehicle with its flight controller, the leader, the buildings, sensing.
 
+use brain::Sensed;
 use glam::DVec3;
-use planner::{DmpcTrack, Plan};
+use planner::{DmpcTrack, Plan, TargetSeen};
 use scenario::{Mission, Task};
 use vehicle::{QuadState, Reference, Vehicle};
-
-/// What one UAV's sensors and the world tell it at one instant.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sensed {
-    pub t: f64,
-    pub p: DVec3,
-    pub v: DVec3,
-    /// The active task's index and, for a moving target, its current state.
-    pub target: Option<(usize, DVec3, DVec3)>,
-    /// Surface points of buildings within R_view: the nearest point of each and a horizontal scan.
-    pub points: Vec<DVec3>,
-}
 
 /// Why a world cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -151,7 +140,7 @@ impl World {
         let s = self.vehicles[i].state();
         let target = self.mission.task_at(i, t).map(|task| {
             let ts = self.mission.target_state(i, task, t).unwrap_or_default();
-            (task, ts.p, ts.v)
+            TargetSeen { task, t, p: ts.p, v: ts.v }
         });
         Sensed { t, p: s.p, v: s.v, target, points: self.scan(s.p) }
     }

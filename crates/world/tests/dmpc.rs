@@ -1,8 +1,10 @@
 //! The DMPC baseline flies the reference missions in process on the same world (its numbers are
 //! what they are: the checks are that it runs to the end, safely, and reports, not that it wins).
 
+use brain::NoClock;
+use planner::PlannerKind;
 use scenario::Mission;
-use world::{NoClock, RunOptions, run_dmpc};
+use world::{RunOptions, run};
 
 fn mission(name: &str) -> Mission {
     let path = format!("{}/../../configs/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -15,11 +17,10 @@ fn dmpc_flies_the_missions_to_the_end() {
         let m = mission(name);
         let n = m.uavs.len();
         let end = m.end_time;
-        let r =
-            run_dmpc(m, RunOptions { uavs: n, solver: None, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap();
+        let r = run(m, RunOptions::new(PlannerKind::Dmpc, n), &NoClock, &mut |_| {}).unwrap();
         let x = &r.metrics;
         println!(
-            "{name}: collisions {:?}, min sep {:.3} m, min obstacle {:.3} m, arrivals {:?}, formation {:.3} m, replans/uav {:.0}",
+            "{name}: collisions {:?}, min sep {:?} m, min obstacle {:?} m, arrivals {:?}, formation {:.3} m, replans/uav {:.0}",
             x.collisions,
             x.min_separation_m,
             x.min_obstacle_distance_m,
@@ -34,7 +35,7 @@ fn dmpc_flies_the_missions_to_the_end() {
             x.formation.mean_position_error_m,
             x.replans_per_uav_mean
         );
-        assert_eq!(x.planner, "dmpc");
+        assert_eq!(x.planner, PlannerKind::Dmpc);
         assert!((x.sim_time_s - end).abs() < 1e-9);
         // The tuning flies every reference mission without a collision (the swept obstacle check made
         // urban's corner cut go away): a change that breaks this weakens the baseline.

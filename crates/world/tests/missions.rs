@@ -1,8 +1,10 @@
 //! The reference missions flown in process: safe, exact arrivals, deterministic.
 
-use planner::SolverKind;
-use scenario::Mission;
-use world::{Metrics, NoClock, RunOptions, run};
+use brain::NoClock;
+use planner::{PlannerKind, SolverKind};
+use results::Metrics;
+use scenario::{Mission, TaskKind};
+use world::{RunOptions, run};
 
 fn mission(name: &str) -> Mission {
     let path = format!("{}/../../configs/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -11,14 +13,16 @@ fn mission(name: &str) -> Mission {
 
 fn fly(m: Mission, solver: Option<SolverKind>) -> Metrics {
     let n = m.uavs.len();
-    run(m, RunOptions { uavs: n, solver, seed: None, until: None }, &NoClock, &mut |_| {}).unwrap().metrics
+    run(m, RunOptions { planner: PlannerKind::TauG, uavs: n, solver, seed: None, until: None }, &NoClock, &mut |_| {})
+        .unwrap()
+        .metrics
 }
 
 fn assert_safe(m: &Metrics) {
     assert_eq!(m.collisions.uav_uav, 0, "{m:#?}");
     assert_eq!(m.collisions.uav_obstacle, 0, "{m:#?}");
-    assert!(m.min_separation_m > 1.0, "{}", m.min_separation_m);
-    assert!(m.min_obstacle_distance_m > 1.0, "{}", m.min_obstacle_distance_m);
+    assert!(m.min_separation_m > Some(1.0), "{:?}", m.min_separation_m);
+    assert!(m.min_obstacle_distance_m.is_none_or(|d| d > 1.0), "{:?}", m.min_obstacle_distance_m);
     // v_max = 6 m/s in both configs; a conflict manoeuvre may briefly exceed it (6.6 m/s flown on urban).
     for u in &m.per_uav {
         assert!(u.max_speed_mps < 6.0 * 1.15, "UAV {} flew at {:.2} m/s", u.uav, u.max_speed_mps);
@@ -29,7 +33,7 @@ fn assert_safe(m: &Metrics) {
 fn middle10_with_each_solver_is_safe_and_exact() {
     for solver in [SolverKind::Sqp, SolverKind::Pso] {
         let m = fly(mission("middle10.toml"), Some(solver));
-        println!("{solver:?}: min separation {:.3} m, solves {}", m.min_separation_m, m.local_solve_ms.count);
+        println!("{solver:?}: min separation {:?} m, solves {}", m.min_separation_m, m.local_solve_ms.count);
         assert_safe(&m);
         assert_eq!(m.arrivals.len(), 11, "ten middle-point crossings and the common arrival");
         for a in &m.arrivals {
@@ -44,7 +48,7 @@ fn middle10_with_each_solver_is_safe_and_exact() {
 fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
     let r = run(
         mission("urban.toml"),
-        RunOptions { uavs: 5, solver: None, seed: None, until: None },
+        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: None, until: None },
         &NoClock,
         &mut |_| {},
     )
@@ -72,14 +76,14 @@ fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
     }
     let m = r.metrics;
     println!(
-        "urban: min separation {:.3} m, min obstacle distance {:.3} m",
+        "urban: min separation {:?} m, min obstacle distance {:?} m",
         m.min_separation_m, m.min_obstacle_distance_m
     );
     assert_safe(&m);
     let agg = m.arrivals.iter().find(|a| a.time_s == 91.0).expect("aggregation at 91 s");
     assert_eq!(agg.uavs.len(), 5);
     assert!(agg.mean_position_error_m < 0.1 && agg.mean_velocity_error_mps < 0.1, "{agg:?}");
-    for a in m.arrivals.iter().filter(|a| a.kind == "waypoint") {
+    for a in m.arrivals.iter().filter(|a| a.kind == TaskKind::Waypoint) {
         assert!(a.max_position_error_m < 0.1 && a.max_velocity_error_mps < 0.1, "middle point: {a:?}");
     }
     // Formation kept from 91 s through the speed-up, the change and the circle, to the stop.
@@ -94,14 +98,14 @@ fn two_runs_of_the_same_config_and_seed_are_identical() {
     assert_eq!(a, b);
     let a = run(
         mission("urban.toml"),
-        RunOptions { uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
+        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
         &NoClock,
         &mut |_| {},
     )
     .unwrap();
     let b = run(
         mission("urban.toml"),
-        RunOptions { uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
+        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
         &NoClock,
         &mut |_| {},
     )
@@ -114,7 +118,7 @@ fn two_runs_of_the_same_config_and_seed_are_identical() {
 fn asking_for_more_uavs_than_defined_is_an_error() {
     let e = run(
         mission("urban.toml"),
-        RunOptions { uavs: 6, solver: None, seed: None, until: None },
+        RunOptions { planner: PlannerKind::TauG, uavs: 6, solver: None, seed: None, until: None },
         &NoClock,
         &mut |_| {},
     )
@@ -127,7 +131,7 @@ fn asking_for_more_uavs_than_defined_is_an_error() {
 #[ignore]
 fn urban_report() {
     struct Wall(std::time::Instant);
-    impl world::Clock for Wall {
+    impl brain::Clock for Wall {
         fn now(&self) -> f64 {
             self.0.elapsed().as_secs_f64()
         }
@@ -136,10 +140,16 @@ fn urban_report() {
         let m = mission(name);
         let n = m.uavs.len();
         let clock = Wall(std::time::Instant::now());
-        let r =
-            run(m, RunOptions { uavs: n, solver: None, seed: None, until: None }, &clock, &mut |_| {}).unwrap().metrics;
+        let r = run(
+            m,
+            RunOptions { planner: PlannerKind::TauG, uavs: n, solver: None, seed: None, until: None },
+            &clock,
+            &mut |_| {},
+        )
+        .unwrap()
+        .metrics;
         println!(
-            "{name}: sim {:.1} s wall {:.3} s ({:.0}x real time), min sep {:.3} m, min obstacle {:.3} m, collisions {:?}, unresolved {}, replans/uav {:.1}, formation {:?}, solve ms {:?}",
+            "{name}: sim {:.1} s wall {:.3} s ({:.0}x real time), min sep {:?} m, min obstacle {:?} m, collisions {:?}, unresolved {}, replans/uav {:.1}, formation {:?}, solve ms {:?}",
             r.sim_time_s,
             r.wall_time_s,
             r.sim_time_s / r.wall_time_s,

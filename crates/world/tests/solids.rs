@@ -1,8 +1,8 @@
 //! The planner's closed-form building distances agree with parry3d-f64's, outside and inside.
 
+use brain::setup;
 use glam::DVec3;
 use scenario::Mission;
-use world::setup;
 
 #[test]
 fn closed_form_distances_match_parry() {

@@ -1,9 +1,22 @@
-//! What the programs share about Zenoh: its usual command-line flags and opening a session.
+//! What the programs share about Zenoh: its usual command-line flags, sessions, subscriptions
+//! forwarded into an event loop, and publishers that block rather than drop.
 
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+
+/// Zenoh's errors are boxed trait objects; this turns them into anyhow errors with their text.
+pub trait ZenohResult<T> {
+    fn or_anyhow(self) -> Result<T>;
+}
+
+impl<T> ZenohResult<T> for zenoh::Result<T> {
+    fn or_anyhow(self) -> Result<T> {
+        self.map_err(|e| anyhow::anyhow!("{e}"))
+    }
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Mode {
@@ -51,7 +64,7 @@ impl ZenohArgs {
     pub fn config(&self, default_mode: Mode) -> Result<zenoh::Config> {
         let mut c = match &self.zenoh_config {
             Some(path) => zenoh::Config::from_file(path)
-                .map_err(|e| anyhow::anyhow!("{e}"))
+                .or_anyhow()
                 .with_context(|| format!("-c {}: not a usable Zenoh configuration", path.display()))?,
             None => zenoh::Config::default(),
         };
@@ -73,9 +86,27 @@ impl ZenohArgs {
 
     pub async fn open(&self, default_mode: Mode) -> Result<zenoh::Session> {
         let config = self.config(default_mode)?;
-        zenoh::open(config).await.map_err(|e| anyhow::anyhow!("{e}")).with_context(|| {
+        zenoh::open(config).await.or_anyhow().with_context(|| {
             format!("opening the Zenoh session (listen {:?}, connect {:?})", self.listen, self.connect)
         })
+    }
+
+    /// Opens the session, retrying every `every` until `within` has passed: a client may start
+    /// before the router it connects to listens. A configuration error fails at once.
+    pub async fn open_retrying(&self, default_mode: Mode, within: Duration, every: Duration) -> Result<zenoh::Session> {
+        let config = self.config(default_mode)?;
+        let give_up = Instant::now() + within;
+        loop {
+            match zenoh::open(config.clone()).await.or_anyhow() {
+                Ok(s) => return Ok(s),
+                Err(e) if Instant::now() >= give_up => {
+                    return Err(e).with_context(|| {
+                        format!("opening the Zenoh session (connect {:?}) for {} s", self.connect, within.as_secs_f64())
+                    });
+                }
+                Err(_) => tokio::time::sleep(every).await,
+            }
+        }
     }
 }
 
@@ -94,7 +125,8 @@ pub async fn forward<E: Send + 'static>(
             let _ = tx.send(wrap(&s));
         })
         .await
-        .map_err(|e| anyhow::anyhow!("subscribing to {key}: {e}"))
+        .or_anyhow()
+        .with_context(|| format!("subscribing to {key}"))
 }
 
 /// The same for liveliness tokens on `key`, the ones already alive included.
@@ -113,7 +145,8 @@ pub async fn forward_liveliness<E: Send + 'static>(
             let _ = tx.send(wrap(&s));
         })
         .await
-        .map_err(|e| anyhow::anyhow!("watching liveliness on {key}: {e}"))
+        .or_anyhow()
+        .with_context(|| format!("watching liveliness on {key}"))
 }
 
 /// A publisher on `key` that blocks rather than drops when the network is congested: lockstep
@@ -123,5 +156,16 @@ pub async fn publisher(session: &zenoh::Session, key: String) -> Result<zenoh::p
         .declare_publisher(key.clone())
         .congestion_control(zenoh::qos::CongestionControl::Block)
         .await
-        .map_err(|e| anyhow::anyhow!("publishing on {key}: {e}"))
+        .or_anyhow()
+        .with_context(|| format!("publishing on {key}"))
+}
+
+/// Puts `payload` on `publisher`'s key.
+pub async fn put(publisher: &zenoh::pubsub::Publisher<'_>, payload: Vec<u8>) -> Result<()> {
+    publisher.put(payload).await.or_anyhow().with_context(|| format!("putting on {}", publisher.key_expr()))
+}
+
+/// A liveliness token on `key`: the others see this program as alive while it is held.
+pub async fn token(session: &zenoh::Session, key: String) -> Result<zenoh::liveliness::LivelinessToken> {
+    session.liveliness().declare_token(key.clone()).await.or_anyhow().with_context(|| format!("declaring {key}"))
 }

@@ -1,6 +1,6 @@
-//! From a mission to what each DRHO core needs: settings, goals, configuration.
+//! From a mission to what each core needs: the local problem's settings, goals, the map, the DMPC tuning.
 
-use planner::{CoreConfig, Goal, Settings, Solid, SolverKind, Weights};
+use planner::{CoreConfig, DmpcConfig, Goal, Settings, Solid, SolverKind, Weights};
 use scenario::{BuildingSpec, Mission, Solver, Task};
 
 /// The local problem's settings from the config, with the solver possibly overridden.
@@ -79,4 +79,11 @@ pub fn solid(spec: &BuildingSpec) -> Solid {
         BuildingSpec::Cone { center, radius, height, .. } => Solid::Cone { center, radius, height },
         BuildingSpec::Cylinder { center, radius, height, .. } => Solid::Cylinder { center, radius, height },
     }
+}
+
+/// The DMPC baseline's tuning from the mission: MATH.md 7's horizons and weights, the mission's limits.
+/// Per-axis boxes: acceleration a_max, velocity v_max / √2 (level flight keeps |v| ≤ v_max).
+pub fn dmpc_config(m: &Mission) -> DmpcConfig {
+    let p = &m.config.params;
+    DmpcConfig { a_max: p.a_max, v_max: p.v_max / std::f64::consts::SQRT_2, r_min: p.r_safe, ..DmpcConfig::default() }
 }

@@ -1,0 +1,103 @@
+//! The programs' shared start: a multi-thread runtime (zenoh needs one), command-line parsing with
+//! the project's exit codes, and loading a mission config with an error that names the file.
+//!
+//! Exit codes: 0 success, 1 a failure while running, 2 bad usage or input (printed as one line).
+
+use std::future::Future;
+use std::path::Path;
+use std::process::ExitCode;
+
+use scenario::{ConfigError, Mission};
+
+/// The exit code of a usage or input error.
+pub const USAGE: u8 = 2;
+
+/// Runs `body` on a multi-thread runtime; an error is printed as `prog: error: ...` with exit 1.
+pub fn run_main<F: Future<Output = anyhow::Result<ExitCode>>>(prog: &str, threads: usize, body: F) -> ExitCode {
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(threads).enable_all().build() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{prog}: error: starting the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(body) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("{prog}: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Parses the command line; help and version exit 0, usage errors print one line and exit 2.
+pub fn parse<T: clap::Parser>() -> Result<T, ExitCode> {
+    T::try_parse().map_err(exit_for_clap_error)
+}
+
+/// Help and version go to stdout with status 0; every other clap error becomes one line and status 2.
+pub fn exit_for_clap_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let _ = e.print();
+            ExitCode::SUCCESS
+        }
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            ExitCode::from(USAGE)
+        }
+        _ => {
+            eprintln!("{} (see --help)", one_line(&e.render().to_string()));
+            ExitCode::from(USAGE)
+        }
+    }
+}
+
+/// clap's message up to its first blank line, folded onto one line.
+fn one_line(rendered: &str) -> String {
+    rendered.lines().take_while(|l| !l.trim().is_empty()).map(str::trim).collect::<Vec<_>>().join(" ")
+}
+
+/// Why a mission config cannot be flown: it cannot be read, or it is invalid (located in the file).
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error("{file}: cannot read the config: {source}")]
+    Read { file: String, source: std::io::Error },
+    #[error("{0}")]
+    Invalid(#[from] ConfigError),
+}
+
+/// Reads and validates a mission config; the error names the file (and line, column and field).
+pub fn load_mission(path: &Path) -> Result<Mission, LoadError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read { file: file.clone(), source })?;
+    Ok(Mission::from_toml(&file, &text)?)
+}
+
+/// The mission config, or its error printed as `prog: error: ...` and exit 2.
+pub fn mission_or_exit(prog: &str, path: &Path) -> Result<Mission, ExitCode> {
+    load_mission(path).map_err(|e| {
+        eprintln!("{prog}: error: {e}");
+        ExitCode::from(USAGE)
+    })
+}
+
+/// The mission's Zenoh keys, or the `--mission-id` error printed and exit 2.
+pub fn keys_or_exit(prog: &str, mission_id: &str) -> Result<proto::Keys, ExitCode> {
+    proto::Keys::new(mission_id).map_err(|e| {
+        eprintln!("{prog}: error: --mission-id: {e}");
+        ExitCode::from(USAGE)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folding() {
+        let text = "error: the following required arguments were not provided:\n  --T <SECONDS>\n\nUsage: x\n";
+        assert_eq!(one_line(text), "error: the following required arguments were not provided: --T <SECONDS>");
+    }
+}

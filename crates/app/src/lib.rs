@@ -1,0 +1,17 @@
+//! The programs' boundary with the outside world: everything `launcher`, `world-sim` and `agent`
+//! share that touches files, terminals, clocks or the network.
+//!
+//! - [`cli`]: the runtime, command-line parsing and exit codes, loading a mission config;
+//! - [`choices`]: the planner and solver choices as the command lines spell them;
+//! - [`net`]: Zenoh's flags, sessions, subscriptions forwarded into an event loop, publishers;
+//! - [`clock`]: the wall clock the libraries are handed;
+//! - [`store`]: a results folder (`metrics.json`, `track.csv`, `plots/`) written and read back
+//!   into the same types.
+//!
+//! It decides nothing: the libraries do, with what this crate hands them.
+
+pub mod choices;
+pub mod cli;
+pub mod clock;
+pub mod net;
+pub mod store;

@@ -1,0 +1,118 @@
+//! One UAV's planner of either kind: feed it what the UAV senses and heard, step, collect the outcome.
+
+use planner::{Action, Core, DmpcAction, DmpcCore, Heard, PlannerKind, SolverKind};
+use scenario::Mission;
+
+use crate::clock::Clock;
+use crate::outcome::{Broadcast, Fly, Outcome, Solve, SolveSample};
+use crate::sensed::Sensed;
+use crate::setup;
+
+/// One UAV's planner.
+#[derive(Debug, Clone)]
+pub enum Brain {
+    Drho(Box<Core>),
+    Dmpc(Box<DmpcCore>),
+}
+
+impl Brain {
+    /// The planner of UAV `i` (index in the mission).
+    pub fn new(kind: PlannerKind, m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64) -> Brain {
+        match kind {
+            PlannerKind::TauG => Brain::Drho(Box::new(Core::new(
+                setup::core_config(m, i, solver, seed),
+                setup::goals(m, i),
+                setup::solids(m),
+            ))),
+            PlannerKind::Dmpc => Brain::Dmpc(Box::new(DmpcCore::new(
+                m.uavs[i].id,
+                setup::dmpc_config(m),
+                m.config.params.r_comm,
+                setup::goals(m, i),
+                setup::solids(m),
+            ))),
+        }
+    }
+
+    pub fn id(&self) -> u32 {
+        match self {
+            Brain::Drho(c) => c.id(),
+            Brain::Dmpc(c) => c.id(),
+        }
+    }
+
+    /// Feeds the instant's inputs (the inbox in sender order), steps, and returns the outcome.
+    /// Solve times come from `clock`.
+    pub fn step(&mut self, sensed: &Sensed, inbox: &[Broadcast], clock: &dyn Clock) -> Outcome {
+        let mut out = Outcome::default();
+        let id = self.id();
+        match self {
+            Brain::Drho(core) => {
+                core.observe_state(sensed.p, sensed.v);
+                if let Some(seen) = sensed.target {
+                    core.observe_target(seen);
+                }
+                core.observe_obstacles(&sensed.points);
+                for b in inbox {
+                    if let Broadcast::Plan(msg) = b {
+                        match core.observe_neighbour(msg) {
+                            Ok(Heard::Accepted) => out.messages.received += 1,
+                            Ok(Heard::OutOfRange) => out.messages.out_of_range += 1,
+                            Ok(Heard::Own) => {}
+                            Err(_) => out.messages.malformed += 1,
+                        }
+                    }
+                }
+                let before = clock.now();
+                let actions = core.tick(sensed.t);
+                let wall_ms = (clock.now() - before) * 1e3;
+                for a in actions {
+                    match a {
+                        Action::Publish(msg) => {
+                            out.messages.sent += 1;
+                            out.fly = Some(Fly::Plan(msg));
+                        }
+                        Action::Solved(report) => {
+                            out.solves.push(SolveSample { uav: id, solve: Solve::Drho(report), wall_ms })
+                        }
+                        Action::Unresolved(_) => out.unresolved += 1,
+                        Action::TaskDone { .. } => {}
+                    }
+                }
+            }
+            Brain::Dmpc(core) => {
+                core.observe_state(sensed.p, sensed.v);
+                if let Some(seen) = sensed.target {
+                    core.observe_target(seen);
+                }
+                core.observe_obstacles(&sensed.points);
+                for b in inbox {
+                    if let Broadcast::Prediction(msg) = b
+                        && msg.id != id
+                    {
+                        if core.observe_neighbour(msg) {
+                            out.messages.received += 1;
+                        } else {
+                            out.messages.out_of_range += 1;
+                        }
+                    }
+                }
+                let before = clock.now();
+                let actions = core.tick(sensed.t);
+                let wall_ms = (clock.now() - before) * 1e3;
+                for a in actions {
+                    match a {
+                        DmpcAction::Fly(track, prediction) => {
+                            out.messages.sent += 1;
+                            out.fly = Some(Fly::Dmpc { track, prediction });
+                        }
+                        DmpcAction::Solved(s) => {
+                            out.solves.push(SolveSample { uav: id, solve: Solve::Dmpc(s), wall_ms })
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}

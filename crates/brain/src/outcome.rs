@@ -1,0 +1,127 @@
+//! What one step of a UAV's planner produced: what to fly and broadcast, the solves, the counters.
+//!
+//! The same values travel inside the agent's `Done` message, so nothing is converted between the
+//! in-process runner and the programs.
+
+use std::ops::AddAssign;
+
+use planner::{DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, SolveReport};
+use serde::{Deserialize, Serialize};
+
+/// What a UAV broadcasts to its neighbours.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Broadcast {
+    Plan(PlanMessage),
+    Prediction(PredictionMessage),
+}
+
+impl Broadcast {
+    pub fn sender(&self) -> u32 {
+        match self {
+            Broadcast::Plan(m) => m.id,
+            Broadcast::Prediction(m) => m.id,
+        }
+    }
+
+    /// The instant it was sent at.
+    pub fn t(&self) -> f64 {
+        match self {
+            Broadcast::Plan(m) => m.t,
+            Broadcast::Prediction(m) => m.t,
+        }
+    }
+}
+
+/// What the vehicle flies from now on; it is broadcast too.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Fly {
+    /// A tau-G plan, as its segments' parameters (the world rebuilds it exactly from them).
+    Plan(PlanMessage),
+    /// A DMPC track, broadcast as the predicted positions.
+    Dmpc { track: DmpcTrack, prediction: PredictionMessage },
+}
+
+impl Fly {
+    /// What the neighbours hear.
+    pub fn broadcast(&self) -> Broadcast {
+        match self {
+            Fly::Plan(m) => Broadcast::Plan(m.clone()),
+            Fly::Dmpc { prediction, .. } => Broadcast::Prediction(prediction.clone()),
+        }
+    }
+}
+
+/// One local problem of either planner.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Solve {
+    /// A DRHO replan: the tau-G local problem.
+    Drho(SolveReport),
+    /// A DMPC period's QP.
+    Dmpc(DmpcSolve),
+}
+
+impl Solve {
+    /// The cost of the chosen plan (DMPC: the terminal distance to the goal); NaN when none was found.
+    pub fn cost(&self) -> f64 {
+        match self {
+            Solve::Drho(r) => r.cost,
+            Solve::Dmpc(d) => d.cost,
+        }
+    }
+
+    /// Cost evaluations (DRHO) or interior-point iterations (DMPC).
+    pub fn evaluations(&self) -> u32 {
+        match self {
+            Solve::Drho(r) => r.evaluations,
+            Solve::Dmpc(d) => d.iterations,
+        }
+    }
+}
+
+/// One local problem: who solved it, what it was, and its wall time (from the program's clock).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolveSample {
+    pub uav: u32,
+    pub solve: Solve,
+    pub wall_ms: f64,
+}
+
+/// Message counters, of one tick or of a whole run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Messages {
+    /// Broadcasts sent.
+    pub sent: u64,
+    /// Broadcasts taken into account.
+    pub received: u64,
+    /// Broadcasts ignored because the sender was beyond R_c.
+    pub out_of_range: u64,
+    /// Payloads dropped as undecodable, or plans that could not be rebuilt.
+    pub malformed: u64,
+}
+
+impl AddAssign for Messages {
+    fn add_assign(&mut self, o: Messages) {
+        self.sent += o.sent;
+        self.received += o.received;
+        self.out_of_range += o.out_of_range;
+        self.malformed += o.malformed;
+    }
+}
+
+/// What one UAV's step produced, for the world (and, inside `Done`, for world-sim).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// What to fly from now on and broadcast, when the step produced it.
+    pub fly: Option<Fly>,
+    pub solves: Vec<SolveSample>,
+    /// Conflicts no candidate resolved (the fallback flies).
+    pub unresolved: u64,
+    pub messages: Messages,
+}
+
+impl Outcome {
+    /// What the neighbours hear from this step.
+    pub fn broadcast(&self) -> Option<Broadcast> {
+        self.fly.as_ref().map(Fly::broadcast)
+    }
+}

@@ -1,0 +1,15 @@
+//! A run's results as typed data: the `metrics.json` schema, the 10 Hz track, progress. No I/O.
+//!
+//! The world builds these values, the programs write them and read them back into the same types
+//! (`app::store`), and the summary, `compare`, `solvers` and the figures work on them. Every field
+//! is what the README's metrics table documents; [`SCHEMA_VERSION`] changes whenever one does.
+
+mod metrics;
+mod track;
+
+pub use brain::Messages;
+pub use metrics::{
+    AgentEntry, ArrivalMetric, BuildingAt, Collisions, Cost, FormationMetric, LegCost, Metrics, Optimizer, PairAt,
+    RunMode, SCHEMA_VERSION, SolveTimes, UavMetric,
+};
+pub use track::{Progress, Sample, TrackPoint};

@@ -1,0 +1,240 @@
+//! The `metrics.json` schema: everything the project reports about one run.
+
+use std::fmt;
+
+use brain::Messages;
+use planner::{PlannerKind, SolverKind};
+use scenario::{LegKind, TaskKind};
+use serde::{Deserialize, Serialize};
+
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 2 typed the
+/// closest approaches (`min_separation_at`, `min_obstacle_at`) as objects, `null` when there is
+/// nothing to measure; version 1 (no `schema_version` key) wrote them as arrays.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// Where the run's planners ran.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunMode {
+    /// The world and every planner in one process, wired with plain calls.
+    InProcess,
+    /// world-sim and one agent process per UAV over Zenoh.
+    MultiProcess,
+}
+
+impl RunMode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunMode::InProcess => "in-process",
+            RunMode::MultiProcess => "multi-process",
+        }
+    }
+}
+
+impl fmt::Display for RunMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+/// Which optimizer solved the local problems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Optimizer {
+    /// tau-G's local problem by SQP (SLSQP).
+    Sqp,
+    /// tau-G's local problem by particle swarm optimization.
+    Pso,
+    /// DMPC's QP by Clarabel's interior-point method.
+    ClarabelQp,
+}
+
+impl Optimizer {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Optimizer::Sqp => "sqp",
+            Optimizer::Pso => "pso",
+            Optimizer::ClarabelQp => "clarabel-qp",
+        }
+    }
+}
+
+impl From<SolverKind> for Optimizer {
+    fn from(s: SolverKind) -> Self {
+        match s {
+            SolverKind::Sqp => Optimizer::Sqp,
+            SolverKind::Pso => Optimizer::Pso,
+        }
+    }
+}
+
+impl fmt::Display for Optimizer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+/// Encounters closer than `r_collision`, each counted once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Collisions {
+    pub uav_uav: u32,
+    pub uav_obstacle: u32,
+}
+
+impl Collisions {
+    pub fn total(&self) -> u32 {
+        self.uav_uav + self.uav_obstacle
+    }
+}
+
+/// When and between which two UAVs the smallest separation happened.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PairAt {
+    pub t_s: f64,
+    /// The two UAVs' ids; the first is "the most dangerous UAV" of the separation figure.
+    pub uavs: [u32; 2],
+}
+
+/// When, which UAV and which building, for the closest approach to a building.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BuildingAt {
+    pub t_s: f64,
+    pub uav: u32,
+    pub building: String,
+}
+
+/// Errors at one arrival time, over the UAVs that arrive then.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArrivalMetric {
+    /// 1-based task number in the UAVs' task lists, and its kind.
+    pub task: usize,
+    pub kind: TaskKind,
+    pub time_s: f64,
+    pub uavs: Vec<u32>,
+    pub mean_position_error_m: f64,
+    pub max_position_error_m: f64,
+    pub mean_velocity_error_mps: f64,
+    pub max_velocity_error_mps: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FormationMetric {
+    pub mean_position_error_m: f64,
+    /// Divided by the formation's smallest slot spacing.
+    pub mean_normalized_error: f64,
+    /// 10 Hz samples of UAVs keeping a slot (0: the mission keeps no formation).
+    pub samples: u64,
+}
+
+/// Eq. 19 over one leg of a tracking task (paper Fig. 12), summed over the UAVs that tracked it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LegCost {
+    /// 1-based task number and 1-based leg of the path the task follows.
+    pub task: usize,
+    pub leg: usize,
+    pub kind: LegKind,
+    pub t0_s: f64,
+    pub t1_s: f64,
+    pub uavs: usize,
+    pub cost: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cost {
+    /// Eq. 19 on the flown tracks (weights of the config), summed over UAVs.
+    pub total: f64,
+    /// The same while keeping formation slots (the tracking tasks), the length normalized by the slot's own
+    /// path: the sum of `tracking_legs`.
+    pub tracking: f64,
+    pub tracking_legs: Vec<LegCost>,
+    /// Mean cost of the local problems' chosen plans.
+    pub mean_local: f64,
+}
+
+/// Wall time per local problem, ms.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolveTimes {
+    pub count: u64,
+    pub mean: f64,
+    pub median: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+impl SolveTimes {
+    /// The time of all of them together, ms.
+    pub fn total(&self) -> f64 {
+        self.mean * self.count as f64
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UavMetric {
+    pub uav: u32,
+    pub replans: u64,
+    pub flown_length_m: f64,
+    pub max_speed_mps: f64,
+}
+
+/// One UAV's agent process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AgentEntry {
+    pub uav: u32,
+    pub pid: u32,
+}
+
+/// Everything the project reports about one run (the `metrics.json` file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Metrics {
+    pub schema_version: u32,
+    pub planner: PlannerKind,
+    pub solver: Optimizer,
+    pub uavs: usize,
+    /// The mission's name.
+    pub config: String,
+    pub mode: RunMode,
+    pub seed: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub collisions: Collisions,
+    /// None with a single UAV.
+    pub min_separation_m: Option<f64>,
+    pub min_separation_at: Option<PairAt>,
+    /// None without buildings.
+    pub min_obstacle_distance_m: Option<f64>,
+    pub min_obstacle_at: Option<BuildingAt>,
+    pub arrivals: Vec<ArrivalMetric>,
+    pub formation: FormationMetric,
+    pub replans_per_uav_mean: f64,
+    pub unresolved_conflicts: u64,
+    pub cost: Cost,
+    pub local_solve_ms: SolveTimes,
+    pub local_solve_evaluations_mean: f64,
+    pub messages: Messages,
+    pub per_uav: Vec<UavMetric>,
+    /// The agent processes (empty in process).
+    pub agents: Vec<AgentEntry>,
+}
+
+impl Metrics {
+    /// The UAVs' ids, in the order of every track sample.
+    pub fn ids(&self) -> Vec<u32> {
+        self.per_uav.iter().map(|u| u.uav).collect()
+    }
+
+    /// Whether the run ended without any collision.
+    pub fn safe(&self) -> bool {
+        self.collisions.total() == 0
+    }
+
+    /// The worst position error over every arrival, m; None without arrivals.
+    pub fn worst_arrival_position_m(&self) -> Option<f64> {
+        self.arrivals.iter().map(|a| a.max_position_error_m).reduce(f64::max)
+    }
+
+    /// The worst velocity error over every arrival, m/s; None without arrivals.
+    pub fn worst_arrival_velocity_mps(&self) -> Option<f64> {
+        self.arrivals.iter().map(|a| a.max_velocity_error_mps).reduce(f64::max)
+    }
+}

@@ -1,0 +1,47 @@
+//! The in-process runner: the world and one planner per UAV wired with plain calls, in simulated
+//! time, on the lockstep schedule of `lockstep.rs`.
+
+use brain::{Brain, Broadcast, Clock};
+use results::{Progress, RunMode};
+use scenario::Mission;
+
+use crate::lockstep::Lockstep;
+use crate::run::{RunOptions, RunResult};
+use crate::world::WorldError;
+
+/// Flies `mission` in this process with the planner `opts` names. Solve and wall times come from
+/// `clock`; `progress` hears about every simulated second.
+pub fn run(
+    mission: Mission,
+    opts: RunOptions,
+    clock: &dyn Clock,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunResult, WorldError> {
+    let wall0 = clock.now();
+    let mut ls = Lockstep::new(mission, opts)?;
+    let m = ls.world().mission().clone();
+    let seed = ls.seed();
+    let mut brains: Vec<Brain> =
+        (0..ls.world().len()).map(|i| Brain::new(opts.planner, &m, i, opts.solver, seed)).collect();
+    let mut mailbox: Vec<Broadcast> = Vec::new();
+    let mut next_progress = 0.0;
+    loop {
+        let t = ls.time();
+        let inbox = std::mem::take(&mut mailbox);
+        for (i, brain) in brains.iter_mut().enumerate() {
+            let sensed = ls.sense(i);
+            let outcome = brain.step(&sensed, &inbox, clock);
+            mailbox.extend(outcome.broadcast());
+            // A plan made by this process's own core always rebuilds from its parameters.
+            let _ = ls.apply(i, outcome);
+        }
+        if t >= next_progress {
+            next_progress = t + 1.0;
+            progress(&ls.progress());
+        }
+        if !ls.advance() {
+            break;
+        }
+    }
+    Ok(ls.finish(RunMode::InProcess, clock.now() - wall0))
+}
