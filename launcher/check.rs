@@ -81,7 +81,7 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
         let arcs: Vec<String> = l
             .arcs()
             .iter()
-            .map(|(c, r)| format!("arc around ({}, {}) radius {} m", fmt(c.x), fmt(c.y), fmt(*r)))
+            .map(|a| format!("arc around ({}, {}) radius {} m", fmt(a.center.x), fmt(a.center.y), fmt(a.radius)))
             .collect();
         say!(
             o,
@@ -95,7 +95,7 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
             fmt(end.v.length())
         );
     }
-    for (id, path) in &m.targets {
+    for scenario::Target { id, path } in &m.targets {
         say!(
             o,
             "target {id}: {} -> {} s, ends at {}",
@@ -124,7 +124,7 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
                 }
                 Task::Follow { target, offset, arrive, until } => format!(
                     "follow {} at offset {}: arrive at {} s, until {} s",
-                    m.targets[target].0,
+                    m.targets[target].id,
                     v3(offset),
                     fmt(arrive),
                     fmt(until)

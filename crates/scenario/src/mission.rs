@@ -16,6 +16,13 @@ pub struct TargetState {
     pub v: DVec3,
 }
 
+/// A named moving target to follow.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    pub id: String,
+    pub path: Path,
+}
+
 /// A mission that passed every check.
 #[derive(Debug, Clone)]
 pub struct Mission {
@@ -23,7 +30,7 @@ pub struct Mission {
     pub buildings: Vec<Building>,
     pub leader: Option<Path>,
     /// Named moving targets, in config order.
-    pub targets: Vec<(String, Path)>,
+    pub targets: Vec<Target>,
     pub formations: Option<Formations>,
     pub uavs: Vec<Uav>,
     /// When the mission ends, s.
@@ -85,10 +92,10 @@ impl Mission {
         let mut targets = Vec::new();
         for (i, t) in config.targets.iter().enumerate() {
             let base = root.key("target").index(i);
-            if targets.iter().any(|(id, _): &(String, Path)| id == &t.id) {
+            if targets.iter().any(|x: &Target| x.id == t.id) {
                 return Err(invalid(base.key("id"), format!("\"{}\": a target with this id is already defined", t.id)));
             }
-            targets.push((t.id.clone(), Path::new(&t.path).map_err(path_err(base.key("path")))?));
+            targets.push(Target { id: t.id.clone(), path: Path::new(&t.path).map_err(path_err(base.key("path")))? });
         }
         let formations = crate::formation::compile(&config, leader.is_some())?;
         let uavs = crate::validate::uavs(&config, &buildings, &targets, formations.as_ref(), leader.as_ref())?;
@@ -135,7 +142,7 @@ impl Mission {
                 Some(moving_slot(&leader, offset, offset_rate))
             }
             Task::Follow { target, offset, .. } => {
-                let s = self.targets.get(target)?.1.state(t);
+                let s = self.targets.get(target)?.path.state(t);
                 Some(moving_slot(&s, offset, DVec3::ZERO))
             }
         }
@@ -146,7 +153,7 @@ impl Mission {
         match *self.uavs.get(uav)?.tasks.get(task)? {
             Task::Waypoint { .. } => None,
             Task::Formation { .. } => self.leader.as_ref(),
-            Task::Follow { target, .. } => self.targets.get(target).map(|(_, p)| p),
+            Task::Follow { target, .. } => self.targets.get(target).map(|x| &x.path),
         }
     }
 

@@ -69,6 +69,13 @@ struct Piece {
     motion: Motion,
 }
 
+/// An arc of a path: its centre and radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathArc {
+    pub center: DVec3,
+    pub radius: f64,
+}
+
 /// How a leg of a path moves, as reports name it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -269,12 +276,12 @@ impl Path {
         p.state(p.t1).v.length()
     }
 
-    /// Arc centres, for summaries: (centre, radius).
-    pub fn arcs(&self) -> Vec<(DVec3, f64)> {
+    /// The arcs, for summaries.
+    pub fn arcs(&self) -> Vec<PathArc> {
         self.pieces
             .iter()
             .filter_map(|p| match p.motion {
-                Motion::Arc { center, radius, .. } => Some((center, radius)),
+                Motion::Arc { center, radius, .. } => Some(PathArc { center, radius }),
                 Motion::Straight { .. } => None,
             })
             .collect()

@@ -6,6 +6,7 @@ use crate::building::Building;
 use crate::config::{MissionConfig, TaskSpec};
 use crate::error::{FieldPath, Invalid, invalid};
 use crate::formation::Formations;
+use crate::mission::Target;
 use crate::path::Path;
 use crate::task::{Task, Uav, task_times};
 
@@ -178,7 +179,7 @@ fn check_clear(at: FieldPath, what: &str, p: DVec3, buildings: &[Building], r_sa
 pub(crate) fn uavs(
     c: &MissionConfig,
     buildings: &[Building],
-    targets: &[(String, Path)],
+    targets: &[Target],
     formations: Option<&Formations>,
     leader: Option<&Path>,
 ) -> Result<Vec<Uav>, Invalid> {
@@ -252,15 +253,15 @@ pub(crate) fn uavs(
                     Task::Formation { arrive, until: until.unwrap_or(end.max(arrive)) }
                 }
                 TaskSpec::Follow { target, offset, .. } => {
-                    let Some(index) = targets.iter().position(|(id, _)| id == target) else {
-                        let known: Vec<&str> = targets.iter().map(|(id, _)| id.as_str()).collect();
+                    let Some(index) = targets.iter().position(|x| &x.id == target) else {
+                        let known: Vec<&str> = targets.iter().map(|x| x.id.as_str()).collect();
                         return Err(invalid(
                             tat.key("target"),
                             format!("\"{target}\": no [[target]] has this id (known: {known:?})"),
                         ));
                     };
                     let offset = finite3(tat.key("offset"), *offset)?;
-                    let end = targets[index].1.end_time();
+                    let end = targets[index].path.end_time();
                     Task::Follow { target: index, offset, arrive, until: until.unwrap_or(end.max(arrive)) }
                 }
             };

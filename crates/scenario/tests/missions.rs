@@ -47,7 +47,7 @@ fn the_urban_leader_flies_the_scenario() {
     assert!(close(at(141.0).p, DVec3::new(270.0, 100.0, -20.0), 1e-9), "west point of the circle");
     let arcs = l.arcs();
     assert_eq!(arcs.len(), 1);
-    assert!(close(arcs[0].0, DVec3::new(270.0, 130.0, -20.0), 1e-9) && arcs[0].1 == 30.0);
+    assert!(close(arcs[0].center, DVec3::new(270.0, 130.0, -20.0), 1e-9) && arcs[0].radius == 30.0);
     let circle_end = 141.0 + 2.0 * std::f64::consts::PI * 30.0 / 3.0;
     // A quarter of the way round, clockwise from the west point heading north: the north point.
     let quarter = at(141.0 + (circle_end - 141.0) / 4.0);
