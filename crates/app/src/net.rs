@@ -110,20 +110,28 @@ impl ZenohArgs {
     }
 }
 
+/// A subscriber callback that sends `wrap(sample)` into `tx`; a closed channel drops the sample.
+fn into_channel<E: Send + 'static>(
+    tx: &tokio::sync::mpsc::UnboundedSender<E>,
+    wrap: impl Fn(&zenoh::sample::Sample) -> E + Send + Sync + 'static,
+) -> impl Fn(zenoh::sample::Sample) + Send + Sync + 'static {
+    let tx = tx.clone();
+    move |s| {
+        let _ = tx.send(wrap(&s));
+    }
+}
+
 /// Subscribes to `key` and sends `wrap(sample)` into `tx` for each sample: the programs handle every
-/// input in one event loop. A closed channel drops the sample (the program is ending).
+/// input in one event loop.
 pub async fn forward<E: Send + 'static>(
     session: &zenoh::Session,
     key: String,
     tx: &tokio::sync::mpsc::UnboundedSender<E>,
     wrap: impl Fn(&zenoh::sample::Sample) -> E + Send + Sync + 'static,
 ) -> Result<zenoh::pubsub::Subscriber<()>> {
-    let tx = tx.clone();
     session
         .declare_subscriber(key.clone())
-        .callback(move |s| {
-            let _ = tx.send(wrap(&s));
-        })
+        .callback(into_channel(tx, wrap))
         .await
         .or_anyhow()
         .with_context(|| format!("subscribing to {key}"))
@@ -136,14 +144,11 @@ pub async fn forward_liveliness<E: Send + 'static>(
     tx: &tokio::sync::mpsc::UnboundedSender<E>,
     wrap: impl Fn(&zenoh::sample::Sample) -> E + Send + Sync + 'static,
 ) -> Result<zenoh::pubsub::Subscriber<()>> {
-    let tx = tx.clone();
     session
         .liveliness()
         .declare_subscriber(key.clone())
         .history(true)
-        .callback(move |s| {
-            let _ = tx.send(wrap(&s));
-        })
+        .callback(into_channel(tx, wrap))
         .await
         .or_anyhow()
         .with_context(|| format!("watching liveliness on {key}"))

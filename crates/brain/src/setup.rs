@@ -63,6 +63,10 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
 }
 
 /// The building map as the planner's solids, or nothing when the config plans on sensing only.
+///
+/// The map is on by default (`planner.use_map`): with the distance sensor's 15 m alone a UAV at
+/// cruise speed can find a building too late to bend around it. A city map is a fair thing for a
+/// UAV to know; sensing still feeds the cost, for obstacles the map lacks.
 pub fn solids(m: &Mission) -> Vec<Solid> {
     if !m.config.planner.use_map {
         return Vec::new();

@@ -8,6 +8,18 @@
 //! neighbours' predictions and from obstacles, each softened by its own slack
 //! in [slack_min, 0], the lower bound dropped when the QP is infeasible. One QP
 //! (Clarabel) per UAV per period.
+//!
+//! Where this departs from a literal reading of MATH.md 7, each for a failure mode of the
+//! literal version:
+//! - separation is checked on the swept segment between steps: at 0.5 s steps two agents
+//!   head-on jump past each other between samples;
+//! - a neighbour is constrained from `trigger_margin` beyond r_min: a braking pair's predictions
+//!   stop conflicting, the constraints drop, both speed up again and meet too fast;
+//! - the constraint is linearized on the side the neighbour was on before the conflict and turned
+//!   `keep_right_deg` about the vertical, so both agents of a symmetric pair pass on their right
+//!   instead of deadlocking nose to nose;
+//! - obstacle tangent planes are imposed on both ends of each step's segment (the shapes are
+//!   convex, so the whole segment stays outside and a corner cannot be cut between samples).
 
 // Index loops mirror the formulas (steps k, blocks m, axes a).
 #![allow(clippy::needless_range_loop)]
