@@ -17,8 +17,8 @@ pub use building::{Building, BuildingSpec, Nearest};
 pub use config::{MissionConfig, Solver};
 pub use error::{ConfigError, FieldPath, Seg};
 pub use formation::{Change, Formation, Formations};
-pub use mission::{Mission, Target, TargetState, moving_slot};
+pub use mission::{Mission, TargetState, moving_slot};
 pub use path::{
     Leg, LegKind, Path, PathArc, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate,
 };
-pub use task::{Task, TaskKind, Uav};
+pub use task::{Target, Task, TaskKind, Uav};

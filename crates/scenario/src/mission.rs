@@ -7,20 +7,13 @@ use crate::config::MissionConfig;
 use crate::error::{ConfigError, FieldPath, invalid, line_col, span_of};
 use crate::formation::Formations;
 use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
-use crate::task::{Task, Uav};
+use crate::task::{Target, Task, Uav};
 
 /// Position and velocity a UAV is asked to have.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TargetState {
     pub p: DVec3,
     pub v: DVec3,
-}
-
-/// A named moving target to follow.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Target {
-    pub id: String,
-    pub path: Path,
 }
 
 /// A mission that passed every check.

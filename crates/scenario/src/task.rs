@@ -1,4 +1,4 @@
-//! What each UAV is asked to do, compiled: its start and its tasks in time.
+//! What each UAV is asked to do, compiled: its start, its tasks in time, the targets it may follow.
 
 use std::fmt;
 
@@ -6,6 +6,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::config::TaskSpec;
+use crate::path::Path;
 
 /// The kind of a task, as configs and reports spell it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -68,6 +69,13 @@ impl Task {
             Task::Follow { .. } => TaskKind::Follow,
         }
     }
+}
+
+/// A named moving target to follow.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    pub id: String,
+    pub path: Path,
 }
 
 /// One UAV of the mission.

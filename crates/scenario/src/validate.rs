@@ -6,9 +6,8 @@ use crate::building::Building;
 use crate::config::{MissionConfig, TaskSpec};
 use crate::error::{FieldPath, Invalid, invalid};
 use crate::formation::Formations;
-use crate::mission::Target;
 use crate::path::Path;
-use crate::task::{Task, Uav, task_times};
+use crate::task::{Target, Task, Uav, task_times};
 
 fn positive(at: FieldPath, value: f64) -> Result<(), Invalid> {
     if value > 0.0 && value.is_finite() { Ok(()) } else { Err(invalid(at, format!("{value}: must be positive"))) }
