@@ -12,7 +12,8 @@ use app::choices::Planning;
 use app::clock::WallClock;
 use app::store;
 use clap::Args;
-use results::{Metrics, Progress};
+use planner::Party;
+use results::{ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, Metrics, Progress};
 use world::RunOptions;
 
 use crate::Failure;
@@ -338,7 +339,8 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         m.wall_time_s,
         m.sim_time_s / m.wall_time_s.max(1e-9)
     );
-    say!(o, "{:<22} {} UAV-UAV, {} UAV-building", "collisions", m.collisions.uav_uav, m.collisions.uav_obstacle);
+    let c = &m.collisions;
+    say!(o, "{:<22} {} UAV-UAV, {} UAV-building, {} UAV-ground", "collisions", c.uav_uav, c.uav_obstacle, c.uav_ground);
     match (m.min_separation_m, m.min_separation_at) {
         (Some(d), Some(at)) => {
             say!(o, "{:<22} {d:.3} m (t = {:.1} s, U{}-U{})", "min separation", at.t_s, at.uavs[0], at.uavs[1])
@@ -367,6 +369,27 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
             a.max_velocity_error_mps
         );
     }
+    if !m.missed_arrivals.is_empty() {
+        say!(
+            o,
+            "missed arrivals ({} beyond {} m or {} m/s):",
+            m.missed_arrivals.len(),
+            ARRIVAL_TOLERANCE_M,
+            ARRIVAL_TOLERANCE_MPS
+        );
+        for a in &m.missed_arrivals {
+            say!(
+                o,
+                "  U{} task {} at t = {:.1} s: {:.3} m, {:.3} m/s off ({})",
+                a.uav,
+                a.task,
+                a.time_s,
+                a.position_error_m,
+                a.velocity_error_mps,
+                a.reason
+            );
+        }
+    }
     let fm = &m.formation;
     if fm.samples > 0 {
         say!(
@@ -378,6 +401,24 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         );
     }
     say!(o, "{:<22} {:.1} per UAV; unresolved conflicts {}", "replans", m.replans_per_uav_mean, m.unresolved_conflicts);
+    const SHOWN: usize = 5;
+    for u in m.unresolved.iter().take(SHOWN) {
+        let with = match u.with {
+            Party::Neighbour(id) => format!("U{id}"),
+            Party::Obstacle => "an obstacle".to_string(),
+        };
+        say!(
+            o,
+            "  t = {:.1} s: U{} with {with}, {:.3} m predicted at t = {:.1} s",
+            u.t_s,
+            u.uav,
+            u.distance_m,
+            u.predicted_at_s
+        );
+    }
+    if m.unresolved.len() > SHOWN {
+        say!(o, "  ... {} more in metrics.json", m.unresolved.len() - SHOWN);
+    }
     let ls = &m.local_solve_ms;
     say!(
         o,

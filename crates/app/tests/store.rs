@@ -76,13 +76,13 @@ fn foreign_metrics_are_errors_naming_the_file() {
     store::write_run(&dir, &m, &r.metrics, &r.recorder.samples).unwrap();
     let path = dir.join("metrics.json");
     let good = std::fs::read_to_string(&path).unwrap();
+    let v = SCHEMA_VERSION;
+    let older = format!("schema version 1, this build reads {v} (written by an older");
+    let newer = format!("schema version 99, this build reads {v} (written by a newer");
     let cases: [(String, &str); 5] = [
         ("{ not json".to_string(), "metrics.json: not valid JSON"),
-        (good.replace("  \"schema_version\": 2,\n", ""), "schema version 1, this build reads 2 (written by an older"),
-        (
-            good.replace("\"schema_version\": 2", "\"schema_version\": 9"),
-            "schema version 9, this build reads 2 (written by a newer",
-        ),
+        (good.replace(&format!("  \"schema_version\": {v},\n"), ""), &older),
+        (good.replace(&format!("\"schema_version\": {v}"), "\"schema_version\": 99"), &newer),
         (
             good.replace("\"planner\": \"taug-drho\"", "\"planner\": \"astar\""),
             "metrics.json: not valid JSON: unknown variant `astar`",

@@ -75,7 +75,8 @@ impl Brain {
                         Action::Solved(report) => {
                             out.solves.push(SolveSample { uav: id, solve: Solve::Drho(report), wall_ms })
                         }
-                        Action::Unresolved(_) => out.unresolved += 1,
+                        Action::Unresolved(u) => out.unresolved.push(u),
+                        Action::Unmet(u) => out.unmet.push(u),
                         Action::TaskDone { .. } => {}
                     }
                 }

@@ -5,7 +5,7 @@
 
 use std::ops::AddAssign;
 
-use planner::{DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, SolveReport};
+use planner::{DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, SolveReport, Unmet, Unresolved, Violation};
 use serde::{Deserialize, Serialize};
 
 /// What a UAV broadcasts to its neighbours.
@@ -69,6 +69,14 @@ impl Solve {
         }
     }
 
+    /// What its best candidate broke, when it was infeasible (DMPC: a failed QP has no plan).
+    pub fn violation(&self) -> Option<Violation> {
+        match self {
+            Solve::Drho(r) => r.violation,
+            Solve::Dmpc(d) => (!d.ok).then_some(Violation::NoPlan),
+        }
+    }
+
     /// Cost evaluations (DRHO) or interior-point iterations (DMPC).
     pub fn evaluations(&self) -> u32 {
         match self {
@@ -114,8 +122,10 @@ pub struct Outcome {
     /// What to fly from now on and broadcast, when the step produced it.
     pub fly: Option<Fly>,
     pub solves: Vec<SolveSample>,
-    /// Conflicts no candidate resolved (the fallback flies).
-    pub unresolved: u64,
+    /// Conflicts no plan within the limits avoided (the one with the most clearance flies).
+    pub unresolved: Vec<Unresolved>,
+    /// The UAV started flying a plan that misses its task's 4D goal, and why.
+    pub unmet: Vec<Unmet>,
     pub messages: Messages,
 }
 

@@ -10,6 +10,7 @@ pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
     let pl = &c.planner;
     Settings {
         r_safe: p.r_safe,
+        margin: pl.separation_margin,
         r_comm: p.r_comm,
         v_max: p.v_max,
         a_max: p.a_max,
@@ -62,16 +63,15 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
     }
 }
 
-/// The building map as the planner's solids, or nothing when the config plans on sensing only.
+/// The building map as the planner's solids (with the ground, which every UAV knows), or only the
+/// ground when the config plans on sensing only.
 ///
 /// The map is on by default (`planner.use_map`): with the distance sensor's 15 m alone a UAV at
 /// cruise speed can find a building too late to bend around it. A city map is a fair thing for a
 /// UAV to know; sensing still feeds the cost, for obstacles the map lacks.
 pub fn solids(m: &Mission) -> Vec<Solid> {
-    if !m.config.planner.use_map {
-        return Vec::new();
-    }
-    m.buildings.iter().map(|b| solid(b.spec())).collect()
+    let map = m.buildings.iter().filter(|_| m.config.planner.use_map).map(|b| solid(b.spec()));
+    map.chain([Solid::Ground]).collect()
 }
 
 /// One building as a planner solid.

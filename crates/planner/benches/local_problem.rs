@@ -34,7 +34,7 @@ fn beside(n: usize) -> Vec<Neighbour> {
                 k: [0.3, 0.3, 0.3],
             })
             .expect("valid neighbour");
-            Neighbour { id: i as u32 + 2, plan: Plan::single(t), weight: 0.9 }
+            Neighbour::new(i as u32 + 2, Plan::single(t), 0.9)
         })
         .collect()
 }
@@ -57,7 +57,7 @@ fn crossing(n: usize) -> Vec<Neighbour> {
                 k: [0.3, 0.25, 0.35],
             })
             .expect("valid neighbour");
-            Neighbour { id: i as u32 + 2, plan: Plan::single(t), weight: 0.8 }
+            Neighbour::new(i as u32 + 2, Plan::single(t), 0.8)
         })
         .collect()
 }
@@ -77,6 +77,7 @@ fn bench(b: Bencher, solver: SolverKind, nbs: Vec<Neighbour>) {
         settings: &s,
         shape: Shape::Single,
         via_range: DVec3::new(10.0, 10.0, 3.0),
+        window: 8.0,
     };
     let mut seed = 0;
     b.bench_local(|| {

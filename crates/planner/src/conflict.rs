@@ -1,26 +1,35 @@
-//! Conflict detection (MATH.md section 5): predicted PAZ violations over a look-ahead window.
+//! Conflict detection (MATH.md sections 5 and 9): predicted PAZ violations over a look-ahead
+//! window, certified between samples.
+//!
+//! Distances are sampled every `dt`. Between two samples a distance cannot fall faster than the
+//! speeds allow: a distance between two plans is Lipschitz with the sum of their speed bounds,
+//! a distance to a static point or to a convex solid with the plan's own. So on an interval of
+//! length h with end values d0 and d1 the distance stays above `(d0 + d1 - w h) / 2`. Where that
+//! bound falls below the threshold the interval is bisected (a few levels: to under 2 ms), so a
+//! closest approach between samples is found, and elsewhere the samples alone certify.
 
 use glam::DVec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::obstacle::Solid;
+use crate::obstacle::{Obstacles, Solid};
 use crate::plan::Plan;
 use crate::problem::Neighbour;
 
 /// What a predicted conflict is with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Party {
     Neighbour(u32),
     Obstacle,
 }
 
 /// The first predicted violation of the protected zone.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Conflict {
     pub with: Party,
     /// When it is predicted, absolute s.
     pub t: f64,
-    /// The smallest predicted distance to that party in the window, m.
+    /// A certified lower bound on the distance to that party around `t`, m.
     pub distance: f64,
 }
 
@@ -32,39 +41,164 @@ pub struct Window {
     pub dt: f64,
 }
 
-/// The earliest predicted conflict of `plan` over `window` against
-/// neighbours' plans, obstacle points and known solids closer than `r_safe`; `None` when there is none.
+impl Window {
+    fn times(&self) -> impl Iterator<Item = f64> + '_ {
+        let n = self.steps();
+        let step = self.length / n as f64;
+        (0..=n).map(move |i| self.t0 + i as f64 * step)
+    }
+
+    fn steps(&self) -> usize {
+        (self.length / self.dt).ceil().max(1.0) as usize
+    }
+}
+
+/// Bisection depth below a sampling interval: 0.1 s / 2^6 < 2 ms.
+const DEPTH: u32 = 6;
+
+/// The smallest sampled distance so far, and when.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    d: f64,
+    t: f64,
+}
+
+impl Seen {
+    fn new() -> Seen {
+        Seen { d: f64::INFINITY, t: f64::NAN }
+    }
+}
+
+/// A certified lower bound on the smallest value of `d` over the interval from `a` to `b`
+/// (time, distance), given `d`'s Lipschitz constant `w`, refined by bisection while it is below
+/// `r`. An interval is not refined when its bound is already above a distance sampled elsewhere
+/// (`seen`): it cannot hold the minimum.
+fn lower_bound(d: &dyn Fn(f64) -> f64, w: f64, a: (f64, f64), b: (f64, f64), r: f64, seen: &mut Seen) -> f64 {
+    fn go(d: &dyn Fn(f64) -> f64, w: f64, a: (f64, f64), b: (f64, f64), r: f64, depth: u32, seen: &mut Seen) -> f64 {
+        for (t, v) in [a, b] {
+            if v < seen.d {
+                *seen = Seen { d: v, t };
+            }
+        }
+        let bound = (0.5 * (a.1 + b.1 - w * (b.0 - a.0))).min(a.1).min(b.1);
+        if bound >= r || bound >= seen.d || depth == 0 {
+            return bound;
+        }
+        let tm = 0.5 * (a.0 + b.0);
+        let m = (tm, d(tm));
+        go(d, w, a, m, r, depth - 1, seen).min(go(d, w, m, b, r, depth - 1, seen))
+    }
+    go(d, w, a, b, r, DEPTH, seen)
+}
+
+/// The cap on measured obstacle distances for a check against `r` with Lipschitz constant `w`:
+/// far enough above `r` that an interval between two capped samples never needs refining.
+fn cap(r: f64, w: f64, dt: f64) -> f64 {
+    r + w * dt + 0.5
+}
+
+/// The earliest predicted conflict of `plan` over `window` against neighbours' plans, obstacle
+/// points and known solids closer than `r_safe`, certified between samples; `None` when there is
+/// none. `own_speed` bounds the plan's speed (its exact maximum is best).
 pub fn first_conflict(
     plan: &Plan,
+    own_speed: f64,
     neighbours: &[Neighbour],
     obstacles: &[DVec3],
     solids: &[Solid],
     window: Window,
     r_safe: f64,
 ) -> Option<Conflict> {
-    let n = (window.length / window.dt).ceil().max(1.0) as usize;
-    let step = window.length / n as f64;
-    let t0 = window.t0;
-    let r2 = r_safe * r_safe;
-    for i in 0..=n {
-        let t = t0 + i as f64 * step;
-        let p = plan.state(t).p;
+    let own = |t: f64| plan.state(t).p;
+    let times: Vec<f64> = window.times().collect();
+    let here: Vec<DVec3> = times.iter().map(|&t| own(t)).collect();
+    let field = Obstacles::new(obstacles, solids);
+    let far = cap(r_safe, own_speed, window.dt);
+    let obstacle_distance = |p: DVec3| field.distance(p, far);
+    // Each party's distance at every sample, then interval by interval in time order.
+    let mut parties: Vec<(Party, f64, Vec<f64>)> = neighbours
+        .iter()
+        .map(|nb| {
+            let d: Vec<f64> = times.iter().zip(&here).map(|(&t, p)| (nb.plan.state(t).p - *p).length()).collect();
+            (Party::Neighbour(nb.id), own_speed + nb.speed, d)
+        })
+        .collect();
+    if !field.is_empty() {
+        let d: Vec<f64> = here.iter().map(|p| obstacle_distance(*p)).collect();
+        parties.push((Party::Obstacle, own_speed, d));
+    }
+    for i in 0..times.len().saturating_sub(1) {
         let mut found: Option<Conflict> = None;
-        for nb in neighbours {
-            let d = (nb.plan.state(t).p - p).length();
-            if d < r_safe && found.is_none_or(|c| d < c.distance) {
-                found = Some(Conflict { with: Party::Neighbour(nb.id), t, distance: d });
+        for (k, (party, w, d)) in parties.iter().enumerate() {
+            let dist = |t: f64| match (party, neighbours.get(k)) {
+                (Party::Neighbour(_), Some(nb)) => (nb.plan.state(t).p - own(t)).length(),
+                _ => obstacle_distance(own(t)),
+            };
+            let mut seen = Seen::new();
+            let bound = lower_bound(&dist, *w, (times[i], d[i]), (times[i + 1], d[i + 1]), r_safe, &mut seen);
+            if bound < r_safe && found.is_none_or(|c| bound < c.distance) {
+                found = Some(Conflict { with: *party, t: seen.t, distance: bound });
             }
         }
-        if let Some(c) = found {
-            return Some(c);
-        }
-        if let Some(d2) = obstacles.iter().map(|o| (*o - p).length_squared()).find(|d2| *d2 < r2) {
-            return Some(Conflict { with: Party::Obstacle, t, distance: d2.sqrt() });
-        }
-        if let Some(d) = solids.iter().map(|s| s.signed_distance(p)).find(|d| *d < r_safe) {
-            return Some(Conflict { with: Party::Obstacle, t, distance: d });
+        if found.is_some() {
+            return found;
         }
     }
     None
+}
+
+/// How close a plan comes to the neighbours and to the obstacles over a window: certified lower
+/// bounds, exact to about a centimetre where they are below the threshold they were refined to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// The smallest distance to a neighbour (∞ without neighbours), and to whom.
+    pub neighbour: f64,
+    pub closest: Option<u32>,
+    /// The smallest distance to an obstacle point, a solid or the ground (∞ without any).
+    pub obstacle: f64,
+}
+
+impl Clearance {
+    pub fn min(&self) -> f64 {
+        self.neighbour.min(self.obstacle)
+    }
+}
+
+/// The certified clearance of `plan` over `window`, refined wherever it is below `r`.
+pub fn clearance(
+    plan: &Plan,
+    own_speed: f64,
+    neighbours: &[Neighbour],
+    obstacles: &[DVec3],
+    solids: &[Solid],
+    window: Window,
+    r: f64,
+) -> Clearance {
+    let own = |t: f64| plan.state(t).p;
+    let times: Vec<f64> = window.times().collect();
+    let here: Vec<DVec3> = times.iter().map(|&t| own(t)).collect();
+    let over = |d: &dyn Fn(f64) -> f64, w: f64, samples: &[f64]| -> f64 {
+        let mut seen = Seen::new();
+        let mut min = samples.first().copied().unwrap_or(f64::INFINITY);
+        for i in 0..times.len().saturating_sub(1) {
+            min = min.min(lower_bound(d, w, (times[i], samples[i]), (times[i + 1], samples[i + 1]), r, &mut seen));
+        }
+        min
+    };
+    let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
+    for nb in neighbours {
+        let d: Vec<f64> = times.iter().zip(&here).map(|(&t, p)| (nb.plan.state(t).p - *p).length()).collect();
+        let c = over(&|t| (nb.plan.state(t).p - own(t)).length(), own_speed + nb.speed, &d);
+        if c < out.neighbour {
+            out.neighbour = c;
+            out.closest = Some(nb.id);
+        }
+    }
+    let field = Obstacles::new(obstacles, solids);
+    if !field.is_empty() {
+        let far = cap(r, own_speed, window.dt);
+        let d: Vec<f64> = here.iter().map(|p| field.distance(*p, far)).collect();
+        out.obstacle = over(&|t| field.distance(own(t), far), own_speed, &d);
+    }
+    out
 }

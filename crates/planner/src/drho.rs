@@ -15,22 +15,30 @@
 //!   replan, so rounds settle instead of ping-ponging.
 //! - Within `freeze` s of a fixed arrival only a conflict makes it replan:
 //!   a short remaining duration makes any correction violent.
-//! - When no solution is conflict-free the candidate with the largest
-//!   separation is flown (of: the single-segment solution, the via-point
-//!   solution, the plan in force) and an unresolved conflict is reported.
+//! - Safety before deadlines. Every plan is checked, certified between samples
+//!   (`conflict.rs`), against the neighbours' plans, the obstacles and the
+//!   ground, and its exact peak speed and acceleration against v_max and
+//!   a_max. A plan outside the limits is never flown. In order, the UAV flies:
+//!   the cheapest feasible solution; else the plan in force, if it still
+//!   reaches this goal and is feasible; else, when only the limits stood in the
+//!   way, the same goal later; else a braking-and-hold plan (straight ahead, or
+//!   side-stepping) that is conflict-free. The last three miss the 4D goal and
+//!   say why (`Action::Unmet`). When nothing within the limits is conflict-free,
+//!   the one with the most clearance (counted up to R_safe) flies and the
+//!   conflict is reported (`Action::Unresolved`) with its instant and party.
 
 use std::collections::BTreeMap;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use taug::TrajectoryParams;
+use taug::{Trajectory, TrajectoryParams};
 
-use crate::conflict::{Conflict, Party, Window, first_conflict};
+use crate::conflict::{Conflict, Party, Window, clearance, first_conflict};
 use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
-use crate::problem::{Evaluation, Neighbour, Problem, Settings, Shape, edge_weight};
-use crate::solve::{Solution, penalised, solve};
+use crate::problem::{Evaluation, Neighbour, Problem, Settings, Shape, Violation, edge_weight, k_range};
+use crate::solve::{Solution, exact_limits, penalised, solve};
 
 /// The core's parameters besides the local problem's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -71,6 +79,36 @@ pub enum Reason {
     TrackingError,
     NeighbourReplanned,
     TaskChanged,
+    /// The plan in force does not reach the goal (it yielded): try the goal again.
+    Resume,
+}
+
+/// A conflict no plan within the limits avoided: when it was planned, and the chosen plan's first
+/// predicted conflict (its party, instant and certified distance).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Unresolved {
+    pub t: f64,
+    pub conflict: Conflict,
+}
+
+/// From `t` the UAV flies a plan that misses task `task`'s 4D goal, for `reason`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Unmet {
+    pub task: usize,
+    pub t: f64,
+    pub reason: UnmetReason,
+}
+
+/// Why a UAV flies a plan that misses its 4D goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UnmetReason {
+    /// A neighbour or an obstacle is in the way of every plan to the goal.
+    InTheWay(Party),
+    /// The goal is too far for v_max and a_max in the time left.
+    Limits,
+    /// No valid plan to the goal exists from this state.
+    NoPlan,
 }
 
 /// What the core asks its owner to do.
@@ -80,8 +118,10 @@ pub enum Action {
     Publish(PlanMessage),
     /// One local problem was solved.
     Solved(SolveReport),
-    /// No conflict-free plan was found; the fallback is flown.
-    Unresolved(Conflict),
+    /// Nothing within the limits was conflict-free: the plan with the most clearance flies.
+    Unresolved(Unresolved),
+    /// The UAV flies a plan that does not meet its task's 4D goal.
+    Unmet(Unmet),
     /// Task `index` ended at `t`.
     TaskDone { index: usize, t: f64 },
 }
@@ -96,6 +136,8 @@ pub struct SolveReport {
     pub iterations: u32,
     pub cost: f64,
     pub feasible: bool,
+    /// What the solvers' best candidate broke, when it was not feasible.
+    pub violation: Option<Violation>,
 }
 
 /// How a neighbour's message was taken.
@@ -118,9 +160,23 @@ struct Observed {
 #[derive(Debug, Clone)]
 struct Known {
     plan: Plan,
+    /// The plan's highest speed.
+    speed: f64,
     position: DVec3,
     heard: f64,
     version: u32,
+}
+
+/// A plan that could be flown, with how it rates on the local problem and its certified clearance.
+#[derive(Debug, Clone)]
+struct Candidate {
+    plan: Plan,
+    /// Its exact peak speed (the certificate's Lipschitz constant).
+    speed: f64,
+    evaluation: Evaluation,
+    shape: Shape,
+    /// Whether it meets the goal being planned for.
+    reaches_goal: bool,
 }
 
 /// One UAV's DRHO planner.
@@ -135,8 +191,13 @@ pub struct Core {
     obstacles: Vec<DVec3>,
     solids: Vec<Solid>,
     plan: Option<Plan>,
+    /// The plan's highest speed.
+    plan_speed: f64,
     version: u32,
+    /// The goal the plan in force meets; None when it yielded (it misses the goal).
     planned_goal: Option<GoalState>,
+    /// Why the plan in force misses its goal, as last reported.
+    unmet: Option<UnmetReason>,
     next_sample: f64,
     neighbour_replanned: bool,
     /// Since when a conflict with a larger id has been waiting for that UAV to resolve it.
@@ -157,6 +218,8 @@ impl Core {
             obstacles: Vec::new(),
             solids,
             plan: None,
+            plan_speed: 0.0,
+            unmet: None,
             version: 0,
             planned_goal: None,
             next_sample: f64::NEG_INFINITY,
@@ -206,13 +269,31 @@ impl Core {
         {
             return Ok(Heard::OutOfRange);
         }
-        let plan = Plan::from_params(&msg.segments)?;
         let changed = self.neighbours.get(&msg.id).is_none_or(|k| k.version != msg.version);
+        // The same plan again (its rebroadcast) is not rebuilt; anything else is, and validated.
+        let (plan, speed) = match self.neighbours.get(&msg.id) {
+            Some(k) if !changed && k.plan.params() == msg.segments => (k.plan.clone(), k.speed),
+            _ => {
+                let plan = Plan::from_params(&msg.segments)?;
+                let speed = plan.max_speed();
+                (plan, speed)
+            }
+        };
         if changed && msg.id < self.cfg.id {
             self.neighbour_replanned = true;
         }
-        self.neighbours.insert(msg.id, Known { plan, position: sender, heard: msg.t, version: msg.version });
+        self.neighbours.insert(msg.id, Known { plan, speed, position: sender, heard: msg.t, version: msg.version });
         Ok(Heard::Accepted)
+    }
+
+    /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's
+    /// time, within the plan window. Past its goal a segment goes straight on, which is not what
+    /// will be flown: a waypoint's next task takes over, and a tracking UAV replans towards its
+    /// target every sampling period (its slot may be turning). Checking that straight tail would
+    /// see conflicts that cannot happen and miss none that can.
+    fn horizon(&self, t: f64, goal: GoalState) -> f64 {
+        let s = &self.cfg.settings;
+        s.plan_window().min(goal.time - t + self.cfg.ts).max(s.sample_dt)
     }
 
     /// The goal state and its time at `t` for the current task, if it can be known.
@@ -229,6 +310,7 @@ impl Core {
                 id: *id,
                 plan: k.plan.clone(),
                 weight: edge_weight(k.position.distance(here), s.r_safe, s.r_comm).max(0.05),
+                speed: k.speed,
             })
             .collect()
     }
@@ -242,6 +324,7 @@ impl Core {
         while self.task < self.goals.len() && t >= self.goals[self.task].end_time() - 1e-9 {
             actions.push(Action::TaskDone { index: self.task, t });
             self.task += 1;
+            self.unmet = None;
             reason = Some(Reason::TaskChanged);
         }
         let Some(goal) = self.goal(t) else {
@@ -260,12 +343,19 @@ impl Core {
         let fixed_arrival = matches!(self.goals[self.task], Goal::Fixed { .. })
             || matches!(self.goals[self.task], Goal::Moving { arrive, .. } if t < arrive);
         let frozen = fixed_arrival && goal.time - t < self.cfg.freeze;
-        // Conflict alarm, at every tick.
-        let window = Window { t0: t, length: s.look_ahead, dt: s.sample_dt };
-        let conflict = self
-            .plan
-            .as_ref()
-            .and_then(|plan| first_conflict(plan, &neighbours, &self.obstacles, &self.solids, window, s.r_safe));
+        // Conflict alarm, at every tick, certified between samples.
+        let window = Window { t0: t, length: s.look_ahead.min(self.horizon(t, goal)), dt: s.sample_dt };
+        let conflict = self.plan.as_ref().and_then(|plan| {
+            first_conflict(
+                plan,
+                self.plan_speed,
+                &neighbours,
+                &self.obstacles,
+                &self.solids,
+                window,
+                s.alarm_clearance(),
+            )
+        });
         let mine = match conflict {
             Some(Conflict { with: Party::Neighbour(j), .. }) if j > self.cfg.id => {
                 // Theirs to resolve first; ours if it persists for a sampling period.
@@ -288,6 +378,8 @@ impl Core {
                 && (ps.p - p).length() > self.cfg.tracking_error_bound
             {
                 reason = Some(Reason::TrackingError);
+            } else if self.planned_goal.is_none() {
+                reason = Some(Reason::Resume);
             } else if self.goal_changed(goal) {
                 reason = Some(Reason::TargetChanged);
             } else if self.neighbour_replanned {
@@ -347,13 +439,23 @@ impl Core {
         actions: &mut Vec<Action>,
     ) {
         let s = self.cfg.settings;
-        let (p0, v0) = match self.plan.as_ref().map(|pl| pl.state(t)) {
+        let (mut p0, mut v0) = match self.plan.as_ref().map(|pl| pl.state(t)) {
             Some(ps) if (ps.p - p).length() <= self.cfg.tracking_error_bound => (ps.p, ps.v),
             _ => (p, v),
         };
+        // An axis within a micrometre of riding its goal (a tracking UAV's altitude, say) is made to
+        // ride it exactly: rounding noise there would make the axis degenerate, with no plan at all.
+        let duration = goal.time - t;
+        for a in 0..3 {
+            let chi = goal.p[a] - p0[a] - goal.v[a] * duration;
+            if chi.abs() < 1e-6 && ((goal.v[a] - v0[a]) * duration).abs() < 1e-6 {
+                p0[a] = goal.p[a] - goal.v[a] * duration;
+                v0[a] = goal.v[a];
+            }
+        }
         let chord = (goal.p - p0).length();
         // Only the solids the plan can reach matter.
-        let reach = s.v_max * (goal.time - t).min(s.look_ahead) + chord + s.r_safe;
+        let reach = s.v_max * (goal.time - t).min(s.plan_window()) + chord + s.r_safe;
         let solids: Vec<Solid> = self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect();
         let lateral = (0.5 * chord).clamp(5.0, 25.0);
         let problem = Problem {
@@ -369,94 +471,179 @@ impl Core {
             settings: &s,
             shape: Shape::Single,
             via_range: DVec3::new(lateral, lateral, 3.0),
+            window: self.horizon(t, goal),
         };
+        let checker =
+            Checker { settings: s, neighbours, obstacles: &self.obstacles, solids: &solids, t, window: problem.window };
         let warm = self.warm_start();
         self.solves += 1;
         let seed = self.cfg.seed ^ (u64::from(self.cfg.id) << 32) ^ self.solves.wrapping_mul(0x9E37_79B9);
-        let mut candidates: Vec<(Shape, Solution)> = Vec::new();
+        let mut effort = (0u32, 0u32);
+        let mut candidates: Vec<Candidate> = Vec::new();
+        let take = |sol: Solution, shape: Shape, effort: &mut (u32, u32)| {
+            effort.0 += sol.evaluations;
+            effort.1 += sol.iterations;
+            checker.candidate(sol.plan, shape, true, &problem)
+        };
         if let Some(sol) = solve(&problem, &warm, seed) {
-            candidates.push((Shape::Single, sol));
+            candidates.push(take(sol, Shape::Single, &mut effort));
         }
-        let single_ok = candidates.first().is_some_and(|(_, c)| c.evaluation.feasible(&s));
-        if !single_ok {
+        if !candidates.first().is_some_and(|c| c.evaluation.feasible(&s)) {
             let via = Problem { shape: Shape::Via, ..problem.clone() };
-            let mut x0 = vec![warm[0], warm[1], warm[2], warm[0], warm[1], warm[2], 0.0, 0.0, 0.0];
-            // Nudge the via point sideways so a symmetric head-on start is not a saddle.
-            x0[7] = if self.cfg.id.is_multiple_of(2) { 1.0 } else { -1.0 };
-            if let Some(sol) = solve(&via, &x0, seed ^ 1) {
-                candidates.push((Shape::Via, sol));
+            if let Some(sol) = solve(&via, &via_start(&warm, self.cfg.id), seed ^ 1) {
+                candidates.push(take(sol, Shape::Via, &mut effort));
             }
         }
-        let (evaluations, iterations) =
-            candidates.iter().fold((0, 0), |(e, i), (_, c)| (e + c.evaluations, i + c.iterations));
+        // The solvers' best, by the penalised cost with the certified separations.
         let best = candidates
             .iter()
-            .min_by(|a, b| penalised(&problem, &a.1.evaluation).total_cmp(&penalised(&problem, &b.1.evaluation)));
-        let Some((shape, best)) = best.cloned() else {
-            // No valid plan at all from here (e.g. a degenerate axis and no via solution): keep flying the current one.
-            actions.push(Action::Solved(SolveReport {
-                t,
-                reason,
-                shape: Shape::Single,
-                evaluations,
-                iterations,
-                cost: f64::NAN,
-                feasible: false,
-            }));
-            return;
+            .min_by(|a, b| penalised(&problem, &a.evaluation).total_cmp(&penalised(&problem, &b.evaluation)));
+        let violation = match best {
+            None => Some(Violation::NoPlan),
+            Some(c) => c.evaluation.violation(&s),
         };
-        let mut chosen = (best.plan.clone(), best.evaluation);
-        // An infeasible candidate (too fast, too sharp a start, or in conflict) never replaces a
-        // current plan to the same goal that the same problem rates better: a solver stopped early
-        // would otherwise swap a good plan for a wild one.
-        if !best.evaluation.feasible(&s)
-            && self.planned_goal == Some(goal)
+        let report_cost = best.map_or(f64::NAN, |c| c.evaluation.cost);
+        let mut chosen = best.filter(|c| c.evaluation.feasible(&s)).cloned();
+        // The plan in force, if it still meets this goal safely (or no plan to it exists from here,
+        // as when a tracking UAV rides its target with a different velocity: it keeps riding).
+        let keeps_goal =
+            self.planned_goal == Some(goal) || (violation == Some(Violation::NoPlan) && self.planned_goal.is_some());
+        if chosen.is_none()
+            && keeps_goal
             && let Some(current) = &self.plan
         {
-            let e = problem.evaluate_plan(current);
-            if penalised(&problem, &e) < penalised(&problem, &chosen.1) {
-                chosen = (current.clone(), e);
+            let c = checker.candidate(current.clone(), Shape::Single, true, &problem);
+            if c.evaluation.feasible(&s) {
+                chosen = Some(c);
             }
         }
-        if !chosen.1.conflict_free(&s) {
-            // The documented fallback: whichever candidate keeps the most separation. Separation
-            // counts up to R_safe, and gains under 5 cm do not outweigh the rest of the cost: a 1 cm
-            // PAZ graze is not worth a detour at three times v_max.
-            let margin = |e: &Evaluation| e.min_neighbour_distance.min(e.min_obstacle_distance).min(s.r_safe);
-            let better = |c: &Evaluation, than: &Evaluation| {
-                let gain = margin(c) - margin(than);
-                gain > 0.05 || (gain > -0.05 && penalised(&problem, c) < penalised(&problem, than))
-            };
-            let mut others: Vec<(Plan, Evaluation)> =
-                candidates.iter().map(|(_, c)| (c.plan.clone(), c.evaluation)).collect();
-            if let Some(current) = &self.plan {
-                others.push((current.clone(), problem.evaluate_plan(current)));
-            }
-            for (plan, e) in others {
-                if better(&e, &chosen.1) {
-                    chosen = (plan, e);
+        // Why a plan that misses the goal flies, if one does.
+        let mut unmet = match violation {
+            Some(Violation::Neighbours) => UnmetReason::InTheWay(Party::Neighbour(
+                best.and_then(|c| checker.closest(&c.plan, c.speed)).unwrap_or(0),
+            )),
+            Some(Violation::Obstacles) => UnmetReason::InTheWay(Party::Obstacle),
+            Some(Violation::Speed | Violation::Acceleration) => UnmetReason::Limits,
+            Some(Violation::NoPlan) | None => UnmetReason::NoPlan,
+        };
+        // Only the limits stood in the way: the same goal, later.
+        if chosen.is_none() && matches!(violation, Some(Violation::Speed | Violation::Acceleration)) {
+            'later: for factor in [1.5, 2.0, 3.0] {
+                let time = t + (goal.time - t) * factor;
+                let Some(later) = self.goals.get(self.task).and_then(|g| g.met_at(self.task, self.target, time)) else {
+                    break;
+                };
+                let late = Problem { t_goal: later.time, p_goal: later.p, v_goal: later.v, ..problem.clone() };
+                for shape in [Shape::Single, Shape::Via] {
+                    let x0 = if shape == Shape::Single { warm.clone() } else { via_start(&warm, self.cfg.id) };
+                    if let Some(sol) = solve(&Problem { shape, ..late.clone() }, &x0, seed ^ 2) {
+                        let c = take(sol, shape, &mut effort);
+                        if c.evaluation.feasible(&s) {
+                            chosen = Some(Candidate { reaches_goal: false, ..c });
+                            unmet = UnmetReason::Limits;
+                            break 'later;
+                        }
+                    }
                 }
             }
-            let window = Window { t0: t, length: s.look_ahead, dt: s.sample_dt };
-            let with = first_conflict(&chosen.0, neighbours, &self.obstacles, &solids, window, s.r_safe);
-            if let Some(c) = with {
-                actions.push(Action::Unresolved(c));
+        }
+        // The plan in force, safe though it no longer meets the goal exactly (a moving target's
+        // prediction moved): better than braking.
+        if chosen.is_none()
+            && let Some(current) = &self.plan
+        {
+            let c = checker.candidate(current.clone(), Shape::Single, false, &problem);
+            if c.evaluation.feasible(&s) {
+                chosen = Some(c);
             }
         }
-        actions.push(Action::Solved(SolveReport {
+        // Yield: brake and hold, straight ahead or stepping aside, if that is conflict-free.
+        let mut last_resort: Vec<Candidate> = Vec::new();
+        if chosen.is_none() {
+            last_resort = braking_plans(t, p0, v0, &s)
+                .into_iter()
+                .map(|pl| checker.candidate(pl, Shape::Single, false, &problem))
+                .collect();
+            chosen = last_resort
+                .iter()
+                .filter(|c| c.evaluation.feasible(&s))
+                .min_by(|a, b| penalised(&problem, &a.evaluation).total_cmp(&penalised(&problem, &b.evaluation)))
+                .cloned();
+        }
+        let effort_report = |feasible: bool| SolveReport {
             t,
             reason,
-            shape,
-            evaluations,
-            iterations,
-            cost: chosen.1.cost,
-            feasible: chosen.1.feasible(&s),
-        }));
-        self.planned_goal = Some(goal);
+            shape: best.map_or(Shape::Single, |c| c.shape),
+            evaluations: effort.0,
+            iterations: effort.1,
+            cost: report_cost,
+            feasible,
+            violation,
+        };
+        let chosen = match chosen {
+            Some(c) => c,
+            None => {
+                // Nothing within the limits is conflict-free: the most clearance, counted up to
+                // R_safe (gains under 5 cm give way to the penalised cost: a centimetre's graze is
+                // not worth a wild detour), among everything within the limits.
+                let margin = |e: &Evaluation| e.min_neighbour_distance.min(e.min_obstacle_distance).min(s.r_safe);
+                let better = |c: &Candidate, than: &Candidate| {
+                    let gain = margin(&c.evaluation) - margin(&than.evaluation);
+                    gain > 0.05
+                        || (gain > -0.05 && penalised(&problem, &c.evaluation) < penalised(&problem, &than.evaluation))
+                };
+                let mut pool: Vec<Candidate> =
+                    candidates.iter().chain(&last_resort).filter(|c| c.evaluation.within_limits(&s)).cloned().collect();
+                if let Some(current) = &self.plan {
+                    pool.push(checker.candidate(
+                        current.clone(),
+                        Shape::Single,
+                        self.planned_goal == Some(goal),
+                        &problem,
+                    ));
+                }
+                let mut pick: Option<Candidate> = None;
+                for c in pool {
+                    if pick.as_ref().is_none_or(|p| better(&c, p)) {
+                        pick = Some(c);
+                    }
+                }
+                let Some(pick) = pick else {
+                    // Nothing at all within the limits from here: keep flying the plan in force.
+                    actions.push(Action::Solved(effort_report(false)));
+                    return;
+                };
+                let window = checker.window();
+                if let Some(conflict) = first_conflict(
+                    &pick.plan,
+                    pick.speed,
+                    neighbours,
+                    &self.obstacles,
+                    &solids,
+                    window,
+                    s.alarm_clearance(),
+                ) {
+                    actions.push(Action::Unresolved(Unresolved { t, conflict }));
+                }
+                pick
+            }
+        };
+        actions.push(Action::Solved(effort_report(violation.is_none())));
+        // Said once per task and reason, not at every retry.
+        let missing = (!chosen.reaches_goal).then_some(unmet);
+        if missing.is_some()
+            && missing != self.unmet
+            && let Some(task) = self.task()
+        {
+            actions.push(Action::Unmet(Unmet { task, t, reason: unmet }));
+        }
+        self.unmet = missing;
+        self.planned_goal = chosen.reaches_goal.then_some(goal);
         self.deferred_since = None;
-        if self.plan.as_ref() != Some(&chosen.0) {
+        if self.plan.as_ref() != Some(&chosen.plan) {
             self.version += 1;
-            self.plan = Some(chosen.0);
+            self.plan = Some(chosen.plan);
+            self.plan_speed = chosen.speed;
         }
         self.publish(t, p, actions);
     }
@@ -468,4 +655,100 @@ impl Core {
             None => vec![0.5 * (self.cfg.settings.k_min + self.cfg.settings.k_max); 3],
         }
     }
+}
+
+/// The via-point problem's start: both segments with the single segment's couplings, the via point
+/// nudged sideways (by id, so two UAVs head-on go different ways) so that a symmetric head-on
+/// start is not a saddle.
+fn via_start(warm: &[f64], id: u32) -> Vec<f64> {
+    let mut x0 = vec![warm[0], warm[1], warm[2], warm[0], warm[1], warm[2], 0.0, 0.0, 0.0];
+    x0[7] = if id.is_multiple_of(2) { 1.0 } else { -1.0 };
+    x0
+}
+
+/// What one replan checks candidates against.
+struct Checker<'a> {
+    settings: Settings,
+    neighbours: &'a [Neighbour],
+    obstacles: &'a [DVec3],
+    solids: &'a [Solid],
+    t: f64,
+    /// How long separation is checked, s.
+    window: f64,
+}
+
+impl Checker<'_> {
+    fn window(&self) -> Window {
+        let s = &self.settings;
+        Window { t0: self.t, length: self.window, dt: s.sample_dt }
+    }
+
+    /// A plan rated by the local problem, with its exact limits and certified clearance.
+    fn candidate(&self, plan: Plan, shape: Shape, reaches_goal: bool, problem: &Problem) -> Candidate {
+        let evaluation = exact_limits(problem.evaluate_plan(&plan), &plan);
+        let speed = evaluation.max_speed;
+        let c = clearance(
+            &plan,
+            speed,
+            self.neighbours,
+            self.obstacles,
+            self.solids,
+            self.window(),
+            self.settings.plan_clearance(),
+        );
+        let evaluation =
+            Evaluation { min_neighbour_distance: c.neighbour, min_obstacle_distance: c.obstacle, ..evaluation };
+        Candidate { plan, speed, evaluation, shape, reaches_goal }
+    }
+
+    /// The neighbour a plan comes closest to.
+    fn closest(&self, plan: &Plan, speed: f64) -> Option<u32> {
+        clearance(plan, speed, self.neighbours, &[], &[], self.window(), self.settings.plan_clearance()).closest
+    }
+}
+
+/// Braking-and-hold plans from (p0, v0) at t: to rest straight ahead, or stepping 2 m or 4 m to
+/// either side, or 2 m up or down, each slow enough to stay within the limits.
+fn braking_plans(t: f64, p0: DVec3, v0: DVec3, s: &Settings) -> Vec<Plan> {
+    let speed = v0.length();
+    let ahead = if speed > 1e-6 { v0 / speed } else { DVec3::X };
+    let side = DVec3::new(-ahead.y, ahead.x, 0.0).normalize_or(DVec3::Y);
+    let up = DVec3::new(0.0, 0.0, -1.0);
+    let offsets = [DVec3::ZERO, side * 2.0, -side * 2.0, up * 2.0, -up * 2.0, side * 4.0, -side * 4.0];
+    let mut out = Vec::new();
+    for off in offsets {
+        // At least 1.5 s, and slow enough for a uniform braking at half of a_max.
+        let mut duration = (2.0 * speed / s.a_max).max(1.5) + off.length() / s.v_max.max(1e-6);
+        for _ in 0..4 {
+            if let Some(plan) = braking(t, p0, v0, p0 + v0 * (0.5 * duration) + off, duration, s)
+                && plan.within_limits(s.v_max, s.a_max, 0.0)
+            {
+                out.push(plan);
+                break;
+            }
+            duration *= 2.0;
+        }
+    }
+    out
+}
+
+/// One tau-G segment from (p0, v0) to rest at `stop` in `duration` s, the couplings in the middle
+/// of each axis's valid range.
+fn braking(t: f64, p0: DVec3, v0: DVec3, stop: DVec3, duration: f64, s: &Settings) -> Option<Plan> {
+    let mut k = [0.0; 3];
+    for a in 0..3 {
+        let (lo, hi) = k_range(p0[a], v0[a], stop[a], 0.0, duration, s)?;
+        k[a] = 0.5 * (lo + hi);
+    }
+    let seg = Trajectory::new(TrajectoryParams {
+        t_start: t,
+        duration,
+        p0: p0.to_array(),
+        v0: v0.to_array(),
+        p_goal: stop.to_array(),
+        v_goal: [0.0; 3],
+        k,
+    })
+    .ok()?;
+    Some(Plan::single(seg))
 }

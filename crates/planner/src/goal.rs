@@ -45,11 +45,22 @@ impl Goal {
     /// target of this very task has been sensed. Both cores use this.
     pub fn state_at(&self, task: usize, seen: Option<TargetSeen>, t: f64, horizon: f64) -> Option<GoalState> {
         match *self {
-            Goal::Fixed { p, v, time } => Some(GoalState { time, p: DVec3::from_array(p), v: DVec3::from_array(v) }),
+            Goal::Fixed { time, .. } => self.met_at(task, seen, time),
             Goal::Moving { arrive, .. } => {
-                let seen = seen.filter(|s| s.task == task)?;
                 let at = if t < arrive - 1e-9 { arrive } else { t + horizon };
-                Some(GoalState { time: at, p: seen.p + seen.v * (at - seen.t), v: seen.v })
+                self.met_at(task, seen, at)
+            }
+        }
+    }
+
+    /// The goal state if it is met at `time` (a late arrival): a waypoint stays where it is, a
+    /// moving target is where it is predicted then.
+    pub fn met_at(&self, task: usize, seen: Option<TargetSeen>, time: f64) -> Option<GoalState> {
+        match *self {
+            Goal::Fixed { p, v, .. } => Some(GoalState { time, p: DVec3::from_array(p), v: DVec3::from_array(v) }),
+            Goal::Moving { .. } => {
+                let seen = seen.filter(|s| s.task == task)?;
+                Some(GoalState { time, p: seen.p + seen.v * (time - seen.t), v: seen.v })
             }
         }
     }

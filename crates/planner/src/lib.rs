@@ -12,16 +12,17 @@ mod problem;
 mod rng;
 mod solve;
 
-pub use conflict::{Conflict, Party, Window, first_conflict};
+pub use conflict::{Clearance, Conflict, Party, Window, clearance, first_conflict};
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessage};
-pub use drho::{Action, Core, CoreConfig, Heard, PlanMessage, Reason, SolveReport};
+pub use drho::{Action, Core, CoreConfig, Heard, PlanMessage, Reason, SolveReport, Unmet, UnmetReason, Unresolved};
 pub use goal::{Goal, GoalState, TargetSeen};
 pub use kind::PlannerKind;
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{
-    Evaluation, Neighbour, Prepared, Problem, Settings, Shape, SolverKind, Weights, edge_weight, k_range,
+    Evaluation, LIMIT_SLACK, Neighbour, Prepared, Problem, Settings, Shape, SolverKind, Violation, Weights,
+    edge_weight, k_range,
 };
 pub use rng::Rng;
-pub use solve::{Solution, penalised, solve};
+pub use solve::{Solution, exact_limits, penalised, solve};

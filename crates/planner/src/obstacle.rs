@@ -28,6 +28,8 @@ pub enum Solid {
         radius: f64,
         height: f64,
     },
+    /// The ground, z = 0: every UAV knows its height (an altimeter), map or no map.
+    Ground,
 }
 
 fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
@@ -66,6 +68,97 @@ impl Solid {
                 let inside = h >= 0.0 && h <= height * (1.0 - r / radius);
                 if inside { -d } else { d }
             }
+            Solid::Ground => h,
         }
+    }
+}
+
+/// A solid prepared for many distance queries: its rotation and a bounding cylinder computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Bounded {
+    solid: Solid,
+    /// cos and sin of a box's yaw.
+    rotation: (f64, f64),
+    /// Footprint centre and a radius that contains the footprint.
+    center: DVec2,
+    radius: f64,
+    /// Its top's altitude (∞ for the ground, which has no footprint).
+    top: f64,
+}
+
+impl Bounded {
+    fn new(solid: Solid) -> Bounded {
+        let (center, radius, top, rotation) = match solid {
+            Solid::Box { center, half, height, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                (DVec2::from_array(center), DVec2::from_array(half).length(), height, (c, s))
+            }
+            Solid::Cone { center, radius, height } | Solid::Cylinder { center, radius, height } => {
+                (DVec2::from_array(center), radius, height, (1.0, 0.0))
+            }
+            Solid::Ground => (DVec2::ZERO, f64::INFINITY, f64::INFINITY, (1.0, 0.0)),
+        };
+        Bounded { solid, rotation, center, radius, top }
+    }
+
+    /// A lower bound on the distance from `p`, from the bounding cylinder alone (0 for the ground).
+    #[inline]
+    fn lower_bound(&self, p: DVec3) -> f64 {
+        if self.radius.is_infinite() {
+            return f64::NEG_INFINITY;
+        }
+        let side = (DVec2::new(p.x, p.y) - self.center).length() - self.radius;
+        side.max(-p.z - self.top)
+    }
+
+    #[inline]
+    fn signed_distance(&self, p: DVec3) -> f64 {
+        match self.solid {
+            Solid::Box { center, half, height, .. } => {
+                let (c, s) = self.rotation;
+                let h = -p.z;
+                let d = DVec2::new(p.x - center[0], p.y - center[1]);
+                let q = DVec3::new((c * d.x + s * d.y).abs(), (-s * d.x + c * d.y).abs(), (h - height / 2.0).abs());
+                let e = q - DVec3::new(half[0], half[1], height / 2.0);
+                let outside = e.max(DVec3::ZERO).length();
+                if outside > 0.0 { outside } else { e.max_element() }
+            }
+            other => other.signed_distance(p),
+        }
+    }
+}
+
+/// The obstacles of one check: sensed points and solids, prepared for many distance queries.
+#[derive(Debug, Clone)]
+pub struct Obstacles<'a> {
+    points: &'a [DVec3],
+    solids: Vec<Bounded>,
+}
+
+impl<'a> Obstacles<'a> {
+    pub fn new(points: &'a [DVec3], solids: &[Solid]) -> Obstacles<'a> {
+        Obstacles { points, solids: solids.iter().copied().map(Bounded::new).collect() }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty() && self.solids.is_empty()
+    }
+
+    /// The distance from `p` to the nearest point or solid (solids signed: negative inside),
+    /// exact where it is below `cap` and at least `cap` elsewhere (far solids are not measured).
+    /// Capped like this it is still 1-Lipschitz in `p`.
+    #[inline]
+    pub fn distance(&self, p: DVec3, cap: f64) -> f64 {
+        let mut best = cap * cap;
+        for o in self.points {
+            best = best.min((*o - p).length_squared());
+        }
+        let mut best = best.sqrt();
+        for s in &self.solids {
+            if s.lower_bound(p) < best {
+                best = best.min(s.signed_distance(p));
+            }
+        }
+        best
     }
 }

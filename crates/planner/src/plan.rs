@@ -87,4 +87,19 @@ impl Plan {
     pub fn state(&self, t: f64) -> State {
         self.segment_at(t).state(t)
     }
+
+    /// The highest speed over the segments (exact, to about 1e-9 of each duration).
+    pub fn max_speed(&self) -> f64 {
+        self.segments.iter().map(|s| s.max_speed().speed).fold(0.0, f64::max)
+    }
+
+    /// The largest |a| over the segments.
+    pub fn max_acceleration(&self) -> f64 {
+        self.segments.iter().map(|s| s.max_acceleration().value).fold(0.0, f64::max)
+    }
+
+    /// Whether the plan stays within the speed and acceleration limits (to `slack`, relative).
+    pub fn within_limits(&self, v_max: f64, a_max: f64, slack: f64) -> bool {
+        self.max_speed() <= v_max * (1.0 + slack) && self.max_acceleration() <= a_max * (1.0 + slack)
+    }
 }

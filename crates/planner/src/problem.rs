@@ -4,7 +4,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
-use crate::obstacle::Solid;
+use crate::obstacle::{Obstacles, Solid};
 use crate::plan::Plan;
 
 /// Weights of eq. 19.
@@ -28,6 +28,9 @@ pub enum SolverKind {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
     pub r_safe: f64,
+    /// Plans keep this much beyond R_safe, so that tracking errors stay outside the PAZ, m. A
+    /// predicted approach inside R_safe + margin / 2 is a conflict.
+    pub margin: f64,
     pub r_comm: f64,
     pub v_max: f64,
     pub a_max: f64,
@@ -45,15 +48,33 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// The separation a plan is made to keep, m.
+    pub fn plan_clearance(&self) -> f64 {
+        self.r_safe + self.margin
+    }
+
+    /// How far ahead a new plan is checked, s: a quarter beyond the conflict alarm's look-ahead, so
+    /// that a plan just made does not run into a conflict at the alarm window's edge at the next
+    /// tick.
+    pub fn plan_window(&self) -> f64 {
+        1.25 * self.look_ahead
+    }
+
+    /// Closer than this (certified between samples) is a predicted conflict, m.
+    pub fn alarm_clearance(&self) -> f64 {
+        self.r_safe + 0.5 * self.margin
+    }
+
     /// The paper's parameters and this project's defaults (the mission config's defaults too).
     pub fn paper(solver: SolverKind) -> Settings {
         Settings {
             r_safe: 1.5,
+            margin: 0.1,
             r_comm: 40.0,
             v_max: 6.0,
             a_max: 3.0,
             k_min: 0.05,
-            k_max: 0.45,
+            k_max: 0.40,
             look_ahead: 8.0,
             sample_dt: 0.1,
             weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
@@ -71,6 +92,15 @@ pub struct Neighbour {
     pub id: u32,
     pub plan: Plan,
     pub weight: f64,
+    /// The plan's highest speed (what the separation between samples is certified with), m/s.
+    pub speed: f64,
+}
+
+impl Neighbour {
+    pub fn new(id: u32, plan: Plan, weight: f64) -> Neighbour {
+        let speed = plan.max_speed();
+        Neighbour { id, plan, weight, speed }
+    }
 }
 
 /// Laplacian edge weight of MATH.md section 4: nearer neighbours weigh more, 0 beyond R_c.
@@ -115,6 +145,8 @@ pub struct Problem<'a> {
     pub shape: Shape,
     /// Largest via offset per axis, m.
     pub via_range: DVec3,
+    /// How long from `t0` separation is checked, s (the window the plan will be flown over).
+    pub window: f64,
 }
 
 /// The value of every term at one decision vector.
@@ -125,35 +157,86 @@ pub struct Evaluation {
     pub neighbours: f64,
     pub obstacles: f64,
     pub limits: f64,
-    /// Smallest distance to a neighbour over the look-ahead window (∞ without neighbours).
+    /// Smallest distance to a neighbour over the look-ahead window (∞ without neighbours),
+    /// between samples too.
     pub min_neighbour_distance: f64,
-    /// Smallest distance to an obstacle point over the window (∞ without obstacles).
+    /// Smallest distance to an obstacle point, a solid or the ground over the window (∞ without any).
     pub min_obstacle_distance: f64,
     pub max_speed: f64,
-    /// Largest |a| at the start of a segment.
-    pub max_start_acceleration: f64,
+    /// Largest |a| over the plan.
+    pub max_acceleration: f64,
 }
 
 impl Evaluation {
-    /// Inequality constraints as g(x) ≤ 0: separation from neighbours and obstacles, speed, start acceleration.
+    /// Inequality constraints as g(x) ≤ 0: separation from neighbours and obstacles (R_safe plus
+    /// the margin), speed and acceleration.
     pub fn constraints(&self, s: &Settings) -> [f64; 4] {
+        let r = s.plan_clearance();
+        // The optimizer sees sampled peaks, a little below the exact ones the flown plan is held
+        // to: it aims LIMIT_MARGIN under the limits.
+        let keep = 1.0 - LIMIT_MARGIN;
         [
-            s.r_safe - self.min_neighbour_distance.min(1e6),
-            s.r_safe - self.min_obstacle_distance.min(1e6),
-            self.max_speed - s.v_max,
-            self.max_start_acceleration - s.a_max,
+            r - self.min_neighbour_distance.min(1e6),
+            r - self.min_obstacle_distance.min(1e6),
+            self.max_speed - s.v_max * keep,
+            self.max_acceleration - s.a_max * keep,
         ]
     }
 
     /// Whether the plan is free of predicted conflicts (separation only).
     pub fn conflict_free(&self, s: &Settings) -> bool {
-        self.min_neighbour_distance >= s.r_safe && self.min_obstacle_distance >= s.r_safe
+        let r = s.alarm_clearance();
+        self.min_neighbour_distance >= r && self.min_obstacle_distance >= r
     }
 
-    /// Feasible: conflict-free and within the limits (to 1 % on the limits).
-    pub fn feasible(&self, s: &Settings) -> bool {
-        self.conflict_free(s) && self.max_speed <= s.v_max * 1.01 && self.max_start_acceleration <= s.a_max * 1.01
+    /// Within the speed and acceleration limits (to [`LIMIT_SLACK`]).
+    pub fn within_limits(&self, s: &Settings) -> bool {
+        self.max_speed <= s.v_max * (1.0 + LIMIT_SLACK) && self.max_acceleration <= s.a_max * (1.0 + LIMIT_SLACK)
     }
+
+    /// Feasible: conflict-free and within the limits.
+    pub fn feasible(&self, s: &Settings) -> bool {
+        self.conflict_free(s) && self.within_limits(s)
+    }
+
+    /// Which constraint a plan that is not feasible breaks first (separation before limits).
+    pub fn violation(&self, s: &Settings) -> Option<Violation> {
+        let r = s.alarm_clearance();
+        if self.min_neighbour_distance < r {
+            Some(Violation::Neighbours)
+        } else if self.min_obstacle_distance < r {
+            Some(Violation::Obstacles)
+        } else if self.max_speed > s.v_max * (1.0 + LIMIT_SLACK) {
+            Some(Violation::Speed)
+        } else if self.max_acceleration > s.a_max * (1.0 + LIMIT_SLACK) {
+            Some(Violation::Acceleration)
+        } else {
+            None
+        }
+    }
+}
+
+/// How far past a limit a flown plan may go (relative): the solvers' own tolerance.
+pub const LIMIT_SLACK: f64 = 1e-3;
+
+/// How far under the limits the optimizer aims (relative), so that the exact peaks of its sampled
+/// solution stay within them.
+pub const LIMIT_MARGIN: f64 = 0.01;
+
+/// The constraint a local problem's best candidate breaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Violation {
+    /// Closer than R_safe to a neighbour's plan.
+    Neighbours,
+    /// Closer than R_safe to an obstacle, a building or the ground.
+    Obstacles,
+    /// Faster than v_max.
+    Speed,
+    /// Harder than a_max.
+    Acceleration,
+    /// No valid plan at all (every axis degenerate or invalid from this state).
+    NoPlan,
 }
 
 /// Evaluation of an infeasible decision (an invalid axis): worse than anything valid.
@@ -243,8 +326,7 @@ impl Problem<'_> {
     /// neighbours' positions at them (the optimizer evaluates hundreds of candidates).
     pub fn prepare(&self) -> Prepared<'_> {
         let s = self.settings;
-        let duration = self.duration().max(1e-9);
-        let window = s.look_ahead.min(duration.max(s.sample_dt));
+        let window = self.window.max(s.sample_dt);
         let n = (window / s.sample_dt).ceil().max(1.0) as usize;
         let dt = window / n as f64;
         let times: Vec<f64> = (0..=n).map(|i| self.t0 + i as f64 * dt).collect();
@@ -254,7 +336,14 @@ impl Problem<'_> {
                 neighbour_positions.push(nb.plan.state(t).p);
             }
         }
-        Prepared { problem: self, times, dt, window, neighbour_positions }
+        Prepared {
+            problem: self,
+            times,
+            dt,
+            window,
+            neighbour_positions,
+            field: Obstacles::new(self.obstacles, self.solids),
+        }
     }
 }
 
@@ -267,6 +356,8 @@ pub struct Prepared<'a> {
     window: f64,
     /// Row per sample time, one column per neighbour.
     neighbour_positions: Vec<DVec3>,
+    /// The obstacles, prepared for the many distance queries.
+    field: Obstacles<'a>,
 }
 
 impl Prepared<'_> {
@@ -282,7 +373,7 @@ impl Prepared<'_> {
                 min_neighbour_distance: 0.0,
                 min_obstacle_distance: 0.0,
                 max_speed: f64::INFINITY,
-                max_start_acceleration: f64::INFINITY,
+                max_acceleration: f64::INFINITY,
                 ..Evaluation::default()
             },
         }
@@ -295,22 +386,26 @@ impl Prepared<'_> {
         let t_end = plan.t_end();
         let duration = (t_end - this.t0).max(1e-9);
         // Path length over the whole plan: trapezoid of |v| on 48 intervals; the same samples,
-        // with the axes' closed-form extremum times, give the peak speed (the exact 3D maximiser
-        // costs 3 µs, too much inside the optimizer).
+        // with the axes' closed-form extremum times and the segments' starts, give the peak speed
+        // and acceleration (the exact maximisers cost microseconds, too much inside the
+        // optimizer; the chosen plan gets them).
         const NL: usize = 48;
         let mut length = 0.0;
-        let mut prev = plan.state(this.t0).v.length();
+        let first = plan.state(this.t0);
+        let mut prev = first.v.length();
         let mut max_speed = prev;
+        let mut max_a = first.a.length();
         for i in 1..=NL {
             let t = this.t0 + duration * i as f64 / NL as f64;
-            let sp = plan.state(t).v.length();
+            let st = plan.state(t);
+            let sp = st.v.length();
             length += 0.5 * (prev + sp) * duration / NL as f64;
             max_speed = max_speed.max(sp);
+            max_a = max_a.max(st.a.length());
             prev = sp;
         }
-        let mut max_a0: f64 = 0.0;
         for seg in plan.segments() {
-            max_a0 = max_a0.max(seg.state(seg.t_start()).a.length());
+            max_a = max_a.max(seg.state(seg.t_start()).a.length());
             for axis in taug::AxisName::ALL {
                 for e in seg.axis(axis).velocity_extrema().iter() {
                     max_speed = max_speed.max(seg.state(seg.t_start() + e.t).v.length());
@@ -318,37 +413,51 @@ impl Prepared<'_> {
             }
         }
         let chord = (this.p_goal - this.p0).length().max(this.v_goal.length() * duration).max(1.0);
-        // Conflicts over the look-ahead window.
+        // Conflicts over the look-ahead window. Between two samples the relative motion is taken
+        // as straight, so a closest approach between samples counts (MATH.md 9); solids and the
+        // ground are convex and the own motion between samples is at most 0.6 m, so their
+        // samples are within centimetres of the true minimum, which the margin covers.
         let (window, dt) = (self.window, self.dt);
         let r = s.r_safe;
+        let far = s.plan_clearance() + 2.0;
         let (mut c_nb, mut c_ob) = (0.0, 0.0);
         let (mut min_nb, mut min_ob) = (f64::INFINITY, f64::INFINITY);
         let k = this.neighbours.len();
+        let mut last: Option<DVec3> = None;
         for (i, &t) in self.times.iter().enumerate() {
             let p = plan.state(t).p;
-            for (nb, q) in this.neighbours.iter().zip(&self.neighbour_positions[i * k..(i + 1) * k]) {
-                let d = (*q - p).length();
-                min_nb = min_nb.min(d);
+            let row = &self.neighbour_positions[i * k..(i + 1) * k];
+            for (j, (nb, q)) in this.neighbours.iter().zip(row).enumerate() {
+                let rel = *q - p;
+                let d = rel.length();
+                if let Some(lp) = last {
+                    let before = self.neighbour_positions[(i - 1) * k + j] - lp;
+                    min_nb = min_nb.min(segment_to_origin(before, rel));
+                } else {
+                    min_nb = min_nb.min(d);
+                }
                 if d < r {
                     c_nb += nb.weight * (r - d) * (r - d) * dt;
                 }
             }
-            let mut d_ob = f64::INFINITY;
-            for o in this.obstacles {
-                d_ob = d_ob.min((*o - p).length_squared());
-            }
-            let mut d_ob = d_ob.sqrt();
-            for solid in this.solids {
-                d_ob = d_ob.min(solid.signed_distance(p));
+            // Far obstacles are not measured: beyond `far` they neither cost nor constrain.
+            let d_ob = self.field.distance(p, far);
+            if let Some(lp) = last
+                && d_ob < far
+            {
+                for o in this.obstacles.iter().filter(|o| (**o - p).length_squared() < far * far) {
+                    min_ob = min_ob.min(segment_to_origin(lp - *o, p - *o));
+                }
             }
             min_ob = min_ob.min(d_ob);
             if d_ob < r {
                 c_ob += (r - d_ob) * (r - d_ob) * dt;
             }
+            last = Some(p);
         }
         let norm = r * r * window;
         let over_v = (max_speed - s.v_max).max(0.0) / s.v_max;
-        let over_a = (max_a0 - s.a_max).max(0.0) / s.a_max;
+        let over_a = (max_a - s.a_max).max(0.0) / s.a_max;
         let limits = over_v * over_v + over_a * over_a;
         let length_term = length / chord;
         let neighbours = c_nb / norm;
@@ -362,9 +471,18 @@ impl Prepared<'_> {
             min_neighbour_distance: min_nb,
             min_obstacle_distance: min_ob,
             max_speed,
-            max_start_acceleration: max_a0,
+            max_acceleration: max_a,
         }
     }
+}
+
+/// The distance from the origin to the segment from `a` to `b`.
+#[inline]
+fn segment_to_origin(a: DVec3, b: DVec3) -> f64 {
+    let ab = b - a;
+    let l2 = ab.length_squared();
+    let s = if l2 > 0.0 { (-a.dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (a + ab * s).length()
 }
 
 /// The largest ρ the planner accepts. Beyond it the axis is nearly degenerate (χ0 small

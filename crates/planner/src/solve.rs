@@ -3,7 +3,7 @@
 use std::cell::RefCell;
 
 use crate::plan::Plan;
-use crate::problem::{Evaluation, INVALID_COST, Prepared, Problem, SolverKind};
+use crate::problem::{Evaluation, INVALID_COST, Prepared, Problem, SolverKind, Violation};
 use crate::rng::Rng;
 
 /// The outcome of one local problem.
@@ -23,9 +23,41 @@ pub fn solve(problem: &Problem, x0: &[f64], seed: u64) -> Option<Solution> {
     let x0: Vec<f64> = x0.iter().zip(&bounds).map(|(x, (lo, hi))| x.clamp(*lo, *hi)).collect();
     let prepared = problem.prepare();
     match problem.settings.solver {
-        SolverKind::Sqp => sqp(&prepared, &bounds, &x0),
+        SolverKind::Sqp => multistart_sqp(&prepared, &bounds, &x0),
         SolverKind::Pso => pso(&prepared, &bounds, &x0, seed),
     }
+}
+
+/// SQP from the warm start and, when that ends beyond the speed or acceleration limit, from up to
+/// three more starts spread over the box: the peaks are not smooth in the couplings, and SQP from a
+/// start on the wrong side of one stays there. (A separation conflict is the via point's job.)
+/// The best by the penalised cost wins; the effort of every start is counted.
+fn multistart_sqp(prepared: &Prepared, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solution> {
+    let problem = prepared.problem();
+    let s = problem.settings;
+    let mut best = sqp(prepared, bounds, x0);
+    let (mut evaluations, mut iterations) = best.as_ref().map_or((0, 0), |b| (b.evaluations, b.iterations));
+    for f in [0.5, 0.15, 0.85] {
+        let limits =
+            |b: &Solution| matches!(b.evaluation.violation(s), Some(Violation::Speed | Violation::Acceleration));
+        if !best.as_ref().is_some_and(limits) {
+            break;
+        }
+        // The couplings move to the fraction f of their ranges; a via offset keeps its start.
+        let start: Vec<f64> = x0
+            .iter()
+            .zip(bounds)
+            .enumerate()
+            .map(|(i, (x, (lo, hi)))| if i < 6 { lo + f * (hi - lo) } else { *x })
+            .collect();
+        let Some(sol) = sqp(prepared, bounds, &start) else { continue };
+        evaluations += sol.evaluations;
+        iterations += sol.iterations;
+        if best.as_ref().is_none_or(|b| penalised(problem, &sol.evaluation) < penalised(problem, &b.evaluation)) {
+            best = Some(sol);
+        }
+    }
+    best.map(|b| Solution { evaluations, iterations, ..b })
 }
 
 /// Penalised cost for PSO and for ranking candidates: cost plus a large price on each violated constraint.
@@ -195,8 +227,9 @@ fn pso(prepared: &Prepared, bounds: &[(f64, f64)], x0: &[f64], seed: u64) -> Opt
     Some(Solution { x: g_pos, plan, evaluation, evaluations, iterations })
 }
 
-/// The optimizer samples the speed; the chosen plan gets the exact 3D maximum.
-fn exact_limits(mut e: Evaluation, plan: &Plan) -> Evaluation {
-    e.max_speed = plan.segments().iter().map(|s| s.max_speed().speed).fold(e.max_speed, f64::max);
+/// The optimizer samples the speed and the acceleration; the chosen plan gets their exact maxima.
+pub fn exact_limits(mut e: Evaluation, plan: &Plan) -> Evaluation {
+    e.max_speed = e.max_speed.max(plan.max_speed());
+    e.max_acceleration = e.max_acceleration.max(plan.max_acceleration());
     e
 }

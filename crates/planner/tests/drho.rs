@@ -1,7 +1,9 @@
 //! The DRHO core as a state machine: replans only when needed, deterministic, reports what it cannot resolve.
 
 use glam::DVec3;
-use planner::{Action, Core, CoreConfig, Goal, Heard, PlanMessage, Reason, Settings, SolverKind};
+use planner::{
+    Action, Core, CoreConfig, Goal, Heard, Party, PlanMessage, Reason, Settings, SolverKind, Unmet, UnmetReason,
+};
 
 fn config(id: u32, solver: SolverKind) -> CoreConfig {
     CoreConfig {
@@ -93,13 +95,23 @@ fn the_same_events_give_the_same_actions() {
 }
 
 #[test]
-fn an_unresolvable_conflict_is_reported_and_the_safest_plan_flown() {
+fn a_goal_that_cannot_be_met_safely_is_missed_with_its_reason_and_the_uav_holds_clear() {
     // UAV 1 (higher priority) hovers on UAV 2's goal: no plan of UAV 2 can arrive there safely.
     let squatter = neighbour_1([20.0, 0.0, -20.0], [20.0, 0.0, -20.0], 30.0);
     let mut core = Core::new(config(2, SolverKind::Sqp), goal([20.0, 0.0, -20.0], 8.0), vec![]);
     let actions = drive(&mut core, 0.0, 7.0, std::slice::from_ref(&squatter));
-    assert!(actions.iter().any(|(_, a)| matches!(a, Action::Unresolved(_))), "reported");
-    assert!(actions.iter().any(|(_, a)| matches!(a, Action::Publish(_))), "still flying a plan");
+    let unmet: Vec<&Unmet> =
+        actions.iter().filter_map(|(_, a)| if let Action::Unmet(u) = a { Some(u) } else { None }).collect();
+    assert!(!unmet.is_empty(), "the miss is reported");
+    assert!(unmet.iter().all(|u| u.reason == UnmetReason::InTheWay(Party::Neighbour(1))), "{unmet:?}");
+    assert!(!actions.iter().any(|(_, a)| matches!(a, Action::Unresolved(_))), "braking short of it is safe");
+    // What it flies never enters the squatter's protected zone.
+    let plan = core.plan().expect("a plan");
+    for k in 0..=300 {
+        let t = k as f64 * 0.1;
+        let d = plan.state(t).p.distance(DVec3::new(20.0, 0.0, -20.0));
+        assert!(d >= 1.5, "{d} m at t = {t}");
+    }
 }
 
 #[test]

@@ -45,12 +45,13 @@ fn problem<'a>(
         settings: s,
         shape,
         via_range: DVec3::new(15.0, 15.0, 3.0),
+        window: 20.0,
     }
 }
 
 #[test]
 fn head_on_conflict_is_costed_and_only_a_via_point_resolves_it() {
-    let nb = [Neighbour { id: 2, plan: straight(0.0, [40.0, 0.0, -20.0], [0.0, 0.0, -20.0], 20.0), weight: 1.0 }];
+    let nb = [Neighbour::new(2, straight(0.0, [40.0, 0.0, -20.0], [0.0, 0.0, -20.0], 20.0), 1.0)];
     for solver in [SolverKind::Sqp, SolverKind::Pso] {
         let s = settings(solver);
         let single = problem(
@@ -119,6 +120,7 @@ fn the_speed_limit_bites_through_an_interior_extremum() {
         settings: &s,
         shape: Shape::Single,
         via_range: DVec3::ZERO,
+        window: 10.0,
     };
     let e = p.evaluate(&[0.3, 0.3, 0.3]);
     assert!((e.max_speed - 6.30).abs() < 5e-3, "{e:?}");

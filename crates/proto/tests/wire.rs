@@ -2,7 +2,10 @@
 
 use brain::{Broadcast, Fly, Messages, Outcome, Sensed, Solve, SolveSample};
 use glam::DVec3;
-use planner::{DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, Reason, Shape, SolveReport, TargetSeen};
+use planner::{
+    Conflict, DmpcSolve, DmpcTrack, Party, PlanMessage, PredictionMessage, Reason, Shape, SolveReport, TargetSeen,
+    Unmet, UnmetReason, Unresolved, Violation,
+};
 use proto::{Body, Control, DecodeError, Done, PROTOCOL_VERSION, Ready, Sense, decode, encode};
 use taug::TrajectoryParams;
 
@@ -48,11 +51,16 @@ fn samples() -> Vec<Body> {
                         evaluations: 80,
                         iterations: 9,
                         cost: 1.2,
-                        feasible: true,
+                        feasible: false,
+                        violation: Some(Violation::Neighbours),
                     }),
                     wall_ms: 0.4,
                 }],
-                unresolved: 1,
+                unresolved: vec![Unresolved {
+                    t: 0.7,
+                    conflict: Conflict { with: Party::Neighbour(3), t: 2.5, distance: 1.2 },
+                }],
+                unmet: vec![Unmet { task: 0, t: 0.7, reason: UnmetReason::InTheWay(Party::Obstacle) }],
                 messages: counts,
             },
         }),
@@ -76,7 +84,8 @@ fn samples() -> Vec<Body> {
                     solve: Solve::Dmpc(DmpcSolve { t: 1.0, iterations: 12, ok: true, relaxed: false, cost: 3.5 }),
                     wall_ms: 0.1,
                 }],
-                unresolved: 0,
+                unresolved: Vec::new(),
+                unmet: Vec::new(),
                 messages: counts,
             },
         }),

@@ -9,7 +9,8 @@ mod track;
 
 pub use brain::Messages;
 pub use metrics::{
-    AgentEntry, ArrivalMetric, BuildingAt, Collisions, Cost, FormationMetric, LegCost, Metrics, Optimizer, PairAt,
-    RunMode, SCHEMA_VERSION, SolveTimes, UavMetric,
+    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, AgentEntry, ArrivalMetric, BuildingAt, Collisions, Cost,
+    FormationMetric, Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, PairAt, RunMode,
+    SCHEMA_VERSION, SolveTimes, UavAt, UavMetric, UnresolvedConflict,
 };
 pub use track::{Progress, Sample, TrackPoint};

@@ -3,14 +3,21 @@
 use std::fmt;
 
 use brain::Messages;
-use planner::{PlannerKind, SolverKind};
+use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 2 typed the
-/// closest approaches (`min_separation_at`, `min_obstacle_at`) as objects, `null` when there is
-/// nothing to measure; version 1 (no `schema_version` key) wrote them as arrays.
-pub const SCHEMA_VERSION: u32 = 2;
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 3 added ground
+/// contacts, the missed arrivals, the unresolved conflicts one by one and the infeasible solves;
+/// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
+/// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
+/// arrays.
+pub const SCHEMA_VERSION: u32 = 3;
+
+/// An arrival further than this from its goal position is missed, m.
+pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
+/// An arrival further than this from its goal velocity is missed, m/s.
+pub const ARRIVAL_TOLERANCE_MPS: f64 = 0.01;
 
 /// Where the run's planners ran.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -78,12 +85,15 @@ impl fmt::Display for Optimizer {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Collisions {
     pub uav_uav: u32,
+    /// With buildings.
     pub uav_obstacle: u32,
+    /// Lower than r_collision above the ground.
+    pub uav_ground: u32,
 }
 
 impl Collisions {
     pub fn total(&self) -> u32 {
-        self.uav_uav + self.uav_obstacle
+        self.uav_uav + self.uav_obstacle + self.uav_ground
     }
 }
 
@@ -101,6 +111,89 @@ pub struct BuildingAt {
     pub t_s: f64,
     pub uav: u32,
     pub building: String,
+}
+
+/// When and which UAV, for the lowest altitude flown.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UavAt {
+    pub t_s: f64,
+    pub uav: u32,
+}
+
+/// Why an arrival was missed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissReason {
+    /// The planner yielded: a neighbour or an obstacle was in the way of every plan to the goal.
+    InTheWay(Party),
+    /// The goal was too far for v_max and a_max in the time left: it flew there late.
+    Limits,
+    /// No valid plan to the goal existed from the UAV's state.
+    NoPlan,
+    /// The plan met the goal, the vehicle did not follow it closely enough.
+    Tracking,
+}
+
+impl From<UnmetReason> for MissReason {
+    fn from(r: UnmetReason) -> Self {
+        match r {
+            UnmetReason::InTheWay(p) => MissReason::InTheWay(p),
+            UnmetReason::Limits => MissReason::Limits,
+            UnmetReason::NoPlan => MissReason::NoPlan,
+        }
+    }
+}
+
+impl fmt::Display for MissReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MissReason::InTheWay(Party::Neighbour(id)) => write!(f, "U{id} was in the way"),
+            MissReason::InTheWay(Party::Obstacle) => f.write_str("an obstacle was in the way"),
+            MissReason::Limits => f.write_str("too far for v_max and a_max in the time left"),
+            MissReason::NoPlan => f.write_str("no valid plan from its state"),
+            MissReason::Tracking => f.write_str("the vehicle did not follow its plan"),
+        }
+    }
+}
+
+/// One UAV's arrival further than [`ARRIVAL_TOLERANCE_M`] or [`ARRIVAL_TOLERANCE_MPS`] from its goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MissedArrival {
+    pub uav: u32,
+    /// 1-based task number.
+    pub task: usize,
+    pub time_s: f64,
+    pub position_error_m: f64,
+    pub velocity_error_mps: f64,
+    pub reason: MissReason,
+}
+
+/// A conflict no plan within the limits avoided.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UnresolvedConflict {
+    /// When the UAV planned.
+    pub t_s: f64,
+    pub uav: u32,
+    pub with: Party,
+    /// When the plan it flew was predicted to come closest, and the certified distance then.
+    pub predicted_at_s: f64,
+    pub distance_m: f64,
+}
+
+/// Local problems whose best candidate was not feasible, by what it broke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Infeasible {
+    pub total: u64,
+    pub neighbours: u64,
+    pub obstacles: u64,
+    pub speed: u64,
+    pub acceleration: u64,
+    pub no_plan: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct LocalSolve {
+    pub infeasible: Infeasible,
 }
 
 /// Errors at one arrival time, over the UAVs that arrive then.
@@ -204,13 +297,21 @@ pub struct Metrics {
     /// None without buildings.
     pub min_obstacle_distance_m: Option<f64>,
     pub min_obstacle_at: Option<BuildingAt>,
+    /// The lowest altitude flown, m.
+    pub min_altitude_m: f64,
+    pub min_altitude_at: Option<UavAt>,
     pub arrivals: Vec<ArrivalMetric>,
+    /// Every UAV's arrival that missed its goal, with why.
+    pub missed_arrivals: Vec<MissedArrival>,
     pub formation: FormationMetric,
     pub replans_per_uav_mean: f64,
     pub unresolved_conflicts: u64,
+    /// Each of them.
+    pub unresolved: Vec<UnresolvedConflict>,
     pub cost: Cost,
     pub local_solve_ms: SolveTimes,
     pub local_solve_evaluations_mean: f64,
+    pub local_solve: LocalSolve,
     pub messages: Messages,
     pub per_uav: Vec<UavMetric>,
     /// The agent processes (empty in process).

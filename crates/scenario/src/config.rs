@@ -113,6 +113,9 @@ pub struct PlannerConfig {
     pub sample_dt: f64,
     /// Replan when the vehicle is farther than this from its plan, m.
     pub tracking_error_bound: f64,
+    /// Plans keep this much more than r_safe between each other and from obstacles, so that the
+    /// vehicles' tracking errors stay outside the PAZ, m.
+    pub separation_margin: f64,
     /// Moving targets are predicted this far ahead, s.
     pub target_horizon: f64,
     /// Plan with the building map as well as the sensed points (false: sensing only, as the paper).
@@ -128,11 +131,12 @@ impl Default for PlannerConfig {
             max_iterations: 100,
             particles: 10,
             k_min: 0.05,
-            k_max: 0.45,
+            k_max: 0.40,
             look_ahead: 8.0,
             conflict_period: 0.1,
             sample_dt: 0.1,
             tracking_error_bound: 0.5,
+            separation_margin: 0.1,
             target_horizon: 2.0,
             use_map: true,
             weights: Weights::default(),

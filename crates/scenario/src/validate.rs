@@ -76,6 +76,12 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
     ] {
         positive(at.key(name), v)?;
     }
+    if !(pl.separation_margin >= 0.0 && pl.separation_margin <= p.r_safe) {
+        return Err(invalid(
+            at.key("separation_margin"),
+            format!("{}: must lie in [0, r_safe = {}] m", pl.separation_margin, p.r_safe),
+        ));
+    }
     if pl.conflict_period > p.ts {
         return Err(invalid(
             at.key("conflict_period"),

@@ -100,7 +100,7 @@ fn a_formation_without_a_slot_for_a_uav_is_rejected() {
 #[test]
 fn other_bad_values_are_named() {
     let cases = [
-        ("k_max = 0.45", "k_max = 0.6", "planner.k_max", "0.5"),
+        ("k_max = 0.40", "k_max = 0.6", "planner.k_max", "0.5"),
         ("solver = \"sqp\"", "solver = \"newton\"", "", "newton"),
         ("r_safe = 1.5        # PAZ", "r_safe = 50.0        # PAZ", "params.r_comm", "r_safe"),
         ("id = 2\n", "id = 1\n", "uav[1].id", "already defined"),

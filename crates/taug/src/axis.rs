@@ -99,7 +99,9 @@ impl Axis {
         let dv0 = v_t - v0;
         let chi_scale = x0.abs() + x_t.abs() + (v0.abs() + v_t.abs()) * duration;
         let chi_zero = chi0.abs() <= ZERO_REL * chi_scale;
-        let dv_zero = dv0.abs() <= ZERO_REL * (v0.abs() + v_t.abs());
+        // Against the problem's velocity scale too: rounding noise of 1e-12 m/s on an axis that
+        // does not move is no velocity change.
+        let dv_zero = dv0.abs() <= ZERO_REL * (v0.abs() + v_t.abs() + chi_scale / duration);
         let inv_k = 1.0 / k;
         let inv_t = 1.0 / duration;
         let mut axis = Axis {

@@ -30,4 +30,4 @@ mod trajectory;
 pub use axis::{Axis, AxisState, Extrema, Extremum};
 pub use classic::{TauD, TauDError};
 pub use error::{AxisError, AxisName, TrajectoryError};
-pub use trajectory::{SpeedPeak, State, Trajectory, TrajectoryParams, sample_times};
+pub use trajectory::{Peak, SpeedPeak, State, Trajectory, TrajectoryParams, sample_times};

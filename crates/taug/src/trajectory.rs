@@ -63,6 +63,13 @@ pub struct State {
     pub a: DVec3,
 }
 
+/// The largest value of a quantity on a segment (e.g. |a|): absolute time and value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    pub t: f64,
+    pub value: f64,
+}
+
 /// The highest speed on a segment: absolute time and value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedPeak {
@@ -141,28 +148,46 @@ impl Trajectory {
     /// seeded with the per-axis closed-form extremum times and refines each
     /// local maximum by golden-section search to about 1e-9 of T.
     pub fn max_speed(&self) -> SpeedPeak {
+        let mut seeds = [0.0f64; 6];
+        let mut n = 0;
+        for axis in &self.axes {
+            for e in axis.velocity_extrema().iter() {
+                seeds[n] = e.t;
+                n += 1;
+            }
+        }
+        let (t, s) = self.peak(|t| self.state_local(t).v.length_squared(), &seeds[..n]);
+        SpeedPeak { t: self.params.t_start + t, speed: s.sqrt() }
+    }
+
+    /// The largest |a(t)| on [t_start, t_start + T] (the left limit at T), found like the speed's
+    /// peak: a grid refined by golden-section search around each local maximum.
+    pub fn max_acceleration(&self) -> Peak {
+        let (t, a2) = self.peak(|t| self.state_local(t).a.length_squared(), &[]);
+        Peak { t: self.params.t_start + t, value: a2.sqrt() }
+    }
+
+    /// The maximum of `f` over local time [0, T]: a grid of 24 steps plus `seeds`, every local
+    /// maximum of it refined (two peaks of nearly equal height are common).
+    fn peak(&self, f: impl Fn(f64) -> f64, seeds: &[f64]) -> (f64, f64) {
         const GRID: usize = 24;
         let duration = self.params.duration;
-        let speed2 = |t: f64| self.state_local_velocity(t).length_squared();
         let mut times = [0.0f64; GRID + 1 + 6];
         let mut n = 0;
         for i in 0..=GRID {
             times[n] = duration * i as f64 / GRID as f64;
             n += 1;
         }
-        for axis in &self.axes {
-            for e in axis.velocity_extrema().iter() {
-                times[n] = e.t;
-                n += 1;
-            }
+        for &t in seeds.iter().take(6) {
+            times[n] = t;
+            n += 1;
         }
         let times = &mut times[..n];
         times.sort_by(f64::total_cmp);
         let mut values = [0.0f64; GRID + 1 + 6];
         for (v, &t) in values.iter_mut().zip(times.iter()) {
-            *v = speed2(t);
+            *v = f(t);
         }
-        // Refine every local maximum of the grid: two peaks of nearly equal height are common.
         let (mut t, mut s) = (times[0], values[0]);
         for i in 0..n {
             let left = if i > 0 { values[i - 1] } else { f64::NEG_INFINITY };
@@ -170,19 +195,21 @@ impl Trajectory {
             if values[i] >= left && values[i] >= right {
                 let lo = times[i.saturating_sub(1)];
                 let hi = times[(i + 1).min(n - 1)];
-                let (ti, si) = golden_max(speed2, lo, hi, (times[i], values[i]));
+                let (ti, si) = golden_max(&f, lo, hi, (times[i], values[i]));
                 if si > s {
                     (t, s) = (ti, si);
                 }
             }
         }
-        SpeedPeak { t: self.params.t_start + t, speed: s.sqrt() }
+        (t, s)
     }
 
+    /// The state at local time `t` (at T the acceleration is its left limit).
     #[inline]
-    fn state_local_velocity(&self, local: f64) -> DVec3 {
+    fn state_local(&self, local: f64) -> State {
         let [ax, ay, az] = &self.axes;
-        DVec3::new(ax.state(local).v, ay.state(local).v, az.state(local).v)
+        let (x, y, z) = (ax.state(local), ay.state(local), az.state(local));
+        State { p: DVec3::new(x.x, y.x, z.x), v: DVec3::new(x.v, y.v, z.v), a: DVec3::new(x.a, y.a, z.a) }
     }
 
     /// Samples at absolute times `t_start + t` for the local times of [`sample_times`].

@@ -126,4 +126,15 @@ proptest! {
         prop_assert!(peak.speed <= traj.speed_bound() * (1.0 + 1e-9));
         prop_assert!((traj.state(peak.t).v.length() - peak.speed).abs() <= 1e-9 * (1.0 + peak.speed));
     }
+
+    #[test]
+    fn max_acceleration_is_the_sampled_maximum(traj in params_strategy()) {
+        let n = 2000;
+        let dense = (0..n)
+            .map(|i| traj.state(traj.t_start() + traj.duration() * i as f64 / n as f64).a.length())
+            .fold(0.0, f64::max);
+        let peak = traj.max_acceleration();
+        prop_assert!(peak.value >= dense * (1.0 - 1e-9), "{} < {}", peak.value, dense);
+        prop_assert!((traj.state(peak.t).a.length() - peak.value).abs() <= 1e-6 * (1.0 + peak.value));
+    }
 }

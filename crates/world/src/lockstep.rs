@@ -85,19 +85,20 @@ impl Lockstep {
     pub fn apply(&mut self, i: usize, outcome: Outcome) -> Result<(), PlanError> {
         let mut rebuilt = Ok(());
         if self.failed[i].is_none() {
-            match outcome.fly {
+            match &outcome.fly {
                 Some(Fly::Plan(msg)) => match Plan::from_params(&msg.segments) {
                     Ok(plan) => self.world.set_plan(i, plan),
                     Err(e) => rebuilt = Err(e),
                 },
-                Some(Fly::Dmpc { track, .. }) => self.world.set_dmpc(i, track),
+                Some(Fly::Dmpc { track, .. }) => self.world.set_dmpc(i, track.clone()),
                 None => {}
             }
         }
         if rebuilt.is_err() {
             self.tally.messages.malformed += 1;
         }
-        self.tally.add(i, outcome.solves, outcome.unresolved, outcome.messages);
+        let uav = self.world.mission().uavs[i].id;
+        self.tally.add(i, uav, Outcome { fly: None, ..outcome });
         rebuilt
     }
 

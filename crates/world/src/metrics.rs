@@ -2,37 +2,48 @@
 
 use std::collections::BTreeMap;
 
-use brain::{Messages, SolveSample};
-use planner::PlannerKind;
+use brain::{Messages, Outcome, SolveSample};
+use planner::{PlannerKind, Unmet, Violation};
 use results::{
-    ArrivalMetric, Collisions, Cost, FormationMetric, LegCost, Metrics, Optimizer, RunMode, SCHEMA_VERSION, SolveTimes,
-    UavMetric,
+    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, ArrivalMetric, Collisions, Cost, FormationMetric, Infeasible, LegCost,
+    LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, RunMode, SCHEMA_VERSION, SolveTimes, UavMetric,
+    UnresolvedConflict,
 };
 
 use crate::record::{Arrival, Recorder};
 use crate::run::RunOptions;
 use crate::world::World;
 
-/// What the planners reported over the run: every solve, the replans per UAV, the counters.
+/// What the planners reported over the run: every solve, the replans per UAV, the conflicts they
+/// could not resolve, the goals they could not meet, the counters.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Tally {
     pub solves: Vec<SolveSample>,
     pub replans: Vec<u64>,
     pub messages: Messages,
-    pub unresolved: u64,
+    pub unresolved: Vec<UnresolvedConflict>,
+    /// By UAV index, in time order.
+    pub unmet: Vec<Vec<Unmet>>,
 }
 
 impl Tally {
     pub fn new(uavs: usize) -> Tally {
-        Tally { replans: vec![0; uavs], ..Tally::default() }
+        Tally { replans: vec![0; uavs], unmet: vec![Vec::new(); uavs], ..Tally::default() }
     }
 
-    /// One step of UAV `i`.
-    pub fn add(&mut self, i: usize, solves: Vec<SolveSample>, unresolved: u64, messages: Messages) {
-        self.replans[i] += solves.len() as u64;
-        self.solves.extend(solves);
-        self.unresolved += unresolved;
-        self.messages += messages;
+    /// One step of UAV `i` (id `uav`).
+    pub fn add(&mut self, i: usize, uav: u32, outcome: Outcome) {
+        self.replans[i] += outcome.solves.len() as u64;
+        self.solves.extend(outcome.solves);
+        self.unresolved.extend(outcome.unresolved.iter().map(|u| UnresolvedConflict {
+            t_s: u.t,
+            uav,
+            with: u.conflict.with,
+            predicted_at_s: u.conflict.t,
+            distance_m: u.conflict.distance,
+        }));
+        self.unmet[i].extend(outcome.unmet);
+        self.messages += outcome.messages;
     }
 }
 
@@ -91,6 +102,36 @@ pub(crate) fn build(
         })
         .collect();
     arrivals.sort_by(|a, b| a.time_s.total_cmp(&b.time_s).then(a.task.cmp(&b.task)));
+    // An arrival outside the tolerance is missed: why is the planner's last word on that task
+    // before it, or the vehicle's tracking if the planner was meeting the goal.
+    let missed_arrivals: Vec<MissedArrival> = rec
+        .arrivals
+        .iter()
+        .filter(|a| a.position_error > ARRIVAL_TOLERANCE_M || a.velocity_error > ARRIVAL_TOLERANCE_MPS)
+        .map(|a| {
+            let i = m.uavs.iter().position(|u| u.id == a.uav).unwrap_or(0);
+            let said = tally.unmet.get(i).and_then(|u| u.iter().rev().find(|x| x.task == a.task && x.t <= a.time));
+            MissedArrival {
+                uav: a.uav,
+                task: a.task + 1,
+                time_s: a.time,
+                position_error_m: a.position_error,
+                velocity_error_mps: a.velocity_error,
+                reason: said.map_or(MissReason::Tracking, |x| x.reason.into()),
+            }
+        })
+        .collect();
+    let mut infeasible = Infeasible::default();
+    for v in solves.iter().filter_map(|s| s.solve.violation()) {
+        infeasible.total += 1;
+        match v {
+            Violation::Neighbours => infeasible.neighbours += 1,
+            Violation::Obstacles => infeasible.obstacles += 1,
+            Violation::Speed => infeasible.speed += 1,
+            Violation::Acceleration => infeasible.acceleration += 1,
+            Violation::NoPlan => infeasible.no_plan += 1,
+        }
+    }
     let fs = rec.formation_samples.max(1) as f64;
     let w = &m.config.planner.weights;
     let r2 = m.config.params.r_safe.powi(2);
@@ -155,19 +196,27 @@ pub(crate) fn build(
         seed,
         sim_time_s: world.time(),
         wall_time_s,
-        collisions: Collisions { uav_uav: rec.uav_uav_collisions, uav_obstacle: rec.uav_obstacle_collisions },
+        collisions: Collisions {
+            uav_uav: rec.uav_uav_collisions,
+            uav_obstacle: rec.uav_obstacle_collisions,
+            uav_ground: rec.uav_ground_collisions,
+        },
         min_separation_m: sep.is_finite().then_some(sep),
         min_separation_at: rec.min_separation_at,
         min_obstacle_distance_m: obstacle.is_finite().then_some(obstacle),
         min_obstacle_at: rec.min_obstacle_at.clone(),
+        min_altitude_m: rec.min_altitude,
+        min_altitude_at: rec.min_altitude_at,
         arrivals,
+        missed_arrivals,
         formation: FormationMetric {
             mean_position_error_m: rec.formation_error_sum / fs,
             mean_normalized_error: rec.formation_normalized_sum / fs,
             samples: rec.formation_samples,
         },
         replans_per_uav_mean: tally.replans.iter().sum::<u64>() as f64 / n as f64,
-        unresolved_conflicts: tally.unresolved,
+        unresolved_conflicts: tally.unresolved.len() as u64,
+        unresolved: tally.unresolved.clone(),
         cost: Cost {
             total,
             tracking,
@@ -184,6 +233,7 @@ pub(crate) fn build(
         } else {
             solves.iter().map(|s| f64::from(s.solve.evaluations())).sum::<f64>() / solves.len() as f64
         },
+        local_solve: LocalSolve { infeasible },
         messages: tally.messages,
         per_uav: (0..n)
             .map(|i| UavMetric {

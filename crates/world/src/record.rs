@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use glam::DVec3;
-use results::{BuildingAt, PairAt, Sample, TrackPoint};
+use results::{BuildingAt, PairAt, Sample, TrackPoint, UavAt};
 use scenario::TaskKind;
 
 use crate::world::World;
@@ -30,8 +30,13 @@ pub struct Recorder {
     /// The closest approach to a building so far (infinite without buildings), and where.
     pub min_obstacle_distance: f64,
     pub min_obstacle_at: Option<BuildingAt>,
+    /// The lowest altitude flown so far, and where.
+    pub min_altitude: f64,
+    pub min_altitude_at: Option<UavAt>,
     pub uav_uav_collisions: u32,
     pub uav_obstacle_collisions: u32,
+    pub uav_ground_collisions: u32,
+    ground_in_collision: Vec<bool>,
     pair_in_collision: Vec<bool>,
     obstacle_in_collision: Vec<bool>,
     pub arrivals: Vec<Arrival>,
@@ -82,8 +87,12 @@ impl Recorder {
             min_separation_at: None,
             min_obstacle_distance: f64::INFINITY,
             min_obstacle_at: None,
+            min_altitude: f64::INFINITY,
+            min_altitude_at: None,
             uav_uav_collisions: 0,
             uav_obstacle_collisions: 0,
+            uav_ground_collisions: 0,
+            ground_in_collision: vec![false; n],
             pair_in_collision: vec![false; n * n],
             obstacle_in_collision: vec![false; n],
             arrivals: Vec::new(),
@@ -111,6 +120,17 @@ impl Recorder {
         let ids: Vec<u32> = m.uavs[..n].iter().map(|u| u.id).collect();
         for i in 0..n {
             let pi = world.vehicle(i).state().p;
+            // The ground: z = 0, NED.
+            let altitude = -pi.z;
+            if altitude < self.min_altitude {
+                self.min_altitude = altitude;
+                self.min_altitude_at = Some(UavAt { t_s: t, uav: ids[i] });
+            }
+            let grounded = altitude < self.r_collision;
+            if grounded && !self.ground_in_collision[i] {
+                self.uav_ground_collisions += 1;
+            }
+            self.ground_in_collision[i] = grounded;
             for j in i + 1..n {
                 let d = pi.distance(world.vehicle(j).state().p);
                 if d < self.min_separation {
