@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use scenario::{BuildingSpec, Task};
+use scenario::{BuildingSpec, Mission, Task};
 
 use crate::Failure;
 
@@ -11,6 +11,20 @@ use crate::Failure;
 pub struct CheckArgs {
     /// The mission config (TOML), e.g. configs/urban.toml.
     pub config: PathBuf,
+}
+
+/// About the least time one tau-G segment needs for `leg` of UAV `uav`.
+fn leg_segment_time(m: &Mission, uav: usize, leg: &scenario::LegTime, s: &planner::Settings) -> Option<f64> {
+    let u = &m.uavs[uav];
+    let (p0, v0) = match leg.task {
+        0 => (u.start, glam::DVec3::ZERO),
+        j => {
+            let end = m.target_state(uav, j - 1, leg.from)?;
+            (end.p, end.v)
+        }
+    };
+    let goal = m.target_state(uav, leg.task, leg.due)?;
+    planner::least_segment_time(p0, v0, goal.p, goal.v, leg.least, s)
 }
 
 fn v3(v: glam::DVec3) -> String {
@@ -112,8 +126,11 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
         say!(o, "formations: {}", parts.join(", then "));
     }
     say!(o, "UAVs ({}):", m.uavs.len());
-    for u in &m.uavs {
+    let settings = brain::setup::settings(&m, None);
+    let mut warnings = Vec::new();
+    for (ui, u) in m.uavs.iter().enumerate() {
         say!(o, "  U{} starts at {}", u.id, v3(u.start));
+        let legs = m.legs(ui);
         for (i, t) in u.tasks.iter().enumerate() {
             let what = match *t {
                 Task::Waypoint { position, velocity, time } => {
@@ -131,7 +148,34 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
                 ),
             };
             say!(o, "     {}. {what}", i + 1);
+            if let Some(leg) = legs.iter().find(|l| l.task == i) {
+                // The point-mass bound is what the config is checked against; one tau-G segment
+                // usually needs more, which is worth knowing before flying.
+                let segment = leg_segment_time(&m, ui, leg, &settings);
+                say!(
+                    o,
+                    "        leg {} s from t = {} s; least within the limits {} s{}",
+                    fmt(leg.available()),
+                    fmt(leg.from),
+                    fmt(leg.least),
+                    segment.map_or(String::new(), |s| format!(", one tau-G segment about {} s", fmt(s)))
+                );
+                if segment.is_some_and(|s| s > leg.available()) {
+                    warnings.push(format!(
+                        "warning: U{} task {}: {} s is feasible for the vehicle but shorter than one tau-G segment \
+                         needs (about {} s); the planner will try via points and, failing that, arrive late and \
+                         report the arrival as missed",
+                        u.id,
+                        i + 1,
+                        fmt(leg.available()),
+                        fmt(segment.unwrap_or(0.0))
+                    ));
+                }
+            }
         }
+    }
+    for w in &warnings {
+        say!(o, "{w}");
     }
     crate::emit(&o)
 }

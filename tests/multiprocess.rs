@@ -45,8 +45,10 @@ fn urban_multi_process_is_safe_exact_and_identical_to_in_process() {
     assert_eq!(m["collisions"]["uav_uav"], 0);
     assert_eq!(m["collisions"]["uav_obstacle"], 0);
     let agg = m["arrivals"].as_array().unwrap().iter().find(|a| a["time_s"] == 91.0).unwrap().clone();
-    assert!(agg["mean_position_error_m"].as_f64().unwrap() < 0.1, "{agg}");
-    assert!(agg["mean_velocity_error_mps"].as_f64().unwrap() < 0.1, "{agg}");
+    assert!(agg["max_position_error_m"].as_f64().unwrap() < 0.005, "{agg}");
+    assert!(agg["max_velocity_error_mps"].as_f64().unwrap() < 0.005, "{agg}");
+    assert!(m["min_separation_m"].as_f64().unwrap() >= 1.5, "{}", m["min_separation_m"]);
+    assert_eq!(m["unresolved_conflicts"], 0);
     // The transport does not change behaviour.
     let o = launcher(
         &["--uavs", "5", "configs/urban.toml", "--out", ip.to_str().unwrap(), "--in-process"],

@@ -22,7 +22,7 @@ pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{
     Evaluation, LIMIT_SLACK, Neighbour, Prepared, Problem, Settings, Shape, SolverKind, Violation, Weights,
-    edge_weight, k_range,
+    edge_weight, k_range, least_segment_time,
 };
 pub use rng::Rng;
 pub use solve::{Solution, exact_limits, penalised, solve};

@@ -517,3 +517,38 @@ pub fn k_range(x0: f64, v0: f64, xt: f64, vt: f64, duration: f64, s: &Settings) 
         Err(_) => None,
     }
 }
+
+/// About the least duration one tau-G segment needs from (`p0`, `v0`) to (`p1`, `v1`) within
+/// v_max and a_max, with one coupling on every axis scanned over [k_min, k_max]; None when none
+/// fits within twenty times `lower` (a lower bound, e.g. the point-mass least time). An estimate
+/// for summaries: via points and per-axis couplings can do a little better.
+pub fn least_segment_time(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, lower: f64, s: &Settings) -> Option<f64> {
+    let fits = |duration: f64| {
+        (0..=8).any(|i| {
+            let k = s.k_min + (s.k_max - s.k_min) * i as f64 / 8.0;
+            Trajectory::new(TrajectoryParams {
+                t_start: 0.0,
+                duration,
+                p0: p0.to_array(),
+                v0: v0.to_array(),
+                p_goal: p1.to_array(),
+                v_goal: v1.to_array(),
+                k: [k; 3],
+            })
+            .is_ok_and(|t| Plan::single(t).within_limits(s.v_max, s.a_max, 0.0))
+        })
+    };
+    let mut hi = lower.max(0.1);
+    while !fits(hi) {
+        hi *= 1.25;
+        if hi > 20.0 * lower.max(0.1) {
+            return None;
+        }
+    }
+    let mut lo = (hi / 1.25).max(lower);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if fits(mid) { hi = mid } else { lo = mid }
+    }
+    Some(hi)
+}

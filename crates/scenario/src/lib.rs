@@ -7,6 +7,7 @@
 mod building;
 pub mod config;
 mod error;
+mod feasibility;
 mod formation;
 mod mission;
 mod path;
@@ -16,8 +17,9 @@ mod validate;
 pub use building::{Building, BuildingSpec, Nearest};
 pub use config::{MissionConfig, Solver};
 pub use error::{ConfigError, FieldPath, Seg};
+pub use feasibility::least_time;
 pub use formation::{Change, Formation, Formations};
-pub use mission::{Mission, TargetState, moving_slot};
+pub use mission::{LegTime, Mission, TargetState, moving_slot};
 pub use path::{
     Leg, LegKind, Path, PathArc, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate,
 };

@@ -5,6 +5,7 @@ use glam::DVec3;
 use crate::building::Building;
 use crate::config::MissionConfig;
 use crate::error::{ConfigError, FieldPath, invalid, line_col, span_of};
+use crate::feasibility::least_time;
 use crate::formation::Formations;
 use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
 use crate::task::{Target, Task, Uav};
@@ -14,6 +15,25 @@ use crate::task::{Target, Task, Uav};
 pub struct TargetState {
     pub p: DVec3,
     pub v: DVec3,
+}
+
+/// One task of one UAV as a leg in time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegTime {
+    /// The task's index.
+    pub task: usize,
+    /// When the leg starts (the previous task's end, or 0) and when its goal is due, s.
+    pub from: f64,
+    pub due: f64,
+    /// The least time v_max and a_max allow for it ([`least_time`]), s.
+    pub least: f64,
+}
+
+impl LegTime {
+    /// The time the config gives the leg, s.
+    pub fn available(&self) -> f64 {
+        self.due - self.from
+    }
 }
 
 /// A mission that passed every check.
@@ -106,7 +126,28 @@ impl Mission {
             Some(t) => t,
             None => last_task_end + 5.0,
         };
-        Ok(Mission { config, buildings, leader, targets, formations, uavs, end_time })
+        let mission = Mission { config, buildings, leader, targets, formations, uavs, end_time };
+        mission.check_deadlines()?;
+        Ok(mission)
+    }
+
+    /// Every task of UAV `uav` (index) as a leg from the previous task's end state (the start, at
+    /// rest, for the first) to its arrival state, with the least time the limits allow for it.
+    pub fn legs(&self, uav: usize) -> Vec<LegTime> {
+        let Some(u) = self.uavs.get(uav) else { return Vec::new() };
+        let p = &self.config.params;
+        let (mut from, mut from_v, mut from_t) = (u.start, DVec3::ZERO, 0.0);
+        let mut out = Vec::new();
+        for (j, task) in u.tasks.iter().enumerate() {
+            let due = task.arrival_time();
+            let Some(goal) = self.target_state(uav, j, due) else { break };
+            let least = least_time(from, from_v, goal.p, goal.v, p.v_max, p.a_max);
+            out.push(LegTime { task: j, from: from_t, due, least });
+            let end = task.end_time();
+            let Some(last) = self.target_state(uav, j, end) else { break };
+            (from, from_v, from_t) = (last.p, last.v, end);
+        }
+        out
     }
 
     pub fn name(&self) -> &str {
@@ -162,6 +203,37 @@ impl Mission {
             .enumerate()
             .map(|(i, b)| (i, b.nearest(p)))
             .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance))
+    }
+}
+
+impl Mission {
+    /// Every deadline leaves at least the least time its leg needs (to a microsecond's rounding).
+    fn check_deadlines(&self) -> Result<(), crate::error::Invalid> {
+        let p = &self.config.params;
+        for (i, u) in self.uavs.iter().enumerate() {
+            for leg in self.legs(i) {
+                if leg.available() < leg.least - 1e-6 {
+                    let key = if matches!(u.tasks[leg.task], Task::Waypoint { .. }) { "time" } else { "arrive" };
+                    let at = FieldPath::root().key("uav").index(i).key("task").index(leg.task).key(key);
+                    return Err(invalid(
+                        at,
+                        format!(
+                            "{}: UAV {} has {:.3} s for this leg (from t = {} s) but needs at least {:.3} s within \
+                             v_max = {} m/s and a_max = {} m/s²; the earliest feasible {key} is {:.3} s",
+                            leg.due,
+                            u.id,
+                            leg.available(),
+                            leg.from,
+                            leg.least,
+                            p.v_max,
+                            p.a_max,
+                            leg.from + leg.least
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 }
 

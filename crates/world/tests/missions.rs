@@ -18,14 +18,23 @@ fn fly(m: Mission, solver: Option<SolverKind>) -> Metrics {
         .metrics
 }
 
+/// What the README claims of the reference missions: no collision, nobody inside another's PAZ
+/// (R_safe = 1.5 m) or a building's, v_max = 6 m/s kept, no conflict left unresolved.
 fn assert_safe(m: &Metrics) {
-    assert_eq!(m.collisions.uav_uav, 0, "{m:#?}");
-    assert_eq!(m.collisions.uav_obstacle, 0, "{m:#?}");
-    assert!(m.min_separation_m > Some(1.0), "{:?}", m.min_separation_m);
-    assert!(m.min_obstacle_distance_m.is_none_or(|d| d > 1.0), "{:?}", m.min_obstacle_distance_m);
-    // v_max = 6 m/s in both configs; a conflict manoeuvre may briefly exceed it (6.6 m/s flown on urban).
+    assert_eq!(m.collisions.total(), 0, "{m:#?}");
+    assert!(m.min_separation_m >= Some(1.5), "{:?} at {:?}", m.min_separation_m, m.min_separation_at);
+    assert!(m.min_obstacle_distance_m.is_none_or(|d| d >= 1.5), "{:?}", m.min_obstacle_distance_m);
     for u in &m.per_uav {
-        assert!(u.max_speed_mps < 6.0 * 1.15, "UAV {} flew at {:.2} m/s", u.uav, u.max_speed_mps);
+        assert!(u.max_speed_mps <= 6.0 * 1.01, "UAV {} flew at {:.3} m/s", u.uav, u.max_speed_mps);
+    }
+    assert_eq!(m.unresolved_conflicts, 0, "{:?}", m.unresolved);
+    assert!(m.missed_arrivals.is_empty(), "{:?}", m.missed_arrivals);
+}
+
+/// Every arrival within 5 mm and 5 mm/s of its goal.
+fn assert_exact(m: &Metrics) {
+    for a in &m.arrivals {
+        assert!(a.max_position_error_m < 0.005 && a.max_velocity_error_mps < 0.005, "{a:?}");
     }
 }
 
@@ -36,9 +45,7 @@ fn middle10_with_each_solver_is_safe_and_exact() {
         println!("{solver:?}: min separation {:?} m, solves {}", m.min_separation_m, m.local_solve_ms.count);
         assert_safe(&m);
         assert_eq!(m.arrivals.len(), 11, "ten middle-point crossings and the common arrival");
-        for a in &m.arrivals {
-            assert!(a.max_position_error_m < 0.1 && a.max_velocity_error_mps < 0.1, "{solver:?}: {a:?}");
-        }
+        assert_exact(&m);
         let last = m.arrivals.last().unwrap();
         assert_eq!((last.time_s, last.uavs.len()), (80.0, 10));
     }
@@ -82,10 +89,8 @@ fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
     assert_safe(&m);
     let agg = m.arrivals.iter().find(|a| a.time_s == 91.0).expect("aggregation at 91 s");
     assert_eq!(agg.uavs.len(), 5);
-    assert!(agg.mean_position_error_m < 0.1 && agg.mean_velocity_error_mps < 0.1, "{agg:?}");
-    for a in m.arrivals.iter().filter(|a| a.kind == TaskKind::Waypoint) {
-        assert!(a.max_position_error_m < 0.1 && a.max_velocity_error_mps < 0.1, "middle point: {a:?}");
-    }
+    assert_eq!(m.arrivals.iter().filter(|a| a.kind == TaskKind::Waypoint).count(), 5, "the middle point, one by one");
+    assert_exact(&m);
     // Formation kept from 91 s through the speed-up, the change and the circle, to the stop.
     assert!(m.formation.samples > 5 * 1400, "{:?}", m.formation);
     assert!(m.formation.mean_position_error_m < 0.5, "{:?}", m.formation);
