@@ -52,7 +52,7 @@ impl Brain {
                 if let Some(seen) = sensed.target {
                     core.observe_target(seen);
                 }
-                core.observe_obstacles(&sensed.points);
+                core.observe_obstacles(sensed.t, &sensed.points);
                 for b in inbox {
                     if let Broadcast::Plan(msg) = b {
                         match core.observe_neighbour(msg) {

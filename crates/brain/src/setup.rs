@@ -59,6 +59,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         target_horizon: c.planner.target_horizon,
         freeze: 2.0 * c.params.ts,
         neighbour_timeout: 2.0,
+        memory: if c.planner.use_map { 0 } else { c.planner.memory },
         seed,
     }
 }

@@ -35,6 +35,7 @@ use taug::{Trajectory, TrajectoryParams};
 
 use crate::conflict::{Conflict, Party, Window, clearance, first_conflict};
 use crate::goal::{Goal, GoalState, TargetSeen};
+use crate::memory::Memory;
 use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
 use crate::problem::{Evaluation, Neighbour, Problem, Settings, Shape, Violation, edge_weight, k_range};
@@ -54,6 +55,8 @@ pub struct CoreConfig {
     pub freeze: f64,
     /// Neighbours not heard from for this long are forgotten, s.
     pub neighbour_timeout: f64,
+    /// How many sensed obstacle points it remembers (0: only the latest scan).
+    pub memory: usize,
     pub seed: u64,
 }
 
@@ -188,7 +191,11 @@ pub struct Core {
     state: Option<Observed>,
     target: Option<TargetSeen>,
     neighbours: BTreeMap<u32, Known>,
+    /// The sensed obstacle points planned with now: the remembered ones near the UAV.
     obstacles: Vec<DVec3>,
+    memory: Memory,
+    /// The latest scan (planned with even when the memory is off).
+    scan: Vec<DVec3>,
     solids: Vec<Solid>,
     plan: Option<Plan>,
     /// The plan's highest speed.
@@ -216,6 +223,8 @@ impl Core {
             target: None,
             neighbours: BTreeMap::new(),
             obstacles: Vec::new(),
+            memory: Memory::new(cfg.memory),
+            scan: Vec::new(),
             solids,
             plan: None,
             plan_speed: 0.0,
@@ -253,9 +262,11 @@ impl Core {
     }
 
     /// The obstacle points the distance sensor reports now.
-    pub fn observe_obstacles(&mut self, points: &[DVec3]) {
-        self.obstacles.clear();
-        self.obstacles.extend_from_slice(points);
+    /// The obstacle points the distance sensor reports now, at `t`; they join what it saw before.
+    pub fn observe_obstacles(&mut self, t: f64, points: &[DVec3]) {
+        self.memory.insert(points, t);
+        self.scan.clear();
+        self.scan.extend_from_slice(points);
     }
 
     /// A neighbour's broadcast plan; rebuilt exactly from its parameters.
@@ -320,6 +331,10 @@ impl Core {
         let mut actions = Vec::new();
         let Some(Observed { p, v }) = self.state else { return actions };
         self.neighbours.retain(|_, k| t - k.heard <= self.cfg.neighbour_timeout);
+        // What a plan over the window could reach of what was seen.
+        let s = self.cfg.settings;
+        let reach = s.v_max * s.plan_window() + 2.0 * s.plan_clearance();
+        self.obstacles = if self.cfg.memory > 0 { self.memory.near(p, reach) } else { self.scan.clone() };
         let mut reason = None;
         while self.task < self.goals.len() && t >= self.goals[self.task].end_time() - 1e-9 {
             actions.push(Action::TaskDone { index: self.task, t });

@@ -6,6 +6,7 @@ mod dmpc_core;
 mod drho;
 mod goal;
 mod kind;
+mod memory;
 mod obstacle;
 mod plan;
 mod problem;
@@ -18,6 +19,7 @@ pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessag
 pub use drho::{Action, Core, CoreConfig, Heard, PlanMessage, Reason, SolveReport, Unmet, UnmetReason, Unresolved};
 pub use goal::{Goal, GoalState, TargetSeen};
 pub use kind::PlannerKind;
+pub use memory::Memory;
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{

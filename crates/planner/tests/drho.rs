@@ -14,6 +14,7 @@ fn config(id: u32, solver: SolverKind) -> CoreConfig {
         target_horizon: 2.0,
         freeze: 1.0,
         neighbour_timeout: 2.0,
+        memory: 0,
         seed: 1,
     }
 }

@@ -120,6 +120,10 @@ pub struct PlannerConfig {
     pub target_horizon: f64,
     /// Plan with the building map as well as the sensed points (false: sensing only, as the paper).
     pub use_map: bool,
+    /// With sensing only, how many sensed obstacle points each UAV remembers (one per 0.5 m voxel,
+    /// the oldest forgotten first); 0 plans with the latest scan alone. With the map it plans with
+    /// the latest scan.
+    pub memory: usize,
     pub weights: Weights,
 }
 
@@ -139,6 +143,7 @@ impl Default for PlannerConfig {
             separation_margin: 0.1,
             target_horizon: 2.0,
             use_map: true,
+            memory: 4000,
             weights: Weights::default(),
         }
     }

@@ -180,3 +180,17 @@ fn urban_report() {
         }
     }
 }
+
+#[test]
+fn urban_on_sensing_alone_is_flown_without_a_collision() {
+    // The paper's setting: no map, only the distance sensor (R_view = 15 m, 36 rays) and what the
+    // UAV remembers of it. The walls are found late, so a UAV may pass inside R_safe of one (the
+    // README says how close); it must not hit any, and the arrivals stay exact.
+    let mut m = mission("urban.toml");
+    m.config.planner.use_map = false;
+    let x = fly(m, None);
+    assert_eq!(x.collisions.total(), 0, "{:?}", x.collisions);
+    assert!(x.min_obstacle_distance_m.is_some_and(|d| d > 1.0), "{:?}", x.min_obstacle_at);
+    assert!(x.missed_arrivals.is_empty(), "{:?}", x.missed_arrivals);
+    assert_exact(&x);
+}
