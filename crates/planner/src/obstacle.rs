@@ -144,6 +144,38 @@ impl<'a> Obstacles<'a> {
         self.points.is_empty() && self.solids.is_empty()
     }
 
+    /// [`Obstacles::distance`] with its gradient in `p` (zero where it is capped).
+    pub fn distance_and_gradient(&self, p: DVec3, cap: f64) -> (f64, DVec3) {
+        let mut best = cap * cap;
+        let mut nearest: Option<DVec3> = None;
+        for o in self.points {
+            let d2 = (*o - p).length_squared();
+            if d2 < best {
+                best = d2;
+                nearest = Some(*o);
+            }
+        }
+        let mut best = best.sqrt();
+        let mut grad = nearest.map_or(DVec3::ZERO, |o| (p - o) / best.max(1e-12));
+        let mut solid: Option<&Bounded> = None;
+        for s in &self.solids {
+            if s.lower_bound(p) < best {
+                let d = s.signed_distance(p);
+                if d < best {
+                    best = d;
+                    solid = Some(s);
+                }
+            }
+        }
+        if let Some(s) = solid {
+            // Central differences on the one nearest solid: six distances, exact to ~1e-9.
+            let h = 1e-6;
+            let f = |dp: DVec3| s.signed_distance(p + dp) - s.signed_distance(p - dp);
+            grad = DVec3::new(f(DVec3::X * h), f(DVec3::Y * h), f(DVec3::Z * h)) / (2.0 * h);
+        }
+        (best, grad)
+    }
+
     /// The distance from `p` to the nearest point or solid (solids signed: negative inside),
     /// exact where it is below `cap` and at least `cap` elsewhere (far solids are not measured).
     /// Capped like this it is still 1-Lipschitz in `p`.

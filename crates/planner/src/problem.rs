@@ -4,6 +4,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
+use crate::gradient::{DIM, Gradient, Jet, Layout, add_scaled, jet, norm_gradient};
 use crate::obstacle::{Obstacles, Solid};
 use crate::plan::Plan;
 
@@ -380,36 +381,80 @@ impl Prepared<'_> {
     }
 
     pub fn evaluate_plan(&self, plan: &Plan) -> Evaluation {
+        self.evaluate_impl::<false>(plan, &Layout::single()).0
+    }
+
+    /// The evaluation at `x` with the gradients of the cost and of the four constraints, from
+    /// tau-G's closed-form derivatives; None where `x` is no valid plan.
+    pub fn evaluate_with_gradient(&self, x: &[f64]) -> Option<(Evaluation, Gradient)> {
+        let plan = self.problem.plan(x)?;
+        let layout = match self.problem.shape {
+            Shape::Single => Layout::single(),
+            Shape::Via => Layout::via(),
+        };
+        Some(self.evaluate_impl::<true>(&plan, &layout))
+    }
+
+    /// Every term of eq. 19 and the constraint inputs, with their gradients when `GRAD`.
+    fn evaluate_impl<const GRAD: bool>(&self, plan: &Plan, layout: &Layout) -> (Evaluation, Gradient) {
         let this = self.problem;
         let s = this.settings;
         let w = &s.weights;
+        let zero = [0.0; DIM];
+        let at = |t: f64| -> Jet {
+            if GRAD {
+                jet(plan, layout, t)
+            } else {
+                let st = plan.state(t);
+                Jet {
+                    p: st.p,
+                    v: st.v,
+                    a: st.a,
+                    dp: [DVec3::ZERO; DIM],
+                    dv: [DVec3::ZERO; DIM],
+                    da: [DVec3::ZERO; DIM],
+                }
+            }
+        };
         let t_end = plan.t_end();
         let duration = (t_end - this.t0).max(1e-9);
-        // Path length over the whole plan: trapezoid of |v| on 48 intervals; the same samples,
-        // with the axes' closed-form extremum times and the segments' starts, give the peak speed
-        // and acceleration (the exact maximisers cost microseconds, too much inside the
-        // optimizer; the chosen plan gets them).
+        // Path length over the whole plan: trapezoid of |v| on 48 intervals. The same samples give
+        // the peak speed and acceleration, a parabola through the highest sample and its two
+        // neighbours refining each, with the segments' starts: smooth in the decision vector (so
+        // SQP's gradients are those of what it minimises) and within a fraction of a percent of
+        // the exact peaks, which the chosen plan gets.
         const NL: usize = 48;
+        let h = duration / NL as f64;
         let mut length = 0.0;
-        let first = plan.state(this.t0);
-        let mut prev = first.v.length();
-        let mut max_speed = prev;
-        let mut max_a = first.a.length();
-        for i in 1..=NL {
-            let t = this.t0 + duration * i as f64 / NL as f64;
-            let st = plan.state(t);
-            let sp = st.v.length();
-            length += 0.5 * (prev + sp) * duration / NL as f64;
-            max_speed = max_speed.max(sp);
-            max_a = max_a.max(st.a.length());
-            prev = sp;
-        }
-        for seg in plan.segments() {
-            max_a = max_a.max(seg.state(seg.t_start()).a.length());
-            for axis in taug::AxisName::ALL {
-                for e in seg.axis(axis).velocity_extrema().iter() {
-                    max_speed = max_speed.max(seg.state(seg.t_start() + e.t).v.length());
+        let mut g_length = zero;
+        let mut speeds: Vec<(f64, [f64; DIM])> = Vec::with_capacity(NL + 1);
+        let mut accels: Vec<(f64, [f64; DIM])> = Vec::with_capacity(NL + 1);
+        let norms = |j: &Jet| {
+            let sp = (j.v.length(), if GRAD { norm_gradient(j.v, &j.dv) } else { zero });
+            let ac = (j.a.length(), if GRAD { norm_gradient(j.a, &j.da) } else { zero });
+            (sp, ac)
+        };
+        for i in 0..=NL {
+            let (sp, ac) = norms(&at(this.t0 + duration * i as f64 / NL as f64));
+            if let Some(prev) = speeds.last() {
+                length += 0.5 * (prev.0 + sp.0) * h;
+                if GRAD {
+                    add_scaled(&mut g_length, 0.5 * h, &prev.1);
+                    add_scaled(&mut g_length, 0.5 * h, &sp.1);
                 }
+            }
+            speeds.push(sp);
+            accels.push(ac);
+        }
+        let mut max_speed = refined_peak::<GRAD>(&speeds);
+        let mut max_a = refined_peak::<GRAD>(&accels);
+        for seg in plan.segments() {
+            let (sp, ac) = norms(&at(seg.t_start()));
+            if sp.0 > max_speed.0 {
+                max_speed = sp;
+            }
+            if ac.0 > max_a.0 {
+                max_a = ac;
             }
         }
         let chord = (this.p_goal - this.p0).length().max(this.v_goal.length() * duration).max(1.0);
@@ -421,68 +466,160 @@ impl Prepared<'_> {
         let r = s.r_safe;
         let far = s.plan_clearance() + 2.0;
         let (mut c_nb, mut c_ob) = (0.0, 0.0);
-        let (mut min_nb, mut min_ob) = (f64::INFINITY, f64::INFINITY);
+        let (mut g_nb, mut g_ob) = (zero, zero);
+        let mut min_nb = (f64::INFINITY, zero);
+        let mut min_ob = (f64::INFINITY, zero);
         let k = this.neighbours.len();
-        let mut last: Option<DVec3> = None;
+        let mut last: Option<Jet> = None;
+        // The derivative of the distance between a segment and the origin along its ends'.
+        let chord_gradient = |c: DVec3, m: f64, t: f64, da: &[DVec3; DIM], db: &[DVec3; DIM]| -> [f64; DIM] {
+            let mut g = zero;
+            if GRAD && m > 0.0 {
+                let u = c / m;
+                for (i, gi) in g.iter_mut().enumerate() {
+                    *gi = u.dot(da[i] * (1.0 - t) + db[i] * t);
+                }
+            }
+            g
+        };
+        let neg = |d: &[DVec3; DIM]| -> [DVec3; DIM] { std::array::from_fn(|i| -d[i]) };
         for (i, &t) in self.times.iter().enumerate() {
-            let p = plan.state(t).p;
+            let j = at(t);
+            let p = j.p;
             let row = &self.neighbour_positions[i * k..(i + 1) * k];
-            for (j, (nb, q)) in this.neighbours.iter().zip(row).enumerate() {
+            for (n, (nb, q)) in this.neighbours.iter().zip(row).enumerate() {
                 let rel = *q - p;
                 let d = rel.length();
-                if let Some(lp) = last {
-                    let before = self.neighbour_positions[(i - 1) * k + j] - lp;
-                    min_nb = min_nb.min(segment_to_origin(before, rel));
-                } else {
-                    min_nb = min_nb.min(d);
+                match &last {
+                    Some(lj) => {
+                        let before = self.neighbour_positions[(i - 1) * k + n] - lj.p;
+                        let (m, st, c) = closest_to_origin(before, rel);
+                        if m < min_nb.0 {
+                            min_nb = (m, chord_gradient(c, m, st, &neg(&lj.dp), &neg(&j.dp)));
+                        }
+                    }
+                    None if d < min_nb.0 => min_nb = (d, chord_gradient(rel, d, 1.0, &zero_jet(), &neg(&j.dp))),
+                    None => {}
                 }
                 if d < r {
                     c_nb += nb.weight * (r - d) * (r - d) * dt;
+                    if GRAD {
+                        // ∂d = -(rel / d) · ∂p.
+                        let gd = chord_gradient(rel, d, 1.0, &zero_jet(), &neg(&j.dp));
+                        add_scaled(&mut g_nb, -2.0 * nb.weight * (r - d) * dt, &gd);
+                    }
                 }
             }
             // Far obstacles are not measured: beyond `far` they neither cost nor constrain.
-            let d_ob = self.field.distance(p, far);
-            if let Some(lp) = last
+            let (d_ob, grad_p) = if GRAD {
+                self.field.distance_and_gradient(p, far)
+            } else {
+                (self.field.distance(p, far), DVec3::ZERO)
+            };
+            let g_d: [f64; DIM] = if GRAD { std::array::from_fn(|c| grad_p.dot(j.dp[c])) } else { zero };
+            if let Some(lj) = &last
                 && d_ob < far
             {
                 for o in this.obstacles.iter().filter(|o| (**o - p).length_squared() < far * far) {
-                    min_ob = min_ob.min(segment_to_origin(lp - *o, p - *o));
+                    let (m, st, c) = closest_to_origin(lj.p - *o, p - *o);
+                    if m < min_ob.0 {
+                        min_ob = (m, chord_gradient(c, m, st, &lj.dp, &j.dp));
+                    }
                 }
             }
-            min_ob = min_ob.min(d_ob);
+            if d_ob < min_ob.0 {
+                min_ob = (d_ob, g_d);
+            }
             if d_ob < r {
                 c_ob += (r - d_ob) * (r - d_ob) * dt;
+                if GRAD {
+                    add_scaled(&mut g_ob, -2.0 * (r - d_ob) * dt, &g_d);
+                }
             }
-            last = Some(p);
+            last = Some(j);
         }
         let norm = r * r * window;
-        let over_v = (max_speed - s.v_max).max(0.0) / s.v_max;
-        let over_a = (max_a - s.a_max).max(0.0) / s.a_max;
+        let over_v = (max_speed.0 - s.v_max).max(0.0) / s.v_max;
+        let over_a = (max_a.0 - s.a_max).max(0.0) / s.a_max;
         let limits = over_v * over_v + over_a * over_a;
         let length_term = length / chord;
         let neighbours = c_nb / norm;
         let obstacles = c_ob / norm;
-        Evaluation {
+        let evaluation = Evaluation {
             cost: w.length * length_term + w.neighbours * neighbours + w.obstacles * obstacles + w.limits * limits,
             length: length_term,
             neighbours,
             obstacles,
             limits,
-            min_neighbour_distance: min_nb,
-            min_obstacle_distance: min_ob,
-            max_speed,
-            max_acceleration: max_a,
+            min_neighbour_distance: min_nb.0,
+            min_obstacle_distance: min_ob.0,
+            max_speed: max_speed.0,
+            max_acceleration: max_a.0,
+        };
+        let mut g = Gradient::default();
+        if GRAD {
+            add_scaled(&mut g.cost, w.length / chord, &g_length);
+            add_scaled(&mut g.cost, w.neighbours / norm, &g_nb);
+            add_scaled(&mut g.cost, w.obstacles / norm, &g_ob);
+            add_scaled(&mut g.cost, w.limits * 2.0 * over_v / s.v_max, &max_speed.1);
+            add_scaled(&mut g.cost, w.limits * 2.0 * over_a / s.a_max, &max_a.1);
+            // The constraints of `Evaluation::constraints`, in order (a capped distance is flat).
+            if min_nb.0 < 1e6 {
+                add_scaled(&mut g.constraints[0], -1.0, &min_nb.1);
+            }
+            if min_ob.0 < 1e6 {
+                add_scaled(&mut g.constraints[1], -1.0, &min_ob.1);
+            }
+            g.constraints[2] = max_speed.1;
+            g.constraints[3] = max_a.1;
         }
+        (evaluation, g)
     }
 }
 
-/// The distance from the origin to the segment from `a` to `b`.
+/// The peak of samples on an even grid: the highest, refined by the parabola through it and its two
+/// neighbours (with the gradient of that, from the samples' gradients).
+fn refined_peak<const GRAD: bool>(samples: &[(f64, [f64; DIM])]) -> (f64, [f64; DIM]) {
+    let Some(i) = (0..samples.len()).max_by(|&a, &b| samples[a].0.total_cmp(&samples[b].0)) else {
+        return (0.0, [0.0; DIM]);
+    };
+    if i == 0 || i + 1 == samples.len() {
+        return samples[i];
+    }
+    let (y0, y1, y2) = (samples[i - 1].0, samples[i].0, samples[i + 1].0);
+    let (a, d) = (y0 - y2, y0 - 2.0 * y1 + y2);
+    if d >= 0.0 {
+        return samples[i];
+    }
+    let peak = y1 - a * a / (8.0 * d);
+    let mut g = [0.0; DIM];
+    if GRAD {
+        let (c0, c1, c2) = (
+            -(2.0 * a * d - a * a) / (8.0 * d * d),
+            1.0 - a * a / (4.0 * d * d),
+            (2.0 * a * d + a * a) / (8.0 * d * d),
+        );
+        for (k, gk) in g.iter_mut().enumerate() {
+            *gk = c0 * samples[i - 1].1[k] + c1 * samples[i].1[k] + c2 * samples[i + 1].1[k];
+        }
+    }
+    (peak, g)
+}
+
+/// No derivatives at all.
+fn zero_jet() -> [DVec3; DIM] {
+    [DVec3::ZERO; DIM]
+}
+
+/// The distance from the origin to the segment from `a` to `b`, where along it (0 at `a`) the
+/// closest point lies, and that point.
 #[inline]
-fn segment_to_origin(a: DVec3, b: DVec3) -> f64 {
+fn closest_to_origin(a: DVec3, b: DVec3) -> (f64, f64, DVec3) {
     let ab = b - a;
     let l2 = ab.length_squared();
     let s = if l2 > 0.0 { (-a.dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    (a + ab * s).length()
+    let c = a + ab * s;
+    (c.length(), s, c)
 }
 
 /// The largest ρ the planner accepts. Beyond it the axis is nearly degenerate (χ0 small

@@ -76,39 +76,30 @@ struct Cache {
     evaluations: u32,
 }
 
-/// Objective and the four constraints at x, and their forward-difference gradients, computed once per x.
-fn values_and_grads(prepared: &Prepared, bounds: &[(f64, f64)], cache: &RefCell<Cache>, x: &[f64]) {
+/// Objective and the four constraints at x with their gradients (tau-G's closed-form derivatives),
+/// computed once per x. Where x is no valid plan the values say so and the gradients are zero.
+fn values_and_grads(prepared: &Prepared, cache: &RefCell<Cache>, x: &[f64]) {
     let mut c = cache.borrow_mut();
     if c.x == x && !c.grad.is_empty() {
         return;
     }
-    let vals = |x: &[f64]| -> Vec<f64> {
-        let e = prepared.evaluate(x);
-        let g = e.constraints(prepared.problem().settings);
-        vec![e.cost.min(INVALID_COST), g[0], g[1], g[2], g[3]]
+    let s = prepared.problem().settings;
+    let (value, grad) = match prepared.evaluate_with_gradient(x) {
+        Some((e, g)) => {
+            let cons = e.constraints(s);
+            let value = vec![e.cost.min(INVALID_COST), cons[0], cons[1], cons[2], cons[3]];
+            let rows = std::iter::once(&g.cost).chain(&g.constraints).map(|row| row[..x.len()].to_vec()).collect();
+            (value, rows)
+        }
+        None => {
+            let e = prepared.evaluate(x);
+            let cons = e.constraints(s);
+            (vec![e.cost.min(INVALID_COST), cons[0], cons[1], cons[2], cons[3]], vec![vec![0.0; x.len()]; 5])
+        }
     };
-    let f0 = vals(x);
-    let mut grad = vec![vec![0.0; x.len()]; f0.len()];
-    let mut xp = x.to_vec();
-    for i in 0..x.len() {
-        let (lo, hi) = bounds[i];
-        let mut h = 1e-6 * (1.0 + x[i].abs());
-        if x[i] + h > hi {
-            h = -h;
-        }
-        if x[i] + h < lo {
-            h = (hi - lo) * 1e-6;
-        }
-        xp[i] = x[i] + h;
-        let f1 = vals(&xp);
-        for (j, g) in grad.iter_mut().enumerate() {
-            g[i] = (f1[j] - f0[j]) / h;
-        }
-        xp[i] = x[i];
-    }
-    c.evaluations += 1 + x.len() as u32;
+    c.evaluations += 1;
     c.x = x.to_vec();
-    c.value = f0;
+    c.value = value;
     c.grad = grad;
 }
 
@@ -120,7 +111,7 @@ fn sqp(prepared: &Prepared, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solutio
     let component = |j: usize| {
         let cache = &cache;
         move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| -> f64 {
-            values_and_grads(prepared, bounds, cache, x);
+            values_and_grads(prepared, cache, x);
             let c = cache.borrow();
             if let Some(g) = g {
                 g.copy_from_slice(&c.grad[j]);

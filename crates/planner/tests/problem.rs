@@ -142,3 +142,82 @@ fn validity_tightens_the_k_box_and_edge_weights_fall_with_distance() {
     assert_eq!(edge_weight(45.0, 1.5, 40.0), 0.0);
     assert!(edge_weight(10.0, 1.5, 40.0) > edge_weight(30.0, 1.5, 40.0));
 }
+
+/// Central differences of the cost and of the constraints at `x`.
+fn finite_differences(p: &Problem, x: &[f64]) -> Vec<[f64; 5]> {
+    let pr = p.prepare();
+    let vals = |x: &[f64]| {
+        let e = pr.evaluate(x);
+        let g = e.constraints(p.settings);
+        [e.cost, g[0], g[1], g[2], g[3]]
+    };
+    (0..x.len())
+        .map(|i| {
+            let h = 1e-6;
+            let (mut lo, mut hi) = (x.to_vec(), x.to_vec());
+            lo[i] -= h;
+            hi[i] += h;
+            let (a, b) = (vals(&lo), vals(&hi));
+            std::array::from_fn(|j| (b[j] - a[j]) / (2.0 * h))
+        })
+        .collect()
+}
+
+#[test]
+fn analytic_gradients_match_finite_differences() {
+    // A neighbour crossing, a wall of sensed points, a building and the ground: every term active.
+    let s = Settings { look_ahead: 20.0, ..Settings::paper(SolverKind::Sqp) };
+    let nb = [Neighbour::new(2, straight(0.0, [30.0, -15.0, -20.0], [30.0, 15.0, -20.0], 20.0), 1.0)];
+    let wall: Vec<DVec3> = (0..=10).map(|i| DVec3::new(20.0, 3.0 + 0.5 * i as f64, -20.0)).collect();
+    let solids = [
+        planner::Solid::Cylinder { center: [40.0, 4.0], radius: 2.0, height: 30.0 },
+        planner::Solid::Box { center: [12.0, -3.0], half: [2.0, 1.0], height: 25.0, yaw: 0.4 },
+        planner::Solid::Ground,
+    ];
+    for shape in [Shape::Single, Shape::Via] {
+        let p = Problem {
+            solids: &solids,
+            ..problem(
+                &s,
+                &nb,
+                &wall,
+                DVec3::new(0.0, 0.0, -20.0),
+                DVec3::new(60.0, 6.0, -18.0),
+                DVec3::new(2.0, 0.0, 0.0),
+                shape,
+            )
+        };
+        // Points spread over the box (the couplings) with via offsets of a few metres.
+        let bounds = p.bounds().unwrap();
+        let offsets = [[2.0, -3.0, 0.5], [-4.0, 5.0, -1.0], [1.0, 1.0, 0.0]];
+        let mut compared = 0;
+        for (n, f) in [0.25, 0.5, 0.7].into_iter().enumerate() {
+            let x: Vec<f64> = bounds
+                .iter()
+                .enumerate()
+                .map(
+                    |(i, (lo, hi))| {
+                        if i < 6 { lo + (f + 0.05 * (i % 3) as f64) * (hi - lo) } else { offsets[n][i - 6] }
+                    },
+                )
+                .collect();
+            let Some((e, g)) = p.prepare().evaluate_with_gradient(&x) else { continue };
+            let fd = finite_differences(&p, &x);
+            for (i, row) in fd.iter().enumerate() {
+                let analytic =
+                    [g.cost[i], g.constraints[0][i], g.constraints[1][i], g.constraints[2][i], g.constraints[3][i]];
+                for (j, (a, n)) in analytic.iter().zip(row).enumerate() {
+                    // Kinks (a minimum or maximum changing sample, a cap) break differentiability on
+                    // a set of measure zero; away from them the two agree.
+                    if (a - n).abs() > 1e-3 * (1.0 + a.abs().max(n.abs())) {
+                        panic!(
+                            "{shape:?} x = {x:?}: term {j}, coordinate {i}: analytic {a}, finite differences {n}; {e:?}"
+                        );
+                    }
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 0);
+    }
+}

@@ -10,6 +10,60 @@ pub struct AxisState {
     pub a: f64,
 }
 
+/// An axis state with its partial derivatives with respect to the coupling k and to the start and
+/// goal positions x0 and xT (every other boundary value held): what an optimizer of k and of a
+/// via point needs, in closed form.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisJet {
+    pub state: AxisState,
+    /// ∂(x, v, a)/∂k.
+    pub dk: AxisState,
+    /// ∂(x, v, a)/∂x0.
+    pub dx0: AxisState,
+    /// ∂(x, v, a)/∂xT.
+    pub dxt: AxisState,
+}
+
+/// A value with its partial derivatives with respect to k and χ0 (forward-mode differentiation of
+/// the closed form).
+#[derive(Debug, Clone, Copy)]
+struct Dual {
+    v: f64,
+    d: [f64; 2],
+}
+
+impl Dual {
+    fn constant(v: f64) -> Dual {
+        Dual { v, d: [0.0; 2] }
+    }
+    fn add(self, o: Dual) -> Dual {
+        Dual { v: self.v + o.v, d: [self.d[0] + o.d[0], self.d[1] + o.d[1]] }
+    }
+    fn sub(self, o: Dual) -> Dual {
+        Dual { v: self.v - o.v, d: [self.d[0] - o.d[0], self.d[1] - o.d[1]] }
+    }
+    fn mul(self, o: Dual) -> Dual {
+        Dual { v: self.v * o.v, d: [self.d[0] * o.v + self.v * o.d[0], self.d[1] * o.v + self.v * o.d[1]] }
+    }
+    fn div(self, o: Dual) -> Dual {
+        let q = self.v / o.v;
+        Dual { v: q, d: [(self.d[0] - q * o.d[0]) / o.v, (self.d[1] - q * o.d[1]) / o.v] }
+    }
+    fn scale(self, c: f64) -> Dual {
+        Dual { v: self.v * c, d: [self.d[0] * c, self.d[1] * c] }
+    }
+    fn offset(self, c: f64) -> Dual {
+        Dual { v: self.v + c, ..self }
+    }
+    fn ln(self) -> Dual {
+        Dual { v: self.v.ln(), d: [self.d[0] / self.v, self.d[1] / self.v] }
+    }
+    fn exp(self) -> Dual {
+        let e = self.v.exp();
+        Dual { v: e, d: [self.d[0] * e, self.d[1] * e] }
+    }
+}
+
 /// A velocity extremum inside the segment: local time and value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Extremum {
@@ -233,6 +287,52 @@ impl Axis {
             )
         };
         AxisState { x: self.x_t - self.v_t * (self.duration - t) - chi, v: self.v_t - chid, a: -chidd }
+    }
+
+    /// The state at local time `t` with its derivatives with respect to k, x0 and xT.
+    ///
+    /// Before the start the state is x0 + v0 t, after the end xT + vT (t - T), neither depending on
+    /// k. In between, ρ = k Δv0 T / χ0 with χ0 = xT - x0 - vT T, so x0 and xT act through χ0 (and xT
+    /// directly); a uniform axis is the limit χ0 → 0 with ρ = 0.
+    pub fn jet(&self, t: f64) -> AxisJet {
+        let zero = AxisState { x: 0.0, v: 0.0, a: 0.0 };
+        let unit = AxisState { x: 1.0, v: 0.0, a: 0.0 };
+        let state = self.state(t);
+        if t < 0.0 {
+            return AxisJet { state, dk: zero, dx0: unit, dxt: zero };
+        }
+        if t >= self.duration {
+            return AxisJet { state, dk: zero, dx0: zero, dxt: unit };
+        }
+        let uniform = self.kind == Kind::Uniform;
+        let s = t * self.inv_t;
+        let k = Dual { v: self.k, d: [1.0, 0.0] };
+        let chi0 = Dual { v: self.chi0, d: [0.0, 1.0] };
+        let dv_t = self.dv0() * self.duration;
+        // With Δv0 = 0 (a uniform axis too) ρ is 0 whatever k and χ0 are.
+        let rho = if uniform || dv_t == 0.0 { Dual::constant(0.0) } else { k.scale(dv_t).div(chi0) };
+        let one_rho = rho.offset(1.0);
+        let u = rho.sub(one_rho.scale(s)).scale(s).offset(1.0);
+        if u.v <= 0.0 {
+            // At the very end (ρ = -2 rounds here first): the goal state, as `state` has it.
+            return AxisJet { state, dk: zero, dx0: zero, dxt: unit };
+        }
+        let up = rho.sub(one_rho.scale(2.0 * s)).scale(self.inv_t);
+        let upp = one_rho.scale(-2.0 * self.inv_t * self.inv_t);
+        let inv_k = Dual::constant(1.0).div(k);
+        let w = inv_k.offset(-2.0).mul(u.ln()).exp();
+        let c1 = chi0.mul(inv_k);
+        let chi = chi0.mul(w).mul(u).mul(u);
+        let chid = c1.mul(w).mul(u).mul(up);
+        let chidd = c1.mul(w).mul(inv_k.offset(-1.0).mul(up).mul(up).add(u.mul(upp)));
+        let part = |i: usize| AxisState { x: -chi.d[i], v: -chid.d[i], a: -chidd.d[i] };
+        let dchi0 = part(1);
+        AxisJet {
+            state,
+            dk: if uniform { zero } else { part(0) },
+            dx0: AxisState { x: -dchi0.x, v: -dchi0.v, a: -dchi0.a },
+            dxt: AxisState { x: 1.0 + dchi0.x, v: dchi0.v, a: dchi0.a },
+        }
     }
 
     /// The velocity extrema strictly inside (0, T), from the closed form of MATH.md 2.2.

@@ -27,7 +27,7 @@ mod classic;
 mod error;
 mod trajectory;
 
-pub use axis::{Axis, AxisState, Extrema, Extremum};
+pub use axis::{Axis, AxisJet, AxisState, Extrema, Extremum};
 pub use classic::{TauD, TauDError};
 pub use error::{AxisError, AxisName, TrajectoryError};
 pub use trajectory::{Peak, SpeedPeak, State, Trajectory, TrajectoryParams, sample_times};

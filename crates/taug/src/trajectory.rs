@@ -3,7 +3,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use crate::axis::Axis;
+use crate::axis::{Axis, AxisJet};
 use crate::error::{AxisName, TrajectoryError};
 
 /// The 17 numbers from which anyone rebuilds a trajectory exactly.
@@ -135,6 +135,14 @@ impl Trajectory {
         let [ax, ay, az] = &self.axes;
         let (x, y, z) = (ax.state(local), ay.state(local), az.state(local));
         State { p: DVec3::new(x.x, y.x, z.x), v: DVec3::new(x.v, y.v, z.v), a: DVec3::new(x.a, y.a, z.a) }
+    }
+
+    /// Each axis's state at absolute time `t` with its derivatives with respect to that axis's k,
+    /// start position and goal position ([`Axis::jet`]).
+    pub fn jet(&self, t: f64) -> [AxisJet; 3] {
+        let local = t - self.params.t_start;
+        let [ax, ay, az] = &self.axes;
+        [ax.jet(local), ay.jet(local), az.jet(local)]
     }
 
     /// A conservative closed-form bound on the speed over the segment: the norm of the per-axis maxima.

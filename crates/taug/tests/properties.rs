@@ -137,4 +137,28 @@ proptest! {
         prop_assert!(peak.value >= dense * (1.0 - 1e-9), "{} < {}", peak.value, dense);
         prop_assert!((traj.state(peak.t).a.length() - peak.value).abs() <= 1e-6 * (1.0 + peak.value));
     }
+
+    #[test]
+    fn the_jet_is_the_derivative_of_the_state(axis in axis_strategy(0.05, 0.45), f in 0.02..0.98f64) {
+        let t = f * axis.duration();
+        let j = axis.jet(t);
+        prop_assert_eq!(j.state, axis.state(t));
+        let rebuilt = |k: f64, x0: f64, xt: f64| Axis::new(x0, axis.v0(), xt, axis.v_goal(), axis.duration(), k).ok();
+        let (k, x0, xt) = (axis.k(), axis.x0(), axis.x_goal());
+        // Central differences where both neighbours are valid axes.
+        let check = |name: &str, d: taug::AxisState, lo: Option<Axis>, hi: Option<Axis>, h: f64| -> Result<(), TestCaseError> {
+            let (Some(lo), Some(hi)) = (lo, hi) else { return Ok(()) };
+            let (a, b) = (lo.state(t), hi.state(t));
+            let fd = [(b.x - a.x) / (2.0 * h), (b.v - a.v) / (2.0 * h), (b.a - a.a) / (2.0 * h)];
+            for (an, (num, what)) in [d.x, d.v, d.a].into_iter().zip(fd.into_iter().zip(["x", "v", "a"])) {
+                prop_assert!((an - num).abs() <= 1e-4 * (1.0 + an.abs().max(num.abs())), "d{what}/d{name}: {an} vs {num}");
+            }
+            Ok(())
+        };
+        let h = 1e-6;
+        check("k", j.dk, rebuilt(k - h, x0, xt), rebuilt(k + h, x0, xt), h)?;
+        let h = 1e-6 * (1.0 + axis.chi0().abs());
+        check("x0", j.dx0, rebuilt(k, x0 - h, xt), rebuilt(k, x0 + h, xt), h)?;
+        check("xT", j.dxt, rebuilt(k, x0, xt - h), rebuilt(k, x0, xt + h), h)?;
+    }
 }
