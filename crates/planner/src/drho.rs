@@ -505,7 +505,7 @@ impl Core {
         }
         if !candidates.first().is_some_and(|c| c.evaluation.feasible(&s)) {
             let via = Problem { shape: Shape::Via, ..problem.clone() };
-            if let Some(sol) = solve(&via, &via_start(&warm, self.cfg.id), seed ^ 1) {
+            if let Some(sol) = solve(&via, &self.via_warm_start(&via, &warm), seed ^ 1) {
                 candidates.push(take(sol, Shape::Via, &mut effort));
             }
         }
@@ -661,6 +661,23 @@ impl Core {
             self.plan_speed = chosen.speed;
         }
         self.publish(t, p, actions);
+    }
+
+    /// The via problem's start: the plan in force's couplings and, when it passes off the
+    /// straight Hermite path, the offset that puts the via point where it is at the new mid-time
+    /// (a conflict replan usually moves a via plan only a little); otherwise the nudged default.
+    fn via_warm_start(&self, via: &Problem, warm: &[f64]) -> Vec<f64> {
+        let mut x0 = via_start(warm, self.cfg.id);
+        if let Some(plan) = &self.plan
+            && plan.segments().len() > 1
+        {
+            let (base, _, tm) = via.via(DVec3::ZERO);
+            let offset = plan.state(tm).p - base;
+            let first = plan.segment_at(via.t0).params().k;
+            let last = plan.segments()[plan.segments().len() - 1].params().k;
+            x0 = [first.as_slice(), last.as_slice(), &offset.to_array()].concat();
+        }
+        x0
     }
 
     /// The current plan's couplings, or the middle of the box.
