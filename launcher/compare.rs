@@ -273,14 +273,14 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
     say!(o, "\n## The whole run (paper Table 8)\n");
     say!(
         o,
-        "| planner | local problem median / p99 | total computation | cost (eq. 19) | tracking cost | min separation | min distance to buildings | collisions UAV-UAV / UAV-building |"
+        "| planner | local problem median / p99 | total computation | cost (eq. 19) | tracking cost | min separation | min distance to buildings | collisions UAV-UAV / UAV-building / UAV-ground |"
     );
     say!(o, "|---|---|---|---|---|---|---|---|");
     for (name, x) in [("tau-G", t), ("DMPC", d)] {
         let ls = &x.local_solve_ms;
         say!(
             o,
-            "| {name} | {:.3} / {:.3} ms | {:.1} ms | {:.4} | {} | {} | {} | {} / {} |",
+            "| {name} | {:.3} / {:.3} ms | {:.1} ms | {:.4} | {} | {} | {} | {} / {} / {} |",
             ls.median,
             ls.p99,
             ls.total(),
@@ -289,7 +289,8 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
             metres(x.min_separation_m, "none"),
             metres(x.min_obstacle_distance_m, "no buildings"),
             x.collisions.uav_uav,
-            x.collisions.uav_obstacle
+            x.collisions.uav_obstacle,
+            x.collisions.uav_ground
         );
     }
     let r = &c.ratios;
@@ -324,7 +325,7 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
     say!(o, "- whole mission: {} (paper: 18.1 % lower)", pct(r.cost_total));
     say!(o, "\n## Which planner each metric favours\n");
     let nan = f64::NAN;
-    let collisions = |x: &Metrics| f64::from(x.collisions.uav_uav) + f64::from(x.collisions.uav_obstacle);
+    let collisions = |x: &Metrics| f64::from(x.collisions.total());
     let rows: [(&str, f64, f64, bool); 9] = [
         ("collisions", collisions(t), collisions(d), true),
         ("minimum separation", t.min_separation_m.unwrap_or(nan), d.min_separation_m.unwrap_or(nan), false),
