@@ -132,3 +132,27 @@ fn messages_from_beyond_the_communication_range_are_ignored() {
         Err("a plan needs 1 to 3 segments, got 0".to_string())
     );
 }
+
+#[test]
+fn a_goal_too_far_for_the_limits_is_flown_to_late_within_them_and_the_miss_said() {
+    // 120 m in 10 s needs 12 m/s: twice v_max. No scenario check stands in front of the core here.
+    let mut core = Core::new(config(1, SolverKind::Sqp), goal([120.0, 0.0, -20.0], 10.0), vec![]);
+    let actions = drive(&mut core, 0.0, 9.0, &[]);
+    let s = Settings::paper(SolverKind::Sqp);
+    let mut published = 0;
+    for (_, a) in &actions {
+        if let Action::Publish(m) = a {
+            let plan = planner::Plan::from_params(&m.segments).unwrap();
+            assert!(plan.within_limits(s.v_max, s.a_max, 1e-3), "a plan beyond the limits: {m:?}");
+            published += 1;
+        }
+    }
+    assert!(published > 0);
+    let unmet: Vec<&Unmet> =
+        actions.iter().filter_map(|(_, a)| if let Action::Unmet(u) = a { Some(u) } else { None }).collect();
+    assert_eq!(unmet.first().map(|u| u.reason), Some(UnmetReason::Limits), "{unmet:?}");
+    // It still heads for the goal: the plan in force gets there, later.
+    let plan = core.plan().unwrap();
+    assert!(plan.state(plan.t_end()).p.distance(DVec3::new(120.0, 0.0, -20.0)) < 1e-6);
+    assert!(plan.t_end() > 10.0);
+}

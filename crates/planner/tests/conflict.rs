@@ -1,0 +1,67 @@
+//! Conflicts are found between samples: certified, not sampled.
+
+use planner::{Neighbour, Plan, Window, clearance, first_conflict};
+use taug::{Trajectory, TrajectoryParams};
+
+/// Uniform motion from `p` with velocity `v` from t = 0 for 10 s (and on after).
+fn straight(p: [f64; 3], v: [f64; 3]) -> Plan {
+    let end = [p[0] + 10.0 * v[0], p[1] + 10.0 * v[1], p[2] + 10.0 * v[2]];
+    Plan::single(
+        Trajectory::new(TrajectoryParams {
+            t_start: 0.0,
+            duration: 10.0,
+            p0: p,
+            v0: v,
+            p_goal: end,
+            v_goal: v,
+            k: [0.3; 3],
+        })
+        .unwrap(),
+    )
+}
+
+#[test]
+fn a_crossing_between_two_samples_is_found() {
+    // Two UAVs at 6 m/s on crossing lines, closest at t = 7 / 6 s, 1.4 / √2 = 0.990 m
+    // apart: no 0.1 s sample sees them closer than 1.03 m.
+    let c = 1.4;
+    let a = straight([-6.3, 0.0, -20.0], [6.0, 0.0, 0.0]);
+    let b = straight([0.0, -6.3 - c, -20.0], [0.0, 6.0, 0.0]);
+    let nb = [Neighbour::new(2, b.clone(), 1.0)];
+    let window = Window { t0: 0.0, length: 3.0, dt: 0.1 };
+    let sampled =
+        (0..=30).map(|i| a.state(i as f64 * 0.1).p.distance(b.state(i as f64 * 0.1).p)).fold(f64::INFINITY, f64::min);
+    assert!(sampled > 1.02, "the samples alone miss it: {sampled}");
+    let conflict = first_conflict(&a, 6.0, &nb, &[], &[], window, 1.0).expect("found between samples");
+    assert!(conflict.distance < 1.0 && conflict.distance > 0.97, "{conflict:?}");
+    assert!((conflict.t - 7.0 / 6.0).abs() < 0.05, "{conflict:?}");
+    // The clearance is the true minimum to about a centimetre, and never above it.
+    let cl = clearance(&a, 6.0, &nb, &[], &[], window, 1.5);
+    let truth = c / 2f64.sqrt();
+    assert!(cl.neighbour <= truth + 1e-9 && cl.neighbour > truth - 0.02, "{} vs {truth}", cl.neighbour);
+    assert_eq!(cl.closest, Some(2));
+    // At 1.5 m the same window is a conflict for both; far apart it is none.
+    assert!(first_conflict(&a, 6.0, &nb, &[], &[], window, 0.9).is_none());
+}
+
+#[test]
+fn a_building_corner_between_samples_is_found() {
+    // Passing a box's corner at 6 m/s: the box turned 45° points a corner at the path, 0.9 m
+    // from it at t = 1.05 s, between two samples 0.6 m either side of it (0.95 m away).
+    let a = straight([-6.3, 0.0, -20.0], [6.0, 0.0, 0.0]);
+    let corner = planner::Solid::Box {
+        center: [0.0, 0.9 + std::f64::consts::SQRT_2],
+        half: [1.0, 1.0],
+        height: 40.0,
+        yaw: std::f64::consts::FRAC_PI_4,
+    };
+    let window = Window { t0: 0.0, length: 3.0, dt: 0.1 };
+    let d = |t: f64| corner.signed_distance(a.state(t).p);
+    let sampled = (0..=30).map(|i| d(i as f64 * 0.1)).fold(f64::INFINITY, f64::min);
+    let truth = (0..=30000).map(|i| d(i as f64 * 1e-4)).fold(f64::INFINITY, f64::min);
+    assert!(sampled > 0.94 && truth < 0.91, "sampled {sampled}, true {truth}");
+    let conflict = first_conflict(&a, 6.0, &[], &[], &[corner], window, 0.93).expect("found between samples");
+    assert!(conflict.distance <= truth + 1e-9, "{conflict:?}");
+    let cl = clearance(&a, 6.0, &[], &[], &[corner], window, 1.5);
+    assert!(cl.obstacle <= truth + 1e-9 && cl.obstacle > truth - 0.02, "{} vs {truth}", cl.obstacle);
+}
