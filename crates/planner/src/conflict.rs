@@ -97,6 +97,49 @@ fn cap(r: f64, w: f64, dt: f64) -> f64 {
     r + w * dt + 0.5
 }
 
+/// One party a plan is checked against: its distance to the plan in time, that distance at the
+/// window's samples, and how fast the distance can change (its Lipschitz constant).
+struct Track<'a> {
+    party: Party,
+    w: f64,
+    samples: Vec<f64>,
+    distance: Box<dyn Fn(f64) -> f64 + 'a>,
+}
+
+/// The tracks of every neighbour and, if any, of the obstacles (points, solids and the ground as
+/// one distance), sampled at `times`. Obstacle distances are capped above `r` where they stop
+/// mattering.
+fn tracks<'a>(
+    plan: &'a Plan,
+    own_speed: f64,
+    neighbours: &'a [Neighbour],
+    field: &'a Obstacles<'a>,
+    times: &[f64],
+    r: f64,
+    dt: f64,
+) -> Vec<Track<'a>> {
+    let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
+    let mut out: Vec<Track<'a>> = neighbours
+        .iter()
+        .map(|nb| Track {
+            party: Party::Neighbour(nb.id),
+            w: own_speed + nb.speed,
+            samples: times.iter().zip(&here).map(|(&t, p)| (nb.plan.state(t).p - *p).length()).collect(),
+            distance: Box::new(move |t| (nb.plan.state(t).p - plan.state(t).p).length()),
+        })
+        .collect();
+    if !field.is_empty() {
+        let far = cap(r, own_speed, dt);
+        out.push(Track {
+            party: Party::Obstacle,
+            w: own_speed,
+            samples: here.iter().map(|p| field.distance(*p, far)).collect(),
+            distance: Box::new(move |t| field.distance(plan.state(t).p, far)),
+        });
+    }
+    out
+}
+
 /// The earliest predicted conflict of `plan` over `window` against neighbours' plans, obstacle
 /// points and known solids closer than `r_safe`, certified between samples; `None` when there is
 /// none. `own_speed` bounds the plan's speed (its exact maximum is best).
@@ -109,35 +152,18 @@ pub fn first_conflict(
     window: Window,
     r_safe: f64,
 ) -> Option<Conflict> {
-    let own = |t: f64| plan.state(t).p;
     let times: Vec<f64> = window.times().collect();
-    let here: Vec<DVec3> = times.iter().map(|&t| own(t)).collect();
     let field = Obstacles::new(obstacles, solids);
-    let far = cap(r_safe, own_speed, window.dt);
-    let obstacle_distance = |p: DVec3| field.distance(p, far);
-    // Each party's distance at every sample, then interval by interval in time order.
-    let mut parties: Vec<(Party, f64, Vec<f64>)> = neighbours
-        .iter()
-        .map(|nb| {
-            let d: Vec<f64> = times.iter().zip(&here).map(|(&t, p)| (nb.plan.state(t).p - *p).length()).collect();
-            (Party::Neighbour(nb.id), own_speed + nb.speed, d)
-        })
-        .collect();
-    if !field.is_empty() {
-        let d: Vec<f64> = here.iter().map(|p| obstacle_distance(*p)).collect();
-        parties.push((Party::Obstacle, own_speed, d));
-    }
+    let tracks = tracks(plan, own_speed, neighbours, &field, &times, r_safe, window.dt);
+    // Interval by interval in time order; at the first with a conflict, the closest party.
     for i in 0..times.len().saturating_sub(1) {
         let mut found: Option<Conflict> = None;
-        for (k, (party, w, d)) in parties.iter().enumerate() {
-            let dist = |t: f64| match (party, neighbours.get(k)) {
-                (Party::Neighbour(_), Some(nb)) => (nb.plan.state(t).p - own(t)).length(),
-                _ => obstacle_distance(own(t)),
-            };
+        for tr in &tracks {
             let mut seen = Seen::new();
-            let bound = lower_bound(&dist, *w, (times[i], d[i]), (times[i + 1], d[i + 1]), r_safe, &mut seen);
+            let (a, b) = ((times[i], tr.samples[i]), (times[i + 1], tr.samples[i + 1]));
+            let bound = lower_bound(&tr.distance, tr.w, a, b, r_safe, &mut seen);
             if bound < r_safe && found.is_none_or(|c| bound < c.distance) {
-                found = Some(Conflict { with: *party, t: seen.t, distance: bound });
+                found = Some(Conflict { with: tr.party, t: seen.t, distance: bound });
             }
         }
         if found.is_some() {
@@ -174,31 +200,24 @@ pub fn clearance(
     window: Window,
     r: f64,
 ) -> Clearance {
-    let own = |t: f64| plan.state(t).p;
     let times: Vec<f64> = window.times().collect();
-    let here: Vec<DVec3> = times.iter().map(|&t| own(t)).collect();
-    let over = |d: &dyn Fn(f64) -> f64, w: f64, samples: &[f64]| -> f64 {
-        let mut seen = Seen::new();
-        let mut min = samples.first().copied().unwrap_or(f64::INFINITY);
-        for i in 0..times.len().saturating_sub(1) {
-            min = min.min(lower_bound(d, w, (times[i], samples[i]), (times[i + 1], samples[i + 1]), r, &mut seen));
-        }
-        min
-    };
-    let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
-    for nb in neighbours {
-        let d: Vec<f64> = times.iter().zip(&here).map(|(&t, p)| (nb.plan.state(t).p - *p).length()).collect();
-        let c = over(&|t| (nb.plan.state(t).p - own(t)).length(), own_speed + nb.speed, &d);
-        if c < out.neighbour {
-            out.neighbour = c;
-            out.closest = Some(nb.id);
-        }
-    }
     let field = Obstacles::new(obstacles, solids);
-    if !field.is_empty() {
-        let far = cap(r, own_speed, window.dt);
-        let d: Vec<f64> = here.iter().map(|p| field.distance(*p, far)).collect();
-        out.obstacle = over(&|t| field.distance(own(t), far), own_speed, &d);
+    let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
+    for tr in tracks(plan, own_speed, neighbours, &field, &times, r, window.dt) {
+        let mut seen = Seen::new();
+        let mut min = tr.samples.first().copied().unwrap_or(f64::INFINITY);
+        for i in 0..times.len().saturating_sub(1) {
+            let (a, b) = ((times[i], tr.samples[i]), (times[i + 1], tr.samples[i + 1]));
+            min = min.min(lower_bound(&tr.distance, tr.w, a, b, r, &mut seen));
+        }
+        match tr.party {
+            Party::Neighbour(id) if min < out.neighbour => {
+                out.neighbour = min;
+                out.closest = Some(id);
+            }
+            Party::Neighbour(_) => {}
+            Party::Obstacle => out.obstacle = min,
+        }
     }
     out
 }
