@@ -118,6 +118,27 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
             v3(path.end_state().p)
         );
     }
+    for x in &m.intruders {
+        let how = match &x.motion {
+            scenario::Motion::Path(p) => format!("a path from {} s to {} s", fmt(p.start_time()), fmt(p.end_time())),
+            scenario::Motion::Waypoints(w) => format!(
+                "{} timed waypoints from {} s to {} s",
+                w.len(),
+                fmt(w.first().map_or(0.0, |p| p.t)),
+                fmt(w.last().map_or(0.0, |p| p.t))
+            ),
+            scenario::Motion::Walk(_) => "a seeded random walk".to_string(),
+        };
+        say!(
+            o,
+            "intruder {}: radius {} m, on {how}; at t = 0 at {}, at the end ({} s) at {}",
+            x.id,
+            fmt(x.radius),
+            v3(x.state(0.0).p),
+            fmt(m.end_time),
+            v3(x.state(m.end_time).p)
+        );
+    }
     if let Some(f) = &m.formations {
         let mut parts = vec![format!("{} from the start", f.formations[f.initial].name)];
         parts.extend(

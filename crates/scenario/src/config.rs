@@ -28,6 +28,8 @@ pub struct MissionConfig {
     pub leader: Option<PathSpec>,
     #[serde(default, rename = "target")]
     pub targets: Vec<TargetSpec>,
+    #[serde(default, rename = "intruder")]
+    pub intruders: Vec<IntruderSpec>,
     #[serde(default, rename = "formation")]
     pub formations: Vec<FormationSpec>,
     pub formation_schedule: Option<ScheduleSpec>,
@@ -120,6 +122,12 @@ pub struct PlannerConfig {
     pub target_horizon: f64,
     /// Plan with the building map as well as the sensed points (false: sensing only, as the paper).
     pub use_map: bool,
+    /// A sensed body that is no heard neighbour is predicted at constant velocity with a radius
+    /// growing this fast, m/s (how far it may stray from that), for at most `body_horizon` s
+    /// ahead; and for `body_memory` s out of sight.
+    pub body_growth: f64,
+    pub body_horizon: f64,
+    pub body_memory: f64,
     /// With sensing only, how many sensed obstacle points each UAV remembers (one per 0.5 m voxel,
     /// the oldest forgotten first); 0 plans with the latest scan alone. With the map it plans with
     /// the latest scan.
@@ -144,6 +152,9 @@ impl Default for PlannerConfig {
             target_horizon: 2.0,
             use_map: true,
             memory: 4000,
+            body_growth: 0.5,
+            body_horizon: 3.0,
+            body_memory: 2.0,
             weights: Weights::default(),
         }
     }
@@ -186,6 +197,45 @@ impl Default for Physics {
 pub struct TargetSpec {
     pub id: String,
     pub path: PathSpec,
+}
+
+/// A body that moves through the mission without taking part in it: exactly one of `path`,
+/// `waypoint` or `random_walk` says how.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntruderSpec {
+    pub id: String,
+    /// The body's radius, m: UAVs keep R_safe from its surface.
+    pub radius: f64,
+    pub path: Option<PathSpec>,
+    #[serde(default, rename = "waypoint")]
+    pub waypoints: Vec<TimedPointSpec>,
+    pub random_walk: Option<RandomWalkSpec>,
+}
+
+/// Be at `position` at absolute time `time`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimedPointSpec {
+    pub position: [f64; 3],
+    pub time: f64,
+}
+
+/// A seeded random walk at constant speed and altitude inside the box [`min`, `max`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomWalkSpec {
+    pub start: [f64; 3],
+    #[serde(default)]
+    pub heading_deg: f64,
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    /// m/s.
+    pub speed: f64,
+    /// The most the heading turns, degrees per second.
+    pub turn_rate_deg: f64,
+    #[serde(default)]
+    pub seed: u64,
 }
 
 /// A formation: each UAV's slot as an offset (forward, right, down) from the leader, in its heading frame.

@@ -9,6 +9,7 @@ pub mod config;
 mod error;
 mod feasibility;
 mod formation;
+mod intruder;
 mod mission;
 mod path;
 mod task;
@@ -19,6 +20,7 @@ pub use config::{MissionConfig, Solver};
 pub use error::{ConfigError, FieldPath, Seg};
 pub use feasibility::least_time;
 pub use formation::{Change, Formation, Formations};
+pub use intruder::{Bounds, Intruder, IntruderState, Motion, TimedPoint, WALK_STEP, random_walk};
 pub use mission::{LegTime, Mission, TargetState, moving_slot};
 pub use path::{
     Leg, LegKind, Path, PathArc, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate,

@@ -7,6 +7,7 @@ use crate::config::MissionConfig;
 use crate::error::{ConfigError, FieldPath, invalid, line_col, span_of};
 use crate::feasibility::least_time;
 use crate::formation::Formations;
+use crate::intruder::Intruder;
 use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
 use crate::task::{Target, Task, Uav};
 
@@ -44,6 +45,8 @@ pub struct Mission {
     pub leader: Option<Path>,
     /// Named moving targets, in config order.
     pub targets: Vec<Target>,
+    /// Bodies moving through the mission without taking part, in config order.
+    pub intruders: Vec<Intruder>,
     pub formations: Option<Formations>,
     pub uavs: Vec<Uav>,
     /// When the mission ends, s.
@@ -126,7 +129,8 @@ impl Mission {
             Some(t) => t,
             None => last_task_end + 5.0,
         };
-        let mission = Mission { config, buildings, leader, targets, formations, uavs, end_time };
+        let intruders = crate::validate::intruders(&config, end_time)?;
+        let mission = Mission { config, buildings, leader, targets, intruders, formations, uavs, end_time };
         mission.check_deadlines()?;
         Ok(mission)
     }

@@ -6,6 +6,7 @@ use crate::building::Building;
 use crate::config::{MissionConfig, TaskSpec};
 use crate::error::{FieldPath, Invalid, invalid};
 use crate::formation::Formations;
+use crate::intruder::{Bounds, Intruder, Motion, TimedPoint, random_walk};
 use crate::path::Path;
 use crate::task::{Target, Task, Uav, task_times};
 
@@ -75,6 +76,13 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
         ("target_horizon", pl.target_horizon),
     ] {
         positive(at.key(name), v)?;
+    }
+    for (name, v) in
+        [("body_growth", pl.body_growth), ("body_horizon", pl.body_horizon), ("body_memory", pl.body_memory)]
+    {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(invalid(at.key(name), format!("{v}: must be zero or positive")));
+        }
     }
     if !(pl.separation_margin >= 0.0 && pl.separation_margin <= p.r_safe) {
         return Err(invalid(
@@ -179,6 +187,87 @@ fn check_clear(at: FieldPath, what: &str, p: DVec3, buildings: &[Building], r_sa
         }
     }
     Ok(())
+}
+
+/// The intruders, compiled (a random walk is sampled to `until`).
+pub(crate) fn intruders(c: &MissionConfig, until: f64) -> Result<Vec<Intruder>, Invalid> {
+    let mut out: Vec<Intruder> = Vec::new();
+    for (i, spec) in c.intruders.iter().enumerate() {
+        let at = FieldPath::root().key("intruder").index(i);
+        if out.iter().any(|x| x.id == spec.id) {
+            return Err(invalid(at.key("id"), format!("\"{}\": an intruder with this id is already defined", spec.id)));
+        }
+        if !(spec.radius > 0.0 && spec.radius <= 20.0) {
+            return Err(invalid(at.key("radius"), format!("{}: must lie in (0, 20] m", spec.radius)));
+        }
+        let given = [spec.path.is_some(), !spec.waypoints.is_empty(), spec.random_walk.is_some()];
+        if given.iter().filter(|g| **g).count() != 1 {
+            return Err(invalid(
+                at.key("id"),
+                format!("\"{}\": give exactly one of path, [[intruder.waypoint]] or random_walk", spec.id),
+            ));
+        }
+        let motion = if let Some(p) = &spec.path {
+            Motion::Path(Path::new(p).map_err(|e| match e {
+                crate::path::PathError::Field { segment, field, value, why } => {
+                    let base = at.key("path");
+                    let fp = match segment {
+                        Some(s) => base.key("segment").index(s).key(field),
+                        None => base.key(field),
+                    };
+                    invalid(fp, format!("{value}: {why}"))
+                }
+            })?)
+        } else if let Some(w) = &spec.random_walk {
+            let wat = at.key("random_walk");
+            let start = finite3(wat.key("start"), w.start)?;
+            let min = finite3(wat.key("min"), w.min)?;
+            let max = finite3(wat.key("max"), w.max)?;
+            // The walk keeps its altitude: a flat box is fine, a box without area is not.
+            if !(min.x < max.x && min.y < max.y && min.z <= max.z) {
+                return Err(invalid(
+                    wat.key("max"),
+                    format!("{:?}: must exceed min = {:?} in x and y, and not be below it in z", w.max, w.min),
+                ));
+            }
+            if !(start.cmpge(min).all() && start.cmple(max).all()) {
+                return Err(invalid(wat.key("start"), format!("{:?}: must lie inside [min, max]", w.start)));
+            }
+            positive(wat.key("speed"), w.speed)?;
+            if !(w.turn_rate_deg >= 0.0 && w.turn_rate_deg.is_finite()) {
+                return Err(invalid(
+                    wat.key("turn_rate_deg"),
+                    format!("{}: must be zero or positive", w.turn_rate_deg),
+                ));
+            }
+            let h = w.heading_deg.to_radians();
+            Motion::Walk(random_walk(
+                start,
+                h,
+                Bounds { min, max },
+                w.speed,
+                w.turn_rate_deg.to_radians(),
+                w.seed,
+                until,
+            ))
+        } else {
+            let mut points: Vec<TimedPoint> = Vec::new();
+            for (j, wp) in spec.waypoints.iter().enumerate() {
+                let wat = at.key("waypoint").index(j);
+                let p = finite3(wat.key("position"), wp.position)?;
+                if !(wp.time >= 0.0 && wp.time.is_finite()) || points.last().is_some_and(|last| wp.time <= last.t) {
+                    return Err(invalid(
+                        wat.key("time"),
+                        format!("{}: waypoint times must be zero or more and increase", wp.time),
+                    ));
+                }
+                points.push(TimedPoint { t: wp.time, p });
+            }
+            Motion::Waypoints(points)
+        };
+        out.push(Intruder { id: spec.id.clone(), radius: spec.radius, motion });
+    }
+    Ok(out)
 }
 
 pub(crate) fn uavs(

@@ -140,3 +140,69 @@ fn syntax_errors_and_missing_sections() {
     let e = Mission::from_toml("empty.toml", "").unwrap_err();
     assert!(e.to_string().contains("mission"), "{e}");
 }
+
+fn intruders() -> String {
+    std::fs::read_to_string(format!("{}/../../configs/intruders.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+#[test]
+fn bad_intruders_are_named() {
+    let walk = "[[intruder]]\nid = \"w\"\nradius = 0.5\n[intruder.random_walk]\nstart = [20.0, 20.0, -20.0]\n\
+                min = [0.0, 0.0, -20.0]\nmax = [40.0, 40.0, -20.0]\nspeed = 2.0\nturn_rate_deg = 30.0\n\n[[uav]]";
+    let with_walk = edit(&intruders(), "\n[[uav]]\nid = 1\n", &format!("\n{walk}\nid = 1\n"));
+    Mission::from_toml("walk.toml", &with_walk).unwrap_or_else(|e| panic!("a flat box is a valid walk: {e}"));
+    let cases = [
+        (intruders(), "id = \"express\"", "id = \"courier\"", "intruder[1].id", "already defined"),
+        (
+            intruders(),
+            "radius = 0.5\n[[intruder.waypoint]]",
+            "radius = -1.0\n[[intruder.waypoint]]",
+            "intruder[1].radius",
+            "(0, 20]",
+        ),
+        (intruders(), "time = 148.0", "time = 120.0", "intruder[1].waypoint[1].time", "increase"),
+        (intruders(), "duration = 35.0", "duration = -35.0", "intruder[0].path.segment[0].duration", "-35"),
+        (
+            with_walk.clone(),
+            "max = [40.0, 40.0, -20.0]",
+            "max = [-40.0, 40.0, -20.0]",
+            "intruder[2].random_walk.max",
+            "in x and y",
+        ),
+        (
+            with_walk.clone(),
+            "start = [20.0, 20.0, -20.0]",
+            "start = [60.0, 20.0, -20.0]",
+            "intruder[2].random_walk.start",
+            "inside",
+        ),
+        (with_walk.clone(), "speed = 2.0\nturn", "speed = 0.0\nturn", "intruder[2].random_walk.speed", "positive"),
+        (with_walk, "turn_rate_deg = 30.0", "turn_rate_deg = -30.0", "intruder[2].random_walk.turn_rate_deg", "-30"),
+    ];
+    for (base, from, to, field, word) in cases {
+        let t = edit(&base, from, to);
+        let e = error(&t);
+        assert_eq!(e.field, field, "{from} -> {to}: {e}");
+        assert!(e.to_string().contains(word), "{from} -> {to}: {e}");
+        assert!(e.line.is_some(), "{e}");
+    }
+    // Two motions at once, or none.
+    let both = edit(
+        &intruders(),
+        "[[intruder.waypoint]]\nposition = [300.0",
+        "speed = 9.0\n[[intruder.waypoint]]\nposition = [300.0",
+    );
+    let e = error(&both);
+    assert!(e.to_string().contains("speed"), "an unknown key in an intruder: {e}");
+    let none = edit(&intruders(), "[intruder.path]\nstart_time = 90.0", "[intruder.pat]\nstart_time = 90.0");
+    assert!(error(&none).to_string().contains("pat"), "{}", error(&none));
+    let two = edit(
+        &intruders(),
+        "id = \"express\"\nradius = 0.5\n",
+        "id = \"express\"\nradius = 0.5\n[intruder.path]\nstart_time = 0.0\nposition = [0.0, 0.0, -20.0]\n\
+         heading_deg = 0.0\nspeed = 1.0\n[[intruder.path.segment]]\nkind = \"straight\"\nduration = 1.0\n",
+    );
+    let e = error(&two);
+    assert_eq!(e.field, "intruder[1].id", "{e}");
+    assert!(e.to_string().contains("exactly one of"), "{e}");
+}
