@@ -78,6 +78,7 @@ fn bench(b: Bencher, solver: SolverKind, nbs: Vec<Neighbour>) {
         shape: Shape::Single,
         via_range: DVec3::new(10.0, 10.0, 3.0),
         window: 8.0,
+        via_fraction: 0.5,
     };
     let mut seed = 0;
     b.bench_local(|| {
@@ -128,6 +129,7 @@ fn dmpc_qp(b: Bencher, n: usize) {
             goal: DVec3::new(40.0, 10.0, -20.0),
             previous: None,
             neighbours: black_box(&nbs),
+            margins: &[],
             points: &[],
             solids: &[],
             cfg: &cfg,

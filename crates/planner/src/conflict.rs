@@ -11,17 +11,9 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::neighbour::{Neighbour, Party};
 use crate::obstacle::{Obstacles, Solid};
 use crate::plan::Plan;
-use crate::problem::Neighbour;
-
-/// What a predicted conflict is with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Party {
-    Neighbour(u32),
-    Obstacle,
-}
 
 /// The first predicted violation of the protected zone.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -122,10 +114,14 @@ fn tracks<'a>(
     let mut out: Vec<Track<'a>> = neighbours
         .iter()
         .map(|nb| Track {
-            party: Party::Neighbour(nb.id),
-            w: own_speed + nb.speed,
-            samples: times.iter().zip(&here).map(|(&t, p)| (nb.plan.state(t).p - *p).length()).collect(),
-            distance: Box::new(move |t| (nb.plan.state(t).p - plan.state(t).p).length()),
+            party: nb.party(),
+            w: own_speed + nb.speed + nb.inflation.growth,
+            samples: times
+                .iter()
+                .zip(&here)
+                .map(|(&t, p)| nb.separation((nb.plan.state(t).p - *p).length(), t))
+                .collect(),
+            distance: Box::new(move |t| nb.separation((nb.plan.state(t).p - plan.state(t).p).length(), t)),
         })
         .collect();
     if !field.is_empty() {
@@ -179,7 +175,8 @@ pub fn first_conflict(
 pub struct Clearance {
     /// The smallest distance to a neighbour (∞ without neighbours), and to whom.
     pub neighbour: f64,
-    pub closest: Option<u32>,
+    /// The one it comes closest to: a neighbour by id, or a sensed body.
+    pub closest: Option<Party>,
     /// The smallest distance to an obstacle point, a solid or the ground (∞ without any).
     pub obstacle: f64,
 }
@@ -211,11 +208,12 @@ pub fn clearance(
             min = min.min(lower_bound(&tr.distance, tr.w, a, b, r, &mut seen));
         }
         match tr.party {
-            Party::Neighbour(id) if min < out.neighbour => {
+            // Neighbours and bodies alike: each is kept apart like a neighbour's plan.
+            Party::Neighbour(_) | Party::Body if min < out.neighbour => {
                 out.neighbour = min;
-                out.closest = Some(id);
+                out.closest = Some(tr.party);
             }
-            Party::Neighbour(_) => {}
+            Party::Neighbour(_) | Party::Body => {}
             Party::Obstacle => out.obstacle = min,
         }
     }

@@ -96,6 +96,9 @@ pub struct DmpcProblem<'a> {
     pub previous: Option<&'a [DVec3]>,
     /// Neighbours' predicted positions at this period's steps (1..=Np).
     pub neighbours: &'a [Vec<DVec3>],
+    /// Extra separation per neighbour, m (a sensed body's radius and uncertainty); missing ones
+    /// are zero.
+    pub margins: &'a [f64],
     /// Sensed obstacle points.
     pub points: &'a [DVec3],
     /// Known solids.
@@ -197,11 +200,11 @@ impl DmpcProblem<'_> {
     /// (one slack per neighbour); for obstacles, on every step the guess comes that close (one
     /// slack per obstacle constraint).
     fn separations(&self) -> (Vec<Separation>, usize) {
-        let r = self.cfg.r_min;
         let own = self.guess();
         let mut out = Vec::new();
         let mut slacks = 0;
-        for nb in self.neighbours {
+        for (j, nb) in self.neighbours.iter().enumerate() {
+            let r = self.cfg.r_min + self.margins.get(j).copied().unwrap_or(0.0);
             let np = self.cfg.np.min(nb.len());
             if np == 0 {
                 continue;
@@ -228,6 +231,7 @@ impl DmpcProblem<'_> {
                 slacks += 1;
             }
         }
+        let r = self.cfg.r_min;
         // Obstacles: the swept segment of each step, not only its end, so a corner cannot hide
         // between two samples 3 m apart. The tangent plane at the segment's nearest approach is
         // imposed on both of its ends: the shapes are convex, so the whole segment then stays

@@ -12,9 +12,12 @@ use std::collections::BTreeMap;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::body::{Bodies, BodyModel, BodySeen};
 use crate::dmpc::{DmpcConfig, DmpcProblem};
 use crate::goal::{Goal, TargetSeen};
+use crate::neighbour::Neighbour;
 use crate::obstacle::Solid;
+use crate::plan::Plan;
 
 /// A DMPC broadcast: the sender's predicted positions at `t + (k + 1) h`, k = 0..Np.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -92,6 +95,9 @@ pub struct DmpcCore {
     state: Option<(DVec3, DVec3)>,
     target: Option<TargetSeen>,
     neighbours: BTreeMap<u32, PredictionMessage>,
+    /// The bodies the sensor sees, and how they are predicted.
+    bodies: Bodies,
+    body_model: BodyModel,
     points: Vec<DVec3>,
     solids: Vec<Solid>,
     next_solve: f64,
@@ -100,7 +106,7 @@ pub struct DmpcCore {
 }
 
 impl DmpcCore {
-    pub fn new(id: u32, cfg: DmpcConfig, r_comm: f64, goals: Vec<Goal>, solids: Vec<Solid>) -> Self {
+    pub fn new(id: u32, cfg: DmpcConfig, r_comm: f64, goals: Vec<Goal>, solids: Vec<Solid>, bodies: BodyModel) -> Self {
         DmpcCore {
             id,
             cfg,
@@ -110,6 +116,8 @@ impl DmpcCore {
             state: None,
             target: None,
             neighbours: BTreeMap::new(),
+            bodies: Bodies::default(),
+            body_model: bodies,
             points: Vec::new(),
             solids,
             next_solve: f64::NEG_INFINITY,
@@ -128,6 +136,11 @@ impl DmpcCore {
 
     pub fn observe_target(&mut self, seen: TargetSeen) {
         self.target = Some(seen);
+    }
+
+    /// The bodies the distance sensor sees now, at `t` (the DRHO core's sensor, the same model).
+    pub fn observe_bodies(&mut self, t: f64, bodies: &[BodySeen]) {
+        self.bodies.observe(t, bodies, &self.body_model);
     }
 
     pub fn observe_obstacles(&mut self, points: &[DVec3]) {
@@ -181,8 +194,24 @@ impl DmpcCore {
             None => p,
         };
         let steps: Vec<f64> = (1..=self.cfg.np).map(|k| t + k as f64 * self.cfg.h).collect();
-        let nbs: Vec<Vec<DVec3>> =
+        let mut nbs: Vec<Vec<DVec3>> =
             self.neighbours.values().map(|m| steps.iter().map(|&s| Self::predicted(m, s)).collect()).collect();
+        let mut margins = vec![0.0; nbs.len()];
+        // Bodies no neighbour's prediction accounts for: predicted at constant velocity, kept
+        // apart by their radius grown to the horizon's end.
+        let known: Vec<Neighbour> = self
+            .neighbours
+            .values()
+            .filter_map(|m| {
+                let here = DVec3::from_array(m.position);
+                body_free_plan(m.t, here, (Self::predicted(m, m.t + m.h) - here) / m.h)
+                    .map(|pl| Neighbour::new(m.id, pl, 1.0))
+            })
+            .collect();
+        for b in self.bodies.moving_obstacles(t, &known, &self.body_model) {
+            nbs.push(steps.iter().map(|&s| b.plan.state(s).p).collect());
+            margins.push(b.inflation.at(t + self.cfg.np as f64 * self.cfg.h));
+        }
         let problem = DmpcProblem {
             p0: p,
             v0: v,
@@ -190,6 +219,7 @@ impl DmpcCore {
             goal,
             previous: self.previous.as_deref(),
             neighbours: &nbs,
+            margins: &margins,
             points: &self.points,
             solids: &self.solids,
             cfg: &self.cfg,
@@ -236,4 +266,20 @@ impl DmpcCore {
         out.push(DmpcAction::Fly(track, msg));
         out
     }
+}
+
+/// A neighbour's prediction as a constant-velocity plan (for telling its body from an intruder).
+fn body_free_plan(t0: f64, p: DVec3, v: DVec3) -> Option<Plan> {
+    let end = p + v * 10.0;
+    taug::Trajectory::new(taug::TrajectoryParams {
+        t_start: t0,
+        duration: 10.0,
+        p0: p.to_array(),
+        v0: v.to_array(),
+        p_goal: end.to_array(),
+        v_goal: v.to_array(),
+        k: [0.3; 3],
+    })
+    .ok()
+    .map(Plan::single)
 }

@@ -33,12 +33,14 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
-use crate::conflict::{Conflict, Party, Window, clearance, first_conflict};
+use crate::body::{Bodies, BodyModel, BodySeen};
+use crate::conflict::{Conflict, Window, clearance, first_conflict};
 use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::memory::Memory;
+use crate::neighbour::{Inflation, Neighbour, Party, edge_weight};
 use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
-use crate::problem::{Evaluation, Neighbour, Problem, Settings, Shape, Violation, edge_weight, k_range};
+use crate::problem::{Evaluation, Problem, Settings, Shape, Violation, k_range};
 use crate::solve::{Solution, exact_limits, penalised, solve};
 
 /// The core's parameters besides the local problem's.
@@ -57,6 +59,8 @@ pub struct CoreConfig {
     pub neighbour_timeout: f64,
     /// How many sensed obstacle points it remembers (0: only the latest scan).
     pub memory: usize,
+    /// How sensed bodies that are no heard neighbour are predicted.
+    pub bodies: BodyModel,
     pub seed: u64,
 }
 
@@ -84,6 +88,8 @@ pub enum Reason {
     TaskChanged,
     /// The plan in force does not reach the goal (it yielded): try the goal again.
     Resume,
+    /// A conflict with a sensed body (an intruder, a silent UAV).
+    Body,
 }
 
 /// A conflict no plan within the limits avoided: when it was planned, and the chosen plan's first
@@ -194,6 +200,8 @@ pub struct Core {
     /// The sensed obstacle points planned with now: the remembered ones near the UAV.
     obstacles: Vec<DVec3>,
     memory: Memory,
+    /// The bodies the sensor sees.
+    bodies: Bodies,
     /// The latest scan (planned with even when the memory is off).
     scan: Vec<DVec3>,
     solids: Vec<Solid>,
@@ -224,6 +232,7 @@ impl Core {
             neighbours: BTreeMap::new(),
             obstacles: Vec::new(),
             memory: Memory::new(cfg.memory),
+            bodies: Bodies::default(),
             scan: Vec::new(),
             solids,
             plan: None,
@@ -262,6 +271,11 @@ impl Core {
     }
 
     /// The obstacle points the distance sensor reports now.
+    /// The bodies the distance sensor sees now, at `t`.
+    pub fn observe_bodies(&mut self, t: f64, bodies: &[BodySeen]) {
+        self.bodies.observe(t, bodies, &self.cfg.bodies);
+    }
+
     /// The obstacle points the distance sensor reports now, at `t`; they join what it saw before.
     pub fn observe_obstacles(&mut self, t: f64, points: &[DVec3]) {
         self.memory.insert(points, t);
@@ -322,6 +336,7 @@ impl Core {
                 plan: k.plan.clone(),
                 weight: edge_weight(k.position.distance(here), s.r_safe, s.r_comm).max(0.05),
                 speed: k.speed,
+                inflation: Inflation::NONE,
             })
             .collect()
     }
@@ -349,7 +364,9 @@ impl Core {
             }
             return actions;
         };
-        let neighbours = self.neighbour_list(t, p);
+        let mut neighbours = self.neighbour_list(t, p);
+        let bodies = self.bodies.moving_obstacles(t, &neighbours, &self.cfg.bodies);
+        neighbours.extend(bodies);
         let s = self.cfg.settings;
         let sampling = t >= self.next_sample - 1e-9;
         if sampling {
@@ -386,7 +403,11 @@ impl Core {
         if self.plan.is_none() {
             reason = Some(Reason::Initial);
         } else if mine {
-            reason = Some(Reason::Conflict);
+            reason = Some(if matches!(conflict, Some(Conflict { with: Party::Body, .. })) {
+                Reason::Body
+            } else {
+                Reason::Conflict
+            });
         } else if reason.is_none() && sampling && !frozen {
             let planned = self.plan.as_ref().map(|pl| pl.state(t));
             if let Some(ps) = planned
@@ -406,7 +427,13 @@ impl Core {
         }
         let replanned = match reason {
             Some(reason) if goal.time - t >= 0.2 => {
-                self.replan(t, p, v, goal, reason, &neighbours, &mut actions);
+                // A body that does not talk is dodged where it will be: the via point at the
+                // predicted closest approach rather than at mid-time.
+                let via_at = match conflict {
+                    Some(c) if reason == Reason::Body => ((c.t - t) / (goal.time - t)).clamp(0.15, 0.85),
+                    _ => 0.5,
+                };
+                self.replan(t, p, v, goal, reason, via_at, &neighbours, &mut actions);
                 true
             }
             _ => false,
@@ -450,6 +477,7 @@ impl Core {
         v: DVec3,
         goal: GoalState,
         reason: Reason,
+        via_fraction: f64,
         neighbours: &[Neighbour],
         actions: &mut Vec<Action>,
     ) {
@@ -487,6 +515,7 @@ impl Core {
             shape: Shape::Single,
             via_range: DVec3::new(lateral, lateral, 3.0),
             window: self.horizon(t, goal),
+            via_fraction,
         };
         let checker =
             Checker { settings: s, neighbours, obstacles: &self.obstacles, solids: &solids, t, window: problem.window };
@@ -504,9 +533,33 @@ impl Core {
             candidates.push(take(sol, Shape::Single, &mut effort));
         }
         if !candidates.first().is_some_and(|c| c.evaluation.feasible(&s)) {
+            // The via problem from the plan in force, then, if that ends in conflict, from a via
+            // point nudged to either side: a body that moved can leave the old detour's side
+            // the wrong one, and SQP does not cross the obstacle to the other.
             let via = Problem { shape: Shape::Via, ..problem.clone() };
-            if let Some(sol) = solve(&via, &self.via_warm_start(&via, &warm), seed ^ 1) {
-                candidates.push(take(sol, Shape::Via, &mut effort));
+            let first = self.via_warm_start(&via, &warm);
+            let nudged = via_start(&warm, self.cfg.id);
+            let mut mirrored = nudged.clone();
+            mirrored[7] = -mirrored[7];
+            let mut tried: Vec<Vec<f64>> = Vec::new();
+            // Only among bodies: elsewhere the old side is the known one (on sensing alone a fresh side
+            // leads into walls not yet seen).
+            let starts = if neighbours.iter().any(|n| n.inflation.is_body()) { 3 } else { 1 };
+            for (k, x0) in [first, nudged, mirrored].into_iter().enumerate().take(starts) {
+                if tried.contains(&x0) || candidates.iter().any(|c| c.evaluation.feasible(&s)) {
+                    continue;
+                }
+                // Another side helps against a conflict, not against the limits.
+                let last = candidates.last().filter(|c| c.shape == Shape::Via);
+                if last.is_some_and(|c| {
+                    !matches!(c.evaluation.violation(&s), Some(Violation::Neighbours | Violation::Obstacles))
+                }) {
+                    break;
+                }
+                if let Some(sol) = solve(&via, &x0, seed ^ (1 + k as u64)) {
+                    candidates.push(take(sol, Shape::Via, &mut effort));
+                }
+                tried.push(x0);
             }
         }
         // The solvers' best, by the penalised cost with the certified separations.
@@ -534,9 +587,9 @@ impl Core {
         }
         // Why a plan that misses the goal flies, if one does.
         let mut unmet = match violation {
-            Some(Violation::Neighbours) => UnmetReason::InTheWay(Party::Neighbour(
-                best.and_then(|c| checker.closest(&c.plan, c.speed)).unwrap_or(0),
-            )),
+            Some(Violation::Neighbours) => UnmetReason::InTheWay(
+                best.and_then(|c| checker.closest(&c.plan, c.speed)).unwrap_or(Party::Neighbour(0)),
+            ),
             Some(Violation::Obstacles) => UnmetReason::InTheWay(Party::Obstacle),
             Some(Violation::Speed | Violation::Acceleration) => UnmetReason::Limits,
             Some(Violation::NoPlan) | None => UnmetReason::NoPlan,
@@ -733,8 +786,8 @@ impl Checker<'_> {
         Candidate { plan, speed, evaluation, shape, reaches_goal }
     }
 
-    /// The neighbour a plan comes closest to.
-    fn closest(&self, plan: &Plan, speed: f64) -> Option<u32> {
+    /// The neighbour or body a plan comes closest to.
+    fn closest(&self, plan: &Plan, speed: f64) -> Option<Party> {
         clearance(plan, speed, self.neighbours, &[], &[], self.window(), self.settings.plan_clearance()).closest
     }
 }

@@ -1,5 +1,6 @@
 //! The decentralized planners: the local problem, SQP and PSO, conflict detection, the DRHO core, the DMPC baseline. No I/O.
 
+mod body;
 mod conflict;
 mod dmpc;
 mod dmpc_core;
@@ -8,13 +9,15 @@ mod goal;
 mod gradient;
 mod kind;
 mod memory;
+mod neighbour;
 mod obstacle;
 mod plan;
 mod problem;
 mod rng;
 mod solve;
 
-pub use conflict::{Clearance, Conflict, Party, Window, clearance, first_conflict};
+pub use body::{Bodies, BodyModel, BodySeen};
+pub use conflict::{Clearance, Conflict, Window, clearance, first_conflict};
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessage};
 pub use drho::{Action, Core, CoreConfig, Heard, PlanMessage, Reason, SolveReport, Unmet, UnmetReason, Unresolved};
@@ -22,11 +25,12 @@ pub use goal::{Goal, GoalState, TargetSeen};
 pub use gradient::Gradient;
 pub use kind::PlannerKind;
 pub use memory::Memory;
+pub use neighbour::{Inflation, Neighbour, Party, edge_weight};
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{
-    Evaluation, LIMIT_SLACK, Neighbour, Prepared, Problem, Settings, Shape, SolverKind, Violation, Weights,
-    edge_weight, k_range, least_segment_time,
+    Evaluation, LIMIT_SLACK, Prepared, Problem, Settings, Shape, SolverKind, Violation, Weights, k_range,
+    least_segment_time,
 };
 pub use rng::Rng;
 pub use solve::{Solution, exact_limits, penalised, solve};

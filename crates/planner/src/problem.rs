@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
 use crate::gradient::{DIM, Gradient, Jet, Layout, add_scaled, jet, norm_gradient};
+use crate::neighbour::Neighbour;
 use crate::obstacle::{Obstacles, Solid};
 use crate::plan::Plan;
 
@@ -87,28 +88,6 @@ impl Settings {
     }
 }
 
-/// A neighbour's plan with its Laplacian weight l_ij.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Neighbour {
-    pub id: u32,
-    pub plan: Plan,
-    pub weight: f64,
-    /// The plan's highest speed (what the separation between samples is certified with), m/s.
-    pub speed: f64,
-}
-
-impl Neighbour {
-    pub fn new(id: u32, plan: Plan, weight: f64) -> Neighbour {
-        let speed = plan.max_speed();
-        Neighbour { id, plan, weight, speed }
-    }
-}
-
-/// Laplacian edge weight of MATH.md section 4: nearer neighbours weigh more, 0 beyond R_c.
-pub fn edge_weight(distance: f64, r_safe: f64, r_comm: f64) -> f64 {
-    ((r_comm - distance) / (r_comm - r_safe)).clamp(0.0, 1.0)
-}
-
 /// The shape of the decision vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Shape {
@@ -148,6 +127,8 @@ pub struct Problem<'a> {
     pub via_range: DVec3,
     /// How long from `t0` separation is checked, s (the window the plan will be flown over).
     pub window: f64,
+    /// When the via point is, as a fraction of the duration (0.5: the midpoint).
+    pub via_fraction: f64,
 }
 
 /// The value of every term at one decision vector.
@@ -281,9 +262,21 @@ impl Problem<'_> {
     /// The via point for offset δ: Hermite midpoint position + δ, Hermite velocity, mid-time.
     pub fn via(&self, delta: DVec3) -> (DVec3, DVec3, f64) {
         let t = self.duration();
-        let pm = (self.p0 + self.p_goal) / 2.0 + (self.v0 - self.v_goal) * t / 8.0 + delta;
-        let vm = 1.5 * (self.p_goal - self.p0) / t - (self.v0 + self.v_goal) / 4.0;
-        (pm, vm, self.t0 + t / 2.0)
+        let s = self.via_fraction;
+        if s == 0.5 {
+            // The midpoint, as the paper's remedy has it (exactly, not through the general form).
+            let pm = (self.p0 + self.p_goal) / 2.0 + (self.v0 - self.v_goal) * t / 8.0 + delta;
+            let vm = 1.5 * (self.p_goal - self.p0) / t - (self.v0 + self.v_goal) / 4.0;
+            return (pm, vm, self.t0 + t / 2.0);
+        }
+        // The cubic Hermite curve from (p0, v0) to (pT, vT) at the fraction s of the duration.
+        let (s2, s3) = (s * s, s * s * s);
+        let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+        let (d00, d10, d01, d11) =
+            (6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s);
+        let pm = self.p0 * h00 + self.v0 * (h10 * t) + self.p_goal * h01 + self.v_goal * (h11 * t) + delta;
+        let vm = (self.p0 * d00 + self.v0 * (d10 * t) + self.p_goal * d01 + self.v_goal * (d11 * t)) / t;
+        (pm, vm, self.t0 + s * t)
     }
 
     /// The plan a decision vector stands for.
@@ -489,23 +482,27 @@ impl Prepared<'_> {
             let row = &self.neighbour_positions[i * k..(i + 1) * k];
             for (n, (nb, q)) in this.neighbours.iter().zip(row).enumerate() {
                 let rel = *q - p;
-                let d = rel.length();
+                // A body's margin grows with time: the interval's end has the larger.
+                let inflation = nb.inflation.at(t);
+                let d = rel.length() - inflation;
                 match &last {
                     Some(lj) => {
                         let before = self.neighbour_positions[(i - 1) * k + n] - lj.p;
                         let (m, st, c) = closest_to_origin(before, rel);
-                        if m < min_nb.0 {
-                            min_nb = (m, chord_gradient(c, m, st, &neg(&lj.dp), &neg(&j.dp)));
+                        if m - inflation < min_nb.0 {
+                            min_nb = (m - inflation, chord_gradient(c, m, st, &neg(&lj.dp), &neg(&j.dp)));
                         }
                     }
-                    None if d < min_nb.0 => min_nb = (d, chord_gradient(rel, d, 1.0, &zero_jet(), &neg(&j.dp))),
+                    None if d < min_nb.0 => {
+                        min_nb = (d, chord_gradient(rel, rel.length(), 1.0, &zero_jet(), &neg(&j.dp)))
+                    }
                     None => {}
                 }
                 if d < r {
                     c_nb += nb.weight * (r - d) * (r - d) * dt;
                     if GRAD {
-                        // ∂d = -(rel / d) · ∂p.
-                        let gd = chord_gradient(rel, d, 1.0, &zero_jet(), &neg(&j.dp));
+                        // ∂d = -(rel / |rel|) · ∂p.
+                        let gd = chord_gradient(rel, rel.length(), 1.0, &zero_jet(), &neg(&j.dp));
                         add_scaled(&mut g_nb, -2.0 * nb.weight * (r - d) * dt, &gd);
                     }
                 }

@@ -39,7 +39,7 @@ fn a_crossing_between_two_samples_is_found() {
     let cl = clearance(&a, 6.0, &nb, &[], &[], window, 1.5);
     let truth = c / 2f64.sqrt();
     assert!(cl.neighbour <= truth + 1e-9 && cl.neighbour > truth - 0.02, "{} vs {truth}", cl.neighbour);
-    assert_eq!(cl.closest, Some(2));
+    assert_eq!(cl.closest, Some(planner::Party::Neighbour(2)));
     // At 1.5 m the same window is a conflict for both; far apart it is none.
     assert!(first_conflict(&a, 6.0, &nb, &[], &[], window, 0.9).is_none());
 }

@@ -15,6 +15,7 @@ fn config(id: u32, solver: SolverKind) -> CoreConfig {
         freeze: 1.0,
         neighbour_timeout: 2.0,
         memory: 0,
+        bodies: planner::BodyModel::default(),
         seed: 1,
     }
 }

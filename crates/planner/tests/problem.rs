@@ -46,6 +46,7 @@ fn problem<'a>(
         shape,
         via_range: DVec3::new(15.0, 15.0, 3.0),
         window: 20.0,
+        via_fraction: 0.5,
     }
 }
 
@@ -121,6 +122,7 @@ fn the_speed_limit_bites_through_an_interior_extremum() {
         shape: Shape::Single,
         via_range: DVec3::ZERO,
         window: 10.0,
+        via_fraction: 0.5,
     };
     let e = p.evaluate(&[0.3, 0.3, 0.3]);
     assert!((e.max_speed - 6.30).abs() < 5e-3, "{e:?}");
@@ -220,4 +222,28 @@ fn analytic_gradients_match_finite_differences() {
         }
         assert!(compared > 0);
     }
+}
+
+#[test]
+fn the_via_point_follows_the_hermite_curve_at_any_fraction() {
+    let s = settings(SolverKind::Sqp);
+    let base = problem(
+        &s,
+        &[],
+        &[],
+        DVec3::new(0.0, 0.0, -20.0),
+        DVec3::new(50.0, 10.0, -20.0),
+        DVec3::new(2.0, 0.0, 0.0),
+        Shape::Via,
+    );
+    let mid = base.via(DVec3::ZERO);
+    // The general form at 0.5 is the midpoint's.
+    let general = Problem { via_fraction: 0.5 + 1e-12, ..base.clone() }.via(DVec3::ZERO);
+    assert!(general.0.distance(mid.0) < 1e-9 && general.1.distance(mid.1) < 1e-9);
+    // At the ends it is the boundary states.
+    let start = Problem { via_fraction: 1e-9, ..base.clone() }.via(DVec3::ZERO);
+    let end = Problem { via_fraction: 1.0 - 1e-9, ..base.clone() }.via(DVec3::ZERO);
+    assert!(start.0.distance(base.p0) < 1e-6 && start.1.distance(base.v0) < 1e-6, "{start:?}");
+    assert!(end.0.distance(base.p_goal) < 1e-6 && end.1.distance(base.v_goal) < 1e-6, "{end:?}");
+    assert!((Problem { via_fraction: 0.25, ..base.clone() }.via(DVec3::ZERO).2 - 5.0).abs() < 1e-12);
 }

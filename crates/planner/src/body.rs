@@ -1,0 +1,164 @@
+//! Bodies the distance sensor sees that do not talk: intruders, and UAVs whose plans are not
+//! heard. Each is predicted at constant velocity with a radius that grows with the prediction's
+//! age (MATH.md 11), and planned around like a neighbour's plan with that margin.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use taug::{Trajectory, TrajectoryParams};
+
+use crate::neighbour::{Inflation, Neighbour};
+use crate::plan::Plan;
+
+/// A body the sensor sees: its centre, its measured velocity and its radius.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BodySeen {
+    pub p: DVec3,
+    pub v: DVec3,
+    pub radius: f64,
+}
+
+/// How bodies are predicted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BodyModel {
+    /// The predicted radius grows this fast with the sighting's age, m/s: how far the body may
+    /// stray from constant velocity.
+    pub growth: f64,
+    /// A body out of sight is predicted for this long before it is forgotten, s.
+    pub memory: f64,
+    /// A body this close to where a heard neighbour's plan puts it is that neighbour, m.
+    pub association: f64,
+    /// The margin stops growing after this long, s: a body is seen again every sensing period,
+    /// and a margin grown for the whole window would wall off everything near a parked one.
+    pub horizon: f64,
+}
+
+impl Default for BodyModel {
+    fn default() -> Self {
+        BodyModel { growth: 0.5, memory: 2.0, association: 1.0, horizon: 3.0 }
+    }
+}
+
+/// A body's latest sighting and when it was.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sighting {
+    t: f64,
+    body: BodySeen,
+}
+
+/// The bodies a UAV knows of.
+#[derive(Debug, Clone, Default)]
+pub struct Bodies {
+    seen: Vec<Sighting>,
+}
+
+impl Bodies {
+    /// Takes the scan of `t`: a sighting replaces the one it continues (the nearest old one its
+    /// motion could have brought there), old ones out of sight stay until `memory` passes.
+    pub fn observe(&mut self, t: f64, scan: &[BodySeen], model: &BodyModel) {
+        let mut kept: Vec<Sighting> = Vec::with_capacity(scan.len());
+        let mut old = std::mem::take(&mut self.seen);
+        for b in scan {
+            let continues = old
+                .iter()
+                .enumerate()
+                .map(|(i, o)| (i, (o.body.p + o.body.v * (t - o.t)).distance(b.p) - model.growth * (t - o.t)))
+                .filter(|(_, d)| *d <= model.association + b.radius)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((i, _)) = continues {
+                old.swap_remove(i);
+            }
+            kept.push(Sighting { t, body: *b });
+        }
+        kept.extend(old.into_iter().filter(|o| t - o.t <= model.memory));
+        self.seen = kept;
+    }
+
+    pub fn len(&self) -> usize {
+        self.seen.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.seen.is_empty()
+    }
+
+    /// The bodies to plan around at `t`: every one that is not a heard neighbour (whose plan is
+    /// already there), as a constant-velocity plan with a growing margin. Their ids count down
+    /// from `u32::MAX` (no UAV's), in sighting order.
+    pub fn moving_obstacles(&self, t: f64, neighbours: &[Neighbour], model: &BodyModel) -> Vec<Neighbour> {
+        let mut out = Vec::new();
+        for (k, Sighting { t: ts, body: b }) in self.seen.iter().enumerate() {
+            let here = b.p + b.v * (t - ts);
+            let known = neighbours.iter().any(|n| n.plan.state(t).p.distance(here) <= model.association);
+            if known {
+                continue;
+            }
+            let Some(plan) = constant_velocity(*ts, b.p, b.v) else { continue };
+            out.push(Neighbour {
+                id: u32::MAX - k as u32,
+                plan,
+                weight: 1.0,
+                speed: b.v.length(),
+                inflation: Inflation {
+                    radius: b.radius,
+                    growth: model.growth,
+                    since: *ts,
+                    cap: model.growth * (model.horizon + (t - ts)),
+                },
+            });
+        }
+        out
+    }
+}
+
+/// Uniform motion from `p` with velocity `v` from `t0` on, as a plan.
+fn constant_velocity(t0: f64, p: DVec3, v: DVec3) -> Option<Plan> {
+    const SPAN: f64 = 60.0;
+    let end = p + v * SPAN;
+    let seg = Trajectory::new(TrajectoryParams {
+        t_start: t0,
+        duration: SPAN,
+        p0: p.to_array(),
+        v0: v.to_array(),
+        p_goal: end.to_array(),
+        v_goal: v.to_array(),
+        k: [0.3; 3],
+    })
+    .ok()?;
+    Some(Plan::single(seg))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn body(x: f64, vx: f64) -> BodySeen {
+        BodySeen { p: DVec3::new(x, 0.0, -20.0), v: DVec3::new(vx, 0.0, 0.0), radius: 0.5 }
+    }
+
+    #[test]
+    fn a_body_out_of_sight_is_predicted_for_a_while_then_forgotten() {
+        let m = BodyModel::default();
+        let mut b = Bodies::default();
+        b.observe(0.0, &[body(0.0, 2.0)], &m);
+        b.observe(0.1, &[body(0.2, 2.0)], &m);
+        assert_eq!(b.len(), 1, "the same body again");
+        b.observe(1.0, &[], &m);
+        let obs = b.moving_obstacles(1.0, &[], &m);
+        assert_eq!(obs.len(), 1);
+        assert!((obs[0].plan.state(1.0).p.x - 2.0).abs() < 1e-9, "predicted at constant velocity");
+        assert!((obs[0].inflation.at(1.0) - (0.5 + 0.9 * m.growth)).abs() < 1e-9, "its margin grew");
+        b.observe(3.0, &[], &m);
+        assert!(b.is_empty(), "forgotten after {} s", m.memory);
+    }
+
+    #[test]
+    fn a_body_where_a_heard_neighbour_is_that_neighbour() {
+        let m = BodyModel::default();
+        let mut b = Bodies::default();
+        b.observe(0.0, &[body(5.0, 0.0), body(20.0, 0.0)], &m);
+        let nb = Neighbour::new(2, constant_velocity(0.0, DVec3::new(5.2, 0.0, -20.0), DVec3::ZERO).unwrap(), 1.0);
+        let obs = b.moving_obstacles(0.0, &[nb], &m);
+        assert_eq!(obs.len(), 1);
+        assert_eq!(obs[0].plan.state(0.0).p.x, 20.0);
+    }
+}
