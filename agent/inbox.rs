@@ -85,7 +85,7 @@ mod tests {
     use super::*;
 
     fn sense(step: u64, t: f64, expect: &[u32]) -> Sense {
-        let sensed = Sensed { t, p: DVec3::ZERO, v: DVec3::ZERO, target: None, points: Vec::new() };
+        let sensed = Sensed { t, p: DVec3::ZERO, v: DVec3::ZERO, target: None, points: Vec::new(), bodies: Vec::new() };
         Sense { step, sensed, expect: expect.to_vec(), last: false }
     }
 

@@ -104,7 +104,7 @@ impl MissionArgs {
     /// What the in-process runner is asked to fly.
     pub fn options(&self, uavs: usize) -> RunOptions {
         let p = &self.planning;
-        RunOptions { planner: p.planner(), uavs, solver: p.solver(), seed: p.seed, until: None }
+        RunOptions { planner: p.planner(), uavs, solver: p.solver(), seed: p.seed, until: None, fail: None }
     }
 }
 
@@ -340,7 +340,15 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         m.sim_time_s / m.wall_time_s.max(1e-9)
     );
     let c = &m.collisions;
-    say!(o, "{:<22} {} UAV-UAV, {} UAV-building, {} UAV-ground", "collisions", c.uav_uav, c.uav_obstacle, c.uav_ground);
+    say!(
+        o,
+        "{:<22} {} UAV-UAV, {} UAV-building, {} UAV-ground, {} UAV-intruder",
+        "collisions",
+        c.uav_uav,
+        c.uav_obstacle,
+        c.uav_ground,
+        c.uav_intruder
+    );
     match (m.min_separation_m, m.min_separation_at) {
         (Some(d), Some(at)) => {
             say!(o, "{:<22} {d:.3} m (t = {:.1} s, U{}-U{})", "min separation", at.t_s, at.uavs[0], at.uavs[1])
@@ -352,6 +360,20 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
             say!(o, "{:<22} {d:.3} m (t = {:.1} s, U{} to {})", "min building distance", at.t_s, at.uav, at.building)
         }
         _ => say!(o, "{:<22} none (no buildings)", "min building distance"),
+    }
+    if let (Some(d), Some(at)) = (m.min_intruder_distance_m, &m.min_intruder_at) {
+        say!(
+            o,
+            "{:<22} {d:.3} m from its surface (t = {:.1} s, U{} to {}); {} replans for sensed bodies",
+            "min intruder distance",
+            at.t_s,
+            at.uav,
+            at.intruder,
+            m.replans_for_bodies
+        );
+    }
+    for f in &m.failed_agents {
+        say!(o, "{:<22} U{}'s agent at t = {:.1} s: its vehicle held, its radio silent", "agent gone", f.uav, f.t_s);
     }
     say!(o, "arrivals (4D goals):");
     for a in &m.arrivals {
@@ -406,6 +428,7 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         let with = match u.with {
             Party::Neighbour(id) => format!("U{id}"),
             Party::Obstacle => "an obstacle".to_string(),
+            Party::Body => "a sensed body".to_string(),
         };
         say!(
             o,

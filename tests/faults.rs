@@ -93,6 +93,10 @@ fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
     let m = metrics(&out);
     assert_eq!(m["sim_time_s"].as_f64(), Some(22.0), "the others flew on to the end");
     assert_eq!(m["collisions"]["uav_uav"], 0, "{m}");
+    // Reported with when it went, and its body kept the others away.
+    assert_eq!(m["failed_agents"].as_array().map(Vec::len), Some(1), "{m}");
+    assert_eq!(m["failed_agents"][0]["uav"], 3, "{m}");
+    assert!(m["min_separation_m"].as_f64().is_some_and(|d| d >= 1.5), "{m}");
     for a in &mut agents[..2] {
         assert_eq!(a.wait(Duration::from_secs(20)).code(), Some(0));
     }

@@ -30,6 +30,7 @@ impl Brain {
                 m.config.params.r_comm,
                 setup::goals(m, i),
                 setup::solids(m),
+                setup::body_model(m),
             ))),
         }
     }
@@ -53,6 +54,7 @@ impl Brain {
                     core.observe_target(seen);
                 }
                 core.observe_obstacles(sensed.t, &sensed.points);
+                core.observe_bodies(sensed.t, &sensed.bodies);
                 for b in inbox {
                     if let Broadcast::Plan(msg) = b {
                         match core.observe_neighbour(msg) {
@@ -87,6 +89,7 @@ impl Brain {
                     core.observe_target(seen);
                 }
                 core.observe_obstacles(&sensed.points);
+                core.observe_bodies(sensed.t, &sensed.bodies);
                 for b in inbox {
                     if let Broadcast::Prediction(msg) = b
                         && msg.id != id

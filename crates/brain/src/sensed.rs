@@ -1,7 +1,7 @@
 //! What one UAV's sensors and the world tell it at one instant: the planner's input, and a wire type.
 
 use glam::DVec3;
-use planner::TargetSeen;
+use planner::{BodySeen, TargetSeen};
 use serde::{Deserialize, Serialize};
 
 /// What one UAV senses at one instant.
@@ -15,4 +15,6 @@ pub struct Sensed {
     pub target: Option<TargetSeen>,
     /// Obstacle points within R_view: the nearest point of each building and a horizontal scan.
     pub points: Vec<DVec3>,
+    /// Bodies within R_view: the other UAVs and the intruders, with their measured velocities.
+    pub bodies: Vec<BodySeen>,
 }

@@ -1,6 +1,6 @@
 //! From a mission to what each core needs: the local problem's settings, goals, the map, the DMPC tuning.
 
-use planner::{CoreConfig, DmpcConfig, Goal, Settings, Solid, SolverKind, Weights};
+use planner::{BodyModel, CoreConfig, DmpcConfig, Goal, Settings, Solid, SolverKind, Weights};
 use scenario::{BuildingSpec, Mission, Solver, Task};
 
 /// The local problem's settings from the config, with the solver possibly overridden.
@@ -60,6 +60,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         freeze: 2.0 * c.params.ts,
         neighbour_timeout: 2.0,
         memory: if c.planner.use_map { 0 } else { c.planner.memory },
+        bodies: body_model(m),
         seed,
     }
 }
@@ -84,6 +85,12 @@ pub fn solid(spec: &BuildingSpec) -> Solid {
         BuildingSpec::Cone { center, radius, height, .. } => Solid::Cone { center, radius, height },
         BuildingSpec::Cylinder { center, radius, height, .. } => Solid::Cylinder { center, radius, height },
     }
+}
+
+/// How both planners predict the bodies their sensors see.
+pub fn body_model(m: &Mission) -> BodyModel {
+    let pl = &m.config.planner;
+    BodyModel { growth: pl.body_growth, horizon: pl.body_horizon, memory: pl.body_memory, ..BodyModel::default() }
 }
 
 /// The DMPC baseline's tuning from the mission: MATH.md 7's horizons and weights, the mission's limits.

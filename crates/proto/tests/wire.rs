@@ -31,6 +31,7 @@ fn samples() -> Vec<Body> {
                 v: DVec3::ZERO,
                 target: Some(TargetSeen { task: 1, t: 0.7, p: DVec3::splat(3.0), v: DVec3::X }),
                 points: vec![DVec3::new(5.0, 5.0, -20.0); 3],
+                bodies: vec![planner::BodySeen { p: DVec3::splat(2.0), v: DVec3::X, radius: 0.5 }],
             },
             expect: vec![2, 3],
             last: false,

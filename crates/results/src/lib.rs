@@ -9,8 +9,8 @@ mod track;
 
 pub use brain::Messages;
 pub use metrics::{
-    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, AgentEntry, ArrivalMetric, BuildingAt, Collisions, Cost,
-    FormationMetric, Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, PairAt, RunMode,
-    SCHEMA_VERSION, SolveTimes, UavAt, UavMetric, UnresolvedConflict,
+    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, AgentEntry, ArrivalMetric, BuildingAt, Collisions, Cost, FailedAgent,
+    FormationMetric, Infeasible, IntruderAt, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer,
+    PairAt, RunMode, SCHEMA_VERSION, SolveTimes, UavAt, UavMetric, UnresolvedConflict,
 };
 pub use track::{Progress, Sample, TrackPoint};

@@ -7,12 +7,14 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 3 added ground
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 4 added the
+/// intruders (`collisions.uav_intruder`, `min_intruder_*`, `replans_for_bodies`) and the agents
+/// that failed (`failed_agents`). Version 3 added ground
 /// contacts, the missed arrivals, the unresolved conflicts one by one and the infeasible solves;
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -89,11 +91,13 @@ pub struct Collisions {
     pub uav_obstacle: u32,
     /// Lower than r_collision above the ground.
     pub uav_ground: u32,
+    /// Closer than r_collision to an intruder's surface.
+    pub uav_intruder: u32,
 }
 
 impl Collisions {
     pub fn total(&self) -> u32 {
-        self.uav_uav + self.uav_obstacle + self.uav_ground
+        self.uav_uav + self.uav_obstacle + self.uav_ground + self.uav_intruder
     }
 }
 
@@ -111,6 +115,21 @@ pub struct BuildingAt {
     pub t_s: f64,
     pub uav: u32,
     pub building: String,
+}
+
+/// When, which UAV and which intruder, for the closest approach to an intruder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IntruderAt {
+    pub t_s: f64,
+    pub uav: u32,
+    pub intruder: String,
+}
+
+/// A UAV whose agent was gone from `t_s` on: its vehicle held there, its radio silent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FailedAgent {
+    pub uav: u32,
+    pub t_s: f64,
 }
 
 /// When and which UAV, for the lowest altitude flown.
@@ -132,6 +151,8 @@ pub enum MissReason {
     NoPlan,
     /// The plan met the goal, the vehicle did not follow it closely enough.
     Tracking,
+    /// Its agent was gone before the arrival: the vehicle held where it was.
+    AgentFailed,
 }
 
 impl From<UnmetReason> for MissReason {
@@ -149,9 +170,11 @@ impl fmt::Display for MissReason {
         match self {
             MissReason::InTheWay(Party::Neighbour(id)) => write!(f, "U{id} was in the way"),
             MissReason::InTheWay(Party::Obstacle) => f.write_str("an obstacle was in the way"),
+            MissReason::InTheWay(Party::Body) => f.write_str("a body that does not talk was in the way"),
             MissReason::Limits => f.write_str("too far for v_max and a_max in the time left"),
             MissReason::NoPlan => f.write_str("no valid plan from its state"),
             MissReason::Tracking => f.write_str("the vehicle did not follow its plan"),
+            MissReason::AgentFailed => f.write_str("its agent was gone"),
         }
     }
 }
@@ -297,6 +320,9 @@ pub struct Metrics {
     /// None without buildings.
     pub min_obstacle_distance_m: Option<f64>,
     pub min_obstacle_at: Option<BuildingAt>,
+    /// The closest approach to an intruder's surface, and where; None without intruders.
+    pub min_intruder_distance_m: Option<f64>,
+    pub min_intruder_at: Option<IntruderAt>,
     /// The lowest altitude flown, m.
     pub min_altitude_m: f64,
     pub min_altitude_at: Option<UavAt>,
@@ -305,9 +331,13 @@ pub struct Metrics {
     pub missed_arrivals: Vec<MissedArrival>,
     pub formation: FormationMetric,
     pub replans_per_uav_mean: f64,
+    /// Replans a conflict with a sensed body (an intruder, a silent UAV) caused, over all UAVs.
+    pub replans_for_bodies: u64,
     pub unresolved_conflicts: u64,
     /// Each of them.
     pub unresolved: Vec<UnresolvedConflict>,
+    /// Agents that died during the run, in UAV order.
+    pub failed_agents: Vec<FailedAgent>,
     pub cost: Cost,
     pub local_solve_ms: SolveTimes,
     pub local_solve_evaluations_mean: f64,

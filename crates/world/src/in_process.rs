@@ -20,6 +20,13 @@ pub fn run(
     let wall0 = clock.now();
     let mut ls = Lockstep::new(mission, opts)?;
     let m = ls.world().mission().clone();
+    let fail = match opts.fail {
+        Some(f) => match m.uavs.iter().take(ls.world().len()).position(|u| u.id == f.uav) {
+            Some(i) => Some((i, f.at)),
+            None => return Err(WorldError::UnknownFailure { uav: f.uav, flying: ls.world().len() }),
+        },
+        None => None,
+    };
     let seed = ls.seed();
     let mut brains: Vec<Brain> =
         (0..ls.world().len()).map(|i| Brain::new(opts.planner, &m, i, opts.solver, seed)).collect();
@@ -28,7 +35,15 @@ pub fn run(
     loop {
         let t = ls.time();
         let inbox = std::mem::take(&mut mailbox);
+        if let Some((i, at)) = fail
+            && t >= at
+        {
+            ls.fail(i);
+        }
         for (i, brain) in brains.iter_mut().enumerate() {
+            if ls.failed(i).is_some() {
+                continue;
+            }
             let sensed = ls.sense(i);
             let outcome = brain.step(&sensed, &inbox, clock);
             mailbox.extend(outcome.broadcast());

@@ -16,5 +16,5 @@ pub use in_process::run;
 pub use lockstep::Lockstep;
 pub use metrics::solve_times;
 pub use record::{Arrival, Recorder, TrackingTerms};
-pub use run::{RunOptions, RunResult};
+pub use run::{AgentFailure, RunOptions, RunResult};
 pub use world::{SCAN_RAYS, World, WorldError};

@@ -9,7 +9,7 @@
 
 use brain::{Fly, Outcome, Sensed};
 use planner::{Plan, PlanError};
-use results::{Progress, RunMode};
+use results::{FailedAgent, Progress, RunMode};
 use scenario::Mission;
 use vehicle::Reference;
 
@@ -64,19 +64,10 @@ impl Lockstep {
         self.end_step as f64 * self.world.dt()
     }
 
-    /// What UAV `i` senses now; vehicles whose agent failed are seen as obstacle points.
+    /// What UAV `i` senses now (a vehicle whose agent failed is a body like any other: its plan
+    /// is no longer heard, so the others keep clear of it).
     pub fn sense(&self, i: usize) -> Sensed {
-        let mut s = self.world.sense(i);
-        let range = self.world.mission().config.params.r_view;
-        for (j, failed) in self.failed.iter().enumerate() {
-            if j != i && failed.is_some() {
-                let p = self.world.vehicle(j).state().p;
-                if p.distance(s.p) <= range {
-                    s.points.push(p);
-                }
-            }
-        }
-        s
+        self.world.sense(i)
     }
 
     /// Takes UAV `i`'s outcome: its new plan or track flies from now on, its counters add up. A
@@ -109,6 +100,7 @@ impl Lockstep {
         }
         let t = self.world.time();
         self.failed[i] = Some(t);
+        self.tally.failed.push(FailedAgent { uav: self.world.mission().uavs[i].id, t_s: t });
         let here = self.world.vehicle(i).state().p;
         self.world.hold(i, Reference::hover(here));
     }

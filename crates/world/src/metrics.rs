@@ -5,9 +5,9 @@ use std::collections::BTreeMap;
 use brain::{Messages, Outcome, SolveSample};
 use planner::{PlannerKind, Unmet, Violation};
 use results::{
-    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, ArrivalMetric, Collisions, Cost, FormationMetric, Infeasible, LegCost,
-    LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, RunMode, SCHEMA_VERSION, SolveTimes, UavMetric,
-    UnresolvedConflict,
+    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, ArrivalMetric, Collisions, Cost, FailedAgent, FormationMetric,
+    Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, RunMode, SCHEMA_VERSION,
+    SolveTimes, UavMetric, UnresolvedConflict,
 };
 
 use crate::record::{Arrival, Recorder};
@@ -24,6 +24,8 @@ pub(crate) struct Tally {
     pub unresolved: Vec<UnresolvedConflict>,
     /// By UAV index, in time order.
     pub unmet: Vec<Vec<Unmet>>,
+    /// Agents that died, in the order they did.
+    pub failed: Vec<FailedAgent>,
 }
 
 impl Tally {
@@ -102,8 +104,8 @@ pub(crate) fn build(
         })
         .collect();
     arrivals.sort_by(|a, b| a.time_s.total_cmp(&b.time_s).then(a.task.cmp(&b.task)));
-    // An arrival outside the tolerance is missed: why is the planner's last word on that task
-    // before it, or the vehicle's tracking if the planner was meeting the goal.
+    // An arrival outside the tolerance is missed: why is its agent's failure before it, else the
+    // planner's last word on that task before it, else the vehicle's tracking.
     let missed_arrivals: Vec<MissedArrival> = rec
         .arrivals
         .iter()
@@ -117,7 +119,11 @@ pub(crate) fn build(
                 time_s: a.time,
                 position_error_m: a.position_error,
                 velocity_error_mps: a.velocity_error,
-                reason: said.map_or(MissReason::Tracking, |x| x.reason.into()),
+                reason: if tally.failed.iter().any(|f| f.uav == a.uav && f.t_s <= a.time) {
+                    MissReason::AgentFailed
+                } else {
+                    said.map_or(MissReason::Tracking, |x| x.reason.into())
+                },
             }
         })
         .collect();
@@ -200,11 +206,14 @@ pub(crate) fn build(
             uav_uav: rec.uav_uav_collisions,
             uav_obstacle: rec.uav_obstacle_collisions,
             uav_ground: rec.uav_ground_collisions,
+            uav_intruder: rec.uav_intruder_collisions,
         },
         min_separation_m: sep.is_finite().then_some(sep),
         min_separation_at: rec.min_separation_at,
         min_obstacle_distance_m: obstacle.is_finite().then_some(obstacle),
         min_obstacle_at: rec.min_obstacle_at.clone(),
+        min_intruder_distance_m: rec.min_intruder_distance.is_finite().then_some(rec.min_intruder_distance),
+        min_intruder_at: rec.min_intruder_at.clone(),
         min_altitude_m: rec.min_altitude,
         min_altitude_at: rec.min_altitude_at,
         arrivals,
@@ -215,8 +224,13 @@ pub(crate) fn build(
             samples: rec.formation_samples,
         },
         replans_per_uav_mean: tally.replans.iter().sum::<u64>() as f64 / n as f64,
+        replans_for_bodies: solves
+            .iter()
+            .filter(|s| matches!(s.solve, brain::Solve::Drho(r) if r.reason == planner::Reason::Body))
+            .count() as u64,
         unresolved_conflicts: tally.unresolved.len() as u64,
         unresolved: tally.unresolved.clone(),
+        failed_agents: tally.failed.clone(),
         cost: Cost {
             total,
             tracking,

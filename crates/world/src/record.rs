@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use glam::DVec3;
-use results::{BuildingAt, PairAt, Sample, TrackPoint, UavAt};
+use results::{BuildingAt, IntruderAt, PairAt, Sample, TrackPoint, UavAt};
 use scenario::TaskKind;
 
 use crate::world::World;
@@ -37,6 +37,12 @@ pub struct Recorder {
     pub uav_obstacle_collisions: u32,
     pub uav_ground_collisions: u32,
     ground_in_collision: Vec<bool>,
+    /// The closest approach to an intruder's surface so far (infinite without intruders), and where.
+    pub min_intruder_distance: f64,
+    pub min_intruder_at: Option<IntruderAt>,
+    pub uav_intruder_collisions: u32,
+    /// Per UAV, per intruder.
+    intruder_in_collision: Vec<bool>,
     pair_in_collision: Vec<bool>,
     obstacle_in_collision: Vec<bool>,
     pub arrivals: Vec<Arrival>,
@@ -93,6 +99,10 @@ impl Recorder {
             uav_obstacle_collisions: 0,
             uav_ground_collisions: 0,
             ground_in_collision: vec![false; n],
+            min_intruder_distance: f64::INFINITY,
+            min_intruder_at: None,
+            uav_intruder_collisions: 0,
+            intruder_in_collision: vec![false; n * world.mission().intruders.len()],
             pair_in_collision: vec![false; n * n],
             obstacle_in_collision: vec![false; n],
             arrivals: Vec::new(),
@@ -131,6 +141,20 @@ impl Recorder {
                 self.uav_ground_collisions += 1;
             }
             self.ground_in_collision[i] = grounded;
+            let intruders = &m.intruders;
+            for (k, x) in intruders.iter().enumerate() {
+                let d = x.state(t).p.distance(pi) - x.radius;
+                if d < self.min_intruder_distance {
+                    self.min_intruder_distance = d;
+                    self.min_intruder_at = Some(IntruderAt { t_s: t, uav: ids[i], intruder: x.id.clone() });
+                }
+                let hit = d < self.r_collision;
+                let slot = i * intruders.len() + k;
+                if hit && !self.intruder_in_collision[slot] {
+                    self.uav_intruder_collisions += 1;
+                }
+                self.intruder_in_collision[slot] = hit;
+            }
             for j in i + 1..n {
                 let d = pi.distance(world.vehicle(j).state().p);
                 if d < self.min_separation {

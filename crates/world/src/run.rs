@@ -19,12 +19,22 @@ pub struct RunOptions {
     pub seed: Option<u64>,
     /// Stop early at this simulated time (default: the mission's end).
     pub until: Option<f64>,
+    /// One UAV's agent dies at a time (in process, as a killed agent process does): its vehicle
+    /// holds where it is, its radio is silent, the others see only its body.
+    pub fail: Option<AgentFailure>,
+}
+
+/// A UAV (its mission id) whose agent is gone from `at` s on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentFailure {
+    pub uav: u32,
+    pub at: f64,
 }
 
 impl RunOptions {
     /// The first `uavs` UAVs with `planner`, the config's solver and seed, to the mission's end.
     pub fn new(planner: PlannerKind, uavs: usize) -> RunOptions {
-        RunOptions { planner, uavs, solver: None, seed: None, until: None }
+        RunOptions { planner, uavs, solver: None, seed: None, until: None, fail: None }
     }
 }
 

@@ -2,7 +2,7 @@
 
 use brain::Sensed;
 use glam::DVec3;
-use planner::{DmpcTrack, Plan, TargetSeen};
+use planner::{BodySeen, DmpcTrack, Plan, TargetSeen};
 use scenario::{Mission, Task};
 use vehicle::{QuadState, Reference, Vehicle};
 
@@ -13,6 +13,8 @@ pub enum WorldError {
     TooManyUavs { asked: usize, defined: usize },
     #[error("--uavs must be at least 1")]
     NoUavs,
+    #[error("failure of UAV {uav}: no such UAV among the {flying} flying")]
+    UnknownFailure { uav: u32, flying: usize },
 }
 
 /// Horizontal scan rays of the distance sensor.
@@ -142,7 +144,23 @@ impl World {
             let ts = self.mission.target_state(i, task, t).unwrap_or_default();
             TargetSeen { task, t, p: ts.p, v: ts.v }
         });
-        Sensed { t, p: s.p, v: s.v, target, points: self.scan(s.p) }
+        Sensed { t, p: s.p, v: s.v, target, points: self.scan(s.p), bodies: self.bodies(i, s.p, t) }
+    }
+
+    /// The bodies UAV `i`'s sensor sees from `p` at `t`: every other vehicle and every intruder
+    /// whose surface is within R_view, with its position and its velocity as measured (exactly:
+    /// noise comes with the disturbance model).
+    pub fn bodies(&self, i: usize, p: DVec3, t: f64) -> Vec<BodySeen> {
+        let range = self.mission.config.params.r_view;
+        let vehicles = (0..self.vehicles.len()).filter(|&j| j != i).map(|j| {
+            let s = self.vehicles[j].state();
+            BodySeen { p: s.p, v: s.v, radius: 0.0 }
+        });
+        let intruders = self.mission.intruders.iter().map(|x| {
+            let s = x.state(t);
+            BodySeen { p: s.p, v: s.v, radius: x.radius }
+        });
+        vehicles.chain(intruders).filter(|b| b.p.distance(p) - b.radius <= range).collect()
     }
 
     /// The distance sensor: for each building within R_view, its nearest point and the hits of a

@@ -13,9 +13,14 @@ fn mission(name: &str) -> Mission {
 
 fn fly(m: Mission, solver: Option<SolverKind>) -> Metrics {
     let n = m.uavs.len();
-    run(m, RunOptions { planner: PlannerKind::TauG, uavs: n, solver, seed: None, until: None }, &NoClock, &mut |_| {})
-        .unwrap()
-        .metrics
+    run(
+        m,
+        RunOptions { planner: PlannerKind::TauG, uavs: n, solver, seed: None, until: None, fail: None },
+        &NoClock,
+        &mut |_| {},
+    )
+    .unwrap()
+    .metrics
 }
 
 /// What the README claims of the reference missions: no collision, nobody inside another's PAZ
@@ -55,7 +60,7 @@ fn middle10_with_each_solver_is_safe_and_exact() {
 fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
     let r = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: None, until: None },
+        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: None, until: None, fail: None },
         &NoClock,
         &mut |_| {},
     )
@@ -103,14 +108,14 @@ fn two_runs_of_the_same_config_and_seed_are_identical() {
     assert_eq!(a, b);
     let a = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
+        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0), fail: None },
         &NoClock,
         &mut |_| {},
     )
     .unwrap();
     let b = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0) },
+        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0), fail: None },
         &NoClock,
         &mut |_| {},
     )
@@ -123,7 +128,7 @@ fn two_runs_of_the_same_config_and_seed_are_identical() {
 fn asking_for_more_uavs_than_defined_is_an_error() {
     let e = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 6, solver: None, seed: None, until: None },
+        RunOptions { planner: PlannerKind::TauG, uavs: 6, solver: None, seed: None, until: None, fail: None },
         &NoClock,
         &mut |_| {},
     )
@@ -147,7 +152,7 @@ fn urban_report() {
         let clock = Wall(std::time::Instant::now());
         let r = run(
             m,
-            RunOptions { planner: PlannerKind::TauG, uavs: n, solver: None, seed: None, until: None },
+            RunOptions { planner: PlannerKind::TauG, uavs: n, solver: None, seed: None, until: None, fail: None },
             &clock,
             &mut |_| {},
         )
