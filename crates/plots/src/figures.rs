@@ -14,6 +14,8 @@ pub(crate) enum Kind {
     Separation,
     Uav1,
     Buildings,
+    /// Only for missions with intruders.
+    Intruders,
     Speeds,
     LegCosts,
     CostRatio,
@@ -26,6 +28,7 @@ impl Kind {
             Kind::Separation => "separation",
             Kind::Uav1 => "uav1",
             Kind::Buildings => "buildings",
+            Kind::Intruders => "intruders",
             Kind::Speeds => "speeds",
             Kind::LegCosts => "tracking_cost",
             Kind::CostRatio => "cost_ratio",
@@ -38,7 +41,7 @@ impl Kind {
         match self {
             Kind::Tracks => (860 * n, 900),
             Kind::Uav1 => (1100 * n, 680),
-            Kind::Separation | Kind::Buildings | Kind::Speeds => (1000 * n, 560),
+            Kind::Separation | Kind::Buildings | Kind::Intruders | Kind::Speeds => (1000 * n, 560),
             Kind::LegCosts | Kind::CostRatio => (1100, 600),
         }
     }
@@ -48,7 +51,7 @@ impl Kind {
         match self {
             Kind::Tracks => {
                 "Tracks seen from above (x north, y east) with the buildings' footprints, the middle point \
-                             and the formation at key times (paper Fig. 8)"
+                             and the formation at key times (paper Fig. 8); intruders dashed, a cross where they end"
                     .to_string()
             }
             Kind::Separation => {
@@ -59,6 +62,11 @@ impl Kind {
             Kind::Uav1 => format!("UAV {first}'s position and velocity against its reference (Fig. 10)"),
             Kind::Buildings => {
                 "Horizontal distance from each UAV to the nearest building at its altitude (Fig. 11)".to_string()
+            }
+            Kind::Intruders => {
+                "Distance from each UAV to the nearest intruder's surface (bodies that do not talk, seen only \
+                 within R_view), with the collision radius and R_safe"
+                    .to_string()
             }
             Kind::Speeds => "Speed of each UAV, with v_max".to_string(),
             Kind::LegCosts => {
@@ -111,6 +119,7 @@ const GRID: RGBColor = RGBColor(238, 238, 238);
 /// A building's footprint on the ground, and its cross-section at the flight altitude.
 const FOOTPRINT: RGBColor = RGBColor(228, 228, 228);
 const SECTION: RGBColor = RGBColor(190, 190, 190);
+const INTRUDER: RGBColor = RGBColor(60, 60, 60);
 
 /// The median altitude flown (m, up), where the map's cross-sections are cut.
 fn flight_altitude(runs: &[&Run]) -> f64 {
@@ -134,6 +143,7 @@ pub(crate) fn draw<DB: DrawingBackend>(kind: Kind, root: &Area<DB>, m: &Mission,
             Kind::Separation => separation(area, m, runs, k)?,
             Kind::Uav1 => uav1(area, runs, k)?,
             Kind::Buildings => buildings(area, m, runs, k)?,
+            Kind::Intruders => intruders(area, m, runs, k)?,
             Kind::Speeds => speeds(area, m, runs, k)?,
             Kind::LegCosts | Kind::CostRatio => {}
         }
@@ -276,6 +286,10 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
             grow(q[1], q[0]);
         }
     }
+    let intruder_lines = intruder_paths(m, end_time(runs));
+    for p in intruder_lines.iter().flatten() {
+        grow(p.0, p.1);
+    }
     let (pw, ph) = area.dim_in_pixel();
     let (plot_w, plot_h) = ((pw as f64 - 110.0).max(50.0), (ph as f64 - 110.0).max(50.0));
     let pad = 0.04 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(10.0);
@@ -325,6 +339,20 @@ fn tracks<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: us
             .label(format!("UAV {id}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart.draw_series(start.map(|p| Circle::new(p, 5, c.filled()))).err_text()?;
+    }
+    for (x, line) in m.intruders.iter().zip(intruder_lines) {
+        let end = line.last().copied();
+        let dashes = chart.draw_series(DashedLineSeries::new(line, 8, 5, INTRUDER.stroke_width(2))).err_text()?;
+        if std::ptr::eq(x, &m.intruders[0]) {
+            dashes
+                .label("intruder (does not talk)")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], INTRUDER.stroke_width(2)));
+        }
+        let style = TextStyle::from((FONT, 14).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        chart.draw_series(end.map(|p| Cross::new(p, 5, INTRUDER.stroke_width(2)))).err_text()?;
+        chart
+            .draw_series(end.map(|(e, n)| plotters::element::Text::new(x.id.clone(), (e + 1.0, n), style.clone())))
+            .err_text()?;
     }
     if !m.buildings.is_empty() {
         chart
@@ -522,6 +550,62 @@ fn buildings<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k:
         title,
         y_desc: "horizontal distance (m, log scale)",
         lines: building_lines(m, runs[k]),
+        lo: (lo * 0.7).min(p.r_collision * 0.5).max(1e-2),
+        hi: (hi * 1.3).max(p.r_safe * 10.0),
+        t_end: end_time(runs),
+        r_collision: p.r_collision,
+        r_safe: p.r_safe,
+    }
+    .draw(area)
+}
+
+/// Each intruder's ground track (east, north) from 0 to `t_end`, every 0.25 s.
+fn intruder_paths(m: &Mission, t_end: f64) -> Vec<Vec<(f64, f64)>> {
+    let n = (t_end / 0.25).ceil() as usize;
+    m.intruders
+        .iter()
+        .map(|x| {
+            (0..=n)
+                .map(|i| {
+                    let p = x.state((i as f64 * 0.25).min(t_end)).p;
+                    (p.y, p.x)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn intruder_lines(m: &Mission, run: &Run) -> Vec<Line> {
+    (0..run.ids.len())
+        .map(|j| {
+            let d: Vec<(f64, f64)> = run
+                .samples
+                .iter()
+                .filter_map(|s| {
+                    let p = DVec3::from_array(s.uavs.get(j)?.p);
+                    let d = m.intruders.iter().map(|x| x.state(s.t).p.distance(p) - x.radius).reduce(f64::min)?;
+                    Some((s.t, d))
+                })
+                .collect();
+            (format!("UAV {}", run.ids[j]), color(j), vec![d])
+        })
+        .collect()
+}
+
+fn intruders<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: usize) -> Result<(), String> {
+    let title = format!("{}: distance to the nearest intruder's surface", runs[k].label);
+    if m.intruders.is_empty() {
+        return message(area, &title, "no intruders in this mission");
+    }
+    let (lo, hi) = runs
+        .iter()
+        .map(|r| bounds(&intruder_lines(m, r)))
+        .fold((f64::INFINITY, 0.0_f64), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+    let p = &m.config.params;
+    DistanceChart {
+        title,
+        y_desc: "distance (m, log scale)",
+        lines: intruder_lines(m, runs[k]),
         lo: (lo * 0.7).min(p.r_collision * 0.5).max(1e-2),
         hi: (hi * 1.3).max(p.r_safe * 10.0),
         t_end: end_time(runs),

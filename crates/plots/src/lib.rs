@@ -69,7 +69,8 @@ pub enum PlotError {
     Encode { figure: &'static str, message: String },
 }
 
-/// The figures of one run: tracks, separation, UAV 1, buildings, speeds, tracking cost per leg.
+/// The figures of one run: tracks, separation, UAV 1, buildings, intruders (if any), speeds,
+/// tracking cost per leg.
 pub fn single(mission: &Mission, run: &Run) -> Result<Vec<Figure>, PlotError> {
     let mut out = side_by_side(mission, &[run])?;
     out.push(render(figures::Kind::LegCosts, mission, &[run])?);
@@ -86,7 +87,12 @@ pub fn compare(mission: &Mission, a: &Run, b: &Run) -> Result<Vec<Figure>, PlotE
 
 fn side_by_side(mission: &Mission, runs: &[&Run]) -> Result<Vec<Figure>, PlotError> {
     use figures::Kind::*;
-    [Tracks, Separation, Uav1, Buildings, Speeds].into_iter().map(|k| render(k, mission, runs)).collect()
+    let intruders = (!mission.intruders.is_empty()).then_some(Intruders);
+    [Some(Tracks), Some(Separation), Some(Uav1), Some(Buildings), intruders, Some(Speeds)]
+        .into_iter()
+        .flatten()
+        .map(|k| render(k, mission, runs))
+        .collect()
 }
 
 fn font() -> Result<(), PlotError> {

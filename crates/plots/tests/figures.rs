@@ -150,3 +150,24 @@ fn horizontal_distance_follows_the_cross_section_at_altitude() {
     let cyl = BuildingSpec::Cylinder { id: "Y".into(), center: [1.0, 1.0], radius: 2.0, height: 5.0 };
     assert!((horizontal_distance(&cyl, DVec3::new(1.0, 6.0, -1.0)).unwrap() - 3.0).abs() < 1e-9);
 }
+
+#[test]
+fn a_mission_with_intruders_adds_their_figure_and_draws_their_tracks() {
+    let m = mission("stress/intruder_corridor.toml");
+    let n = m.uavs.len();
+    let r = run(m.clone(), RunOptions::new(PlannerKind::TauG, n), &NoClock, &mut |_| {}).unwrap();
+    let figs = plots::single(&m, &as_run(&r)).unwrap();
+    let names: Vec<&str> = figs.iter().map(|f| f.name).collect();
+    assert_eq!(names, ["tracks", "separation", "uav1", "buildings", "intruders", "speeds", "tracking_cost"]);
+    let svg = |name: &str| figs.iter().find(|f| f.name == name).unwrap().svg.clone();
+    assert!(svg("intruders").contains("intruder"), "titled");
+    assert!(svg("tracks").contains("does not talk"), "the intruders' tracks are in the legend");
+    for id in m.intruders.iter().map(|x| x.id.as_str()) {
+        assert!(svg("tracks").contains(id), "intruder {id} labelled on the tracks");
+    }
+    for f in &figs {
+        assert_drawn(f, 0.002);
+    }
+    let (_, _, rgb) = decode(figs.iter().find(|f| f.name == "tracks").unwrap());
+    assert!(pixels_of(&rgb, [60, 60, 60]) > 50, "the intruder's dashed track is drawn");
+}
