@@ -116,3 +116,25 @@ fn dmpc_multi_process_matches_dmpc_in_process() {
     assert_eq!(a["agents"].as_array().unwrap().len(), 3);
     assert_eq!(comparable(a), comparable(b));
 }
+
+#[test]
+fn wind_noise_and_model_error_are_the_same_over_zenoh_as_in_process() {
+    let dir = scratch("windy");
+    let cfg = short_config(&dir);
+    let text = std::fs::read_to_string(&cfg).unwrap()
+        + "\n[disturbance]\nwind_mean = [3.0, -1.0, 0.0]\ngust_std = 1.5\nposition_noise_std = 0.1\n\
+           velocity_noise_std = 0.1\nobstacle_noise_std = 0.1\nmass_error = 0.05\ninertia_error = 0.05\n";
+    std::fs::write(&cfg, text).unwrap();
+    let (mp, ip) = (dir.join("mp"), dir.join("ip"));
+    for (out, extra) in [(&mp, None), (&ip, Some("--in-process"))] {
+        let mut args = vec!["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = launcher(&args, Duration::from_secs(120));
+        assert!(o.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (a, b) = (metrics(&mp), metrics(&ip));
+    assert_eq!(a["mode"], "multi-process");
+    assert_eq!(comparable(a), comparable(b));
+    let track = |d: &std::path::Path| std::fs::read_to_string(d.join("track.csv")).unwrap();
+    assert_eq!(track(&mp), track(&ip), "the same flight, step for step");
+}

@@ -87,10 +87,18 @@ pub fn solid(spec: &BuildingSpec) -> Solid {
     }
 }
 
-/// How both planners predict the bodies their sensors see.
+/// How both planners predict the bodies their sensors see. The sensor's noise is known (its
+/// datasheet): a sighting is matched to a neighbour's plan, or to an earlier sighting, within
+/// 1 m plus five standard deviations of it.
 pub fn body_model(m: &Mission) -> BodyModel {
     let pl = &m.config.planner;
-    BodyModel { growth: pl.body_growth, horizon: pl.body_horizon, memory: pl.body_memory, ..BodyModel::default() }
+    let base = BodyModel::default();
+    BodyModel {
+        growth: pl.body_growth,
+        horizon: pl.body_horizon,
+        memory: pl.body_memory,
+        association: base.association + 5.0 * m.config.disturbance.position_noise_std,
+    }
 }
 
 /// The DMPC baseline's tuning from the mission: MATH.md 7's horizons and weights, the mission's limits.

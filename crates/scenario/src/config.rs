@@ -20,6 +20,8 @@ pub struct MissionConfig {
     #[serde(default)]
     pub physics: Physics,
     #[serde(default)]
+    pub disturbance: Disturbance,
+    #[serde(default)]
     pub vehicle: QuadParams,
     #[serde(default)]
     pub controller: Gains,
@@ -188,6 +190,52 @@ pub struct Physics {
 impl Default for Physics {
     fn default() -> Self {
         Physics { step: 1e-3, sense_rate: 10.0 }
+    }
+}
+
+/// Wind, sensor noise and model error, seeded by the mission's seed; all zero (the default) is
+/// the ideal world.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Disturbance {
+    /// Mean wind, NED, m/s.
+    pub wind_mean: [f64; 3],
+    /// Gusts: an Ornstein-Uhlenbeck process per axis and per UAV with this standard deviation,
+    /// m/s.
+    pub gust_std: f64,
+    /// The gusts' correlation time, s.
+    pub gust_time: f64,
+    /// Noise on the sensed own position and on the sensed bodies' positions, m (1 sigma).
+    pub position_noise_std: f64,
+    /// Noise on the sensed own velocity and on the sensed bodies' velocities, m/s.
+    pub velocity_noise_std: f64,
+    /// Noise on each obstacle point of the distance sensor, m.
+    pub obstacle_noise_std: f64,
+    /// The flight controller's mass is the vehicle's times 1 + this.
+    pub mass_error: f64,
+    /// The flight controller's inertia is the vehicle's times 1 + this.
+    pub inertia_error: f64,
+}
+
+impl Default for Disturbance {
+    fn default() -> Self {
+        Disturbance {
+            wind_mean: [0.0; 3],
+            gust_std: 0.0,
+            gust_time: 2.0,
+            position_noise_std: 0.0,
+            velocity_noise_std: 0.0,
+            obstacle_noise_std: 0.0,
+            mass_error: 0.0,
+            inertia_error: 0.0,
+        }
+    }
+}
+
+impl Disturbance {
+    /// Whether anything departs from the ideal world.
+    pub fn is_calm(&self) -> bool {
+        *self == Disturbance { gust_time: self.gust_time, ..Disturbance::default() }
     }
 }
 

@@ -115,7 +115,43 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
         ));
     }
     positive(at.key("sense_rate"), c.physics.sense_rate)?;
+    disturbance(c)?;
     c.vehicle.validate().map_err(|e| invalid(root.key("vehicle").key(e.field), format!("{}: {}", e.value, e.why)))?;
+    Ok(())
+}
+
+fn disturbance(c: &MissionConfig) -> Result<(), Invalid> {
+    let d = &c.disturbance;
+    let at = FieldPath::root().key("disturbance");
+    let wind = finite3(at.key("wind_mean"), d.wind_mean)?;
+    // Beyond what the vehicle can hold against: a config error, not a flight.
+    let strongest = 15.0;
+    if wind.length() > strongest {
+        return Err(invalid(
+            at.key("wind_mean"),
+            format!(
+                "{:?}: {:.1} m/s, more than the {strongest} m/s the quadrotor can fly in",
+                d.wind_mean,
+                wind.length()
+            ),
+        ));
+    }
+    for (name, v) in [
+        ("gust_std", d.gust_std),
+        ("position_noise_std", d.position_noise_std),
+        ("velocity_noise_std", d.velocity_noise_std),
+        ("obstacle_noise_std", d.obstacle_noise_std),
+    ] {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(invalid(at.key(name), format!("{v}: must be zero or positive")));
+        }
+    }
+    positive(at.key("gust_time"), d.gust_time)?;
+    for (name, v) in [("mass_error", d.mass_error), ("inertia_error", d.inertia_error)] {
+        if !(v > -0.5 && v < 0.5) {
+            return Err(invalid(at.key(name), format!("{v}: must lie in (-0.5, 0.5), a fraction of the true value")));
+        }
+    }
     Ok(())
 }
 

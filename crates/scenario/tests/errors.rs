@@ -206,3 +206,28 @@ fn bad_intruders_are_named() {
     assert_eq!(e.field, "intruder[1].id", "{e}");
     assert!(e.to_string().contains("exactly one of"), "{e}");
 }
+
+#[test]
+fn a_bad_disturbance_is_named() {
+    let calm = format!(
+        "{}\n[disturbance]\nwind_mean = [2.0, 0.0, 0.0]\ngust_std = 1.0\nposition_noise_std = 0.05\nmass_error = 0.1\n",
+        urban()
+    );
+    let m = Mission::from_toml("windy.toml", &calm).unwrap_or_else(|e| panic!("a light wind is valid: {e}"));
+    assert_eq!(m.config.disturbance.gust_time, 2.0, "the gusts' default correlation time");
+    let cases = [
+        ("wind_mean = [2.0, 0.0, 0.0]", "wind_mean = [20.0, 0.0, 0.0]", "disturbance.wind_mean", "15 m/s"),
+        ("gust_std = 1.0", "gust_std = -1.0", "disturbance.gust_std", "-1"),
+        ("gust_std = 1.0", "gust_std = 1.0\ngust_time = 0.0", "disturbance.gust_time", "positive"),
+        ("position_noise_std = 0.05", "position_noise_std = nan", "disturbance.position_noise_std", "NaN"),
+        ("mass_error = 0.1", "mass_error = 0.7", "disturbance.mass_error", "(-0.5, 0.5)"),
+    ];
+    for (from, to, field, word) in cases {
+        let e = error(&edit(&calm, from, to));
+        assert_eq!(e.field, field, "{from} -> {to}: {e}");
+        assert!(e.to_string().contains(word), "{from} -> {to}: {e}");
+        assert!(e.line.is_some(), "{e}");
+    }
+    let e = error(&edit(&calm, "mass_error = 0.1", "mass_eror = 0.1"));
+    assert!(e.to_string().contains("mass_eror"), "an unknown key: {e}");
+}

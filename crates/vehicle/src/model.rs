@@ -211,7 +211,7 @@ impl QuadModel {
 
     /// The equations of motion for rotor speed magnitudes `w` (rad/s, each ≥ rotor_min).
     pub fn derivative(&self, s: &QuadState, w: &[f64; 4]) -> Derivative {
-        self.derivative_with(s, &self.rotor_terms(w))
+        self.derivative_with(s, &self.rotor_terms(w), DVec3::ZERO)
     }
 
     /// What depends on the rotor speeds alone, computed once per step (RK4 holds them).
@@ -228,11 +228,13 @@ impl QuadModel {
         t
     }
 
-    fn derivative_with(&self, s: &QuadState, rotors: &RotorTerms) -> Derivative {
+    /// In still air `wind` is zero; otherwise the rotors meet the air at the velocity relative to
+    /// it, which is what tilts their discs (blade flapping: the model's only aerodynamic force).
+    fn derivative_with(&self, s: &QuadState, rotors: &RotorTerms, wind: DVec3) -> Derivative {
         let (sp, cp) = sin_cos(s.roll);
         let (st, ct) = sin_cos(s.pitch);
         let rot = rotation_from(s.yaw.sin_cos(), (st, ct), (sp, cp));
-        let v_body = rot.transpose() * s.v;
+        let v_body = rot.transpose() * (s.v - wind);
         let o = s.omega;
         let mut thrust = DVec3::ZERO;
         let mut torque = DVec3::ZERO;
@@ -275,11 +277,16 @@ impl QuadModel {
 
     /// One RK4 step of length `dt` with the rotor speeds held; then the ground clamp.
     pub fn step(&self, s: &QuadState, w: &[f64; 4], dt: f64) -> QuadState {
+        self.step_in_wind(s, w, dt, DVec3::ZERO)
+    }
+
+    /// [`QuadModel::step`] in a wind of `wind` (NED, m/s), held over the step.
+    pub fn step_in_wind(&self, s: &QuadState, w: &[f64; 4], dt: f64, wind: DVec3) -> QuadState {
         let r = self.rotor_terms(w);
-        let k1 = self.derivative_with(s, &r);
-        let k2 = self.derivative_with(&s.add_scaled(&k1, dt / 2.0), &r);
-        let k3 = self.derivative_with(&s.add_scaled(&k2, dt / 2.0), &r);
-        let k4 = self.derivative_with(&s.add_scaled(&k3, dt), &r);
+        let k1 = self.derivative_with(s, &r, wind);
+        let k2 = self.derivative_with(&s.add_scaled(&k1, dt / 2.0), &r, wind);
+        let k3 = self.derivative_with(&s.add_scaled(&k2, dt / 2.0), &r, wind);
+        let k4 = self.derivative_with(&s.add_scaled(&k3, dt), &r, wind);
         let sum = Derivative {
             p: k1.p + 2.0 * k2.p + 2.0 * k3.p + k4.p,
             v: k1.v + 2.0 * k2.v + 2.0 * k3.v + k4.v,

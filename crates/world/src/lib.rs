@@ -5,6 +5,7 @@
 //! (ground truth) ← `metrics` (the results) ← `lockstep` (the schedule) ← `in_process` (the
 //! runner), with `run` holding what a run is asked and returns.
 
+mod disturbance;
 mod in_process;
 mod lockstep;
 mod metrics;
@@ -12,6 +13,7 @@ mod record;
 mod run;
 mod world;
 
+pub use disturbance::{Channel, Draw, Weather, believed};
 pub use in_process::run;
 pub use lockstep::Lockstep;
 pub use metrics::solve_times;

@@ -35,7 +35,7 @@ impl Lockstep {
     pub fn new(mission: Mission, opts: RunOptions) -> Result<Lockstep, WorldError> {
         let seed = opts.seed.unwrap_or(mission.config.mission.seed);
         let end = opts.until.unwrap_or(mission.end_time).min(mission.end_time);
-        let world = World::new(mission, opts.uavs)?;
+        let world = World::new(mission, opts.uavs, seed)?;
         let end_step = (end / world.dt()).round() as u64;
         let sense_every = ((1.0 / world.mission().config.physics.sense_rate) / world.dt()).round().max(1.0) as u64;
         let recorder = Recorder::new(&world);

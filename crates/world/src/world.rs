@@ -6,6 +6,8 @@ use planner::{BodySeen, DmpcTrack, Plan, TargetSeen};
 use scenario::{Mission, Task};
 use vehicle::{QuadState, Reference, Vehicle};
 
+use crate::disturbance::{Channel, Draw, Weather, believed};
+
 /// Why a world cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WorldError {
@@ -30,13 +32,16 @@ pub struct World {
     dmpc: Vec<Option<DmpcTrack>>,
     /// A fixed reference that overrides the plan (the failsafe of a vehicle whose agent is gone).
     held: Vec<Option<Reference>>,
+    weather: Weather,
+    seed: u64,
     step: u64,
     dt: f64,
 }
 
 impl World {
-    /// The first `uavs` UAVs of the mission, hovering at their starts.
-    pub fn new(mission: Mission, uavs: usize) -> Result<World, WorldError> {
+    /// The first `uavs` UAVs of the mission, hovering at their starts; `seed` draws the wind
+    /// and the sensor noise of `[disturbance]`.
+    pub fn new(mission: Mission, uavs: usize, seed: u64) -> Result<World, WorldError> {
         if uavs == 0 {
             return Err(WorldError::NoUavs);
         }
@@ -46,7 +51,14 @@ impl World {
         let c = &mission.config;
         let vehicles = mission.uavs[..uavs]
             .iter()
-            .map(|u| Vehicle::new(c.vehicle, c.controller, QuadState::at_rest(u.start)))
+            .map(|u| {
+                Vehicle::with_belief(
+                    c.vehicle,
+                    believed(&c.vehicle, &c.disturbance),
+                    c.controller,
+                    QuadState::at_rest(u.start),
+                )
+            })
             .collect();
         let dt = c.physics.step;
         Ok(World {
@@ -54,6 +66,8 @@ impl World {
             plans: vec![None; uavs],
             dmpc: vec![None; uavs],
             held: vec![None; uavs],
+            weather: Weather::new(&c.disturbance, seed, uavs),
+            seed,
             step: 0,
             dt,
             mission,
@@ -131,12 +145,14 @@ impl World {
         let t = self.time();
         for i in 0..self.vehicles.len() {
             let r = self.reference(i, t);
-            self.vehicles[i].step(&r, self.dt);
+            self.vehicles[i].step_in_wind(&r, self.dt, self.weather.wind(i));
         }
+        self.weather.advance(self.step, self.dt);
         self.step += 1;
     }
 
-    /// What UAV `i` senses at the current time.
+    /// What UAV `i` senses at the current time: its own state, the buildings and the bodies
+    /// around it, each with the `[disturbance]` section's noise.
     pub fn sense(&self, i: usize) -> Sensed {
         let t = self.time();
         let s = self.vehicles[i].state();
@@ -144,12 +160,42 @@ impl World {
             let ts = self.mission.target_state(i, task, t).unwrap_or_default();
             TargetSeen { task, t, p: ts.p, v: ts.v }
         });
-        Sensed { t, p: s.p, v: s.v, target, points: self.scan(s.p), bodies: self.bodies(i, s.p, t) }
+        let d = &self.mission.config.disturbance;
+        let mut points = self.scan(s.p);
+        for (k, q) in points.iter_mut().enumerate() {
+            *q += self.noise(i, Channel::Obstacle, k, d.obstacle_noise_std);
+        }
+        let mut bodies = self.bodies(i, s.p, t);
+        for (k, b) in bodies.iter_mut().enumerate() {
+            b.p += self.noise(i, Channel::BodyPosition, k, d.position_noise_std);
+            b.v += self.noise(i, Channel::BodyVelocity, k, d.velocity_noise_std);
+        }
+        Sensed {
+            t,
+            p: s.p + self.noise(i, Channel::Position, 0, d.position_noise_std),
+            v: s.v + self.noise(i, Channel::Velocity, 0, d.velocity_noise_std),
+            target,
+            points,
+            bodies,
+        }
+    }
+
+    /// A seeded Gaussian error of `std` per axis for UAV `i` now (none drawn when `std` is 0).
+    fn noise(&self, i: usize, channel: Channel, index: usize, std: f64) -> DVec3 {
+        if std <= 0.0 {
+            return DVec3::ZERO;
+        }
+        Draw { seed: self.seed, uav: i, step: self.step, channel, index }.normal3() * std
+    }
+
+    /// The wind at vehicle `i` now, NED, m/s.
+    pub fn wind(&self, i: usize) -> DVec3 {
+        self.weather.wind(i)
     }
 
     /// The bodies UAV `i`'s sensor sees from `p` at `t`: every other vehicle and every intruder
-    /// whose surface is within R_view, with its position and its velocity as measured (exactly:
-    /// noise comes with the disturbance model).
+    /// whose surface is within R_view, with its true position and velocity ([`World::sense`]
+    /// adds the noise).
     pub fn bodies(&self, i: usize, p: DVec3, t: f64) -> Vec<BodySeen> {
         let range = self.mission.config.params.r_view;
         let vehicles = (0..self.vehicles.len()).filter(|&j| j != i).map(|j| {
