@@ -58,6 +58,8 @@ struct Ratios {
     replans_per_uav: Option<f64>,
     solve_ms_median: Option<f64>,
     solve_ms_p99: Option<f64>,
+    /// The planners' time over every tick, tau-G / DMPC.
+    planner_cpu_total: Option<f64>,
     formation_error: Option<f64>,
 }
 
@@ -106,6 +108,7 @@ impl Comparison {
             replans_per_uav: ratio(t.replans_per_uav_mean, d.replans_per_uav_mean),
             solve_ms_median: ratio(t.local_solve_ms.median, d.local_solve_ms.median),
             solve_ms_p99: ratio(t.local_solve_ms.p99, d.local_solve_ms.p99),
+            planner_cpu_total: ratio(t.planner_cpu.total_ms, d.planner_cpu.total_ms),
             formation_error: ratio(t.formation.mean_position_error_m, d.formation.mean_position_error_m),
         };
         Comparison { config: t.config.clone(), mode: t.mode, seed: t.seed, ratios, taug, dmpc }
@@ -273,17 +276,20 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
     say!(o, "\n## The whole run (paper Table 8)\n");
     say!(
         o,
-        "| planner | local problem median / p99 | total computation | cost (eq. 19) | tracking cost | min separation | min distance to buildings | collisions UAV-UAV / UAV-building / UAV-ground |"
+        "| planner | local problem median / p99 | solves, all | every tick: per UAV-second, tick p99, all | cost (eq. 19) | tracking cost | min separation | min distance to buildings | collisions UAV-UAV / UAV-building / UAV-ground |"
     );
-    say!(o, "|---|---|---|---|---|---|---|---|");
+    say!(o, "|---|---|---|---|---|---|---|---|---|");
     for (name, x) in [("tau-G", t), ("DMPC", d)] {
         let ls = &x.local_solve_ms;
         say!(
             o,
-            "| {name} | {:.3} / {:.3} ms | {:.1} ms | {:.4} | {} | {} | {} | {} / {} / {} |",
+            "| {name} | {:.3} / {:.3} ms | {:.1} ms | {:.3} ms/s, {:.3} ms, {:.1} ms | {:.4} | {} | {} | {} | {} / {} / {} |",
             ls.median,
             ls.p99,
             ls.total(),
+            x.planner_cpu.ms_per_sim_s,
+            x.planner_cpu.tick_ms.p99,
+            x.planner_cpu.total_ms,
             x.cost.total,
             if has_tracking { format!("{:.4}", x.cost.tracking) } else { "none".to_string() },
             metres(x.min_separation_m, "none"),
@@ -367,11 +373,16 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
     for (name, a, b) in [
         ("computation per local problem, median (ms)", ts.median, ds.median),
         ("computation per local problem, p99 (ms)", ts.p99, ds.p99),
-        ("computation over the run (ms)", ts.total(), ds.total()),
+        ("computation in solves over the run (ms)", ts.total(), ds.total()),
+        ("planner time per tick, every tick, p99 (ms)", t.planner_cpu.tick_ms.p99, d.planner_cpu.tick_ms.p99),
+        ("planner time over the run, every tick (ms)", t.planner_cpu.total_ms, d.planner_cpu.total_ms),
     ] {
         say!(o, "| {name} | {a:.4} | {b:.4} | {} |", winner_within(a, b, true, 0.05));
     }
-    say!(o, "\nComputation times within 5 % of each other count as a tie: wall clock varies from run to run.");
+    say!(
+        o,
+        "\nTimes are the planner thread's CPU time. \"Every tick\" counts all a planner does each instant (taking in what it sensed and heard, the conflict check, its solves), not only its solves. Times within 5 % of each other count as a tie: they vary from run to run."
+    );
     say!(o, "\n## Figures\n");
     for fig in figures {
         say!(o, "![{}](plots/{}.png)\n", fig.caption, fig.name);

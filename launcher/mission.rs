@@ -452,6 +452,16 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         ls.max,
         ls.count
     );
+    let cpu = &m.planner_cpu;
+    say!(
+        o,
+        "{:<22} {:.3} ms per UAV-second, tick median {:.3} ms, p99 {:.3} ms ({:.1} ms in all, CPU)",
+        "planner, every tick",
+        cpu.ms_per_sim_s,
+        cpu.tick_ms.median,
+        cpu.tick_ms.p99,
+        cpu.total_ms
+    );
     let msg = &m.messages;
     say!(
         o,

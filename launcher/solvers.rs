@@ -35,6 +35,8 @@ struct Row {
     collisions: u32,
     min_separation_m: Option<f64>,
     mean_evaluations: f64,
+    /// The planner's CPU over every tick (not only solves), per UAV and simulated second, ms/s.
+    planner_ms_per_sim_s: f64,
     wall_time_s: f64,
 }
 
@@ -50,6 +52,7 @@ impl Row {
             collisions: m.collisions.total(),
             min_separation_m: m.min_separation_m,
             mean_evaluations: m.local_solve_evaluations_mean,
+            planner_ms_per_sim_s: m.planner_cpu.ms_per_sim_s,
             wall_time_s: m.wall_time_s,
         }
     }
@@ -80,12 +83,13 @@ pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
     say!(o, "{}: {} UAVs, each solver flies the mission once in process", args.config.display(), uavs);
     say!(
         o,
-        "{:<6} {:>7} {:>9} {:>10} {:>8} {:>10} {:>11} {:>10} {:>9}",
+        "{:<6} {:>7} {:>9} {:>10} {:>8} {:>11} {:>10} {:>11} {:>10} {:>9}",
         "solver",
         "solves",
         "mean ms",
         "median ms",
         "p99 ms",
+        "ticks ms/s",
         "mean cost",
         "unresolved",
         "collisions",
@@ -94,12 +98,13 @@ pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
     for (name, r) in [("sqp", &table.sqp), ("pso", &table.pso)] {
         say!(
             o,
-            "{:<6} {:>7} {:>9.3} {:>10.3} {:>8.3} {:>10.4} {:>11} {:>10} {:>9.3}",
+            "{:<6} {:>7} {:>9.3} {:>10.3} {:>8.3} {:>11.3} {:>10.4} {:>11} {:>10} {:>9.3}",
             name,
             r.solves,
             r.mean_ms,
             r.median_ms,
             r.p99_ms,
+            r.planner_ms_per_sim_s,
             r.mean_cost,
             r.unresolved_conflicts,
             r.collisions,

@@ -99,7 +99,7 @@ pub fn metrics(dir: &Path) -> serde_json::Value {
 /// The metrics without what legitimately differs between runs: wall times, pids, mode.
 pub fn comparable(mut v: serde_json::Value) -> serde_json::Value {
     if let Some(m) = v.as_object_mut() {
-        for k in ["wall_time_s", "agents", "mode", "local_solve_ms"] {
+        for k in ["wall_time_s", "agents", "mode", "local_solve_ms", "planner_cpu"] {
             m.remove(k);
         }
     }

@@ -1,10 +1,11 @@
-//! The process's wall clock, handed to the libraries (which read none themselves).
+//! The process's clocks, handed to the libraries (which read none themselves): the wall clock,
+//! and the calling thread's CPU clock that times the planners.
 
 use std::time::Instant;
 
 use brain::Clock;
 
-/// Seconds since the clock was made.
+/// The wall clock (seconds since it was made) and the calling thread's CPU clock.
 #[derive(Debug, Clone, Copy)]
 pub struct WallClock(Instant);
 
@@ -23,5 +24,42 @@ impl Default for WallClock {
 impl Clock for WallClock {
     fn now(&self) -> f64 {
         self.0.elapsed().as_secs_f64()
+    }
+
+    fn cpu(&self) -> f64 {
+        thread_cpu()
+    }
+}
+
+/// The CPU time the calling thread has used, s (0 where the system has no such clock).
+fn thread_cpu() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer to a local.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return 0.0;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cpu_clock_counts_work_and_not_sleep() {
+        let c = WallClock::new();
+        let t0 = c.cpu();
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        let slept = c.cpu() - t0;
+        let t1 = c.cpu();
+        let mut x = 0u64;
+        for i in 0..20_000_000u64 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(i);
+        }
+        std::hint::black_box(x);
+        let worked = c.cpu() - t1;
+        assert!(slept < 0.02, "sleeping is not CPU time: {slept}");
+        assert!(worked > 0.0, "work is");
     }
 }

@@ -43,8 +43,9 @@ impl Brain {
     }
 
     /// Feeds the instant's inputs (the inbox in sender order), steps, and returns the outcome.
-    /// Solve times come from `clock`.
+    /// Solve and tick times come from `clock`'s CPU time.
     pub fn step(&mut self, sensed: &Sensed, inbox: &[Broadcast], clock: &dyn Clock) -> Outcome {
+        let start = clock.cpu();
         let mut out = Outcome::default();
         let id = self.id();
         match self {
@@ -65,9 +66,9 @@ impl Brain {
                         }
                     }
                 }
-                let before = clock.now();
+                let before = clock.cpu();
                 let actions = core.tick(sensed.t);
-                let wall_ms = (clock.now() - before) * 1e3;
+                let wall_ms = (clock.cpu() - before) * 1e3;
                 for a in actions {
                     match a {
                         Action::Publish(msg) => {
@@ -101,9 +102,9 @@ impl Brain {
                         }
                     }
                 }
-                let before = clock.now();
+                let before = clock.cpu();
                 let actions = core.tick(sensed.t);
-                let wall_ms = (clock.now() - before) * 1e3;
+                let wall_ms = (clock.cpu() - before) * 1e3;
                 for a in actions {
                     match a {
                         DmpcAction::Fly(track, prediction) => {
@@ -117,6 +118,7 @@ impl Brain {
                 }
             }
         }
+        out.tick_ms = (clock.cpu() - start) * 1e3;
         out
     }
 }

@@ -1,8 +1,15 @@
-//! Wall-clock time as an argument: libraries read no clocks, the programs pass one in.
+//! Time as an argument: libraries read no clocks, the programs pass one in.
 
-/// Wall-clock time supplied by the program, in seconds since an origin of its choice.
+/// Time supplied by the program, in seconds since an origin of its choice.
 pub trait Clock {
+    /// Wall-clock time (how long a run took).
     fn now(&self) -> f64;
+
+    /// CPU time of the calling thread (what a planner's step cost, whatever else shares the
+    /// machine); the wall clock where the program has no better.
+    fn cpu(&self) -> f64 {
+        self.now()
+    }
 }
 
 /// A clock that never moves: for runs whose results must not depend on timings (tests, parity).

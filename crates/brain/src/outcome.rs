@@ -127,6 +127,9 @@ pub struct Outcome {
     /// The UAV started flying a plan that misses its task's 4D goal, and why.
     pub unmet: Vec<Unmet>,
     pub messages: Messages,
+    /// The whole step's time by the caller's clock (taking in what was sensed and heard, the
+    /// conflict check, every solve), ms: what the planner cost this instant.
+    pub tick_ms: f64,
 }
 
 impl Outcome {

@@ -9,8 +9,9 @@ use brain::{Broadcast, Outcome, Sensed};
 use serde::{Deserialize, Serialize};
 
 /// Bumped whenever a message changes shape (2: `Sense` carries `Sensed`, `Done` an `Outcome`;
-/// 3: `Sensed` carries the bodies seen, outcomes the unresolved and unmet reports).
-pub const PROTOCOL_VERSION: u16 = 3;
+/// 3: `Sensed` carries the bodies seen, outcomes the unresolved and unmet reports; 4: outcomes
+/// carry the tick's time).
+pub const PROTOCOL_VERSION: u16 = 4;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -63,6 +63,7 @@ fn samples() -> Vec<Body> {
                 }],
                 unmet: vec![Unmet { task: 0, t: 0.7, reason: UnmetReason::InTheWay(Party::Obstacle) }],
                 messages: counts,
+                tick_ms: 0.6,
             },
         }),
         Body::Done(Done {
@@ -88,6 +89,7 @@ fn samples() -> Vec<Body> {
                 unresolved: Vec::new(),
                 unmet: Vec::new(),
                 messages: counts,
+                tick_ms: 0.2,
             },
         }),
         Body::Done(Done { id: 4, step: 9, outcome: Outcome::default() }),

@@ -7,14 +7,15 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 4 added the
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 5 added the
+/// planners' time on every tick (`planner_cpu`). Version 4 added the
 /// intruders (`collisions.uav_intruder`, `min_intruder_*`, `replans_for_bodies`) and the agents
 /// that failed (`failed_agents`). Version 3 added ground
 /// contacts, the missed arrivals, the unresolved conflicts one by one and the infeasible solves;
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -267,6 +268,30 @@ pub struct Cost {
     pub mean_local: f64,
 }
 
+/// The planners' time on every tick of every UAV (solving or not), by the thread CPU clock of
+/// the process that ran them, ms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerCpu {
+    /// All UAVs' ticks together, ms.
+    pub total_ms: f64,
+    /// Per UAV and simulated second, averaged over the UAVs, ms/s.
+    pub ms_per_sim_s: f64,
+    /// One tick of one UAV.
+    pub tick_ms: SolveTimes,
+    pub per_uav: Vec<UavCpu>,
+}
+
+/// One UAV's planner time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UavCpu {
+    pub uav: u32,
+    pub ticks: u64,
+    pub total_ms: f64,
+    pub ms_per_sim_s: f64,
+    pub tick_median_ms: f64,
+    pub tick_p99_ms: f64,
+}
+
 /// Wall time per local problem, ms.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolveTimes {
@@ -341,6 +366,8 @@ pub struct Metrics {
     pub cost: Cost,
     pub local_solve_ms: SolveTimes,
     pub local_solve_evaluations_mean: f64,
+    /// Everything either planner did on every tick, not only its solves.
+    pub planner_cpu: PlannerCpu,
     pub local_solve: LocalSolve,
     pub messages: Messages,
     pub per_uav: Vec<UavMetric>,

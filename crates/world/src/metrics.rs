@@ -6,8 +6,8 @@ use brain::{Messages, Outcome, SolveSample};
 use planner::{PlannerKind, Unmet, Violation};
 use results::{
     ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, ArrivalMetric, Collisions, Cost, FailedAgent, FormationMetric,
-    Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, RunMode, SCHEMA_VERSION,
-    SolveTimes, UavMetric, UnresolvedConflict,
+    Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, PlannerCpu, RunMode,
+    SCHEMA_VERSION, SolveTimes, UavCpu, UavMetric, UnresolvedConflict,
 };
 
 use crate::record::{Arrival, Recorder};
@@ -26,16 +26,24 @@ pub(crate) struct Tally {
     pub unmet: Vec<Vec<Unmet>>,
     /// Agents that died, in the order they did.
     pub failed: Vec<FailedAgent>,
+    /// Each UAV's tick times, ms, by UAV index.
+    pub ticks: Vec<Vec<f64>>,
 }
 
 impl Tally {
     pub fn new(uavs: usize) -> Tally {
-        Tally { replans: vec![0; uavs], unmet: vec![Vec::new(); uavs], ..Tally::default() }
+        Tally {
+            replans: vec![0; uavs],
+            unmet: vec![Vec::new(); uavs],
+            ticks: vec![Vec::new(); uavs],
+            ..Tally::default()
+        }
     }
 
     /// One step of UAV `i` (id `uav`).
     pub fn add(&mut self, i: usize, uav: u32, outcome: Outcome) {
         self.replans[i] += outcome.solves.len() as u64;
+        self.ticks[i].push(outcome.tick_ms);
         self.solves.extend(outcome.solves);
         self.unresolved.extend(outcome.unresolved.iter().map(|u| UnresolvedConflict {
             t_s: u.t,
@@ -57,9 +65,38 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
-/// Median, p99 and max of wall times in ms.
-pub fn solve_times(samples: &[SolveSample]) -> SolveTimes {
-    let mut ms: Vec<f64> = samples.iter().map(|s| s.wall_ms).collect();
+/// The planners' time per tick and per UAV over `sim_s` simulated seconds.
+fn planner_cpu(ticks: &[Vec<f64>], ids: &[u32], sim_s: f64) -> PlannerCpu {
+    let per_sim = |ms: f64| if sim_s > 0.0 { ms / sim_s } else { 0.0 };
+    let per_uav: Vec<UavCpu> = ticks
+        .iter()
+        .zip(ids)
+        .map(|(t, &uav)| {
+            let mut sorted = t.clone();
+            sorted.sort_by(f64::total_cmp);
+            let total_ms = t.iter().sum::<f64>();
+            UavCpu {
+                uav,
+                ticks: t.len() as u64,
+                total_ms,
+                ms_per_sim_s: per_sim(total_ms),
+                tick_median_ms: quantile(&sorted, 0.5),
+                tick_p99_ms: quantile(&sorted, 0.99),
+            }
+        })
+        .collect();
+    let total_ms = per_uav.iter().map(|u| u.total_ms).sum::<f64>();
+    let all: Vec<f64> = ticks.iter().flatten().copied().collect();
+    PlannerCpu {
+        total_ms,
+        ms_per_sim_s: if per_uav.is_empty() { 0.0 } else { per_sim(total_ms) / per_uav.len() as f64 },
+        tick_ms: times(all),
+        per_uav,
+    }
+}
+
+/// Count, mean, median, p99 and max of times in ms.
+fn times(mut ms: Vec<f64>) -> SolveTimes {
     ms.sort_by(f64::total_cmp);
     SolveTimes {
         count: ms.len() as u64,
@@ -68,6 +105,11 @@ pub fn solve_times(samples: &[SolveSample]) -> SolveTimes {
         p99: quantile(&ms, 0.99),
         max: ms.last().copied().unwrap_or(0.0),
     }
+}
+
+/// Median, p99 and max of wall times in ms.
+pub fn solve_times(samples: &[SolveSample]) -> SolveTimes {
+    times(samples.iter().map(|s| s.wall_ms).collect())
 }
 
 /// The metrics of a run flown with `opts` and `seed` in `mode`.
@@ -83,6 +125,7 @@ pub(crate) fn build(
     let m = world.mission();
     let solves = &tally.solves;
     let n = world.len();
+    let ids: Vec<u32> = m.uavs[..n].iter().map(|u| u.id).collect();
     let mut groups: BTreeMap<(usize, u64), Vec<&Arrival>> = BTreeMap::new();
     for a in &rec.arrivals {
         groups.entry((a.task, (a.time * 1e6).round() as u64)).or_default().push(a);
@@ -248,6 +291,7 @@ pub(crate) fn build(
             solves.iter().map(|s| f64::from(s.solve.evaluations())).sum::<f64>() / solves.len() as f64
         },
         local_solve: LocalSolve { infeasible },
+        planner_cpu: planner_cpu(&tally.ticks, &ids, world.time()),
         messages: tally.messages,
         per_uav: (0..n)
             .map(|i| UavMetric {
