@@ -30,6 +30,11 @@ pub struct CompareArgs {
     /// Override the config's seed (both planners get the same).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Fly each planner with this many seeds (the seed and the ones after it) and report every
+    /// metric's mean, standard deviation, minimum and maximum; the figures and tables are the
+    /// first seed's.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub seeds: u64,
     /// How many UAVs fly: the first N of the config (default: all).
     #[arg(long)]
     pub uavs: Option<usize>,
@@ -47,6 +52,18 @@ struct Comparison {
     taug: Metrics,
     dmpc: Metrics,
     ratios: Ratios,
+    /// With `--seeds N` above 1: every metric across the seeds, tau-G then DMPC.
+    across_seeds: Option<AcrossSeeds>,
+}
+
+/// The metrics of every seed's runs, summarised.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct AcrossSeeds {
+    /// Each row's `sides` are tau-G, then DMPC.
+    #[serde(flatten)]
+    across: crate::seeds::Across,
+    /// No `[disturbance]` and no intruders: only PSO draws from the seed.
+    calm: bool,
 }
 
 /// tau-G / DMPC; None (`null`) where DMPC's value is zero or either is not a number.
@@ -111,7 +128,7 @@ impl Comparison {
             planner_cpu_total: ratio(t.planner_cpu.total_ms, d.planner_cpu.total_ms),
             formation_error: ratio(t.formation.mean_position_error_m, d.formation.mean_position_error_m),
         };
-        Comparison { config: t.config.clone(), mode: t.mode, seed: t.seed, ratios, taug, dmpc }
+        Comparison { config: t.config.clone(), mode: t.mode, seed: t.seed, ratios, taug, dmpc, across_seeds: None }
     }
 }
 
@@ -130,31 +147,17 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
             a.config.display()
         )));
     }
+    let base = a.seed.unwrap_or(mission.config.mission.seed);
+    let seeds: Vec<u64> = (0..a.seeds).map(|k| base.wrapping_add(k)).collect();
     let mut ok = true;
-    for (planner, dir) in [(PlannerArg::Taug, "taug"), (PlannerArg::Dmpc, "dmpc")] {
-        let dir = out.join(dir);
-        eprintln!("launcher: flying {} into {}", planner.kind().label(), dir.display());
-        if a.in_process {
-            let opts = RunOptions { seed: a.seed, ..RunOptions::new(planner.kind(), uavs) };
-            let result = world::run(mission.clone(), opts, &WallClock::new(), &mut |_| {})
-                .map_err(|e| Failure::Usage(e.to_string()))?;
-            store::write_run(&dir, &mission, &result.metrics, &result.recorder.samples)?;
-        } else {
-            let args = MissionArgs {
-                config: Some(a.config.clone()),
-                uavs: Some(uavs),
-                out: Some(dir.clone()),
-                speed: None,
-                in_process: false,
-                planning: Planning { planner, solver: None, seed: a.seed },
-            };
-            let flown = fly_processes(&a.config, uavs, &dir, &args)?;
-            if flown.interrupted {
+    for (k, &seed) in seeds.iter().enumerate() {
+        let root = if k == 0 { out.clone() } else { seed_dir(&out, seed) };
+        match fly_pair(a, &mission, uavs, &root, if a.seeds == 1 { a.seed } else { Some(seed) })? {
+            Flown::Interrupted => {
                 eprintln!("launcher: interrupted; the results so far are in {}", out.display());
                 return Ok(ExitCode::FAILURE);
             }
-            // A collision is a result to report, not a failure of the comparison; a lost agent is.
-            ok &= flown.agents_ok;
+            Flown::Done { agents_ok } => ok &= agents_ok,
         }
     }
     let taug = store::read_run(&out.join("taug"))?;
@@ -168,9 +171,22 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
             )));
         }
     }
+    let mut across = None;
+    if seeds.len() > 1 {
+        let mut sides: [Vec<Metrics>; 2] = [vec![taug.metrics.clone()], vec![dmpc.metrics.clone()]];
+        for &seed in &seeds[1..] {
+            for (side, planner) in sides.iter_mut().zip([PlannerKind::TauG, PlannerKind::Dmpc]) {
+                side.push(store::read_metrics(&seed_dir(&out, seed).join(planner_dir(planner)).join("metrics.json"))?);
+            }
+        }
+        let refs: Vec<Vec<&Metrics>> = sides.iter().map(|s| s.iter().collect()).collect();
+        let calm = mission.config.disturbance.is_calm() && mission.intruders.is_empty();
+        let rows = crate::seeds::spreads(&refs);
+        across = Some(AcrossSeeds { across: crate::seeds::Across { seeds: seeds.clone(), rows }, calm });
+    }
     let figures = plots::compare(&mission, &taug.figures_input(), &dmpc.figures_input())
         .map_err(|e| anyhow::anyhow!("drawing the figures: {e}"))?;
-    let comparison = Comparison::new(taug.metrics, dmpc.metrics);
+    let comparison = Comparison { across_seeds: across, ..Comparison::new(taug.metrics, dmpc.metrics) };
     store::write_json(&out.join("comparison.json"), &comparison)?;
     store::write_figures(&out.join("plots"), &figures)?;
     let report = report(&comparison, &figures);
@@ -178,6 +194,57 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
     std::fs::write(&path, &report).map_err(|e| Failure::Other(anyhow::anyhow!("writing {}: {e}", path.display())))?;
     crate::emit(&format!("{report}\nwritten: {}/{{comparison.json,report.md,plots/,taug/,dmpc/}}\n", out.display()))?;
     Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+/// Where the runs of a seed after the first go.
+fn seed_dir(out: &std::path::Path, seed: u64) -> PathBuf {
+    out.join("seeds").join(seed.to_string())
+}
+
+/// How a pair of runs ended.
+enum Flown {
+    Interrupted,
+    /// Both flew; `agents_ok` is false when an agent process was lost.
+    Done {
+        agents_ok: bool,
+    },
+}
+
+/// Flies tau-G and then DMPC with `seed` into `root/taug` and `root/dmpc`.
+fn fly_pair(
+    a: &CompareArgs,
+    mission: &scenario::Mission,
+    uavs: usize,
+    root: &std::path::Path,
+    seed: Option<u64>,
+) -> Result<Flown, Failure> {
+    let mut ok = true;
+    for (planner, dir) in [(PlannerArg::Taug, "taug"), (PlannerArg::Dmpc, "dmpc")] {
+        let dir = root.join(dir);
+        eprintln!("launcher: flying {} into {}", planner.kind().label(), dir.display());
+        if a.in_process {
+            let opts = RunOptions { seed, ..RunOptions::new(planner.kind(), uavs) };
+            let result = world::run(mission.clone(), opts, &WallClock::new(), &mut |_| {})
+                .map_err(|e| Failure::Usage(e.to_string()))?;
+            store::write_run(&dir, &mission, &result.metrics, &result.recorder.samples)?;
+        } else {
+            let args = MissionArgs {
+                config: Some(a.config.clone()),
+                uavs: Some(uavs),
+                out: Some(dir.clone()),
+                speed: None,
+                in_process: false,
+                planning: Planning { planner, solver: None, seed },
+            };
+            let flown = fly_processes(&a.config, uavs, &dir, &args)?;
+            if flown.interrupted {
+                return Ok(Flown::Interrupted);
+            }
+            // A collision is a result to report, not a failure of the comparison; a lost agent is.
+            ok &= flown.agents_ok;
+        }
+    }
+    Ok(Flown::Done { agents_ok: ok })
 }
 
 /// The folder each planner's run is written to.
@@ -234,6 +301,25 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
             RunMode::InProcess => "in one process",
         }
     );
+    if let Some(x) = &c.across_seeds {
+        let list: Vec<String> = x.across.seeds.iter().map(u64::to_string).collect();
+        say!(o, "## Across {} seeds\n", x.across.seeds.len());
+        say!(
+            o,
+            "Each planner flew seeds {} (`seeds/<seed>/` beside the first). Mean ± standard deviation [minimum, \
+             maximum] over the runs; the tables and figures after this one are seed {}'s.\n",
+            list.join(", "),
+            c.seed
+        );
+        if x.calm {
+            say!(
+                o,
+                "This mission has no `[disturbance]` and no intruders: only PSO draws from the seed, so tau-G with \
+                 SQP, DMPC and the world repeat exactly and only the computation times vary.\n"
+            );
+        }
+        say!(o, "{}", crate::seeds::table(&["tau-G DRHO", "DMPC"], &x.across.rows));
+    }
     say!(o, "## Receding optimizations and arrivals (paper Table 6)\n");
     say!(o, "| arrival | tau-G position error | tau-G velocity error | DMPC position error | DMPC velocity error |");
     say!(o, "|---|---|---|---|---|");

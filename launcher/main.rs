@@ -12,6 +12,7 @@ mod args;
 mod check;
 mod compare;
 mod mission;
+mod seeds;
 mod solvers;
 mod track;
 mod trajectory;

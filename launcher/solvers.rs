@@ -21,6 +21,10 @@ pub struct SolversArgs {
     /// Seed (default: the config's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Fly each solver with this many seeds (the seed and the ones after it); the table is the
+    /// first seed's, followed by every metric's mean, standard deviation, minimum and maximum.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub seeds: u64,
 }
 
 /// One solver's line of the table (and of `--json`).
@@ -63,18 +67,34 @@ impl Row {
 struct Table {
     sqp: Row,
     pso: Row,
+    /// With `--seeds` above 1: the seeds, and each metric across them (SQP, then PSO).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    across_seeds: Option<crate::seeds::Across>,
 }
 
 pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
     let mission = app::cli::load_mission(&args.config)?;
     let uavs = mission.uavs.len();
-    let fly = |kind: SolverKind| -> Result<Row, Failure> {
-        let opts = RunOptions { solver: Some(kind), seed: args.seed, ..RunOptions::new(PlannerKind::TauG, uavs) };
+    let fly = |kind: SolverKind, seed: Option<u64>| -> Result<Metrics, Failure> {
+        let opts = RunOptions { solver: Some(kind), seed, ..RunOptions::new(PlannerKind::TauG, uavs) };
         let result =
             run(mission.clone(), opts, &WallClock::new(), &mut |_| {}).map_err(|e| Failure::Usage(e.to_string()))?;
-        Ok(Row::of(&result.metrics))
+        Ok(result.metrics)
     };
-    let table = Table { sqp: fly(SolverKind::Sqp)?, pso: fly(SolverKind::Pso)? };
+    let base = args.seed.unwrap_or(mission.config.mission.seed);
+    let seeds: Vec<u64> = (0..args.seeds).map(|k| base.wrapping_add(k)).collect();
+    let mut runs: [Vec<Metrics>; 2] = [Vec::new(), Vec::new()];
+    for (k, &seed) in seeds.iter().enumerate() {
+        let seed = if k == 0 && args.seeds == 1 { args.seed } else { Some(seed) };
+        for (side, kind) in runs.iter_mut().zip([SolverKind::Sqp, SolverKind::Pso]) {
+            side.push(fly(kind, seed)?);
+        }
+    }
+    let across = (seeds.len() > 1).then(|| {
+        let refs: Vec<Vec<&Metrics>> = runs.iter().map(|s| s.iter().collect()).collect();
+        crate::seeds::Across { seeds: seeds.clone(), rows: crate::seeds::spreads(&refs) }
+    });
+    let table = Table { sqp: Row::of(&runs[0][0]), pso: Row::of(&runs[1][0]), across_seeds: across };
     if args.json {
         let text = serde_json::to_string_pretty(&table).map_err(anyhow::Error::from)?;
         return crate::emit(&format!("{text}\n"));
@@ -110,6 +130,11 @@ pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
             r.collisions,
             r.min_separation_m.unwrap_or(f64::NAN)
         );
+    }
+    if let Some(x) = &table.across_seeds {
+        let list: Vec<String> = x.seeds.iter().map(u64::to_string).collect();
+        say!(o, "\nAcross seeds {} (the table above is seed {}'s):\n", list.join(", "), x.seeds[0]);
+        say!(o, "{}", crate::seeds::table(&["SQP", "PSO"], &x.rows));
     }
     crate::emit(&o)
 }

@@ -108,3 +108,44 @@ fn compare_writes_both_runs_the_comparison_the_report_and_the_plots() {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+#[test]
+fn compare_over_seeds_reports_the_spread_of_every_metric() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-compare-seeds-{}", std::process::id()));
+    let cfg = dir.join("windy.toml");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(format!("{}/configs/crossing.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+        + "\n[disturbance]\nwind_mean = [2.0, 0.0, 0.0]\ngust_std = 1.0\nposition_noise_std = 0.05\n";
+    std::fs::write(&cfg, text).unwrap();
+    let compare = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(["compare", cfg.to_str().unwrap(), "--in-process", "--seed", "5", "--out", dir.to_str().unwrap()])
+            .args(extra)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let out = compare(&["--seeds", "3"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for seed in [6, 7] {
+        for planner in ["taug", "dmpc"] {
+            assert!(dir.join(format!("seeds/{seed}/{planner}/metrics.json")).exists(), "seed {seed} {planner}");
+        }
+    }
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("comparison.json")).unwrap()).unwrap();
+    assert_eq!(c["across_seeds"]["seeds"], serde_json::json!([5, 6, 7]));
+    let rows = c["across_seeds"]["rows"].as_array().unwrap();
+    let worst = rows.iter().find(|r| r["metric"] == "worst_arrival_position").unwrap();
+    let taug = &worst["sides"][0];
+    assert_eq!(taug["runs"], 3);
+    assert!(taug["min"].as_f64() <= taug["mean"].as_f64() && taug["mean"].as_f64() <= taug["max"].as_f64());
+    assert!(taug["std"].as_f64().unwrap() > 0.0, "the seeds' gusts differ: {worst}");
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("## Across 3 seeds") && report.contains("seeds 5, 6, 7"), "{report}");
+    assert!(report.contains("planner, every tick, per UAV-second"), "{report}");
+    let bad = compare(&["--seeds", "0"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--seeds"));
+    std::fs::remove_dir_all(&dir).ok();
+}

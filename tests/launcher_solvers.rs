@@ -27,3 +27,19 @@ fn table_4_on_middle10() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn solvers_over_seeds_adds_the_spread() {
+    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["solvers", "configs/crossing.toml", "--seeds", "2", "--json"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["across_seeds"]["seeds"], serde_json::json!([1, 2]));
+    let rows = v["across_seeds"]["rows"].as_array().unwrap();
+    assert!(rows.iter().all(|r| r["sides"].as_array().map(Vec::len) == Some(2)), "SQP and PSO in every row");
+    let collisions = rows.iter().find(|r| r["metric"] == "collisions").unwrap();
+    assert_eq!(collisions["sides"][1]["max"], 0.0, "PSO collides with no seed");
+}
