@@ -226,7 +226,7 @@ fn fly_pair(
             let opts = RunOptions { seed, ..RunOptions::new(planner.kind(), uavs) };
             let result = world::run(mission.clone(), opts, &WallClock::new(), &mut |_| {})
                 .map_err(|e| Failure::Usage(e.to_string()))?;
-            store::write_run(&dir, &mission, &result.metrics, &result.recorder.samples)?;
+            store::write_run(&dir, mission, &result.metrics, &result.recorder.samples)?;
         } else {
             let args = MissionArgs {
                 config: Some(a.config.clone()),
