@@ -51,15 +51,20 @@ struct Comparison {
     seed: u64,
     taug: Metrics,
     dmpc: Metrics,
+    /// The DMPC that tracks a timed reference (MATH.md 10): the strongest fair DMPC.
+    dmpc_timed: Metrics,
+    /// tau-G / DMPC.
     ratios: Ratios,
-    /// With `--seeds N` above 1: every metric across the seeds, tau-G then DMPC.
+    /// tau-G / timed DMPC.
+    ratios_timed: Ratios,
+    /// With `--seeds N` above 1: every metric across the seeds, tau-G, DMPC, timed DMPC.
     across_seeds: Option<AcrossSeeds>,
 }
 
 /// The metrics of every seed's runs, summarised.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 struct AcrossSeeds {
-    /// Each row's `sides` are tau-G, then DMPC.
+    /// Each row's `sides` are tau-G, DMPC and timed DMPC.
     #[serde(flatten)]
     across: crate::seeds::Across,
     /// No `[disturbance]` and no intruders: only PSO draws from the seed.
@@ -98,8 +103,26 @@ fn ratio(a: f64, b: f64) -> Option<f64> {
 }
 
 impl Comparison {
-    fn new(taug: Metrics, dmpc: Metrics) -> Comparison {
-        let (t, d) = (&taug, &dmpc);
+    fn new(taug: Metrics, dmpc: Metrics, dmpc_timed: Metrics) -> Comparison {
+        let ratios = Ratios::of(&taug, &dmpc);
+        let ratios_timed = Ratios::of(&taug, &dmpc_timed);
+        Comparison {
+            config: taug.config.clone(),
+            mode: taug.mode,
+            seed: taug.seed,
+            ratios,
+            ratios_timed,
+            taug,
+            dmpc,
+            dmpc_timed,
+            across_seeds: None,
+        }
+    }
+}
+
+impl Ratios {
+    /// tau-G's metrics over another planner's.
+    fn of(t: &Metrics, d: &Metrics) -> Ratios {
         let legs = t
             .cost
             .tracking_legs
@@ -118,7 +141,7 @@ impl Comparison {
                 })
             })
             .collect();
-        let ratios = Ratios {
+        Ratios {
             cost_total: ratio(t.cost.total, d.cost.total),
             cost_tracking: ratio(t.cost.tracking, d.cost.tracking),
             cost_tracking_legs: legs,
@@ -127,8 +150,7 @@ impl Comparison {
             solve_ms_p99: ratio(t.local_solve_ms.p99, d.local_solve_ms.p99),
             planner_cpu_total: ratio(t.planner_cpu.total_ms, d.planner_cpu.total_ms),
             formation_error: ratio(t.formation.mean_position_error_m, d.formation.mean_position_error_m),
-        };
-        Comparison { config: t.config.clone(), mode: t.mode, seed: t.seed, ratios, taug, dmpc, across_seeds: None }
+        }
     }
 }
 
@@ -162,7 +184,8 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
     }
     let taug = store::read_run(&out.join("taug"))?;
     let dmpc = store::read_run(&out.join("dmpc"))?;
-    for (run, planner) in [(&taug, PlannerKind::TauG), (&dmpc, PlannerKind::Dmpc)] {
+    let timed = store::read_run(&out.join(planner_dir(PlannerKind::DmpcTimed)))?;
+    for (run, planner) in [(&taug, PlannerKind::TauG), (&dmpc, PlannerKind::Dmpc), (&timed, PlannerKind::DmpcTimed)] {
         if run.metrics.planner != planner {
             return Err(Failure::Other(anyhow::anyhow!(
                 "{}: flown by {}, expected {planner}",
@@ -173,9 +196,11 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
     }
     let mut across = None;
     if seeds.len() > 1 {
-        let mut sides: [Vec<Metrics>; 2] = [vec![taug.metrics.clone()], vec![dmpc.metrics.clone()]];
+        let mut sides: [Vec<Metrics>; 3] =
+            [vec![taug.metrics.clone()], vec![dmpc.metrics.clone()], vec![timed.metrics.clone()]];
         for &seed in &seeds[1..] {
-            for (side, planner) in sides.iter_mut().zip([PlannerKind::TauG, PlannerKind::Dmpc]) {
+            for (side, planner) in sides.iter_mut().zip([PlannerKind::TauG, PlannerKind::Dmpc, PlannerKind::DmpcTimed])
+            {
                 side.push(store::read_metrics(&seed_dir(&out, seed).join(planner_dir(planner)).join("metrics.json"))?);
             }
         }
@@ -186,13 +211,16 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
     }
     let figures = plots::compare(&mission, &taug.figures_input(), &dmpc.figures_input())
         .map_err(|e| anyhow::anyhow!("drawing the figures: {e}"))?;
-    let comparison = Comparison { across_seeds: across, ..Comparison::new(taug.metrics, dmpc.metrics) };
+    let comparison = Comparison { across_seeds: across, ..Comparison::new(taug.metrics, dmpc.metrics, timed.metrics) };
     store::write_json(&out.join("comparison.json"), &comparison)?;
     store::write_figures(&out.join("plots"), &figures)?;
     let report = report(&comparison, &figures);
     let path = out.join("report.md");
     std::fs::write(&path, &report).map_err(|e| Failure::Other(anyhow::anyhow!("writing {}: {e}", path.display())))?;
-    crate::emit(&format!("{report}\nwritten: {}/{{comparison.json,report.md,plots/,taug/,dmpc/}}\n", out.display()))?;
+    crate::emit(&format!(
+        "{report}\nwritten: {}/{{comparison.json,report.md,plots/,taug/,dmpc/,dmpc-timed/}}\n",
+        out.display()
+    ))?;
     Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
@@ -210,7 +238,7 @@ enum Flown {
     },
 }
 
-/// Flies tau-G and then DMPC with `seed` into `root/taug` and `root/dmpc`.
+/// Flies tau-G, DMPC and timed DMPC with `seed` into `root/taug`, `root/dmpc`, `root/dmpc-timed`.
 fn fly_pair(
     a: &CompareArgs,
     mission: &scenario::Mission,
@@ -219,8 +247,8 @@ fn fly_pair(
     seed: Option<u64>,
 ) -> Result<Flown, Failure> {
     let mut ok = true;
-    for (planner, dir) in [(PlannerArg::Taug, "taug"), (PlannerArg::Dmpc, "dmpc")] {
-        let dir = root.join(dir);
+    for planner in [PlannerArg::Taug, PlannerArg::Dmpc, PlannerArg::DmpcTimed] {
+        let dir = root.join(planner_dir(planner.kind()));
         eprintln!("launcher: flying {} into {}", planner.kind().label(), dir.display());
         if a.in_process {
             let opts = RunOptions { seed, ..RunOptions::new(planner.kind(), uavs) };
@@ -252,6 +280,7 @@ fn planner_dir(p: PlannerKind) -> &'static str {
     match p {
         PlannerKind::TauG => "taug",
         PlannerKind::Dmpc => "dmpc",
+        PlannerKind::DmpcTimed => "dmpc-timed",
     }
 }
 
@@ -318,7 +347,7 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
                  SQP, DMPC and the world repeat exactly and only the computation times vary.\n"
             );
         }
-        say!(o, "{}", crate::seeds::table(&["tau-G DRHO", "DMPC"], &x.across.rows));
+        say!(o, "{}", crate::seeds::table(&["tau-G DRHO", "DMPC", "timed DMPC"], &x.across.rows));
     }
     say!(o, "## Receding optimizations and arrivals (paper Table 6)\n");
     say!(o, "| arrival | tau-G position error | tau-G velocity error | DMPC position error | DMPC velocity error |");
@@ -385,6 +414,22 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
             x.collisions.uav_ground
         );
     }
+    say!(o, "\n## The timed DMPC beside both (MATH.md 10)\n");
+    say!(
+        o,
+        "The paper's DMPC drives to each goal position with no time. The timed DMPC (`--planner dmpc-timed`) keeps \
+         its QP and tracks, over the horizon, a minimum-jerk reference that meets each goal's arrival time and \
+         velocity, recomputed every period: the strongest fair DMPC. Same mission, seed and world.\n"
+    );
+    say!(o, "{}", crate::seeds::values(&["tau-G DRHO", "DMPC", "timed DMPC"], &[t, d, &c.dmpc_timed]));
+    let rt = &c.ratios_timed;
+    say!(
+        o,
+        "tau-G / timed DMPC: cost {}, tracking cost {}, planner time over every tick {}.\n",
+        rt.cost_total.map_or("n/a".to_string(), |x| format!("{x:.4}")),
+        rt.cost_tracking.map_or("n/a".to_string(), |x| format!("{x:.4}")),
+        rt.planner_cpu_total.map_or("n/a".to_string(), |x| format!("{x:.3}"))
+    );
     let r = &c.ratios;
     say!(o, "\n## Cost per tracking leg (paper Fig. 12)\n");
     if r.cost_tracking_legs.is_empty() {

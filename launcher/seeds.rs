@@ -114,6 +114,9 @@ fn num(x: f64) -> String {
     // Below what the table shows (the sum of equal values is not always exact).
     if x.abs() < 1e-9 {
         "0".to_string()
+    } else if x.fract() == 0.0 && x.abs() < 1e6 {
+        // Counts (collisions, misses) read as counts.
+        format!("{x:.0}")
     } else if x.abs() >= 100.0 {
         format!("{x:.1}")
     } else if x.abs() >= 1.0 {
@@ -151,6 +154,16 @@ pub fn spreads(sides: &[Vec<&Metrics>]) -> Vec<SpreadRow> {
         .collect()
 }
 
+/// One run per side: each metric's value, as a markdown table with one column per side name.
+pub fn values(names: &[&str], runs: &[&Metrics]) -> String {
+    let mut o = format!("| metric | {} |\n|---|{}\n", names.join(" | "), "---|".repeat(names.len()));
+    for metric in SeedMetric::ALL {
+        let cells: Vec<String> = runs.iter().map(|m| metric.of(m).map_or("–".to_string(), num)).collect();
+        o.push_str(&format!("| {} | {} |\n", metric.label(), cells.join(" | ")));
+    }
+    o
+}
+
 /// The markdown table of `rows` with one column per side name.
 pub fn table(names: &[&str], rows: &[SpreadRow]) -> String {
     let mut o = format!("| metric | {} |\n|---|{}\n", names.join(" | "), "---|".repeat(names.len()));
@@ -172,6 +185,6 @@ mod tests {
         assert!((s.std - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
         assert_eq!(Spread::of(&[7.0]).unwrap().std, 0.0);
         assert_eq!(Spread::of(&[]), None);
-        assert_eq!(Spread::of(&[0.5, 1.5]).unwrap().show(), "1.000 ± 0.7071 [0.5000, 1.500]");
+        assert_eq!(Spread::of(&[0.5, 1.5]).unwrap().show(), "1 ± 0.7071 [0.5000, 1.500]");
     }
 }

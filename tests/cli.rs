@@ -97,9 +97,13 @@ fn compare_writes_both_runs_the_comparison_the_report_and_the_plots() {
         assert_eq!(c["mode"], mode);
         assert_eq!(c["taug"]["planner"], "taug-drho");
         assert_eq!(c["dmpc"]["planner"], "dmpc");
-        assert!(c["ratios"]["cost_total"].is_number());
+        assert_eq!(c["dmpc_timed"]["planner"], "dmpc-timed");
+        assert!(dir.join("dmpc-timed/metrics.json").exists(), "{mode}: the timed DMPC's run");
+        assert!(c["ratios"]["cost_total"].is_number() && c["ratios_timed"]["cost_total"].is_number());
         let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
-        for part in ["Table 6", "Table 7", "Table 8", "Cost ratio", "Which planner", "](plots/tracks.png)"] {
+        for part in
+            ["Table 6", "Table 7", "Table 8", "Cost ratio", "Which planner", "](plots/tracks.png)", "timed DMPC beside"]
+        {
             assert!(report.contains(part), "{mode}: {part}");
         }
         // The report's numbers are the runs' numbers.
@@ -128,7 +132,7 @@ fn compare_over_seeds_reports_the_spread_of_every_metric() {
     let out = compare(&["--seeds", "3"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for seed in [6, 7] {
-        for planner in ["taug", "dmpc"] {
+        for planner in ["taug", "dmpc", "dmpc-timed"] {
             assert!(dir.join(format!("seeds/{seed}/{planner}/metrics.json")).exists(), "seed {seed} {planner}");
         }
     }
@@ -139,6 +143,7 @@ fn compare_over_seeds_reports_the_spread_of_every_metric() {
     let worst = rows.iter().find(|r| r["metric"] == "worst_arrival_position").unwrap();
     let taug = &worst["sides"][0];
     assert_eq!(taug["runs"], 3);
+    assert_eq!(worst["sides"].as_array().map(Vec::len), Some(3), "tau-G, DMPC and timed DMPC");
     assert!(taug["min"].as_f64() <= taug["mean"].as_f64() && taug["mean"].as_f64() <= taug["max"].as_f64());
     assert!(taug["std"].as_f64().unwrap() > 0.0, "the seeds' gusts differ: {worst}");
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();

@@ -46,6 +46,9 @@ pub enum PlannerArg {
     Taug,
     /// The DMPC baseline (MATH.md 7).
     Dmpc,
+    /// The DMPC baseline tracking a timed reference that meets every arrival time and velocity
+    /// (MATH.md 10).
+    DmpcTimed,
 }
 
 impl PlannerArg {
@@ -53,6 +56,7 @@ impl PlannerArg {
         match self {
             PlannerArg::Taug => PlannerKind::TauG,
             PlannerArg::Dmpc => PlannerKind::Dmpc,
+            PlannerArg::DmpcTimed => PlannerKind::DmpcTimed,
         }
     }
 }

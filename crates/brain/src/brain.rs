@@ -24,14 +24,17 @@ impl Brain {
                 setup::goals(m, i),
                 setup::solids(m),
             ))),
-            PlannerKind::Dmpc => Brain::Dmpc(Box::new(DmpcCore::new(
-                m.uavs[i].id,
-                setup::dmpc_config(m),
-                m.config.params.r_comm,
-                setup::goals(m, i),
-                setup::solids(m),
-                setup::body_model(m),
-            ))),
+            PlannerKind::Dmpc | PlannerKind::DmpcTimed => {
+                let core = DmpcCore::new(
+                    m.uavs[i].id,
+                    setup::dmpc_config(m),
+                    m.config.params.r_comm,
+                    setup::goals(m, i),
+                    setup::solids(m),
+                    setup::body_model(m),
+                );
+                Brain::Dmpc(Box::new(if kind == PlannerKind::DmpcTimed { core.timed() } else { core }))
+            }
         }
     }
 

@@ -127,6 +127,7 @@ fn dmpc_qp(b: Bencher, n: usize) {
             v0,
             u_prev: DVec3::ZERO,
             goal: DVec3::new(40.0, 10.0, -20.0),
+            reference: None,
             previous: None,
             neighbours: black_box(&nbs),
             margins: &[],

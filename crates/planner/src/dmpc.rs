@@ -59,6 +59,11 @@ pub struct DmpcConfig {
     pub trigger_margin: f64,
     /// The neighbours' separation normals turn this far (degrees) so that agents pass on the right.
     pub keep_right_deg: f64,
+    /// Timed DMPC (MATH.md 10): stage weights on the reference's positions and velocities, and
+    /// on the step that meets a goal's arrival time.
+    pub q_ref_p: f64,
+    pub q_ref_v: f64,
+    pub q_ref_pin: f64,
 }
 
 impl Default for DmpcConfig {
@@ -80,6 +85,9 @@ impl Default for DmpcConfig {
             slack_min: -0.05,
             trigger_margin: 1.0,
             keep_right_deg: 15.0,
+            q_ref_p: 1000.0,
+            q_ref_v: 300.0,
+            q_ref_pin: 10000.0,
         }
     }
 }
@@ -92,6 +100,9 @@ pub struct DmpcProblem<'a> {
     /// The input applied during the last period (for the input-change cost).
     pub u_prev: DVec3,
     pub goal: DVec3,
+    /// Timed DMPC: the reference at steps 1..=Np, tracked over the horizon instead of the
+    /// terminal goal term.
+    pub reference: Option<&'a [RefPoint]>,
     /// Own prediction of the previous period at this period's steps (1..=Np), if any.
     pub previous: Option<&'a [DVec3]>,
     /// Neighbours' predicted positions at this period's steps (1..=Np).
@@ -104,6 +115,15 @@ pub struct DmpcProblem<'a> {
     /// Known solids.
     pub solids: &'a [Solid],
     pub cfg: &'a DmpcConfig,
+}
+
+/// The timed reference at one step: where and how fast to be, and whether this step meets an
+/// arrival (weighted `q_ref_pin`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefPoint {
+    pub p: DVec3,
+    pub v: DVec3,
+    pub pin: bool,
 }
 
 /// The QP's answer.
@@ -301,13 +321,28 @@ impl DmpcProblem<'_> {
         let w_q = if self.p0.distance(self.goal) < 1.0 { cfg.q_near } else { cfg.q };
         let w_s = if ne > 0 { cfg.s_collision } else { cfg.s };
         let l = &lam[np - 1];
-        for a in 0..3 {
-            let off = terminal_base[a] - self.goal[a];
+        // Σ w (base + cᵀU - target)² for one axis, added to P and q.
+        let square = |p: &mut Vec<Vec<f64>>, q: &mut Vec<f64>, a: usize, c: &[f64], off: f64, w: f64| {
             for i in 0..nc {
-                q[idx(i, a)] += 2.0 * w_q * off * l[i];
+                q[idx(i, a)] += 2.0 * w * off * c[i];
                 for j in 0..nc {
-                    p[idx(i, a)][idx(j, a)] += 2.0 * w_q * l[i] * l[j];
+                    p[idx(i, a)][idx(j, a)] += 2.0 * w * c[i] * c[j];
                 }
+            }
+        };
+        for a in 0..3 {
+            match self.reference {
+                None => square(&mut p, &mut q, a, l, terminal_base[a] - self.goal[a], w_q),
+                Some(r) => {
+                    for (k, rk) in r.iter().enumerate().take(np) {
+                        let base_p = self.p0[a] + self.v0[a] * ((k + 1) as f64 * cfg.h);
+                        let (wp, wv) = if rk.pin { (cfg.q_ref_pin, cfg.q_ref_pin) } else { (cfg.q_ref_p, cfg.q_ref_v) };
+                        square(&mut p, &mut q, a, &lam[k], base_p - rk.p[a], wp);
+                        square(&mut p, &mut q, a, &mu[k], self.v0[a] - rk.v[a], wv);
+                    }
+                }
+            }
+            for i in 0..nc {
                 p[idx(i, a)][idx(i, a)] += 2.0 * cfg.r;
                 // Input change: (U_0 - u_prev)² + Σ (U_m - U_{m-1})².
                 p[idx(i, a)][idx(i, a)] += 2.0 * w_s * if i + 1 < nc { 2.0 } else { 1.0 };

@@ -6,6 +6,12 @@
 //! predicted positions. DMPC tracks positions, not arrival times: towards a
 //! 4D waypoint it heads for the position and waits there; a moving target's
 //! goal is its position predicted at the end of the horizon (MATH.md 7).
+//!
+//! Timed (MATH.md 10, `--planner dmpc-timed`): the same QP tracks, over the whole horizon, a
+//! reference that meets each goal's arrival time and velocity: the minimum-jerk (quintic)
+//! segment from the current state (and last input) to the goal state at its time, recomputed
+//! every period, continued past the time at the goal's velocity (a moving target: as it is
+//! predicted); the step that lands on an arrival time is weighted `q_ref_pin`.
 
 use std::collections::BTreeMap;
 
@@ -13,7 +19,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::body::{Bodies, BodyModel, BodySeen};
-use crate::dmpc::{DmpcConfig, DmpcProblem};
+use crate::dmpc::{DmpcConfig, DmpcProblem, RefPoint};
 use crate::goal::{Goal, TargetSeen};
 use crate::neighbour::Neighbour;
 use crate::obstacle::Solid;
@@ -103,6 +109,8 @@ pub struct DmpcCore {
     next_solve: f64,
     u_prev: DVec3,
     previous: Option<Vec<DVec3>>,
+    /// Track the timed reference (MATH.md 10) instead of the goal position.
+    timed: bool,
 }
 
 impl DmpcCore {
@@ -123,7 +131,45 @@ impl DmpcCore {
             next_solve: f64::NEG_INFINITY,
             u_prev: DVec3::ZERO,
             previous: None,
+            timed: false,
         }
+    }
+
+    /// The timed variant (MATH.md 10): arrival times and velocities tracked.
+    pub fn timed(mut self) -> Self {
+        self.timed = true;
+        self
+    }
+
+    /// The timed reference at this period's steps, from (`p`, `v`) at `t`; None until the goal
+    /// is known.
+    fn reference(&self, t: f64, p: DVec3, v: DVec3) -> Option<Vec<RefPoint>> {
+        let (h, np) = (self.cfg.h, self.cfg.np);
+        let goal = self.goals.get(self.task)?;
+        let g = goal.state_at(self.task, self.target, t, np as f64 * h)?;
+        let span = g.time - t;
+        let arriving = span > 1e-6
+            && match *goal {
+                Goal::Fixed { time, .. } => time > t + 1e-6,
+                Goal::Moving { arrive, .. } => arrive > t + 1e-6,
+            };
+        Some(
+            (1..=np)
+                .map(|k| {
+                    let s = t + k as f64 * h;
+                    if arriving && s <= g.time + 1e-9 {
+                        let (rp, rv) = quintic(p, v, self.u_prev, g.p, g.v, span, s - t);
+                        RefPoint { p: rp, v: rv, pin: (s - g.time).abs() < 1e-6 }
+                    } else if arriving {
+                        RefPoint { p: g.p + g.v * (s - g.time), v: g.v, pin: false }
+                    } else {
+                        // Arrived on a moving target (or past a waypoint's time): where it will be.
+                        let at = goal.met_at(self.task, self.target, s).unwrap_or(g);
+                        RefPoint { p: at.p, v: at.v, pin: false }
+                    }
+                })
+                .collect(),
+        )
     }
 
     pub fn id(&self) -> u32 {
@@ -212,11 +258,13 @@ impl DmpcCore {
             nbs.push(steps.iter().map(|&s| b.plan.state(s).p).collect());
             margins.push(b.inflation.at(t + self.cfg.np as f64 * self.cfg.h));
         }
+        let reference = if self.timed { self.reference(t, p, v) } else { None };
         let problem = DmpcProblem {
             p0: p,
             v0: v,
             u_prev: self.u_prev,
             goal,
+            reference: reference.as_deref(),
             previous: self.previous.as_deref(),
             neighbours: &nbs,
             margins: &margins,
@@ -266,6 +314,20 @@ impl DmpcCore {
         out.push(DmpcAction::Fly(track, msg));
         out
     }
+}
+
+/// The minimum-jerk segment from (p0, v0, a0) to (p1, v1, 0) over `d` seconds, at `tau`: position
+/// and velocity, per axis in closed form.
+fn quintic(p0: DVec3, v0: DVec3, a0: DVec3, p1: DVec3, v1: DVec3, d: f64, tau: f64) -> (DVec3, DVec3) {
+    let (d2, d3) = (d * d, d * d * d);
+    let c2 = a0 * 0.5;
+    let c3 = (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * d - 3.0 * a0 * d2) / (2.0 * d3);
+    let c4 = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * d + 3.0 * a0 * d2) / (2.0 * d3 * d);
+    let c5 = (12.0 * (p1 - p0) - 6.0 * (v1 + v0) * d - a0 * d2) / (2.0 * d3 * d2);
+    let x = tau;
+    let p = p0 + v0 * x + c2 * x * x + c3 * x.powi(3) + c4 * x.powi(4) + c5 * x.powi(5);
+    let v = v0 + c2 * (2.0 * x) + c3 * (3.0 * x * x) + c4 * (4.0 * x.powi(3)) + c5 * (5.0 * x.powi(4));
+    (p, v)
 }
 
 /// A neighbour's prediction as a constant-velocity plan (for telling its body from an intruder).

@@ -13,6 +13,10 @@ pub enum PlannerKind {
     /// The DMPC baseline (MATH.md 7).
     #[serde(rename = "dmpc")]
     Dmpc,
+    /// The DMPC baseline tracking a timed reference that meets every arrival time and velocity
+    /// (MATH.md 10).
+    #[serde(rename = "dmpc-timed")]
+    DmpcTimed,
 }
 
 impl PlannerKind {
@@ -21,6 +25,7 @@ impl PlannerKind {
         match self {
             PlannerKind::TauG => "taug-drho",
             PlannerKind::Dmpc => "dmpc",
+            PlannerKind::DmpcTimed => "dmpc-timed",
         }
     }
 
@@ -29,6 +34,7 @@ impl PlannerKind {
         match self {
             PlannerKind::TauG => "tau-G DRHO",
             PlannerKind::Dmpc => "DMPC",
+            PlannerKind::DmpcTimed => "timed DMPC",
         }
     }
 }

@@ -231,7 +231,7 @@ pub(crate) fn build(
     let feasible_costs: Vec<f64> = solves.iter().map(|s| s.solve.cost()).filter(|c| c.is_finite()).collect();
     let solver = match opts.planner {
         PlannerKind::TauG => Optimizer::from(brain::setup::settings(m, opts.solver).solver),
-        PlannerKind::Dmpc => Optimizer::ClarabelQp,
+        PlannerKind::Dmpc | PlannerKind::DmpcTimed => Optimizer::ClarabelQp,
     };
     let sep = rec.min_separation;
     let obstacle = rec.min_obstacle_distance;

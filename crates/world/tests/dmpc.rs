@@ -44,3 +44,18 @@ fn dmpc_flies_the_missions_to_the_end() {
         assert!((x.replans_per_uav_mean - (end / 0.5).floor()).abs() <= 1.0, "{}", x.replans_per_uav_mean);
     }
 }
+
+#[test]
+fn the_timed_dmpc_meets_arrival_times_the_untimed_one_misses() {
+    // middle10: ten UAVs through one point two seconds apart, then a common arrival at 80 s. The
+    // paper's DMPC gets there early and hovers; the timed one tracks a reference that arrives on
+    // time, with the goal's velocity.
+    let m = mission("middle10.toml");
+    let fly = |planner| run(m.clone(), RunOptions::new(planner, 10), &NoClock, &mut |_| {}).unwrap().metrics;
+    let timed = fly(PlannerKind::DmpcTimed);
+    let untimed = fly(PlannerKind::Dmpc);
+    assert_eq!(timed.planner, PlannerKind::DmpcTimed);
+    assert_eq!(timed.collisions.total(), 0, "{:?}", timed.collisions);
+    assert!(timed.missed_arrivals.is_empty(), "{:?}", timed.missed_arrivals);
+    assert!(untimed.missed_arrivals.len() >= 10, "untimed, most arrivals are missed: {:?}", untimed.missed_arrivals);
+}
