@@ -35,6 +35,11 @@ pub struct CompareArgs {
     /// first seed's.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
     pub seeds: u64,
+    /// Also fly the three planners in light and in strong wind and sensor noise (in process,
+    /// every seed) and add the table of arrival errors, formation, separation and collisions
+    /// under each, beside the mission's own conditions.
+    #[arg(long)]
+    pub weather: bool,
     /// How many UAVs fly: the first N of the config (default: all).
     #[arg(long)]
     pub uavs: Option<usize>,
@@ -59,6 +64,87 @@ struct Comparison {
     ratios_timed: Ratios,
     /// With `--seeds N` above 1: every metric across the seeds, tau-G, DMPC, timed DMPC.
     across_seeds: Option<AcrossSeeds>,
+    /// With `--weather`: each planner under each condition, over the seeds.
+    weather: Vec<WeatherRow>,
+}
+
+/// The conditions `--weather` flies besides the mission's own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+enum Conditions {
+    /// The mission's own `[disturbance]` (none: the ideal world).
+    AsConfigured,
+    /// 2 m/s wind, 1 m/s gusts, 5 cm and 5 cm/s noise.
+    Light,
+    /// 5 m/s wind, 3 m/s gusts, 20 cm and 20 cm/s noise.
+    Strong,
+}
+
+impl Conditions {
+    fn label(self) -> &'static str {
+        match self {
+            Conditions::AsConfigured => "as configured",
+            Conditions::Light => "light (2 m/s wind, 1 m/s gusts, 5 cm noise)",
+            Conditions::Strong => "strong (5 m/s wind, 3 m/s gusts, 20 cm noise)",
+        }
+    }
+
+    /// The `[disturbance]` these conditions fly in (None: the mission's own).
+    fn disturbance(self) -> Option<scenario::Disturbance> {
+        let (wind, gust, noise) = match self {
+            Conditions::AsConfigured => return None,
+            Conditions::Light => (2.0, 1.0, 0.05),
+            Conditions::Strong => (5.0, 3.0, 0.2),
+        };
+        Some(scenario::Disturbance {
+            wind_mean: [wind, 0.0, 0.0],
+            gust_std: gust,
+            position_noise_std: noise,
+            velocity_noise_std: noise,
+            obstacle_noise_std: noise,
+            ..scenario::Disturbance::default()
+        })
+    }
+
+    fn dir(self) -> &'static str {
+        match self {
+            Conditions::AsConfigured => "as-configured",
+            Conditions::Light => "light",
+            Conditions::Strong => "strong",
+        }
+    }
+}
+
+/// One planner under one condition, over the seeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct WeatherRow {
+    conditions: Conditions,
+    planner: PlannerKind,
+    runs: usize,
+    worst_arrival_position_m: Option<crate::seeds::Spread>,
+    worst_arrival_velocity_mps: Option<crate::seeds::Spread>,
+    formation_error_m: Option<crate::seeds::Spread>,
+    min_separation_m: Option<crate::seeds::Spread>,
+    collisions: u64,
+    missed_arrivals: u64,
+}
+
+impl WeatherRow {
+    fn of(conditions: Conditions, planner: PlannerKind, runs: &[Metrics]) -> WeatherRow {
+        use crate::seeds::{SeedMetric, Spread};
+        let spread = |m: SeedMetric| Spread::of(&runs.iter().filter_map(|r| m.of(r)).collect::<Vec<f64>>());
+        WeatherRow {
+            conditions,
+            planner,
+            runs: runs.len(),
+            worst_arrival_position_m: spread(SeedMetric::WorstArrivalPosition),
+            worst_arrival_velocity_mps: spread(SeedMetric::WorstArrivalVelocity),
+            formation_error_m: spread(SeedMetric::FormationError),
+            min_separation_m: spread(SeedMetric::MinSeparation),
+            collisions: runs.iter().map(|r| u64::from(r.collisions.total())).sum(),
+            missed_arrivals: runs.iter().map(|r| r.missed_arrivals.len() as u64).sum(),
+        }
+    }
 }
 
 /// The metrics of every seed's runs, summarised.
@@ -116,6 +202,7 @@ impl Comparison {
             dmpc,
             dmpc_timed,
             across_seeds: None,
+            weather: Vec::new(),
         }
     }
 }
@@ -209,9 +296,44 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
         let rows = crate::seeds::spreads(&refs);
         across = Some(AcrossSeeds { across: crate::seeds::Across { seeds: seeds.clone(), rows }, calm });
     }
+    let mut weather = Vec::new();
+    if a.weather {
+        let planners = [PlannerKind::TauG, PlannerKind::Dmpc, PlannerKind::DmpcTimed];
+        for (i, planner) in planners.into_iter().enumerate() {
+            let mut own = vec![[&taug.metrics, &dmpc.metrics, &timed.metrics][i].clone()];
+            for &seed in &seeds[1..] {
+                own.push(store::read_metrics(&seed_dir(&out, seed).join(planner_dir(planner)).join("metrics.json"))?);
+            }
+            weather.push(WeatherRow::of(Conditions::AsConfigured, planner, &own));
+        }
+        for conditions in [Conditions::Light, Conditions::Strong] {
+            let mut windy = mission.clone();
+            windy.config.disturbance = conditions.disturbance().unwrap_or(windy.config.disturbance);
+            for planner in planners {
+                let mut runs = Vec::new();
+                for &seed in &seeds {
+                    let dir =
+                        out.join("weather").join(conditions.dir()).join(seed.to_string()).join(planner_dir(planner));
+                    eprintln!(
+                        "launcher: flying {} in {} wind into {}",
+                        planner.label(),
+                        conditions.dir(),
+                        dir.display()
+                    );
+                    let opts = RunOptions { seed: Some(seed), ..RunOptions::new(planner, uavs) };
+                    let result = world::run(windy.clone(), opts, &WallClock::new(), &mut |_| {})
+                        .map_err(|e| Failure::Usage(e.to_string()))?;
+                    store::write_run(&dir, &windy, &result.metrics, &result.recorder.samples)?;
+                    runs.push(result.metrics);
+                }
+                weather.push(WeatherRow::of(conditions, planner, &runs));
+            }
+        }
+    }
     let figures = plots::compare(&mission, &taug.figures_input(), &dmpc.figures_input())
         .map_err(|e| anyhow::anyhow!("drawing the figures: {e}"))?;
-    let comparison = Comparison { across_seeds: across, ..Comparison::new(taug.metrics, dmpc.metrics, timed.metrics) };
+    let comparison =
+        Comparison { across_seeds: across, weather, ..Comparison::new(taug.metrics, dmpc.metrics, timed.metrics) };
     store::write_json(&out.join("comparison.json"), &comparison)?;
     store::write_figures(&out.join("plots"), &figures)?;
     let report = report(&comparison, &figures);
@@ -430,6 +552,37 @@ fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
         rt.cost_tracking.map_or("n/a".to_string(), |x| format!("{x:.4}")),
         rt.planner_cpu_total.map_or("n/a".to_string(), |x| format!("{x:.3}"))
     );
+    if !c.weather.is_empty() {
+        say!(o, "\n## Under wind and sensor noise\n");
+        say!(
+            o,
+            "Each planner flew the mission as configured and, in process, in light and strong wind with sensor \
+             noise (`weather/<conditions>/<seed>/`), {} seed(s) each. Worst arrival error and formation error: mean \
+             ± std [min, max] over the seeds; separation: the closest of any run; collisions and missed arrivals: \
+             summed over the runs.\n",
+            c.weather.first().map_or(0, |w| w.runs)
+        );
+        say!(
+            o,
+            "| conditions | planner | worst arrival position (m) | worst arrival velocity (m/s) | formation error (m) | min separation (m) | collisions | missed arrivals |"
+        );
+        say!(o, "|---|---|---|---|---|---|---|---|");
+        let show = |s: Option<crate::seeds::Spread>| s.map_or("–".to_string(), |s| s.show());
+        for w in &c.weather {
+            say!(
+                o,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                w.conditions.label(),
+                w.planner.label(),
+                show(w.worst_arrival_position_m),
+                show(w.worst_arrival_velocity_mps),
+                show(w.formation_error_m),
+                w.min_separation_m.map_or("–".to_string(), |s| format!("{:.3}", s.min)),
+                w.collisions,
+                w.missed_arrivals
+            );
+        }
+    }
     let r = &c.ratios;
     say!(o, "\n## Cost per tracking leg (paper Fig. 12)\n");
     if r.cost_tracking_legs.is_empty() {

@@ -154,3 +154,31 @@ fn compare_over_seeds_reports_the_spread_of_every_metric() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--seeds"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn compare_in_wind_adds_the_weather_table() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-compare-weather-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["compare", "configs/crossing.toml", "--in-process", "--weather", "--out", dir.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("comparison.json")).unwrap()).unwrap();
+    let rows = c["weather"].as_array().unwrap();
+    assert_eq!(rows.len(), 9, "three conditions, three planners");
+    for (conditions, planner, folder) in [("light", "dmpc-timed", "dmpc-timed"), ("strong", "taug-drho", "taug")] {
+        assert!(
+            rows.iter().any(|r| r["conditions"] == conditions && r["planner"] == planner),
+            "{conditions} {planner}"
+        );
+        let seed = c["seed"].as_u64().unwrap();
+        assert!(dir.join(format!("weather/{conditions}/{seed}/{folder}/metrics.json")).exists());
+    }
+    let calm = rows.iter().find(|r| r["conditions"] == "as_configured" && r["planner"] == "taug-drho").unwrap();
+    assert_eq!(calm["worst_arrival_position_m"]["max"], c["taug"]["arrivals"][0]["max_position_error_m"]);
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("## Under wind and sensor noise") && report.contains("strong (5 m/s wind"), "{report}");
+    std::fs::remove_dir_all(&dir).ok();
+}
