@@ -104,7 +104,15 @@ impl MissionArgs {
     /// What the in-process runner is asked to fly.
     pub fn options(&self, uavs: usize) -> RunOptions {
         let p = &self.planning;
-        RunOptions { planner: p.planner(), uavs, solver: p.solver(), seed: p.seed, until: None, fail: None }
+        RunOptions {
+            planner: p.planner(),
+            uavs,
+            solver: p.solver(),
+            seed: p.seed,
+            until: None,
+            fail: None,
+            record_problems: false,
+        }
     }
 }
 

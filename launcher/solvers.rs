@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use app::clock::WallClock;
+use brain::Clock;
 use clap::Args;
 use planner::{PlannerKind, SolverKind};
 use results::Metrics;
@@ -70,6 +71,98 @@ struct Table {
     /// With `--seeds` above 1: the seeds, and each metric across them (SQP, then PSO).
     #[serde(skip_serializing_if = "Option::is_none")]
     across_seeds: Option<crate::seeds::Across>,
+    /// Every local problem of the SQP run, solved again by both solvers.
+    identical: Identical,
+}
+
+/// Both solvers on the same problems: every local problem the SQP closed loop posed (its
+/// state, goal, neighbours, obstacles, warm start and seed), solved once by each.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct Identical {
+    problems: usize,
+    sqp: SolverOnSet,
+    pso: SolverOnSet,
+    /// PSO's cost minus SQP's, over the problems both solved feasibly.
+    cost_difference_median: f64,
+    cost_difference_p99: f64,
+    /// Problems where each ends with the lower cost (a feasible answer beats an infeasible
+    /// one), or the same to 1e-9.
+    sqp_better: usize,
+    pso_better: usize,
+    ties: usize,
+}
+
+/// One solver over the problem set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+struct SolverOnSet {
+    median_ms: f64,
+    p99_ms: f64,
+    total_ms: f64,
+    /// No solution, or one that breaks a constraint.
+    infeasible: usize,
+}
+
+/// The p-quantile of sorted values (nearest rank).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+impl Identical {
+    fn of(problems: &[planner::RecordedProblem], clock: &WallClock) -> Identical {
+        // (cost if feasible, time ms) per problem and solver.
+        let mut answers: [Vec<(Option<f64>, f64)>; 2] = [Vec::new(), Vec::new()];
+        for p in problems {
+            for (side, kind) in answers.iter_mut().zip([SolverKind::Sqp, SolverKind::Pso]) {
+                let t0 = clock.cpu();
+                let sol = p.solve_with(kind);
+                let ms = (clock.cpu() - t0) * 1e3;
+                let settings = planner::Settings { solver: kind, ..p.settings };
+                side.push((sol.filter(|s| s.evaluation.feasible(&settings)).map(|s| s.evaluation.cost), ms));
+            }
+        }
+        let on_set = |side: &[(Option<f64>, f64)]| {
+            let mut ms: Vec<f64> = side.iter().map(|a| a.1).collect();
+            ms.sort_by(f64::total_cmp);
+            SolverOnSet {
+                median_ms: quantile(&ms, 0.5),
+                p99_ms: quantile(&ms, 0.99),
+                total_ms: ms.iter().sum(),
+                infeasible: side.iter().filter(|a| a.0.is_none()).count(),
+            }
+        };
+        let (mut diffs, mut sqp_better, mut pso_better, mut ties) = (Vec::new(), 0, 0, 0);
+        for (s, p) in answers[0].iter().zip(&answers[1]) {
+            match (s.0, p.0) {
+                (Some(a), Some(b)) => {
+                    diffs.push(b - a);
+                    if (b - a).abs() <= 1e-9 * a.abs().max(1.0) {
+                        ties += 1;
+                    } else if a < b {
+                        sqp_better += 1;
+                    } else {
+                        pso_better += 1;
+                    }
+                }
+                (Some(_), None) => sqp_better += 1,
+                (None, Some(_)) => pso_better += 1,
+                (None, None) => ties += 1,
+            }
+        }
+        diffs.sort_by(f64::total_cmp);
+        Identical {
+            problems: problems.len(),
+            sqp: on_set(&answers[0]),
+            pso: on_set(&answers[1]),
+            cost_difference_median: quantile(&diffs, 0.5),
+            cost_difference_p99: quantile(&diffs, 0.99),
+            sqp_better,
+            pso_better,
+            ties,
+        }
+    }
 }
 
 pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
@@ -81,6 +174,17 @@ pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
             run(mission.clone(), opts, &WallClock::new(), &mut |_| {}).map_err(|e| Failure::Usage(e.to_string()))?;
         Ok(result.metrics)
     };
+    // The identical problems: every one the first seed's SQP loop poses.
+    let recorded = {
+        let opts = RunOptions {
+            solver: Some(SolverKind::Sqp),
+            seed: args.seed,
+            record_problems: true,
+            ..RunOptions::new(PlannerKind::TauG, uavs)
+        };
+        run(mission.clone(), opts, &WallClock::new(), &mut |_| {}).map_err(|e| Failure::Usage(e.to_string()))?.problems
+    };
+    let identical = Identical::of(&recorded, &WallClock::new());
     let base = args.seed.unwrap_or(mission.config.mission.seed);
     let seeds: Vec<u64> = (0..args.seeds).map(|k| base.wrapping_add(k)).collect();
     let mut runs: [Vec<Metrics>; 2] = [Vec::new(), Vec::new()];
@@ -94,7 +198,7 @@ pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
         let refs: Vec<Vec<&Metrics>> = runs.iter().map(|s| s.iter().collect()).collect();
         crate::seeds::Across { seeds: seeds.clone(), rows: crate::seeds::spreads(&refs) }
     });
-    let table = Table { sqp: Row::of(&runs[0][0]), pso: Row::of(&runs[1][0]), across_seeds: across };
+    let table = Table { sqp: Row::of(&runs[0][0]), pso: Row::of(&runs[1][0]), across_seeds: across, identical };
     if args.json {
         let text = serde_json::to_string_pretty(&table).map_err(anyhow::Error::from)?;
         return crate::emit(&format!("{text}\n"));
@@ -131,6 +235,26 @@ pub fn run_cmd(args: &SolversArgs) -> Result<(), Failure> {
             r.min_separation_m.unwrap_or(f64::NAN)
         );
     }
+    let id = &table.identical;
+    say!(
+        o,
+        "\nIdentical problems: the {} local problems the SQP closed loop posed, each solved again by both \
+         (same state, goal, neighbours, obstacles, warm start and seed; CPU time):",
+        id.problems
+    );
+    say!(o, "{:<6} {:>10} {:>8} {:>10} {:>11}", "solver", "median ms", "p99 ms", "total ms", "infeasible");
+    for (name, s) in [("sqp", &id.sqp), ("pso", &id.pso)] {
+        say!(o, "{:<6} {:>10.3} {:>8.3} {:>10.1} {:>11}", name, s.median_ms, s.p99_ms, s.total_ms, s.infeasible);
+    }
+    say!(
+        o,
+        "cost PSO - SQP: median {:.3e}, p99 {:.3e}; lower cost: SQP {}, PSO {}, the same {}",
+        id.cost_difference_median,
+        id.cost_difference_p99,
+        id.sqp_better,
+        id.pso_better,
+        id.ties
+    );
     if let Some(x) = &table.across_seeds {
         let list: Vec<String> = x.seeds.iter().map(u64::to_string).collect();
         say!(o, "\nAcross seeds {} (the table above is seed {}'s):\n", list.join(", "), x.seeds[0]);

@@ -42,4 +42,14 @@ fn solvers_over_seeds_adds_the_spread() {
     assert!(rows.iter().all(|r| r["sides"].as_array().map(Vec::len) == Some(2)), "SQP and PSO in every row");
     let collisions = rows.iter().find(|r| r["metric"] == "collisions").unwrap();
     assert_eq!(collisions["sides"][1]["max"], 0.0, "PSO collides with no seed");
+    // The identical problems: every problem of the SQP loop, solved by both.
+    let id = &v["identical"];
+    let n = id["problems"].as_u64().unwrap();
+    assert!(
+        n >= v["sqp"]["solves"].as_u64().unwrap(),
+        "every solver call of the SQP run (a replan may make several): {id}"
+    );
+    let counted = ["sqp_better", "pso_better", "ties"].iter().map(|k| id[k].as_u64().unwrap()).sum::<u64>();
+    assert_eq!(counted, n, "{id}");
+    assert!(id["pso"]["median_ms"].is_number() && id["sqp"]["infeasible"].is_number());
 }

@@ -110,8 +110,15 @@ async fn run(args: Args) -> Result<ExitCode> {
         Err(code) => return Ok(code),
     };
     let p = args.planning;
-    let opts =
-        RunOptions { planner: p.planner(), uavs: args.uavs, solver: p.solver(), seed: p.seed, until: None, fail: None };
+    let opts = RunOptions {
+        planner: p.planner(),
+        uavs: args.uavs,
+        solver: p.solver(),
+        seed: p.seed,
+        until: None,
+        fail: None,
+        record_problems: false,
+    };
     let mut ls = match Lockstep::new(mission, opts) {
         Ok(ls) => ls,
         Err(e) => {

@@ -38,6 +38,13 @@ impl Brain {
         }
     }
 
+    /// From now on a tau-G brain reports every local problem it poses (`Outcome::problems`).
+    pub fn record_problems(&mut self) {
+        if let Brain::Drho(core) = self {
+            core.record_problems();
+        }
+    }
+
     pub fn id(&self) -> u32 {
         match self {
             Brain::Drho(c) => c.id(),
@@ -84,6 +91,7 @@ impl Brain {
                         Action::Unresolved(u) => out.unresolved.push(u),
                         Action::Unmet(u) => out.unmet.push(u),
                         Action::TaskDone { .. } => {}
+                        Action::Problem(p) => out.problems.push(*p),
                     }
                 }
             }

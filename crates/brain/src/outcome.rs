@@ -130,6 +130,9 @@ pub struct Outcome {
     /// The whole step's time by the caller's clock (taking in what was sensed and heard, the
     /// conflict check, every solve), ms: what the planner cost this instant.
     pub tick_ms: f64,
+    /// Every local problem as posed, when recording is on (in process only: never sent).
+    #[serde(skip)]
+    pub problems: Vec<planner::RecordedProblem>,
 }
 
 impl Outcome {

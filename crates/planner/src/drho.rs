@@ -41,6 +41,7 @@ use crate::neighbour::{Inflation, Neighbour, Party, edge_weight};
 use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
 use crate::problem::{Evaluation, Problem, Settings, Shape, Violation, k_range};
+use crate::recorded::RecordedProblem;
 use crate::solve::{Solution, exact_limits, penalised, solve};
 
 /// The core's parameters besides the local problem's.
@@ -133,6 +134,9 @@ pub enum Action {
     Unmet(Unmet),
     /// Task `index` ended at `t`.
     TaskDone { index: usize, t: f64 },
+    /// A local problem as posed, when recording is on (`Core::record_problems`); never written.
+    #[serde(skip)]
+    Problem(Box<RecordedProblem>),
 }
 
 /// Statistics of one local problem.
@@ -204,6 +208,8 @@ pub struct Core {
     bodies: Bodies,
     /// The latest scan (planned with even when the memory is off).
     scan: Vec<DVec3>,
+    /// Report every local problem as posed (`Action::Problem`).
+    record: bool,
     solids: Vec<Solid>,
     plan: Option<Plan>,
     /// The plan's highest speed.
@@ -234,6 +240,7 @@ impl Core {
             memory: Memory::new(cfg.memory),
             bodies: Bodies::default(),
             scan: Vec::new(),
+            record: false,
             solids,
             plan: None,
             plan_speed: 0.0,
@@ -271,6 +278,11 @@ impl Core {
     }
 
     /// The obstacle points the distance sensor reports now.
+    /// From now on, every local problem is also reported as posed, to be solved again elsewhere.
+    pub fn record_problems(&mut self) {
+        self.record = true;
+    }
+
     /// The bodies the distance sensor sees now, at `t`.
     pub fn observe_bodies(&mut self, t: f64, bodies: &[BodySeen]) {
         self.bodies.observe(t, bodies, &self.cfg.bodies);
@@ -529,6 +541,9 @@ impl Core {
             effort.1 += sol.iterations;
             checker.candidate(sol.plan, shape, true, &problem)
         };
+        if self.record {
+            actions.push(Action::Problem(Box::new(RecordedProblem::of(self.cfg.id, &problem, &warm, seed))));
+        }
         if let Some(sol) = solve(&problem, &warm, seed) {
             candidates.push(take(sol, Shape::Single, &mut effort));
         }
@@ -555,6 +570,10 @@ impl Core {
                     !matches!(c.evaluation.violation(&s), Some(Violation::Neighbours | Violation::Obstacles))
                 }) {
                     break;
+                }
+                if self.record {
+                    let r = RecordedProblem::of(self.cfg.id, &via, &x0, seed ^ (1 + k as u64));
+                    actions.push(Action::Problem(Box::new(r)));
                 }
                 if let Some(sol) = solve(&via, &x0, seed ^ (1 + k as u64)) {
                     candidates.push(take(sol, Shape::Via, &mut effort));

@@ -13,6 +13,7 @@ mod neighbour;
 mod obstacle;
 mod plan;
 mod problem;
+mod recorded;
 mod rng;
 mod solve;
 
@@ -32,5 +33,6 @@ pub use problem::{
     Evaluation, LIMIT_SLACK, Prepared, Problem, Settings, Shape, SolverKind, Violation, Weights, k_range,
     least_segment_time,
 };
+pub use recorded::RecordedProblem;
 pub use rng::Rng;
 pub use solve::{Solution, exact_limits, penalised, solve};

@@ -64,6 +64,7 @@ fn samples() -> Vec<Body> {
                 unmet: vec![Unmet { task: 0, t: 0.7, reason: UnmetReason::InTheWay(Party::Obstacle) }],
                 messages: counts,
                 tick_ms: 0.6,
+                problems: Vec::new(),
             },
         }),
         Body::Done(Done {
@@ -90,6 +91,7 @@ fn samples() -> Vec<Body> {
                 unmet: Vec::new(),
                 messages: counts,
                 tick_ms: 0.2,
+                problems: Vec::new(),
             },
         }),
         Body::Done(Done { id: 4, step: 9, outcome: Outcome::default() }),

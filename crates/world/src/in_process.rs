@@ -30,6 +30,9 @@ pub fn run(
     let seed = ls.seed();
     let mut brains: Vec<Brain> =
         (0..ls.world().len()).map(|i| Brain::new(opts.planner, &m, i, opts.solver, seed)).collect();
+    if opts.record_problems {
+        brains.iter_mut().for_each(Brain::record_problems);
+    }
     let mut mailbox: Vec<Broadcast> = Vec::new();
     let mut next_progress = 0.0;
     loop {

@@ -151,6 +151,6 @@ impl Lockstep {
     /// The run's results, as flown in `mode`.
     pub fn finish(self, mode: RunMode, wall_time_s: f64) -> RunResult {
         let metrics = build(&self.world, &self.recorder, &self.tally, &self.opts, self.seed, mode, wall_time_s);
-        RunResult { metrics, recorder: self.recorder, solves: self.tally.solves }
+        RunResult { metrics, recorder: self.recorder, solves: self.tally.solves, problems: self.tally.problems }
     }
 }

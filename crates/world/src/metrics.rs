@@ -28,6 +28,8 @@ pub(crate) struct Tally {
     pub failed: Vec<FailedAgent>,
     /// Each UAV's tick times, ms, by UAV index.
     pub ticks: Vec<Vec<f64>>,
+    /// Local problems as posed, when recorded.
+    pub problems: Vec<planner::RecordedProblem>,
 }
 
 impl Tally {
@@ -44,6 +46,7 @@ impl Tally {
     pub fn add(&mut self, i: usize, uav: u32, outcome: Outcome) {
         self.replans[i] += outcome.solves.len() as u64;
         self.ticks[i].push(outcome.tick_ms);
+        self.problems.extend(outcome.problems);
         self.solves.extend(outcome.solves);
         self.unresolved.extend(outcome.unresolved.iter().map(|u| UnresolvedConflict {
             t_s: u.t,

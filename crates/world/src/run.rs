@@ -22,6 +22,8 @@ pub struct RunOptions {
     /// One UAV's agent dies at a time (in process, as a killed agent process does): its vehicle
     /// holds where it is, its radio is silent, the others see only its body.
     pub fail: Option<AgentFailure>,
+    /// Keep every local problem tau-G poses (`RunResult::problems`), to solve them again.
+    pub record_problems: bool,
 }
 
 /// A UAV (its mission id) whose agent is gone from `at` s on.
@@ -34,7 +36,7 @@ pub struct AgentFailure {
 impl RunOptions {
     /// The first `uavs` UAVs with `planner`, the config's solver and seed, to the mission's end.
     pub fn new(planner: PlannerKind, uavs: usize) -> RunOptions {
-        RunOptions { planner, uavs, solver: None, seed: None, until: None, fail: None }
+        RunOptions { planner, uavs, solver: None, seed: None, until: None, fail: None, record_problems: false }
     }
 }
 
@@ -45,4 +47,6 @@ pub struct RunResult {
     pub recorder: Recorder,
     /// Every local problem solved, in order.
     pub solves: Vec<SolveSample>,
+    /// With `RunOptions::record_problems`: every local problem as posed, in order.
+    pub problems: Vec<planner::RecordedProblem>,
 }

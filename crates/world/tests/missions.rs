@@ -15,7 +15,15 @@ fn fly(m: Mission, solver: Option<SolverKind>) -> Metrics {
     let n = m.uavs.len();
     run(
         m,
-        RunOptions { planner: PlannerKind::TauG, uavs: n, solver, seed: None, until: None, fail: None },
+        RunOptions {
+            planner: PlannerKind::TauG,
+            uavs: n,
+            solver,
+            seed: None,
+            until: None,
+            fail: None,
+            record_problems: false,
+        },
         &NoClock,
         &mut |_| {},
     )
@@ -60,7 +68,15 @@ fn middle10_with_each_solver_is_safe_and_exact() {
 fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
     let r = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: None, until: None, fail: None },
+        RunOptions {
+            planner: PlannerKind::TauG,
+            uavs: 5,
+            solver: None,
+            seed: None,
+            until: None,
+            fail: None,
+            record_problems: false,
+        },
         &NoClock,
         &mut |_| {},
     )
@@ -108,14 +124,30 @@ fn two_runs_of_the_same_config_and_seed_are_identical() {
     assert_eq!(a, b);
     let a = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0), fail: None },
+        RunOptions {
+            planner: PlannerKind::TauG,
+            uavs: 5,
+            solver: None,
+            seed: Some(3),
+            until: Some(60.0),
+            fail: None,
+            record_problems: false,
+        },
         &NoClock,
         &mut |_| {},
     )
     .unwrap();
     let b = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 5, solver: None, seed: Some(3), until: Some(60.0), fail: None },
+        RunOptions {
+            planner: PlannerKind::TauG,
+            uavs: 5,
+            solver: None,
+            seed: Some(3),
+            until: Some(60.0),
+            fail: None,
+            record_problems: false,
+        },
         &NoClock,
         &mut |_| {},
     )
@@ -128,7 +160,15 @@ fn two_runs_of_the_same_config_and_seed_are_identical() {
 fn asking_for_more_uavs_than_defined_is_an_error() {
     let e = run(
         mission("urban.toml"),
-        RunOptions { planner: PlannerKind::TauG, uavs: 6, solver: None, seed: None, until: None, fail: None },
+        RunOptions {
+            planner: PlannerKind::TauG,
+            uavs: 6,
+            solver: None,
+            seed: None,
+            until: None,
+            fail: None,
+            record_problems: false,
+        },
         &NoClock,
         &mut |_| {},
     )
@@ -152,7 +192,15 @@ fn urban_report() {
         let clock = Wall(std::time::Instant::now());
         let r = run(
             m,
-            RunOptions { planner: PlannerKind::TauG, uavs: n, solver: None, seed: None, until: None, fail: None },
+            RunOptions {
+                planner: PlannerKind::TauG,
+                uavs: n,
+                solver: None,
+                seed: None,
+                until: None,
+                fail: None,
+                record_problems: false,
+            },
             &clock,
             &mut |_| {},
         )
