@@ -541,15 +541,27 @@ fn buildings<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k:
     if m.buildings.is_empty() {
         return message(area, &title, "no buildings in this mission");
     }
-    let (lo, hi) = runs
-        .iter()
-        .map(|r| bounds(&building_lines(m, r)))
-        .fold((f64::INFINITY, 0.0_f64), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+    distance_panel(area, m, runs, k, title, "horizontal distance (m, log scale)", |r| building_lines(m, r))
+}
+
+/// A log-scale distance chart of run `k` on axes shared by all `runs`, with the collision radius
+/// and R_safe drawn.
+fn distance_panel<DB: DrawingBackend>(
+    area: &Area<DB>,
+    m: &Mission,
+    runs: &[&Run],
+    k: usize,
+    title: String,
+    y_desc: &'static str,
+    lines: impl Fn(&Run) -> Vec<Line>,
+) -> Result<(), String> {
+    let (lo, hi) =
+        runs.iter().map(|r| bounds(&lines(r))).fold((f64::INFINITY, 0.0_f64), |a, b| (a.0.min(b.0), a.1.max(b.1)));
     let p = &m.config.params;
     DistanceChart {
         title,
-        y_desc: "horizontal distance (m, log scale)",
-        lines: building_lines(m, runs[k]),
+        y_desc,
+        lines: lines(runs[k]),
         lo: (lo * 0.7).min(p.r_collision * 0.5).max(1e-2),
         hi: (hi * 1.3).max(p.r_safe * 10.0),
         t_end: end_time(runs),
@@ -597,22 +609,7 @@ fn intruders<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k:
     if m.intruders.is_empty() {
         return message(area, &title, "no intruders in this mission");
     }
-    let (lo, hi) = runs
-        .iter()
-        .map(|r| bounds(&intruder_lines(m, r)))
-        .fold((f64::INFINITY, 0.0_f64), |a, b| (a.0.min(b.0), a.1.max(b.1)));
-    let p = &m.config.params;
-    DistanceChart {
-        title,
-        y_desc: "distance (m, log scale)",
-        lines: intruder_lines(m, runs[k]),
-        lo: (lo * 0.7).min(p.r_collision * 0.5).max(1e-2),
-        hi: (hi * 1.3).max(p.r_safe * 10.0),
-        t_end: end_time(runs),
-        r_collision: p.r_collision,
-        r_safe: p.r_safe,
-    }
-    .draw(area)
+    distance_panel(area, m, runs, k, title, "distance (m, log scale)", |r| intruder_lines(m, r))
 }
 
 fn speeds<DB: DrawingBackend>(area: &Area<DB>, m: &Mission, runs: &[&Run], k: usize) -> Result<(), String> {
