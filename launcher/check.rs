@@ -118,6 +118,22 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
             v3(path.end_state().p)
         );
     }
+    let d = &m.config.disturbance;
+    if !d.is_calm() {
+        say!(
+            o,
+            "disturbance: wind {} m/s with {} m/s gusts ({} s), noise {} m / {} m/s / {} m (position, velocity, scan), \
+             controller mass and inertia off by {} and {}",
+            v3(glam::DVec3::from_array(d.wind_mean)),
+            fmt(d.gust_std),
+            fmt(d.gust_time),
+            fmt(d.position_noise_std),
+            fmt(d.velocity_noise_std),
+            fmt(d.obstacle_noise_std),
+            fmt(d.mass_error),
+            fmt(d.inertia_error)
+        );
+    }
     for x in &m.intruders {
         let how = match &x.motion {
             scenario::Motion::Path(p) => format!("a path from {} s to {} s", fmt(p.start_time()), fmt(p.end_time())),

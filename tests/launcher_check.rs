@@ -51,3 +51,23 @@ fn a_broken_config_exits_2_with_file_line_field_and_reason() {
     assert!(err.contains("missing.toml") && err.contains("cannot read"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn wind_and_intruders_are_summarized() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-check-wind-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("windy.toml");
+    let text = std::fs::read_to_string(format!("{}/configs/intruders.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+        + "\n[disturbance]\nwind_mean = [3.0, 1.0, 0.0]\ngust_std = 1.5\nmass_error = 0.1\n";
+    std::fs::write(&cfg, text).unwrap();
+    let (code, out, err) = check(cfg.to_str().unwrap());
+    assert_eq!(code, Some(0), "{err}");
+    for needle in
+        ["disturbance: wind (3, 1, 0) m/s with 1.5 m/s gusts", "off by 0.1", "intruder courier", "intruder express"]
+    {
+        assert!(out.contains(needle), "{needle:?} missing from:\n{out}");
+    }
+    let (_, calm, _) = check("configs/urban.toml");
+    assert!(!calm.contains("disturbance"), "the ideal world says nothing: {calm}");
+    std::fs::remove_dir_all(&dir).ok();
+}
