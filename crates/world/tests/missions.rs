@@ -122,36 +122,11 @@ fn two_runs_of_the_same_config_and_seed_are_identical() {
     let a = fly(mission("middle10.toml"), Some(SolverKind::Pso));
     let b = fly(mission("middle10.toml"), Some(SolverKind::Pso));
     assert_eq!(a, b);
-    let a = run(
-        mission("urban.toml"),
-        RunOptions {
-            planner: PlannerKind::TauG,
-            uavs: 5,
-            solver: None,
-            seed: Some(3),
-            until: Some(60.0),
-            fail: None,
-            record_problems: false,
-        },
-        &NoClock,
-        &mut |_| {},
-    )
-    .unwrap();
-    let b = run(
-        mission("urban.toml"),
-        RunOptions {
-            planner: PlannerKind::TauG,
-            uavs: 5,
-            solver: None,
-            seed: Some(3),
-            until: Some(60.0),
-            fail: None,
-            record_problems: false,
-        },
-        &NoClock,
-        &mut |_| {},
-    )
-    .unwrap();
+    let urban = || {
+        let opts = RunOptions { seed: Some(3), until: Some(60.0), ..RunOptions::new(PlannerKind::TauG, 5) };
+        run(mission("urban.toml"), opts, &NoClock, &mut |_| {}).unwrap()
+    };
+    let (a, b) = (urban(), urban());
     assert_eq!(a.metrics, b.metrics);
     assert_eq!(a.recorder.samples, b.recorder.samples);
 }
