@@ -261,7 +261,7 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
     let mut ok = true;
     for (k, &seed) in seeds.iter().enumerate() {
         let root = if k == 0 { out.clone() } else { seed_dir(&out, seed) };
-        match fly_pair(a, &mission, uavs, &root, if a.seeds == 1 { a.seed } else { Some(seed) })? {
+        match fly_planners(a, &mission, uavs, &root, if a.seeds == 1 { a.seed } else { Some(seed) })? {
             Flown::Interrupted => {
                 eprintln!("launcher: interrupted; the results so far are in {}", out.display());
                 return Ok(ExitCode::FAILURE);
@@ -351,7 +351,7 @@ fn seed_dir(out: &std::path::Path, seed: u64) -> PathBuf {
     out.join("seeds").join(seed.to_string())
 }
 
-/// How a pair of runs ended.
+/// How one seed's runs ended.
 enum Flown {
     Interrupted,
     /// Both flew; `agents_ok` is false when an agent process was lost.
@@ -361,7 +361,7 @@ enum Flown {
 }
 
 /// Flies tau-G, DMPC and timed DMPC with `seed` into `root/taug`, `root/dmpc`, `root/dmpc-timed`.
-fn fly_pair(
+fn fly_planners(
     a: &CompareArgs,
     mission: &scenario::Mission,
     uavs: usize,

@@ -92,7 +92,7 @@ impl Bodies {
             if known {
                 continue;
             }
-            let Some(plan) = constant_velocity(*ts, b.p, b.v) else { continue };
+            let Some(plan) = constant_velocity(*ts, b.p, b.v, 60.0) else { continue };
             out.push(Neighbour {
                 id: u32::MAX - k as u32,
                 plan,
@@ -110,13 +110,12 @@ impl Bodies {
     }
 }
 
-/// Uniform motion from `p` with velocity `v` from `t0` on, as a plan.
-fn constant_velocity(t0: f64, p: DVec3, v: DVec3) -> Option<Plan> {
-    const SPAN: f64 = 60.0;
-    let end = p + v * SPAN;
+/// Uniform motion from `p` with velocity `v` from `t0` on, for `span` s, as a plan.
+pub(crate) fn constant_velocity(t0: f64, p: DVec3, v: DVec3, span: f64) -> Option<Plan> {
+    let end = p + v * span;
     let seg = Trajectory::new(TrajectoryParams {
         t_start: t0,
-        duration: SPAN,
+        duration: span,
         p0: p.to_array(),
         v0: v.to_array(),
         p_goal: end.to_array(),
@@ -156,7 +155,8 @@ mod tests {
         let m = BodyModel::default();
         let mut b = Bodies::default();
         b.observe(0.0, &[body(5.0, 0.0), body(20.0, 0.0)], &m);
-        let nb = Neighbour::new(2, constant_velocity(0.0, DVec3::new(5.2, 0.0, -20.0), DVec3::ZERO).unwrap(), 1.0);
+        let nb =
+            Neighbour::new(2, constant_velocity(0.0, DVec3::new(5.2, 0.0, -20.0), DVec3::ZERO, 60.0).unwrap(), 1.0);
         let obs = b.moving_obstacles(0.0, &[nb], &m);
         assert_eq!(obs.len(), 1);
         assert_eq!(obs[0].plan.state(0.0).p.x, 20.0);

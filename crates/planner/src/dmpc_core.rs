@@ -18,12 +18,11 @@ use std::collections::BTreeMap;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use crate::body::{Bodies, BodyModel, BodySeen};
+use crate::body::{Bodies, BodyModel, BodySeen, constant_velocity};
 use crate::dmpc::{DmpcConfig, DmpcProblem, RefPoint};
 use crate::goal::{Goal, TargetSeen};
 use crate::neighbour::Neighbour;
 use crate::obstacle::Solid;
-use crate::plan::Plan;
 
 /// A DMPC broadcast: the sender's predicted positions at `t + (k + 1) h`, k = 0..Np.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -250,7 +249,7 @@ impl DmpcCore {
             .values()
             .filter_map(|m| {
                 let here = DVec3::from_array(m.position);
-                body_free_plan(m.t, here, (Self::predicted(m, m.t + m.h) - here) / m.h)
+                constant_velocity(m.t, here, (Self::predicted(m, m.t + m.h) - here) / m.h, 10.0)
                     .map(|pl| Neighbour::new(m.id, pl, 1.0))
             })
             .collect();
@@ -328,20 +327,4 @@ fn quintic(p0: DVec3, v0: DVec3, a0: DVec3, p1: DVec3, v1: DVec3, d: f64, tau: f
     let p = p0 + v0 * x + c2 * x * x + c3 * x.powi(3) + c4 * x.powi(4) + c5 * x.powi(5);
     let v = v0 + c2 * (2.0 * x) + c3 * (3.0 * x * x) + c4 * (4.0 * x.powi(3)) + c5 * (5.0 * x.powi(4));
     (p, v)
-}
-
-/// A neighbour's prediction as a constant-velocity plan (for telling its body from an intruder).
-fn body_free_plan(t0: f64, p: DVec3, v: DVec3) -> Option<Plan> {
-    let end = p + v * 10.0;
-    taug::Trajectory::new(taug::TrajectoryParams {
-        t_start: t0,
-        duration: 10.0,
-        p0: p.to_array(),
-        v0: v.to_array(),
-        p_goal: end.to_array(),
-        v_goal: v.to_array(),
-        k: [0.3; 3],
-    })
-    .ok()
-    .map(Plan::single)
 }

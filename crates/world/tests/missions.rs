@@ -13,22 +13,7 @@ fn mission(name: &str) -> Mission {
 
 fn fly(m: Mission, solver: Option<SolverKind>) -> Metrics {
     let n = m.uavs.len();
-    run(
-        m,
-        RunOptions {
-            planner: PlannerKind::TauG,
-            uavs: n,
-            solver,
-            seed: None,
-            until: None,
-            fail: None,
-            record_problems: false,
-        },
-        &NoClock,
-        &mut |_| {},
-    )
-    .unwrap()
-    .metrics
+    run(m, RunOptions { solver, ..RunOptions::new(PlannerKind::TauG, n) }, &NoClock, &mut |_| {}).unwrap().metrics
 }
 
 /// What the README claims of the reference missions: no collision, nobody inside another's PAZ
@@ -66,21 +51,7 @@ fn middle10_with_each_solver_is_safe_and_exact() {
 
 #[test]
 fn urban_is_safe_aggregates_at_91_s_and_keeps_the_formation() {
-    let r = run(
-        mission("urban.toml"),
-        RunOptions {
-            planner: PlannerKind::TauG,
-            uavs: 5,
-            solver: None,
-            seed: None,
-            until: None,
-            fail: None,
-            record_problems: false,
-        },
-        &NoClock,
-        &mut |_| {},
-    )
-    .unwrap();
+    let r = run(mission("urban.toml"), RunOptions::new(PlannerKind::TauG, 5), &NoClock, &mut |_| {}).unwrap();
     // Formation error per phase: velocity regulation, formation change, circle, arrival.
     let ms = mission("urban.toml");
     let circle_end = 141.0 + 2.0 * std::f64::consts::PI * 30.0 / 3.0;
