@@ -35,11 +35,11 @@ pub struct CompareArgs {
     /// first seed's.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
     pub seeds: u64,
-    /// Also fly the three planners in light and in strong wind and sensor noise (in process,
-    /// every seed) and add the table of arrival errors, formation, separation and collisions
-    /// under each, beside the mission's own conditions.
+    /// Skip the light and strong wind and sensor noise runs. Without it the three planners also
+    /// fly under both (in process, every seed), and the report adds the table of arrival errors,
+    /// formation, separation and collisions under each, beside the mission's own conditions.
     #[arg(long)]
-    pub weather: bool,
+    pub no_weather: bool,
     /// How many UAVs fly: the first N of the config (default: all).
     #[arg(long)]
     pub uavs: Option<usize>,
@@ -64,11 +64,11 @@ struct Comparison {
     ratios_timed: Ratios,
     /// With `--seeds N` above 1: every metric across the seeds, tau-G, DMPC, timed DMPC.
     across_seeds: Option<AcrossSeeds>,
-    /// With `--weather`: each planner under each condition, over the seeds.
+    /// Unless `--no-weather`: each planner under each condition, over the seeds.
     weather: Vec<WeatherRow>,
 }
 
-/// The conditions `--weather` flies besides the mission's own.
+/// The conditions compare flies besides the mission's own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum Conditions {
@@ -297,7 +297,7 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
         across = Some(AcrossSeeds { across: crate::seeds::Across { seeds: seeds.clone(), rows }, calm });
     }
     let mut weather = Vec::new();
-    if a.weather {
+    if !a.no_weather {
         let planners = [PlannerKind::TauG, PlannerKind::Dmpc, PlannerKind::DmpcTimed];
         for (i, planner) in planners.into_iter().enumerate() {
             let mut own = vec![[&taug.metrics, &dmpc.metrics, &timed.metrics][i].clone()];

@@ -59,7 +59,7 @@ fn compare_writes_both_runs_the_comparison_the_report_and_the_plots() {
     for (mode, extra) in [("multi-process", None), ("in-process", Some("--in-process"))] {
         let dir = std::env::temp_dir().join(format!("tauswarm-compare-{mode}-{}", std::process::id()));
         let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
-            .args(["compare", "configs/crossing.toml", "--out", dir.to_str().unwrap()])
+            .args(["compare", "configs/crossing.toml", "--no-weather", "--out", dir.to_str().unwrap()])
             .args(extra)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .output()
@@ -123,7 +123,8 @@ fn compare_over_seeds_reports_the_spread_of_every_metric() {
     std::fs::write(&cfg, text).unwrap();
     let compare = |extra: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_launcher"))
-            .args(["compare", cfg.to_str().unwrap(), "--in-process", "--seed", "5", "--out", dir.to_str().unwrap()])
+            .args(["compare", cfg.to_str().unwrap(), "--in-process", "--seed", "5", "--no-weather"])
+            .args(["--out", dir.to_str().unwrap()])
             .args(extra)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .output()
@@ -156,10 +157,10 @@ fn compare_over_seeds_reports_the_spread_of_every_metric() {
 }
 
 #[test]
-fn compare_in_wind_adds_the_weather_table() {
+fn compare_adds_the_weather_table_by_default() {
     let dir = std::env::temp_dir().join(format!("tauswarm-compare-weather-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
-        .args(["compare", "configs/crossing.toml", "--in-process", "--weather", "--out", dir.to_str().unwrap()])
+        .args(["compare", "configs/crossing.toml", "--in-process", "--out", dir.to_str().unwrap()])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();

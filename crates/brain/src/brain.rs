@@ -125,6 +125,7 @@ impl Brain {
                         DmpcAction::Solved(s) => {
                             out.solves.push(SolveSample { uav: id, solve: Solve::Dmpc(s), wall_ms })
                         }
+                        DmpcAction::Unmet(u) => out.unmet.push(u),
                     }
                 }
             }

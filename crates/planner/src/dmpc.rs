@@ -64,6 +64,11 @@ pub struct DmpcConfig {
     pub q_ref_p: f64,
     pub q_ref_v: f64,
     pub q_ref_pin: f64,
+    /// Each QP starts from the state the flown track predicts for now, moved `measurement_gain`
+    /// of the way to the measured state, while the vehicle is within `tracking_bound` (m) of it;
+    /// from the measured state otherwise.
+    pub tracking_bound: f64,
+    pub measurement_gain: f64,
 }
 
 impl Default for DmpcConfig {
@@ -88,6 +93,8 @@ impl Default for DmpcConfig {
             q_ref_p: 1000.0,
             q_ref_v: 300.0,
             q_ref_pin: 10000.0,
+            tracking_bound: 0.5,
+            measurement_gain: 0.3,
         }
     }
 }
@@ -136,6 +143,8 @@ pub struct DmpcSolution {
     pub velocities: Vec<DVec3>,
     /// Separation constraints added, and whether their slacks had to be released.
     pub constraints: usize,
+    /// What the constraints kept it from: an obstacle if any, else the first neighbour.
+    pub blocked_by: Option<Blocker>,
     pub relaxed: bool,
     pub iterations: u32,
 }
@@ -184,6 +193,15 @@ struct Separation {
     n: DVec3,
     c: f64,
     slack: usize,
+    against: Blocker,
+}
+
+/// What a separation constraint keeps the UAV from: a neighbour (its index in
+/// `DmpcProblem::neighbours`) or an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blocker {
+    Neighbour(usize),
+    Obstacle,
 }
 
 /// Turns a separation normal by `deg` about the vertical (NED z, down) so that the constraint is
@@ -246,7 +264,7 @@ impl DmpcProblem<'_> {
                 let before = if first == 0 { self.p0 - nb_before } else { own[first - 1] - nb[first - 1] };
                 let n = keep_right(before.normalize_or(DVec3::X), self.cfg.keep_right_deg);
                 for k in first..np {
-                    out.push(Separation { k, n, c: n.dot(nb[k]) + r, slack: slacks });
+                    out.push(Separation { k, n, c: n.dot(nb[k]) + r, slack: slacks, against: Blocker::Neighbour(j) });
                 }
                 slacks += 1;
             }
@@ -258,9 +276,9 @@ impl DmpcProblem<'_> {
         // outside. The trigger is a little wider than r_min for the same reason.
         let trigger = r + 0.5;
         let mut constrain = |k: usize, n: DVec3, q: DVec3, out: &mut Vec<Separation>| {
-            out.push(Separation { k, n, c: n.dot(q) + r, slack: slacks });
+            out.push(Separation { k, n, c: n.dot(q) + r, slack: slacks, against: Blocker::Obstacle });
             if k > 0 {
-                out.push(Separation { k: k - 1, n, c: n.dot(q) + r, slack: slacks });
+                out.push(Separation { k: k - 1, n, c: n.dot(q) + r, slack: slacks, against: Blocker::Obstacle });
             }
             slacks += 1;
         };
@@ -425,6 +443,11 @@ impl DmpcProblem<'_> {
             positions,
             velocities,
             constraints: seps.len(),
+            blocked_by: seps
+                .iter()
+                .find(|x| x.against == Blocker::Obstacle)
+                .or_else(|| seps.first())
+                .map(|x| x.against),
             relaxed: false,
             iterations: solver.solution.iterations,
         })

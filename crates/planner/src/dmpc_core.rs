@@ -1,9 +1,9 @@
 //! The DMPC baseline as a per-UAV state machine with the DRHO core's shape: events in, actions out.
 //!
-//! Every receding period h it solves one QP (`dmpc.rs`) from the sensed state
-//! towards the task's goal position, flies the first input (the vehicle tracks
-//! the double-integrator trajectory of the inputs) and broadcasts its Np
-//! predicted positions. DMPC tracks positions, not arrival times: towards a
+//! Every receding period h it solves one QP (`dmpc.rs`) from its observed state (the flown
+//! track's, corrected towards the measurement) towards the task's goal position, flies the
+//! first input (the vehicle tracks the double-integrator trajectory of the inputs) and
+//! broadcasts its Np predicted positions. DMPC tracks positions, not arrival times: towards a
 //! 4D waypoint it heads for the position and waits there; a moving target's
 //! goal is its position predicted at the end of the horizon (MATH.md 7).
 //!
@@ -19,9 +19,10 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::body::{Bodies, BodyModel, BodySeen, constant_velocity};
-use crate::dmpc::{DmpcConfig, DmpcProblem, RefPoint};
-use crate::goal::{Goal, TargetSeen};
-use crate::neighbour::Neighbour;
+use crate::dmpc::{Blocker, DmpcConfig, DmpcProblem, DmpcSolution, RefPoint};
+use crate::drho::{Unmet, UnmetReason};
+use crate::goal::{Goal, GoalState, TargetSeen};
+use crate::neighbour::{Neighbour, Party};
 use crate::obstacle::Solid;
 
 /// A DMPC broadcast: the sender's predicted positions at `t + (k + 1) h`, k = 0..Np.
@@ -72,7 +73,13 @@ pub enum DmpcAction {
     Fly(DmpcTrack, PredictionMessage),
     /// One QP was solved, or failed.
     Solved(DmpcSolve),
+    /// From now the track misses the task's 4D goal, and why (said once per task and reason).
+    Unmet(Unmet),
 }
+
+/// A track meets a 4D goal within the arrival tolerance the metrics use.
+const MEETS_M: f64 = 0.01;
+const MEETS_MPS: f64 = 0.01;
 
 /// One DMPC period's QP, as reported.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -108,6 +115,10 @@ pub struct DmpcCore {
     next_solve: f64,
     u_prev: DVec3,
     previous: Option<Vec<DVec3>>,
+    /// The track being flown: its state now, corrected towards the measurement, starts the QP.
+    flying: Option<DmpcTrack>,
+    /// The last miss said, so that it is said once.
+    unmet: Option<(usize, UnmetReason)>,
     /// Track the timed reference (MATH.md 10) instead of the goal position.
     timed: bool,
 }
@@ -130,6 +141,8 @@ impl DmpcCore {
             next_solve: f64::NEG_INFINITY,
             u_prev: DVec3::ZERO,
             previous: None,
+            flying: None,
+            unmet: None,
             timed: false,
         }
     }
@@ -140,6 +153,24 @@ impl DmpcCore {
         self
     }
 
+    /// The current task's 4D goal when its arrival time is still ahead, at `t`.
+    fn arrival(&self, t: f64) -> Option<GoalState> {
+        let goal = self.goals.get(self.task)?;
+        let g = goal.state_at(self.task, self.target, t, self.cfg.np as f64 * self.cfg.h)?;
+        let ahead = match *goal {
+            Goal::Fixed { time, .. } => time > t + 1e-6,
+            Goal::Moving { arrive, .. } => arrive > t + 1e-6,
+        };
+        (ahead && g.time - t > 1e-6).then_some(g)
+    }
+
+    /// Whether a solution rides its boxes (within 1 %): an input at a_max or a velocity at v_max.
+    fn at_limits(&self, inputs: &[DVec3], velocities: &[DVec3]) -> bool {
+        let near = |x: f64, limit: f64| x.abs() >= 0.99 * limit;
+        inputs.iter().any(|u| u.to_array().iter().any(|&c| near(c, self.cfg.a_max)))
+            || velocities.iter().any(|v| v.to_array().iter().any(|&c| near(c, self.cfg.v_max)))
+    }
+
     /// The timed reference at this period's steps, from (`p`, `v`) at `t`; None until the goal
     /// is known.
     fn reference(&self, t: f64, p: DVec3, v: DVec3) -> Option<Vec<RefPoint>> {
@@ -147,11 +178,7 @@ impl DmpcCore {
         let goal = self.goals.get(self.task)?;
         let g = goal.state_at(self.task, self.target, t, np as f64 * h)?;
         let span = g.time - t;
-        let arriving = span > 1e-6
-            && match *goal {
-                Goal::Fixed { time, .. } => time > t + 1e-6,
-                Goal::Moving { arrive, .. } => arrive > t + 1e-6,
-            };
+        let arriving = self.arrival(t).is_some();
         Some(
             (1..=np)
                 .map(|k| {
@@ -224,7 +251,7 @@ impl DmpcCore {
 
     pub fn tick(&mut self, t: f64) -> Vec<DmpcAction> {
         let mut out = Vec::new();
-        let Some((p, v)) = self.state else { return out };
+        let Some((sensed_p, sensed_v)) = self.state else { return out };
         while self.task < self.goals.len() && t >= self.goals[self.task].end_time() - 1e-9 {
             // A DMPC waypoint is done at its time too: the next goal takes over.
             self.task += 1;
@@ -233,6 +260,20 @@ impl DmpcCore {
             return out;
         }
         self.next_solve = t + self.cfg.h;
+        // A fixed-gain observer: the flown track's state now, moved a fraction of the way to the
+        // measurement. Re-solving from the raw measurement feeds sensor noise into every input
+        // (and, at a thrust-to-weight ratio of 1.35, sinks the track: downward corrections are
+        // flown, upward ones saturate); from the prediction alone it ignores the vehicle's lag.
+        let (p, v) = match &self.flying {
+            Some(f) => match f.state(t) {
+                (fp, fv, _) if fp.distance(sensed_p) <= self.cfg.tracking_bound => {
+                    let k = self.cfg.measurement_gain;
+                    (fp + (sensed_p - fp) * k, fv + (sensed_v - fv) * k)
+                }
+                _ => (sensed_p, sensed_v),
+            },
+            None => (sensed_p, sensed_v),
+        };
         self.neighbours.retain(|_, m| t - m.t <= 2.0);
         let goal = match self.goal(t) {
             Some(g) => g,
@@ -271,8 +312,8 @@ impl DmpcCore {
             solids: &self.solids,
             cfg: &self.cfg,
         };
-        let (inputs, positions, velocities, iterations, ok, relaxed) = match problem.solve() {
-            Ok(s) => (s.inputs, s.positions, s.velocities, s.iterations, true, s.relaxed),
+        let (solution, ok) = match problem.solve() {
+            Ok(s) => (s, true),
             Err(_) => {
                 // The fallback: brake at the limit towards rest.
                 let u = (-v / self.cfg.h).clamp(DVec3::splat(-self.cfg.a_max), DVec3::splat(self.cfg.a_max));
@@ -284,11 +325,19 @@ impl DmpcCore {
                     inputs: vec![u.to_array()],
                     steps: self.cfg.np,
                 };
-                let pos: Vec<DVec3> = steps.iter().map(|&s| track.state(s).0).collect();
-                let vel: Vec<DVec3> = steps.iter().map(|&s| track.state(s).1).collect();
-                (vec![u; self.cfg.nc], pos, vel, 0, false, false)
+                let braking = DmpcSolution {
+                    inputs: vec![u; self.cfg.nc],
+                    positions: steps.iter().map(|&s| track.state(s).0).collect(),
+                    velocities: steps.iter().map(|&s| track.state(s).1).collect(),
+                    constraints: 0,
+                    blocked_by: None,
+                    relaxed: false,
+                    iterations: 0,
+                };
+                (braking, false)
             }
         };
+        let DmpcSolution { inputs, positions, velocities, iterations, relaxed, blocked_by, .. } = solution;
         self.u_prev = inputs[0];
         let mut shifted = positions[1..].to_vec();
         shifted.push(positions[self.cfg.np - 1] + velocities[self.cfg.np - 1] * self.cfg.h);
@@ -310,6 +359,33 @@ impl DmpcCore {
             position: p.to_array(),
             positions: positions.iter().map(|q| q.to_array()).collect(),
         };
+        if let Some(g) = self.arrival(t)
+            && g.time <= t + self.cfg.h + 1e-9
+        {
+            // The arrival is within this period (earlier predictions still converge): does the
+            // track meet it, and if not, why.
+            let (ap, av, _) = track.state(g.time);
+            if ap.distance(g.p) > MEETS_M || av.distance(g.v) > MEETS_MPS {
+                let n_heard = self.neighbours.len();
+                let heard: Vec<u32> = self.neighbours.keys().copied().collect();
+                let reason = match blocked_by {
+                    _ if !self.timed => UnmetReason::Untimed,
+                    _ if !ok => UnmetReason::NoPlan,
+                    Some(Blocker::Obstacle) => UnmetReason::InTheWay(Party::Obstacle),
+                    Some(Blocker::Neighbour(j)) if j < n_heard => UnmetReason::InTheWay(Party::Neighbour(heard[j])),
+                    Some(Blocker::Neighbour(_)) => UnmetReason::InTheWay(Party::Body),
+                    None if self.at_limits(&inputs, &velocities) => UnmetReason::Limits,
+                    None => UnmetReason::Soft,
+                };
+                if self.unmet != Some((self.task, reason)) {
+                    self.unmet = Some((self.task, reason));
+                    out.push(DmpcAction::Unmet(Unmet { task: self.task, t, reason }));
+                }
+            } else {
+                self.unmet = None;
+            }
+        }
+        self.flying = Some(track.clone());
         out.push(DmpcAction::Fly(track, msg));
         out
     }

@@ -119,6 +119,12 @@ pub enum UnmetReason {
     Limits,
     /// No valid plan to the goal exists from this state.
     NoPlan,
+    /// The planner does not plan arrival times (DMPC as in the paper): it heads for the
+    /// position and gets there when it gets there.
+    Untimed,
+    /// The goal is a cost term, not a constraint (the timed DMPC), and the optimum traded it off
+    /// against the others, within the limits and with nothing in the way.
+    Soft,
 }
 
 /// What the core asks its owner to do.

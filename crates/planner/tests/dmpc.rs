@@ -156,3 +156,77 @@ fn a_lone_agent_keeps_clear_of_a_building_corner_between_steps() {
     assert!(closest > r_min - 0.1, "came within {closest} m of the corner");
     assert!(p.distance(goal) < 0.1, "{p:?}");
 }
+
+/// The first track of a lone core towards a waypoint 20 m east at t = 10 s, and the core.
+fn core_after_one_period(timed: bool) -> (planner::DmpcCore, planner::DmpcTrack) {
+    let goal = planner::Goal::Fixed { p: [20.0, 0.0, -10.0], v: [0.0; 3], time: 10.0 };
+    let mut core =
+        planner::DmpcCore::new(1, DmpcConfig::default(), 50.0, vec![goal], vec![], planner::BodyModel::default());
+    if timed {
+        core = core.timed();
+    }
+    core.observe_state(DVec3::new(0.0, 0.0, -10.0), DVec3::ZERO);
+    let track = core
+        .tick(0.0)
+        .into_iter()
+        .find_map(|a| match a {
+            planner::DmpcAction::Fly(track, _) => Some(track),
+            _ => None,
+        })
+        .unwrap();
+    (core, track)
+}
+
+fn next_start(core: &mut planner::DmpcCore, sensed: DVec3, v: DVec3) -> DVec3 {
+    core.observe_state(sensed, v);
+    core.tick(0.5)
+        .into_iter()
+        .find_map(|a| match a {
+            planner::DmpcAction::Fly(track, _) => Some(DVec3::from_array(track.p0)),
+            _ => None,
+        })
+        .unwrap()
+}
+
+#[test]
+fn each_qp_starts_from_the_flown_track_corrected_towards_the_measurement() {
+    let cfg = DmpcConfig::default();
+    let (mut core, track) = core_after_one_period(false);
+    let (p, v, _) = track.state(0.5);
+    // Sensor noise within the tracking bound moves the start a fraction of the way...
+    let off = DVec3::new(0.0, 0.2, 0.0);
+    let start = next_start(&mut core, p + off, v);
+    assert!((start - (p + off * cfg.measurement_gain)).length() < 1e-12, "{start} from {p}");
+    // ... a vehicle beyond it restarts from where it is.
+    let (mut core, _) = core_after_one_period(false);
+    let far = p + DVec3::new(0.0, 2.0 * cfg.tracking_bound, 0.0);
+    assert_eq!(next_start(&mut core, far, v), far);
+}
+
+#[test]
+fn a_dmpc_miss_says_why() {
+    // 20 m in 10 s is easy: the timed core meets it and says nothing; the untimed one cannot
+    // plan for the time at all, and says so in the last period before the arrival.
+    for timed in [false, true] {
+        let (mut core, _) = core_after_one_period(timed);
+        let mut said = Vec::new();
+        let (mut p, mut v) = (DVec3::new(0.0, 0.0, -10.0), DVec3::ZERO);
+        for k in 1..20 {
+            let t = k as f64 * 0.5;
+            core.observe_state(p, v);
+            for a in core.tick(t) {
+                match a {
+                    planner::DmpcAction::Fly(track, _) => (p, v, _) = track.state(t + 0.5),
+                    planner::DmpcAction::Unmet(u) => said.push(u),
+                    _ => {}
+                }
+            }
+        }
+        if timed {
+            assert!(said.is_empty(), "{said:?}");
+        } else {
+            assert_eq!(said.len(), 1, "said once: {said:?}");
+            assert_eq!((said[0].task, said[0].reason), (0, planner::UnmetReason::Untimed));
+        }
+    }
+}

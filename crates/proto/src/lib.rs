@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 
 /// Bumped whenever a message changes shape (2: `Sense` carries `Sensed`, `Done` an `Outcome`;
 /// 3: `Sensed` carries the bodies seen, outcomes the unresolved and unmet reports; 4: outcomes
-/// carry the tick's time).
-pub const PROTOCOL_VERSION: u16 = 4;
+/// carry the tick's time; 5: the DMPC's miss reasons).
+pub const PROTOCOL_VERSION: u16 = 5;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

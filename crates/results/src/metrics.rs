@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -150,6 +150,10 @@ pub enum MissReason {
     Limits,
     /// No valid plan to the goal existed from the UAV's state.
     NoPlan,
+    /// The planner does not plan arrival times (DMPC as in the paper).
+    Untimed,
+    /// The goal was a cost term the planner traded off against its others (the timed DMPC).
+    Soft,
     /// The plan met the goal, the vehicle did not follow it closely enough.
     Tracking,
     /// Its agent was gone before the arrival: the vehicle held where it was.
@@ -162,6 +166,8 @@ impl From<UnmetReason> for MissReason {
             UnmetReason::InTheWay(p) => MissReason::InTheWay(p),
             UnmetReason::Limits => MissReason::Limits,
             UnmetReason::NoPlan => MissReason::NoPlan,
+            UnmetReason::Untimed => MissReason::Untimed,
+            UnmetReason::Soft => MissReason::Soft,
         }
     }
 }
@@ -174,6 +180,8 @@ impl fmt::Display for MissReason {
             MissReason::InTheWay(Party::Body) => f.write_str("a body that does not talk was in the way"),
             MissReason::Limits => f.write_str("too far for v_max and a_max in the time left"),
             MissReason::NoPlan => f.write_str("no valid plan from its state"),
+            MissReason::Untimed => f.write_str("the planner does not plan arrival times"),
+            MissReason::Soft => f.write_str("the planner traded the goal off against its other costs"),
             MissReason::Tracking => f.write_str("the vehicle did not follow its plan"),
             MissReason::AgentFailed => f.write_str("its agent was gone"),
         }

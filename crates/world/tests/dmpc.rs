@@ -58,4 +58,10 @@ fn the_timed_dmpc_meets_arrival_times_the_untimed_one_misses() {
     assert_eq!(timed.collisions.total(), 0, "{:?}", timed.collisions);
     assert!(timed.missed_arrivals.is_empty(), "{:?}", timed.missed_arrivals);
     assert!(untimed.missed_arrivals.len() >= 10, "untimed, most arrivals are missed: {:?}", untimed.missed_arrivals);
+    // And the report says why: not the vehicle's tracking, the planner's lack of arrival times.
+    assert!(
+        untimed.missed_arrivals.iter().all(|m| m.reason == results::MissReason::Untimed),
+        "{:?}",
+        untimed.missed_arrivals
+    );
 }

@@ -193,3 +193,17 @@ fn urban_on_sensing_alone_is_flown_without_a_collision() {
     assert!(x.missed_arrivals.is_empty(), "{:?}", x.missed_arrivals);
     assert_exact(&x);
 }
+
+#[test]
+fn urban_with_pso_seed_2_keeps_its_formation_in_the_air() {
+    // Before the ground was an obstacle to the planner (and plans beyond v_max were refused), a
+    // particle of this seed found UAV 3 a conflict-free escape down to the ground at 204 s: it
+    // flew the last 30 s at ground level, and the formation error averaged 1.0 m.
+    let m = mission("urban.toml");
+    let n = m.uavs.len();
+    let opts = RunOptions { solver: Some(SolverKind::Pso), seed: Some(2), ..RunOptions::new(PlannerKind::TauG, n) };
+    let x = run(m, opts, &NoClock, &mut |_| {}).unwrap().metrics;
+    assert_safe(&x);
+    assert!(x.formation.mean_position_error_m < 0.3, "{:?}", x.formation);
+    assert!(x.min_altitude_m > 10.0, "{} at {:?}", x.min_altitude_m, x.min_altitude_at);
+}
