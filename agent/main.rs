@@ -5,6 +5,7 @@
 
 mod inbox;
 
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -16,7 +17,7 @@ use app::{cli, net};
 use brain::Brain;
 use clap::{Args as ClapArgs, Parser};
 use inbox::Inbox;
-use proto::{Body, Control, Done, Keys, Ready, decode, encode};
+use proto::{Body, Channel, Control, Done, Envelope, Gate, Keys, Ready, Reject, Sender, Stamp, decode};
 use tokio::sync::mpsc;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
@@ -127,7 +128,21 @@ async fn run(args: Args) -> Result<ExitCode> {
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
     let session = args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY).await?;
     let (net, rx) = Net::open(session, &keys, id).await?;
-    let mut agent = Agent { id, brain, inbox: Inbox::new(id), malformed: 0, net, keys };
+    let period = 1.0 / mission.config.physics.sense_rate;
+    let mut agent = Agent {
+        id,
+        brain,
+        inbox: Inbox::new(id),
+        malformed: 0,
+        rejected: brain::Rejected::default(),
+        net,
+        stamp: Stamp::new(&args.mission_id, Sender::Uav(id), app::clock::first_sequence()),
+        gate: Gate::new(&args.mission_id),
+        told: BTreeSet::new(),
+        now: 0.0,
+        period,
+        keys,
+    };
     let end = agent.run(rx, args.timeouts).await;
     let _ = agent.net.session.close().await;
     match end? {
@@ -200,7 +215,19 @@ struct Agent {
     inbox: Inbox,
     /// Undecodable payloads since the last `Done` (reported in it).
     malformed: u64,
+    /// Well-formed messages refused since the last `Done` (reported in it).
+    rejected: brain::Rejected,
     net: Net,
+    /// Numbers and dates what this agent sends.
+    stamp: Stamp,
+    /// Refuses replayed, duplicated, mismatched and future messages.
+    gate: Gate,
+    /// The senders and reasons already logged: each pair is logged once, then only counted.
+    told: BTreeSet<(Sender, Reject)>,
+    /// The newest instant world-sim asked for, s: a neighbour's plan may be one instant ahead.
+    now: f64,
+    /// The sensing period, s.
+    period: f64,
     keys: Keys,
 }
 
@@ -208,8 +235,8 @@ impl Agent {
     /// The event loop: announce readiness until world-sim starts, then step every instant it
     /// sends once its inbox is ready.
     async fn run(&mut self, mut rx: mpsc::UnboundedReceiver<Event>, limits: Timeouts) -> Result<End> {
-        let ready = encode(&Body::Ready(Ready { id: self.id, pid: std::process::id() }));
-        net::put(&self.net.done, ready.clone()).await?;
+        let ready = Body::Ready(Ready { id: self.id, pid: std::process::id() });
+        net::put(&self.net.done, self.stamp.seal(0.0, ready.clone())).await?;
         let mut started = false;
         let mut next_ready = Instant::now() + limits.ready();
         let mut heard_world = Instant::now();
@@ -236,24 +263,32 @@ impl Agent {
             }
             let timeout = wake.saturating_duration_since(Instant::now());
             match tokio::time::timeout(timeout, rx.recv()).await {
-                Ok(Some(Event::Sense(bytes))) => match decode(&bytes) {
-                    Ok(Body::Sense(s)) => {
+                Ok(Some(Event::Sense(bytes))) => {
+                    let key = self.keys.sense(self.id);
+                    // world-sim keeps the time: its instants are never "in the future".
+                    if let Some(Body::Sense(s)) = self.admit(Channel::Sense, &key, &bytes, f64::INFINITY) {
                         started = true;
                         heard_world = Instant::now();
                         waiting_since = Instant::now();
+                        self.now = self.now.max(s.sensed.t);
                         self.inbox.sense(s);
                     }
-                    Ok(_) | Err(_) => self.drop_malformed(&self.keys.sense(self.id)),
-                },
-                Ok(Some(Event::Broadcast(key, bytes))) => match decode(&bytes) {
-                    Ok(Body::Broadcast(b)) if self.keys.uav_of(&key) == Some(b.sender()) => self.inbox.hear(b),
-                    Ok(_) | Err(_) => self.drop_malformed(&key),
-                },
-                Ok(Some(Event::Control(bytes))) => match decode(&bytes) {
-                    Ok(Body::Control(Control::Shutdown { reason })) => return Ok(End::Shutdown(reason)),
-                    Ok(_) => {}
-                    Err(_) => self.malformed += 1,
-                },
+                }
+                Ok(Some(Event::Broadcast(key, bytes))) => {
+                    // A neighbour that stepped an instant sooner may already have broadcast for it.
+                    let latest = self.now + 1.5 * self.period;
+                    if let Some(Body::Broadcast(b)) = self.admit(Channel::Plan, &key, &bytes, latest) {
+                        self.inbox.hear(b);
+                    }
+                }
+                Ok(Some(Event::Control(bytes))) => {
+                    let key = self.keys.control();
+                    if let Some(Body::Control(Control::Shutdown { reason })) =
+                        self.admit(Channel::Control, &key, &bytes, f64::INFINITY)
+                    {
+                        return Ok(End::Shutdown(reason));
+                    }
+                }
                 Ok(Some(Event::WorldAlive(true))) => heard_world = Instant::now(),
                 Ok(Some(Event::WorldAlive(false))) if started => return Ok(End::WorldGone),
                 Ok(Some(Event::WorldAlive(false))) => {}
@@ -263,7 +298,7 @@ impl Agent {
             }
             if !started && Instant::now() >= next_ready {
                 // World-sim may have subscribed after our first Ready.
-                net::put(&self.net.done, ready.clone()).await?;
+                net::put(&self.net.done, self.stamp.seal(0.0, ready.clone())).await?;
                 next_ready = Instant::now() + limits.ready();
             }
             if heard_world.elapsed() > limits.world() {
@@ -272,19 +307,43 @@ impl Agent {
         }
     }
 
-    fn drop_malformed(&mut self, key: &str) {
-        self.malformed += 1;
-        eprintln!("agent {}: warning: dropped a malformed message on {key}", self.id);
+    /// The body of a payload from `key` when it decodes and passes the gate for a message dated
+    /// at most `latest`; otherwise counted (the first of each sender and reason logged) and None.
+    fn admit(&mut self, channel: Channel, key: &str, bytes: &[u8], latest: f64) -> Option<Body> {
+        let envelope: Envelope = match decode(bytes) {
+            Ok(e) => e,
+            Err(e) => {
+                self.malformed += 1;
+                eprintln!("agent {}: warning: dropped a malformed message on {key}: {e}", self.id);
+                return None;
+            }
+        };
+        match self.gate.admit(channel, self.keys.uav_of(key), &envelope, latest) {
+            Ok(()) => Some(envelope.body),
+            Err(why) => {
+                why.count(&mut self.rejected);
+                if self.told.insert((envelope.sender, why)) {
+                    eprintln!(
+                        "agent {}: warning: dropped a message from {} on {key} (seq {}, t = {:.2} s): {why}; \
+                         more like it are counted in metrics.json, not logged",
+                        self.id, envelope.sender, envelope.seq, envelope.t
+                    );
+                }
+                None
+            }
+        }
     }
 
     /// One lockstep instant: step the planner, broadcast, report.
     async fn step(&mut self, r: inbox::Ready) -> Result<()> {
         let mut outcome = self.brain.step(&r.sense.sensed, &r.inbox, &WallClock::new());
         outcome.messages.malformed += std::mem::take(&mut self.malformed);
+        outcome.messages.rejected += std::mem::take(&mut self.rejected);
+        let t = r.sense.sensed.t;
         if let Some(b) = outcome.broadcast() {
-            net::put(&self.net.plan, encode(&Body::Broadcast(b))).await?;
+            net::put(&self.net.plan, self.stamp.seal(t, Body::Broadcast(b))).await?;
         }
         let done = Done { id: self.id, step: r.sense.step, outcome };
-        net::put(&self.net.done, encode(&Body::Done(done))).await
+        net::put(&self.net.done, self.stamp.seal(t, Body::Done(done))).await
     }
 }

@@ -384,6 +384,7 @@ fn fly_planners(
                 out: Some(dir.clone()),
                 speed: None,
                 in_process: false,
+                secure: false,
                 planning: Planning { planner, solver: None, seed },
             };
             let flown = fly_processes(&a.config, uavs, &dir, &args)?;

@@ -9,6 +9,7 @@ macro_rules! say {
 }
 
 mod args;
+mod certs;
 mod check;
 mod compare;
 mod mission;
@@ -37,6 +38,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// A development CA, certificates and Zenoh configs for a secure run (mutual TLS, access control).
+    Certs(certs::CertsArgs),
     /// Validate a mission config and summarize it (exit 2 with the precise error if it is invalid).
     Check(check::CheckArgs),
     /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md, plots.
@@ -98,6 +101,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         None => mission::run_mission(&cli.mission),
+        Some(Command::Certs(a)) => certs::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Check(a)) => check::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Compare(a)) => compare::run_cmd(&a),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),

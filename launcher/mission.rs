@@ -35,6 +35,10 @@ pub struct MissionArgs {
     /// Run the same mission in this process (the in-process runner) instead of as processes.
     #[arg(long)]
     pub in_process: bool,
+    /// Fly over mutual TLS with the router's access control: development certificates and
+    /// configs are made in OUT/certs (see `launcher certs`).
+    #[arg(long, conflicts_with = "in_process")]
+    pub secure: bool,
     #[command(flatten)]
     pub planning: Planning,
 }
@@ -153,8 +157,24 @@ fn sibling(name: &str) -> anyhow::Result<PathBuf> {
 pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Result<Flown, Failure> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display())).map_err(Failure::Other)?;
     let port = free_port().map_err(Failure::Other)?;
-    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let endpoint = format!("{}/127.0.0.1:{port}", if a.secure { "tls" } else { "tcp" });
     let mission_id = format!("{}-{}-{}", stem(config), std::process::id(), port);
+    let ids: Vec<u32> = app::cli::load_mission(config)?.uavs[..uavs].iter().map(|u| u.id).collect();
+    // With --secure: one certificate per program and their Zenoh configs, in the run folder.
+    let certs = if a.secure {
+        let dir = out.canonicalize().with_context(|| format!("resolving {}", out.display())).map_err(Failure::Other)?;
+        let dir = dir.join("certs");
+        let hosts = ["127.0.0.1".to_string()];
+        let files = app::secure::generate(&app::secure::Plan { dir: &dir, uavs: &ids, hosts: &hosts, port })
+            .map_err(|e| Failure::Other(e.into()))?;
+        app::secure::write(&dir, &files).map_err(|e| Failure::Other(e.into()))?;
+        Some(dir)
+    } else {
+        None
+    };
+    let zenoh_config = |name: &str| -> Vec<String> {
+        certs.as_ref().map_or(Vec::new(), |d| vec!["-c".into(), d.join(name).display().to_string()])
+    };
     let world_bin = sibling("world-sim").map_err(Failure::Other)?;
     let agent_bin = sibling("agent").map_err(Failure::Other)?;
     let log = |name: &str| -> anyhow::Result<Stdio> {
@@ -173,6 +193,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         endpoint.clone(),
         "--progress".into(),
     ];
+    wargs.extend(zenoh_config("world-sim.json5"));
     if let Some(x) = a.speed {
         wargs.extend(["--clock".into(), "realtime".into(), "--speed".into(), x.to_string()]);
     }
@@ -195,12 +216,12 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let ids: Vec<u32> = app::cli::load_mission(config)?.uavs[..uavs].iter().map(|u| u.id).collect();
     let mut agents: Vec<(u32, Child)> = Vec::new();
     for id in &ids {
         let mut args: Vec<String> =
             vec!["--id".into(), id.to_string(), config.display().to_string(), "-e".into(), endpoint.clone()];
         args.extend(common.iter().cloned());
+        args.extend(zenoh_config(&format!("agent-{id}.json5")));
         let child = Command::new(&agent_bin)
             .args(&args)
             .stdin(Stdio::null())

@@ -11,7 +11,7 @@ use anyhow::{Context, Result, bail};
 use app::choices::Planning;
 use app::{cli, net, store};
 use clap::{Parser, ValueEnum};
-use proto::{Body, Control, Keys, Sense, decode, encode};
+use proto::{Body, Channel, Control, Gate, Keys, Reject, Sender, Sense, Stamp, decode};
 use results::{AgentEntry, RunMode};
 use tokio::sync::mpsc;
 use world::{Lockstep, RunOptions};
@@ -135,7 +135,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     let mut next_progress = 0.0;
     while stop.is_none() {
         let t = ls.time();
-        send_senses(&net, &ls, &fleet, &expect).await?;
+        send_senses(&mut net, &ls, &fleet, &expect).await?;
         let answers = gather(&mut net, &mut ls, &mut fleet, &args, &mut stop).await;
         expect = apply(&mut ls, answers);
         if args.progress && t >= next_progress {
@@ -159,7 +159,7 @@ async fn run(args: Args) -> Result<ExitCode> {
         }
     }
     let reason = stop.unwrap_or(Stop::Completed);
-    net.shutdown(reason).await;
+    net.shutdown(ls.time(), reason).await;
     let mission = ls.world().mission().clone();
     let mut result = ls.finish(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
     result.metrics.agents = pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
@@ -188,6 +188,13 @@ struct Net {
     sense: Vec<Publisher<'static>>,
     control: Publisher<'static>,
     rx: mpsc::UnboundedReceiver<Event>,
+    keys: Keys,
+    /// Numbers and dates what world-sim sends.
+    stamp: Stamp,
+    /// Refuses replayed, duplicated, mismatched and future messages on `done/*`.
+    gate: Gate,
+    /// The senders and reasons already logged: each pair is logged once, then only counted.
+    told: BTreeSet<(Sender, Reject)>,
 }
 
 impl Net {
@@ -227,12 +234,55 @@ impl Net {
             sense.push(net::publisher(&session, keys.sense(*id)).await?);
         }
         let control = net::publisher(&session, keys.control()).await?;
-        Ok(Net { session, _token: token, _dones: dones, _alive: alive, sense, control, rx })
+        Ok(Net {
+            session,
+            _token: token,
+            _dones: dones,
+            _alive: alive,
+            sense,
+            control,
+            rx,
+            keys: keys.clone(),
+            stamp: Stamp::new(&args.mission_id, Sender::World, app::clock::first_sequence()),
+            gate: Gate::new(&args.mission_id),
+            told: BTreeSet::new(),
+        })
     }
 
     /// Tells every agent the mission is over (best effort: a gone agent cannot hear it).
-    async fn shutdown(&self, reason: impl fmt::Display) {
-        let _ = self.control.put(encode(&Body::Control(Control::Shutdown { reason: reason.to_string() }))).await;
+    async fn shutdown(&mut self, t: f64, reason: impl fmt::Display) {
+        let bytes = self.stamp.seal(t, Body::Control(Control::Shutdown { reason: reason.to_string() }));
+        let _ = self.control.put(bytes).await;
+    }
+
+    /// The body of a payload from `key` (a `done/<uav>` key), when it decodes and passes the gate
+    /// for a message dated at most `latest`; otherwise counted (and the first of each sender and
+    /// reason logged) and None.
+    fn admit(&mut self, key: &str, bytes: &[u8], latest: f64, ls: &mut Lockstep) -> Option<Body> {
+        let envelope = match decode(bytes) {
+            Ok(e) => e,
+            Err(e) => {
+                eprintln!("world-sim: warning: dropped a malformed message on {key}: {e}");
+                ls.count_malformed(1);
+                return None;
+            }
+        };
+        match self.gate.admit(Channel::Done, self.keys.uav_of(key), &envelope, latest) {
+            Ok(()) => Some(envelope.body),
+            Err(why) => {
+                let mut counts = brain::Rejected::default();
+                why.count(&mut counts);
+                ls.count_rejected(counts);
+                if self.told.insert((envelope.sender, why)) {
+                    eprintln!(
+                        "world-sim: warning: dropped a message from {} on {key} (seq {}, t = {:.2} s): {why}; \
+                         more like it are counted in metrics.json, not logged",
+                        envelope.sender, envelope.seq, envelope.t
+                    );
+                }
+                None
+            }
+        }
     }
 }
 
@@ -274,21 +324,18 @@ async fn wait_ready(
     while pids.len() < fleet.ids.len() {
         let left = deadline.saturating_duration_since(Instant::now());
         match tokio::time::timeout(left, net.rx.recv()).await {
-            Ok(Some(Event::Done(_, bytes))) => match decode(&bytes) {
-                Ok(Body::Ready(r)) if fleet.index.contains_key(&r.id) => {
+            Ok(Some(Event::Done(key, bytes))) => {
+                if let Some(Body::Ready(r)) = net.admit(&key, &bytes, ls.time(), ls)
+                    && fleet.index.contains_key(&r.id)
+                {
                     pids.insert(r.id, r.pid);
                 }
-                Ok(_) => {}
-                Err(e) => {
-                    eprintln!("world-sim: warning: dropped a malformed message while waiting for agents: {e}");
-                    ls.count_malformed(1);
-                }
-            },
+            }
             Ok(Some(Event::Alive(..))) => {}
             Ok(Some(Event::Stop(why))) => return Ok((pids, Some(why))),
             Ok(None) | Err(_) => {
                 let missing: Vec<u32> = fleet.ids.iter().filter(|id| !pids.contains_key(id)).copied().collect();
-                net.shutdown("agents missing").await;
+                net.shutdown(ls.time(), "agents missing").await;
                 bail!(
                     "agents {missing:?} were not ready within {} s (mission id {})",
                     args.ready_timeout,
@@ -301,11 +348,12 @@ async fn wait_ready(
 }
 
 /// Sends each live agent what its UAV senses now, and whose broadcasts to wait for.
-async fn send_senses(net: &Net, ls: &Lockstep, fleet: &Fleet, expect: &[u32]) -> Result<()> {
+async fn send_senses(net: &mut Net, ls: &Lockstep, fleet: &Fleet, expect: &[u32]) -> Result<()> {
     let (step, last) = (ls.instant(), ls.is_last_instant());
     for &i in &fleet.alive {
         let msg = Sense { step, sensed: ls.sense(i), expect: expect.to_vec(), last };
-        net::put(&net.sense[i], encode(&Body::Sense(msg))).await?;
+        let bytes = net.stamp.seal(ls.time(), Body::Sense(msg));
+        net::put(&net.sense[i], bytes).await?;
     }
     Ok(())
 }
@@ -331,26 +379,22 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
     while !waiting.is_empty() && stop.is_none() {
         let left = deadline.saturating_duration_since(Instant::now());
         match tokio::time::timeout(left, net.rx.recv()).await {
-            Ok(Some(Event::Done(key, bytes))) => match decode(&bytes) {
-                Ok(Body::Done(d)) if d.step == step => {
+            Ok(Some(Event::Done(key, bytes))) => match net.admit(&key, &bytes, t, ls) {
+                Some(Body::Done(d)) if d.step == step => {
                     if let Some(&i) = fleet.index.get(&d.id)
                         && waiting.remove(&i)
                     {
                         answers.on_time.insert(i, d);
                     }
                 }
-                Ok(Body::Done(d)) if d.step < step && args.clock == ClockKind::Realtime => {
+                Some(Body::Done(d)) if d.step < step && args.clock == ClockKind::Realtime => {
                     if let Some(&i) = fleet.index.get(&d.id)
                         && fleet.alive.contains(&i)
                     {
                         answers.late.push((i, d));
                     }
                 }
-                Ok(_) => {}
-                Err(e) => {
-                    eprintln!("world-sim: warning: dropped a malformed message on {key}: {e}");
-                    ls.count_malformed(1);
-                }
+                _ => {}
             },
             Ok(Some(Event::Alive(Some(id), false))) => {
                 if let Some(&i) = fleet.index.get(&id)

@@ -1,7 +1,8 @@
 //! The process's clocks, handed to the libraries (which read none themselves): the wall clock,
-//! and the calling thread's CPU clock that times the planners.
+//! the calling thread's CPU clock that times the planners, and where a sender's message
+//! numbers start.
 
-use std::time::Instant;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use brain::Clock;
 
@@ -29,6 +30,13 @@ impl Clock for WallClock {
     fn cpu(&self) -> f64 {
         thread_cpu()
     }
+}
+
+/// The first sequence number of a sender's messages (`proto::Stamp`): microseconds since the
+/// Unix epoch, so that a restarted program numbers above what it sent before (unless the clock
+/// was set back by more than the run lasted).
+pub fn first_sequence() -> u64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(1, |d| d.as_micros().min(u64::MAX as u128) as u64)
 }
 
 /// The CPU time the calling thread has used, s (0 where the system has no such clock).

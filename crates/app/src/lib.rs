@@ -5,6 +5,8 @@
 //! - [`choices`]: the planner and solver choices as the command lines spell them;
 //! - [`net`]: Zenoh's flags, sessions, subscriptions forwarded into an event loop, publishers;
 //! - [`clock`]: the wall clock the libraries are handed;
+//! - [`secure`]: development certificates and the Zenoh configs of a secure run (mutual TLS,
+//!   the router's access control);
 //! - [`store`]: a results folder (`metrics.json`, `track.csv`, `plots/`) written and read back
 //!   into the same types.
 //!
@@ -14,4 +16,5 @@ pub mod choices;
 pub mod cli;
 pub mod clock;
 pub mod net;
+pub mod secure;
 pub mod store;

@@ -105,6 +105,8 @@ pub struct Messages {
     pub out_of_range: u64,
     /// Payloads dropped as undecodable, or plans that could not be rebuilt.
     pub malformed: u64,
+    /// Well-formed messages the receiver refused, by reason (see `proto::Gate`).
+    pub rejected: Rejected,
 }
 
 impl AddAssign for Messages {
@@ -113,6 +115,37 @@ impl AddAssign for Messages {
         self.received += o.received;
         self.out_of_range += o.out_of_range;
         self.malformed += o.malformed;
+        self.rejected += o.rejected;
+    }
+}
+
+/// Well-formed messages dropped on arrival, by reason. Only a network makes any: in process
+/// every count stays zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Rejected {
+    /// Older than the last message taken from the same sender on the same key (a replay).
+    pub stale: u64,
+    /// The same sequence number as the last message taken from that sender on that key.
+    pub duplicate: u64,
+    /// Another mission's, or a sender other than the key's (or the body's) id, or a body that
+    /// does not belong on its key.
+    pub mismatched: u64,
+    /// Dated later than the receiver's time allows.
+    pub future: u64,
+}
+
+impl Rejected {
+    pub fn total(&self) -> u64 {
+        self.stale + self.duplicate + self.mismatched + self.future
+    }
+}
+
+impl AddAssign for Rejected {
+    fn add_assign(&mut self, o: Rejected) {
+        self.stale += o.stale;
+        self.duplicate += o.duplicate;
+        self.mismatched += o.mismatched;
+        self.future += o.future;
     }
 }
 

@@ -1,12 +1,16 @@
-//! Every message round-trips; garbage, truncation and other versions are errors, never panics.
+//! Every message round-trips; garbage, truncation and other versions are errors, never panics;
+//! the gate takes each sender's messages once, in order, on its own keys.
 
-use brain::{Broadcast, Fly, Messages, Outcome, Sensed, Solve, SolveSample};
+use brain::{Broadcast, Fly, Messages, Outcome, Rejected, Sensed, Solve, SolveSample};
 use glam::DVec3;
 use planner::{
     Conflict, DmpcSolve, DmpcTrack, Party, PlanMessage, PredictionMessage, Reason, Shape, SolveReport, TargetSeen,
     Unmet, UnmetReason, Unresolved, Violation,
 };
-use proto::{Body, Control, DecodeError, Done, PROTOCOL_VERSION, Ready, Sense, decode, encode};
+use proto::{
+    Body, Channel, Control, DecodeError, Done, Envelope, Gate, PROTOCOL_VERSION, Ready, Reject, Sender, Sense, Stamp,
+    decode, encode,
+};
 use taug::TrajectoryParams;
 
 fn samples() -> Vec<Body> {
@@ -21,7 +25,13 @@ fn samples() -> Vec<Body> {
     };
     let plan = PlanMessage { id: 2, version: 4, t: 0.6, position: [1.0; 3], segments: vec![seg, seg] };
     let prediction = PredictionMessage { id: 3, t: 1.0, h: 0.5, position: [1.0; 3], positions: vec![[2.0; 3]; 5] };
-    let counts = Messages { sent: 1, received: 2, out_of_range: 3, malformed: 0 };
+    let counts = Messages {
+        sent: 1,
+        received: 2,
+        out_of_range: 3,
+        malformed: 0,
+        rejected: Rejected { stale: 4, duplicate: 5, mismatched: 6, future: 7 },
+    };
     vec![
         Body::Sense(Sense {
             step: 7,
@@ -101,12 +111,24 @@ fn samples() -> Vec<Body> {
     ]
 }
 
+/// A body in the envelope its sender would put it in.
+fn sealed(body: Body) -> Envelope {
+    let sender = match &body {
+        Body::Broadcast(b) => Sender::Uav(b.sender()),
+        Body::Done(d) => Sender::Uav(d.id),
+        Body::Ready(r) => Sender::Uav(r.id),
+        Body::Sense(_) | Body::Control(_) => Sender::World,
+    };
+    Envelope { mission: "urban-7".into(), sender, seq: 1_765_000_000_000_000, t: 0.7, body }
+}
+
 #[test]
 fn every_message_round_trips() {
     for body in samples() {
-        let bytes = encode(&body);
+        let envelope = sealed(body);
+        let bytes = encode(&envelope);
         assert_eq!(&bytes[..2], &PROTOCOL_VERSION.to_le_bytes());
-        assert_eq!(decode(&bytes), Ok(body));
+        assert_eq!(decode(&bytes), Ok(envelope));
     }
 }
 
@@ -117,7 +139,7 @@ fn garbage_is_an_error_not_a_panic() {
     assert!(matches!(decode(&[9, 9, 0]), Err(DecodeError::Version { got: 2313 })));
     assert!(decode(b"hello, world").is_err());
     for body in samples() {
-        let bytes = encode(&body);
+        let bytes = encode(&sealed(body));
         for cut in 2..bytes.len() {
             assert!(decode(&bytes[..cut]).is_err(), "truncated at {cut}");
         }
@@ -135,4 +157,67 @@ fn garbage_is_an_error_not_a_panic() {
         }
         let _ = decode(&bytes);
     }
+}
+
+fn plan_of(id: u32, t: f64) -> Body {
+    Body::Broadcast(Broadcast::Plan(PlanMessage { id, version: 1, t, position: [0.0; 3], segments: Vec::new() }))
+}
+
+#[test]
+fn the_gate_takes_each_message_once_and_in_order() {
+    let mut stamp = Stamp::new("urban-7", Sender::Uav(2), 100);
+    let mut gate = Gate::new("urban-7");
+    let first = decode(&stamp.seal(0.1, plan_of(2, 0.1))).unwrap();
+    let second = decode(&stamp.seal(0.2, plan_of(2, 0.2))).unwrap();
+    assert_eq!((first.seq, second.seq), (100, 101), "one number per message");
+    assert_eq!(gate.admit(Channel::Plan, Some(2), &first, 0.3), Ok(()));
+    assert_eq!(gate.admit(Channel::Plan, Some(2), &second, 0.3), Ok(()));
+    assert_eq!(gate.admit(Channel::Plan, Some(2), &second, 0.3), Err(Reject::Duplicate));
+    assert_eq!(gate.admit(Channel::Plan, Some(2), &first, 0.3), Err(Reject::Stale), "a replay");
+    // Per channel: the same sender's done key keeps its own order.
+    let done = decode(&stamp.seal(0.2, Body::Done(Done { id: 2, step: 2, outcome: Outcome::default() }))).unwrap();
+    assert_eq!(gate.admit(Channel::Done, Some(2), &done, 0.3), Ok(()));
+    // A restarted sender starts above its old numbers and is believed again.
+    let mut restarted = Stamp::new("urban-7", Sender::Uav(2), 10_000);
+    let again = decode(&restarted.seal(0.3, plan_of(2, 0.3))).unwrap();
+    assert_eq!(gate.admit(Channel::Plan, Some(2), &again, 0.3), Ok(()));
+}
+
+#[test]
+fn the_gate_refuses_what_does_not_belong() {
+    let mut gate = Gate::new("urban-7");
+    let msg = |mission: &str, sender: Sender, t: f64, body: Body| Envelope {
+        mission: mission.into(),
+        sender,
+        seq: 1,
+        t,
+        body,
+    };
+    // Another mission, a sender other than the key's, a body naming someone else, a body that
+    // does not belong on the key, world-sim's keys from a UAV.
+    for (channel, key, e) in [
+        (Channel::Plan, Some(2), msg("other", Sender::Uav(2), 0.1, plan_of(2, 0.1))),
+        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(3), 0.1, plan_of(3, 0.1))),
+        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(2), 0.1, plan_of(3, 0.1))),
+        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(2), 0.1, Body::Ready(Ready { id: 2, pid: 1 }))),
+        (Channel::Done, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Ready(Ready { id: 2, pid: 1 }))),
+        (Channel::Control, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Control(Control::Start))),
+        (Channel::Sense, Some(1), msg("urban-7", Sender::Uav(1), 0.1, Body::Control(Control::Start))),
+    ] {
+        assert_eq!(gate.admit(channel, key, &e, 1.0), Err(Reject::Mismatched), "{e:?}");
+    }
+    // Dated after what the receiver accepts (or not a time at all).
+    for t in [1.5, f64::NAN, f64::INFINITY] {
+        let e = msg("urban-7", Sender::Uav(2), t, plan_of(2, t));
+        assert_eq!(gate.admit(Channel::Plan, Some(2), &e, 1.0), Err(Reject::Future), "{t}");
+    }
+    // None of the refusals moved the sequence: the real message is still taken.
+    let e = msg("urban-7", Sender::World, 0.1, Body::Control(Control::Start));
+    assert_eq!(gate.admit(Channel::Control, None, &e, 1.0), Ok(()));
+    let mut counts = Rejected::default();
+    for r in [Reject::Stale, Reject::Duplicate, Reject::Mismatched, Reject::Future, Reject::Stale] {
+        r.count(&mut counts);
+    }
+    assert_eq!(counts, Rejected { stale: 2, duplicate: 1, mismatched: 1, future: 1 });
+    assert_eq!(counts.total(), 5);
 }

@@ -115,6 +115,11 @@ impl Lockstep {
         self.tally.messages.malformed += n;
     }
 
+    /// Counts well-formed messages the world refused (replays, forgeries: see `proto::Gate`).
+    pub fn count_rejected(&mut self, rejected: brain::Rejected) {
+        self.tally.messages.rejected += rejected;
+    }
+
     pub fn progress(&self) -> Progress {
         let sep = self.recorder.min_separation;
         Progress {

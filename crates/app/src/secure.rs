@@ -1,0 +1,319 @@
+//! Development credentials for a secure run: a CA, a certificate per program (world-sim's names
+//! the hosts it is reached by, each agent's is `uav-<id>`), and each program's Zenoh json5
+//! config: mutual TLS, scouting off, agents as clients of world-sim's router, and on the router
+//! an access control list under which each UAV may put only on its own keys.
+//!
+//! World-sim is the router, so only it publishes on `sense/*` and `control`: no remote session
+//! is allowed to. Access control is enforced by the router on its links; peers that link to
+//! each other directly would bypass it (zenoh issue 2137), which is why agents are clients.
+
+use std::path::{Path, PathBuf};
+
+use rcgen::{
+    BasicConstraints, CertificateParams, DnType, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair, KeyUsagePurpose,
+};
+use serde::Serialize;
+
+/// Why credentials could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum SecureError {
+    #[error("--host {0:?}: not a host name or IP address a certificate can name")]
+    Host(String),
+    #[error("generating a certificate: {0}")]
+    Certificate(#[from] rcgen::Error),
+    #[error("writing {path}: {source}")]
+    Write { path: PathBuf, source: std::io::Error },
+}
+
+/// One file of a credentials folder.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CredentialFile {
+    pub name: String,
+    pub contents: String,
+    /// A private key: readable by its owner only.
+    pub secret: bool,
+}
+
+/// What to make.
+#[derive(Debug, Clone)]
+pub struct Plan<'a> {
+    /// Where the files will be: the configs name the certificates by these paths.
+    pub dir: &'a Path,
+    pub uavs: &'a [u32],
+    /// The names world-sim is reached by (its certificate names them all, with localhost and
+    /// 127.0.0.1); the first is the one the agents' configs connect to.
+    pub hosts: &'a [String],
+    pub port: u16,
+}
+
+/// The key expressions of every mission (`tauswarm/<mission>/...`).
+fn key(rest: &str) -> String {
+    format!("tauswarm/*/{rest}")
+}
+
+#[derive(Debug, Serialize)]
+struct Rule {
+    id: String,
+    messages: Vec<&'static str>,
+    flows: Vec<&'static str>,
+    permission: &'static str,
+    key_exprs: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct Subject {
+    id: String,
+    cert_common_names: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct Policy {
+    id: String,
+    rules: Vec<String>,
+    subjects: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct AccessControl {
+    enabled: bool,
+    default_permission: &'static str,
+    rules: Vec<Rule>,
+    subjects: Vec<Subject>,
+    policies: Vec<Policy>,
+}
+
+#[derive(Debug, Default, Serialize)]
+struct Tls {
+    root_ca_certificate: String,
+    enable_mtls: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    listen_private_key: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    listen_certificate: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    connect_private_key: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    connect_certificate: Option<String>,
+    verify_name_on_connect: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct Link {
+    protocols: Vec<&'static str>,
+    tls: Tls,
+}
+
+#[derive(Debug, Serialize)]
+struct Transport {
+    link: Link,
+}
+
+#[derive(Debug, Serialize)]
+struct Endpoints {
+    endpoints: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct Multicast {
+    enabled: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct Scouting {
+    multicast: Multicast,
+}
+
+/// The part of a Zenoh config this module writes (Zenoh fills in the rest with its defaults).
+#[derive(Debug, Serialize)]
+struct ZenohConfig {
+    mode: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    listen: Option<Endpoints>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    connect: Option<Endpoints>,
+    scouting: Scouting,
+    transport: Transport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    access_control: Option<AccessControl>,
+}
+
+/// The rules under which UAV `id`'s agent may talk to the router: put on its own `plan`, `done`
+/// and `alive` keys, hear what it needs (its `sense`, every `plan`, `control`, world-sim's
+/// liveliness), and nothing else.
+fn uav_rules(id: u32) -> Vec<Rule> {
+    let rule = |what: &str, messages: Vec<&'static str>, flow: &'static str, keys: Vec<String>| Rule {
+        id: format!("uav-{id}-{what}"),
+        messages,
+        flows: vec![flow],
+        permission: "allow",
+        key_exprs: keys,
+    };
+    let own = vec![key(&format!("plan/{id}")), key(&format!("done/{id}"))];
+    let hears = vec![key(&format!("sense/{id}")), key("plan/*"), key("control")];
+    vec![
+        rule("says", vec!["put"], "ingress", own.clone()),
+        rule("lives", vec!["liveliness_token"], "ingress", vec![key(&format!("alive/{id}"))]),
+        rule("listens", vec!["declare_subscriber"], "ingress", hears.clone()),
+        rule("watches", vec!["declare_liveliness_subscriber", "liveliness_query"], "ingress", vec![key("alive/world")]),
+        rule("hears", vec!["put"], "egress", hears),
+        rule("sees", vec!["liveliness_token", "reply"], "egress", vec![key("alive/world")]),
+        // The router tells the agent who listens to its keys, so that its publishers send: the
+        // subscriptions are world-sim's `done/*` and the agents' `plan/*`, wider than its own.
+        rule("is-heard", vec!["declare_subscriber"], "egress", vec![key("plan/*"), key("done/*")]),
+    ]
+}
+
+fn acl(uavs: &[u32]) -> AccessControl {
+    AccessControl {
+        enabled: true,
+        default_permission: "deny",
+        rules: uavs.iter().flat_map(|&id| uav_rules(id)).collect(),
+        subjects: uavs
+            .iter()
+            .map(|&id| Subject { id: format!("uav-{id}"), cert_common_names: vec![format!("uav-{id}")] })
+            .collect(),
+        policies: uavs
+            .iter()
+            .map(|&id| Policy {
+                id: format!("uav-{id}"),
+                rules: uav_rules(id).into_iter().map(|r| r.id).collect(),
+                subjects: vec![format!("uav-{id}")],
+            })
+            .collect(),
+    }
+}
+
+/// An IP address, or a DNS name: dot-separated labels of letters, digits and inner hyphens.
+fn is_host(name: &str) -> bool {
+    if name.parse::<std::net::IpAddr>().is_ok() {
+        return true;
+    }
+    let label = |l: &str| {
+        (1..=63).contains(&l.len())
+            && l.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+            && !l.starts_with('-')
+            && !l.ends_with('-')
+    };
+    name.len() <= 253 && name.split('.').all(label)
+}
+
+fn json(config: &ZenohConfig) -> String {
+    // Plain data always serializes; JSON is valid json5.
+    serde_json::to_string_pretty(config).unwrap_or_default() + "\n"
+}
+
+fn path(dir: &Path, name: &str) -> String {
+    dir.join(name).display().to_string()
+}
+
+/// The CA, world-sim's and every agent's certificate and key, and their Zenoh configs.
+pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
+    let mut out = Vec::new();
+    let mut file = |name: String, contents: String, secret: bool| out.push(CredentialFile { name, contents, secret });
+    let ca_key = KeyPair::generate()?;
+    let mut ca_params = CertificateParams::new(Vec::<String>::new())?;
+    ca_params.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
+    ca_params.distinguished_name.push(DnType::CommonName, "tauswarm development CA");
+    ca_params.key_usages =
+        vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign, KeyUsagePurpose::DigitalSignature];
+    let ca_cert = ca_params.self_signed(&ca_key)?;
+    file("ca.pem".into(), ca_cert.pem(), false);
+    file("ca-key.pem".into(), ca_key.serialize_pem(), true);
+    let issuer = Issuer::new(ca_params, ca_key);
+    let leaf = |common_name: &str,
+                names: Vec<String>,
+                usage: ExtendedKeyUsagePurpose|
+     -> Result<(String, String), SecureError> {
+        let key = KeyPair::generate()?;
+        let mut params = CertificateParams::new(names)?;
+        params.distinguished_name.push(DnType::CommonName, common_name);
+        params.use_authority_key_identifier_extension = true;
+        params.key_usages = vec![KeyUsagePurpose::DigitalSignature];
+        params.extended_key_usages = vec![usage];
+        Ok((params.signed_by(&key, &issuer)?.pem(), key.serialize_pem()))
+    };
+    let mut names: Vec<String> = plan.hosts.to_vec();
+    for local in ["localhost", "127.0.0.1"] {
+        if !names.iter().any(|n| n == local) {
+            names.push(local.to_string());
+        }
+    }
+    if let Some(bad) = names.iter().find(|n| !is_host(n)) {
+        return Err(SecureError::Host(bad.clone()));
+    }
+    let (cert, key) = leaf("world-sim", names, ExtendedKeyUsagePurpose::ServerAuth)?;
+    file("world-sim.pem".into(), cert, false);
+    file("world-sim-key.pem".into(), key, true);
+    let ca = path(plan.dir, "ca.pem");
+    let scouting = || Scouting { multicast: Multicast { enabled: false } };
+    file(
+        "world-sim.json5".into(),
+        json(&ZenohConfig {
+            mode: "router",
+            listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", plan.port)] }),
+            connect: None,
+            scouting: scouting(),
+            transport: Transport {
+                link: Link {
+                    protocols: vec!["tls"],
+                    tls: Tls {
+                        root_ca_certificate: ca.clone(),
+                        enable_mtls: true,
+                        listen_private_key: Some(path(plan.dir, "world-sim-key.pem")),
+                        listen_certificate: Some(path(plan.dir, "world-sim.pem")),
+                        verify_name_on_connect: true,
+                        ..Tls::default()
+                    },
+                },
+            },
+            access_control: Some(acl(plan.uavs)),
+        }),
+        false,
+    );
+    let host = plan.hosts.first().map_or("localhost", String::as_str);
+    for &id in plan.uavs {
+        let (cert, key) = leaf(&format!("uav-{id}"), Vec::new(), ExtendedKeyUsagePurpose::ClientAuth)?;
+        file(format!("uav-{id}.pem"), cert, false);
+        file(format!("uav-{id}-key.pem"), key, true);
+        file(
+            format!("agent-{id}.json5"),
+            json(&ZenohConfig {
+                mode: "client",
+                listen: None,
+                connect: Some(Endpoints { endpoints: vec![format!("tls/{host}:{}", plan.port)] }),
+                scouting: scouting(),
+                transport: Transport {
+                    link: Link {
+                        protocols: vec!["tls"],
+                        tls: Tls {
+                            root_ca_certificate: ca.clone(),
+                            enable_mtls: true,
+                            connect_private_key: Some(path(plan.dir, &format!("uav-{id}-key.pem"))),
+                            connect_certificate: Some(path(plan.dir, &format!("uav-{id}.pem"))),
+                            verify_name_on_connect: true,
+                            ..Tls::default()
+                        },
+                    },
+                },
+                access_control: None,
+            }),
+            false,
+        );
+    }
+    Ok(out)
+}
+
+/// Writes the files into `dir` (created), private keys readable by their owner only.
+pub fn write(dir: &Path, files: &[CredentialFile]) -> Result<(), SecureError> {
+    let err = |path: PathBuf| move |source| SecureError::Write { path, source };
+    std::fs::create_dir_all(dir).map_err(err(dir.to_path_buf()))?;
+    for f in files {
+        let p = dir.join(&f.name);
+        std::fs::write(&p, &f.contents).map_err(err(p.clone()))?;
+        if f.secret {
+            use std::os::unix::fs::PermissionsExt as _;
+            std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).map_err(err(p.clone()))?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,52 @@
+//! `launcher certs DIR --uavs N [--host NAME]...`: a development CA, world-sim's and each
+//! agent's certificate, and the Zenoh configs of a secure run (mutual TLS, access control).
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::Failure;
+
+#[derive(Debug, Args)]
+pub struct CertsArgs {
+    /// Where to write the certificates, keys and configs (created).
+    pub dir: PathBuf,
+    /// Make certificates for UAVs 1 to N.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub uavs: u32,
+    /// A name world-sim is reached by (repeat for several); the first is the one the agents'
+    /// configs connect to. localhost and 127.0.0.1 are always named.
+    #[arg(long = "host", value_name = "NAME")]
+    pub hosts: Vec<String>,
+    /// The TLS port of world-sim's router.
+    #[arg(long, default_value_t = 7447)]
+    pub port: u16,
+}
+
+pub fn run(a: &CertsArgs) -> Result<(), Failure> {
+    std::fs::create_dir_all(&a.dir).map_err(|e| Failure::Usage(format!("{}: {e}", a.dir.display())))?;
+    // The configs name the files by absolute paths: they work from any working directory.
+    let dir = a.dir.canonicalize().map_err(|e| Failure::Usage(format!("{}: {e}", a.dir.display())))?;
+    let uavs: Vec<u32> = (1..=a.uavs).collect();
+    let files = app::secure::generate(&app::secure::Plan { dir: &dir, uavs: &uavs, hosts: &a.hosts, port: a.port })
+        .map_err(|e| match e {
+            app::secure::SecureError::Host(_) => Failure::Usage(e.to_string()),
+            other => Failure::Other(other.into()),
+        })?;
+    app::secure::write(&dir, &files).map_err(|e| Failure::Other(e.into()))?;
+    let host = a.hosts.first().map_or("localhost", String::as_str);
+    crate::emit(&format!(
+        "wrote {} files into {}: ca.pem (and ca-key.pem: keep it private), world-sim.pem, uav-1.pem .. uav-{}.pem \
+         with their keys, world-sim.json5 (the router: TLS on port {}, access control) and agent-<id>.json5 \
+         (connects to tls/{host}:{})\n\
+         world-sim CONFIG --uavs N -c {}/world-sim.json5\n\
+         agent --id ID CONFIG -c {}/agent-ID.json5\n",
+        files.len(),
+        dir.display(),
+        a.uavs,
+        a.port,
+        a.port,
+        dir.display(),
+        dir.display()
+    ))
+}

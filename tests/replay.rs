@@ -1,0 +1,166 @@
+//! Replayed and forged messages mid-mission change nothing: every one is refused and counted.
+//!
+//! A Zenoh client of world-sim's router keeps the first message it sees on every `sense/*`,
+//! `plan/*` and `done/*` key of a lockstep urban run, publishes each again 20 times once the
+//! mission is 40 s in, and adds forgeries: a plan on another UAV's key, one of another mission,
+//! one dated far ahead. The run must be byte-identical to the in-process one (the same as a run
+//! without the replay: `multiprocess.rs`), and its metrics must count the refusals.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use common::*;
+use proto::{Envelope, decode, encode};
+
+/// A client session on the router at `port`, retried while world-sim starts (bounded).
+async fn client(port: u16) -> zenoh::Session {
+    let t0 = Instant::now();
+    loop {
+        let mut c = zenoh::Config::default();
+        c.insert_json5("mode", r#""client""#).unwrap();
+        c.insert_json5("connect/endpoints", &format!(r#"["tcp/127.0.0.1:{port}"]"#)).unwrap();
+        c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+        match zenoh::open(c).await {
+            Ok(s) => return s,
+            Err(e) => {
+                assert!(t0.elapsed() < Duration::from_secs(30), "no router on {port}: {e}");
+                tokio::time::sleep(Duration::from_millis(100)).await;
+            }
+        }
+    }
+}
+
+/// `envelope` altered by `change`, encoded again.
+fn forged(envelope: &Envelope, change: impl FnOnce(&mut Envelope)) -> Vec<u8> {
+    let mut e = envelope.clone();
+    change(&mut e);
+    encode(&e)
+}
+
+#[test]
+fn replayed_and_forged_messages_are_refused_and_change_nothing() {
+    let dir = scratch("replay");
+    let port = free_port();
+    let id = format!("replay{port}");
+    let out = dir.join("mp");
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let mut world = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_world-sim"))
+            .args(["configs/urban.toml", "--uavs", "5", "--mission-id", &id, "--out", out.to_str().unwrap()])
+            .args(["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting", "--progress"])
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
+    );
+    // Listen before any agent speaks, keeping the first payload on every key.
+    let first: Arc<Mutex<BTreeMap<String, Vec<u8>>>> = Arc::default();
+    let (session, _subscriber) = rt.block_on(async {
+        let s = client(port).await;
+        let keep = first.clone();
+        let sub = s
+            .declare_subscriber(format!("tauswarm/{id}/**"))
+            .callback(move |sample| {
+                let key = sample.key_expr().to_string();
+                keep.lock().unwrap().entry(key).or_insert_with(|| sample.payload().to_bytes().into_owned());
+            })
+            .await
+            .unwrap();
+        (s, sub)
+    });
+    let _agents: Vec<Guard> = (1..=5)
+        .map(|u| {
+            Guard::spawn(
+                Command::new(env!("CARGO_BIN_EXE_agent"))
+                    .args(["--id", &u.to_string(), "configs/urban.toml", "--mission-id", &id])
+                    .args(["-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+                    .current_dir(root())
+                    .stdout(Stdio::null())
+                    .stderr(std::fs::File::create(dir.join(format!("agent-{u}.log"))).unwrap()),
+            )
+        })
+        .collect();
+    // 40 s into the mission (bounded), replay and forge.
+    let mut reader = BufReader::new(world.0.as_mut().unwrap().stdout.take().unwrap());
+    let t0 = Instant::now();
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(reader.read_line(&mut line).unwrap() > 0, "world-sim ended before t = 40 s");
+        let p: results::Progress = serde_json::from_str(&line).unwrap();
+        if p.t >= 40.0 {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "no progress to t = 40 s");
+    }
+    let captured = first.lock().unwrap().clone();
+    let plan3 = decode(&captured[&format!("tauswarm/{id}/plan/3")]).unwrap();
+    let done2 = decode(&captured[&format!("tauswarm/{id}/done/2")]).unwrap();
+    for k in ["sense", "plan", "done"] {
+        assert!((1..=5).all(|u| captured.contains_key(&format!("tauswarm/{id}/{k}/{u}"))), "{k}: {captured:?}");
+    }
+    rt.block_on(async {
+        for _ in 0..20 {
+            for (key, payload) in &captured {
+                session.put(key, payload.clone()).await.unwrap();
+            }
+        }
+        // UAV 3's plan on UAV 2's key; UAV 3's plan of another mission; dated far ahead, with a
+        // sequence number above anything real; a Done for world-sim dated far ahead.
+        let forgeries = [
+            (format!("tauswarm/{id}/plan/2"), forged(&plan3, |e| e.seq = u64::MAX)),
+            (format!("tauswarm/{id}/plan/3"), forged(&plan3, |e| e.mission = "elsewhere".into())),
+            (format!("tauswarm/{id}/plan/3"), forged(&plan3, |e| (e.seq, e.t) = (u64::MAX, 1e6))),
+            (format!("tauswarm/{id}/done/2"), forged(&done2, |e| (e.seq, e.t) = (u64::MAX, 1e6))),
+        ];
+        for (key, payload) in forgeries {
+            session.put(key, payload).await.unwrap();
+        }
+    });
+    let mut rest = String::new();
+    let drain = std::thread::spawn(move || {
+        let _ = std::io::Read::read_to_string(&mut reader, &mut rest);
+    });
+    let status = world.wait(Duration::from_secs(240));
+    let _ = drain.join();
+    rt.block_on(async {
+        let _ = session.close().await;
+    });
+    let log = std::fs::read_to_string(dir.join("world-sim.log")).unwrap();
+    assert_eq!(status.code(), Some(0), "{log}");
+    // Each sender and reason is logged once, not once per message.
+    let said = format!("dropped a message from UAV 2 on tauswarm/{id}/done/2");
+    assert_eq!(log.lines().filter(|l| l.contains(&said) && l.contains(": stale")).count(), 1, "{log}");
+    assert_eq!(log.lines().filter(|l| l.contains(&said) && l.contains("in the future")).count(), 1, "{log}");
+    let agent4 = std::fs::read_to_string(dir.join("agent-4.log")).unwrap();
+    assert!(
+        agent4.contains(&format!("from UAV 3 on tauswarm/{id}/plan/2")) && agent4.contains("mismatched"),
+        "{agent4}"
+    );
+    let ip = dir.join("ip");
+    let o = launcher(
+        &["--uavs", "5", "configs/urban.toml", "--in-process", "--out", ip.to_str().unwrap()],
+        Duration::from_secs(300),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let (mp, ip_metrics) = (
+        app::store::read_metrics(&out.join("metrics.json")).unwrap(),
+        app::store::read_metrics(&ip.join("metrics.json")).unwrap(),
+    );
+    let r = mp.messages.rejected;
+    // World-sim refused the done/* replays, the agents the sense/* and plan/* ones.
+    assert!(r.stale >= 20 * 15, "{r:?}");
+    assert!(r.mismatched >= 2 * 5 && r.future >= 5, "every agent refused both forgeries: {r:?}");
+    assert_eq!(ip_metrics.messages.rejected, brain::Rejected::default(), "no network, no refusals");
+    let without = |mut v: serde_json::Value| {
+        v["messages"].as_object_mut().unwrap().remove("rejected");
+        comparable(v)
+    };
+    assert_eq!(without(metrics(&out)), without(metrics(&ip)));
+    assert_eq!(std::fs::read(out.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+}

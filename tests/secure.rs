@@ -1,0 +1,197 @@
+//! A secure run: mutual TLS and the router's access control, with the configs `launcher certs`
+//! writes. Without a certificate nobody connects; with UAV 2's certificate nobody gets a message
+//! onto UAV 3's keys (or world-sim's); and the secure urban run is the plain one, byte for byte.
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::*;
+use proto::decode;
+
+/// A Zenoh client config: the file `launcher certs` wrote for UAV `id`, or TLS without a
+/// certificate of its own (None), pointed at `port`.
+fn client_config(certs: &Path, id: Option<u32>, port: u16) -> zenoh::Config {
+    let mut c = match id {
+        Some(id) => zenoh::Config::from_file(certs.join(format!("agent-{id}.json5"))).unwrap(),
+        None => {
+            let mut c = zenoh::Config::default();
+            c.insert_json5("mode", r#""client""#).unwrap();
+            let ca = certs.join("ca.pem").display().to_string();
+            c.insert_json5(
+                "transport/link/tls",
+                &format!(r#"{{ "root_ca_certificate": {ca:?}, "enable_mtls": true }}"#),
+            )
+            .unwrap();
+            c
+        }
+    };
+    c.insert_json5("connect/endpoints", &format!(r#"["tls/127.0.0.1:{port}"]"#)).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    c.insert_json5("transport/unicast/open_timeout", "2000").unwrap();
+    c
+}
+
+#[test]
+fn the_certs_command_explains_bad_input() {
+    let dir = scratch("certs-bad");
+    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", dir.to_str().unwrap(), "--uavs", "2", "--host", "not a host!"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--host \"not a host!\""));
+    let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", dir.to_str().unwrap(), "--uavs", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
+    let dir = scratch("secure");
+    let certs = dir.join("certs");
+    let port = free_port();
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", certs.to_str().unwrap(), "--uavs", "5", "--port", &port.to_string()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let key_mode =
+        std::os::unix::fs::PermissionsExt::mode(&std::fs::metadata(certs.join("uav-2-key.pem")).unwrap().permissions());
+    assert_eq!(key_mode & 0o077, 0, "private keys are the owner's only");
+    let id = format!("secure{port}");
+    let out = dir.join("mp");
+    let mut world = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_world-sim"))
+            .args([
+                "configs/urban.toml",
+                "--uavs",
+                "5",
+                "--mission-id",
+                &id,
+                "--out",
+                out.to_str().unwrap(),
+                "--progress",
+            ])
+            .args(["-c", certs.join("world-sim.json5").to_str().unwrap(), "-l", &format!("tls/127.0.0.1:{port}")])
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
+    );
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    // Readiness: a certified session gets in once the router listens (bounded).
+    let spy = rt.block_on(async {
+        let t0 = Instant::now();
+        loop {
+            match zenoh::open(client_config(&certs, Some(2), port)).await {
+                Ok(s) => break s,
+                Err(e) => assert!(t0.elapsed() < Duration::from_secs(30), "UAV 2's certificate was refused: {e}"),
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    });
+    // Without a certificate, or in plain TCP, nobody gets in.
+    rt.block_on(async {
+        assert!(
+            zenoh::open(client_config(&certs, None, port)).await.is_err(),
+            "a session without a certificate connected"
+        );
+        let mut plain = zenoh::Config::default();
+        plain.insert_json5("mode", r#""client""#).unwrap();
+        plain.insert_json5("connect/endpoints", &format!(r#"["tcp/127.0.0.1:{port}"]"#)).unwrap();
+        plain.insert_json5("scouting/multicast/enabled", "false").unwrap();
+        plain.insert_json5("transport/unicast/open_timeout", "2000").unwrap();
+        assert!(zenoh::open(plain).await.is_err(), "a plain TCP session connected to the TLS router");
+    });
+    // UAV 2's credentials hear UAV 3's plans (every agent does) but cannot speak for it.
+    let heard = std::sync::Arc::new(std::sync::Mutex::new(None::<Vec<u8>>));
+    let _sub = rt.block_on(async {
+        let keep = heard.clone();
+        spy.declare_subscriber(format!("tauswarm/{id}/plan/3"))
+            .callback(move |s| {
+                keep.lock().unwrap().get_or_insert_with(|| s.payload().to_bytes().into_owned());
+            })
+            .await
+            .unwrap()
+    });
+    let _agents: Vec<Guard> = (1..=5)
+        .map(|u| {
+            Guard::spawn(
+                Command::new(env!("CARGO_BIN_EXE_agent"))
+                    .args(["--id", &u.to_string(), "configs/urban.toml", "--mission-id", &id])
+                    .args(["-c", certs.join(format!("agent-{u}.json5")).to_str().unwrap()])
+                    .current_dir(root())
+                    .stdout(Stdio::null())
+                    .stderr(std::fs::File::create(dir.join(format!("agent-{u}.log"))).unwrap()),
+            )
+        })
+        .collect();
+    let mut reader = BufReader::new(world.0.as_mut().unwrap().stdout.take().unwrap());
+    let t0 = Instant::now();
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(reader.read_line(&mut line).unwrap() > 0, "world-sim ended before t = 40 s");
+        let p: results::Progress = serde_json::from_str(&line).unwrap();
+        if p.t >= 40.0 {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "no progress to t = 40 s");
+    }
+    let plan3 = heard.lock().unwrap().clone().expect("UAV 2's certificate may hear UAV 3's plans");
+    let real = decode(&plan3).unwrap();
+    rt.block_on(async {
+        // Well-formed, newest-numbered, plausibly dated: believed if it got through.
+        let mut forged = real.clone();
+        forged.seq = u64::MAX - 1;
+        forged.t = 40.0;
+        for key in ["plan/3", "done/3", "sense/1", "control"] {
+            spy.put(format!("tauswarm/{id}/{key}"), proto::encode(&forged)).await.unwrap();
+        }
+        let _ = spy.close().await;
+    });
+    let mut rest = String::new();
+    let drain = std::thread::spawn(move || {
+        let _ = std::io::Read::read_to_string(&mut reader, &mut rest);
+    });
+    let status = world.wait(Duration::from_secs(240));
+    let _ = drain.join();
+    assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(dir.join("world-sim.log")).unwrap());
+    let ip = dir.join("ip");
+    let o = launcher(
+        &["--uavs", "5", "configs/urban.toml", "--in-process", "--out", ip.to_str().unwrap()],
+        Duration::from_secs(300),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let mp = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    // Not even refused: the router never delivered the forgeries to anyone.
+    assert_eq!(mp.messages.rejected, brain::Rejected::default(), "{:?}", mp.messages);
+    assert_eq!(comparable(metrics(&out)), comparable(metrics(&ip)));
+    assert_eq!(std::fs::read(out.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+}
+
+#[test]
+fn launcher_secure_flies_the_same_mission() {
+    let dir = scratch("launcher-secure");
+    let cfg = short_config(&dir);
+    let (sec, ip) = (dir.join("sec"), dir.join("ip"));
+    let o = launcher(
+        &["--uavs", "3", cfg.to_str().unwrap(), "--secure", "--out", sec.to_str().unwrap()],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(sec.join("certs/world-sim.json5").exists() && sec.join("certs/uav-3.pem").exists());
+    let o = launcher(
+        &["--uavs", "3", cfg.to_str().unwrap(), "--in-process", "--out", ip.to_str().unwrap()],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(comparable(metrics(&sec)), comparable(metrics(&ip)));
+    assert_eq!(std::fs::read(sec.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+}
