@@ -38,27 +38,11 @@ fn agent_with(cfg: &str, uav: u32, port: u16, id: &str, extra: &[&str], stderr: 
     )
 }
 
-/// Reads world-sim's progress lines until simulated time reaches `t` (bounded).
-fn wait_for_time(world: &mut Guard, t: f64) -> BufReader<std::process::ChildStdout> {
-    let stdout = world.0.as_mut().unwrap().stdout.take().unwrap();
-    let mut reader = BufReader::new(stdout);
-    let t0 = Instant::now();
-    let mut line = String::new();
-    loop {
-        line.clear();
-        assert!(reader.read_line(&mut line).unwrap() > 0, "world-sim ended before t = {t}");
-        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
-        if v["t"].as_f64().unwrap() >= t {
-            return reader;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(60), "no progress to t = {t}");
-    }
-}
-
 /// The short mission flown by world-sim and three agents on a fresh port, in real time at 4x so
 /// that there is a mid-mission to break things in.
 struct Flight {
     out: std::path::PathBuf,
+    cfg: String,
     port: u16,
     id: String,
     world: Guard,
@@ -74,19 +58,15 @@ fn fly(name: &str) -> Flight {
     let out = dir.join("run");
     let world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "4"]);
     let agents = (1..=3).map(|u| agent(cfg, u, port, &id)).collect();
-    Flight { out, port, id, world, agents }
+    Flight { out, cfg: cfg.to_string(), port, id, world, agents }
 }
 
 #[test]
 fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
     let Flight { out, mut world, mut agents, .. } = fly("kill");
-    let mut reader = wait_for_time(&mut world, 6.0);
+    let reader = wait_for_time(&mut world, 6.0);
     agents[2].kill();
-    let mut rest = String::new();
-    std::thread::spawn(move || {
-        let _ = std::io::Read::read_to_string(&mut reader, &mut rest);
-    });
-    let status = world.wait(Duration::from_secs(60));
+    let status = finish(&mut world, reader, Duration::from_secs(60));
     assert_eq!(status.code(), Some(1), "an agent failed: the mission is not a success");
     let log = std::fs::read_to_string(out.with_extension("log")).unwrap();
     assert!(log.contains("agent 3 is gone"), "{log}");
@@ -104,7 +84,7 @@ fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
 
 #[test]
 fn garbage_on_a_plan_key_is_counted_and_nothing_crashes() {
-    let Flight { out, port, id, mut world, mut agents } = fly("garbage");
+    let Flight { out, port, id, mut world, mut agents, .. } = fly("garbage");
     let _reader = wait_for_time(&mut world, 3.0);
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
     rt.block_on(async {
@@ -186,11 +166,15 @@ fn agents_leave_with_an_error_when_the_world_is_gone() {
     let port = free_port();
     let id = format!("gone{port}");
     let out = dir.join("run");
-    let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "1"]);
+    let mut world = world_sim(cfg, &out, port, &id, &["--clock", "realtime", "--speed", "4"]);
     let mut agents: Vec<Guard> =
         (1..=3).map(|u| agent_with(cfg, u, port, &id, &["--world-timeout", "3"], Stdio::piped())).collect();
-    let _reader = wait_for_time(&mut world, 1.0);
+    let _reader = wait_for_time(&mut world, 12.0);
     world.kill();
+    // SIGKILL leaves no time to write anything: what is there was written on the way, at 10 s.
+    let partial = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert!(partial.sim_time_s >= 10.0 && partial.sim_time_s < 22.0, "{}", partial.sim_time_s);
+    assert!(std::fs::read_to_string(out.join("track.csv")).unwrap().lines().count() > 100);
     for a in &mut agents {
         let status = a.wait(Duration::from_secs(20));
         assert_eq!(status.code(), Some(1), "an agent whose world vanished fails");
@@ -236,4 +220,69 @@ fn world_sim_can_join_an_existing_router() {
         assert!(a.wait(Duration::from_secs(20)).success());
     }
     assert_eq!(metrics(&out)["collisions"]["uav_uav"], 0);
+}
+
+/// UAV 3's arrivals from `t` on are within 5 cm and 5 cm/s of their goals.
+fn meets_later_goals(m: &results::Metrics, t: f64) {
+    for miss in m.missed_arrivals.iter().filter(|x| x.uav == 3 && x.time_s >= t) {
+        assert!(miss.position_error_m < 0.05 && miss.velocity_error_mps < 0.05, "{miss:?}");
+    }
+}
+
+#[test]
+fn a_restarted_agent_rejoins_in_real_time() {
+    let Flight { out, cfg, port, id, mut world, mut agents } = fly("rejoin-rt");
+    let reader = wait_for_time(&mut world, 6.0);
+    agents[2].kill();
+    let _back = agent(&cfg, 3, port, &id);
+    let status = finish(&mut world, reader, Duration::from_secs(60));
+    let log = std::fs::read_to_string(out.with_extension("log")).unwrap();
+    assert_eq!(status.code(), Some(0), "the mission is whole again: {log}");
+    assert!(log.contains("agent 3 is back"), "{log}");
+    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0, "{:?}", m.collisions);
+    let f = &m.failed_agents;
+    assert!(f.len() == 1 && f[0].uav == 3 && f[0].rejoined_s.is_some_and(|r| r >= f[0].t_s), "{f:?}");
+    meets_later_goals(&m, f[0].rejoined_s.unwrap_or(0.0) + 2.0);
+}
+
+#[test]
+fn a_restarted_agent_rejoins_urban_in_lockstep_and_meets_its_slot() {
+    let dir = scratch("rejoin-lockstep");
+    let (port, out) = (free_port(), dir.join("run"));
+    let id = format!("rejoin{port}");
+    let mut world = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_world-sim"))
+            .args([
+                "configs/urban.toml",
+                "--uavs",
+                "5",
+                "--mission-id",
+                &id,
+                "--out",
+                out.to_str().unwrap(),
+                "--progress",
+            ])
+            .args(["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
+    );
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut agents = urban_agents(&id, &dir, &["-e", &endpoint, "--no-multicast-scouting"]);
+    let reader = wait_for_time(&mut world, 30.0);
+    agents[2].kill();
+    let _back = agent("configs/urban.toml", 3, port, &id);
+    let status = finish(&mut world, reader, Duration::from_secs(240));
+    let log = std::fs::read_to_string(dir.join("world-sim.log")).unwrap();
+    assert_eq!(status.code(), Some(0), "{log}");
+    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0, "{:?}", m.collisions);
+    assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "{:?}", m.min_separation_m);
+    assert!(m.failed_agents.iter().all(|f| f.uav == 3 && f.rejoined_s.is_some()), "{:?}", m.failed_agents);
+    // Its slot in the triangle at 91 s, and everything after.
+    meets_later_goals(&m, 91.0);
+    let slot = m.arrivals.iter().find(|a| a.time_s == 91.0).unwrap();
+    assert!(slot.max_position_error_m < 0.05, "{slot:?}");
 }

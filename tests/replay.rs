@@ -9,7 +9,6 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -73,31 +72,10 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
             .unwrap();
         (s, sub)
     });
-    let _agents: Vec<Guard> = (1..=5)
-        .map(|u| {
-            Guard::spawn(
-                Command::new(env!("CARGO_BIN_EXE_agent"))
-                    .args(["--id", &u.to_string(), "configs/urban.toml", "--mission-id", &id])
-                    .args(["-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
-                    .current_dir(root())
-                    .stdout(Stdio::null())
-                    .stderr(std::fs::File::create(dir.join(format!("agent-{u}.log"))).unwrap()),
-            )
-        })
-        .collect();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let _agents = urban_agents(&id, &dir, &["-e", &endpoint, "--no-multicast-scouting"]);
     // 40 s into the mission (bounded), replay and forge.
-    let mut reader = BufReader::new(world.0.as_mut().unwrap().stdout.take().unwrap());
-    let t0 = Instant::now();
-    let mut line = String::new();
-    loop {
-        line.clear();
-        assert!(reader.read_line(&mut line).unwrap() > 0, "world-sim ended before t = 40 s");
-        let p: results::Progress = serde_json::from_str(&line).unwrap();
-        if p.t >= 40.0 {
-            break;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(120), "no progress to t = 40 s");
-    }
+    let reader = wait_for_time(&mut world, 40.0);
     let captured = first.lock().unwrap().clone();
     let plan3 = decode(&captured[&format!("tauswarm/{id}/plan/3")]).unwrap();
     let done2 = decode(&captured[&format!("tauswarm/{id}/done/2")]).unwrap();
@@ -122,12 +100,7 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
             session.put(key, payload).await.unwrap();
         }
     });
-    let mut rest = String::new();
-    let drain = std::thread::spawn(move || {
-        let _ = std::io::Read::read_to_string(&mut reader, &mut rest);
-    });
-    let status = world.wait(Duration::from_secs(240));
-    let _ = drain.join();
+    let status = finish(&mut world, reader, Duration::from_secs(240));
     rt.block_on(async {
         let _ = session.close().await;
     });

@@ -4,7 +4,6 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -120,30 +119,9 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
             .await
             .unwrap()
     });
-    let _agents: Vec<Guard> = (1..=5)
-        .map(|u| {
-            Guard::spawn(
-                Command::new(env!("CARGO_BIN_EXE_agent"))
-                    .args(["--id", &u.to_string(), "configs/urban.toml", "--mission-id", &id])
-                    .args(["-c", certs.join(format!("agent-{u}.json5")).to_str().unwrap()])
-                    .current_dir(root())
-                    .stdout(Stdio::null())
-                    .stderr(std::fs::File::create(dir.join(format!("agent-{u}.log"))).unwrap()),
-            )
-        })
-        .collect();
-    let mut reader = BufReader::new(world.0.as_mut().unwrap().stdout.take().unwrap());
-    let t0 = Instant::now();
-    let mut line = String::new();
-    loop {
-        line.clear();
-        assert!(reader.read_line(&mut line).unwrap() > 0, "world-sim ended before t = 40 s");
-        let p: results::Progress = serde_json::from_str(&line).unwrap();
-        if p.t >= 40.0 {
-            break;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(120), "no progress to t = 40 s");
-    }
+    let config = certs.join("agent-{u}.json5").display().to_string();
+    let _agents = urban_agents(&id, &dir, &["-c", &config]);
+    let reader = wait_for_time(&mut world, 40.0);
     let plan3 = heard.lock().unwrap().clone().expect("UAV 2's certificate may hear UAV 3's plans");
     let real = decode(&plan3).unwrap();
     rt.block_on(async {
@@ -156,12 +134,7 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
         }
         let _ = spy.close().await;
     });
-    let mut rest = String::new();
-    let drain = std::thread::spawn(move || {
-        let _ = std::io::Read::read_to_string(&mut reader, &mut rest);
-    });
-    let status = world.wait(Duration::from_secs(240));
-    let _ = drain.join();
+    let status = finish(&mut world, reader, Duration::from_secs(240));
     assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(dir.join("world-sim.log")).unwrap());
     let ip = dir.join("ip");
     let o = launcher(

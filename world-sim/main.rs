@@ -19,6 +19,9 @@ use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 
+/// How often partial results are written, simulated s.
+const SAVE_EVERY: f64 = 10.0;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ClockKind {
     /// As fast as possible; every instant waits for every live agent (deterministic).
@@ -126,13 +129,16 @@ async fn run(args: Args) -> Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let ids: Vec<u32> = ls.world().mission().uavs[..args.uavs].iter().map(|u| u.id).collect();
     let mut net = Net::open(&args, &keys, &ids).await?;
     let mut fleet = Fleet::new(ids);
     let (pids, mut stop) = wait_ready(&mut net, &mut ls, &fleet, &args).await?;
+    fleet.pids = pids;
     let wall0 = Instant::now();
     let mut expect: Vec<u32> = Vec::new();
     let mut next_progress = 0.0;
+    let mut next_save = SAVE_EVERY;
     while stop.is_none() {
         let t = ls.time();
         send_senses(&mut net, &ls, &fleet, &expect).await?;
@@ -154,6 +160,16 @@ async fn run(args: Args) -> Result<ExitCode> {
                 tokio::time::sleep(due - elapsed).await;
             }
         }
+        if t >= next_save {
+            // Partial results every 10 simulated seconds: a crash loses at most that much.
+            next_save = t + SAVE_EVERY;
+            let m = ls.metrics_so_far(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
+            let saved = store::write_metrics(&args.out.join("metrics.json"), &m)
+                .and_then(|()| store::write_track(&args.out.join("track.csv"), &m.ids(), ls.samples()));
+            if let Err(e) = saved {
+                eprintln!("world-sim: warning: partial results not written: {e}");
+            }
+        }
         if !ls.advance() {
             break;
         }
@@ -162,7 +178,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     net.shutdown(ls.time(), reason).await;
     let mission = ls.world().mission().clone();
     let mut result = ls.finish(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
-    result.metrics.agents = pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
+    result.metrics.agents = fleet.pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
     let m = &result.metrics;
     store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;
     eprintln!(
@@ -174,7 +190,8 @@ async fn run(args: Args) -> Result<ExitCode> {
         args.out.display()
     );
     let _ = net.session.close().await;
-    let ok = m.safe() && fleet.failures.is_empty() && reason == Stop::Completed;
+    // A lost agent that came back (restarted with its id) leaves the mission whole.
+    let ok = m.safe() && fleet.alive.len() == fleet.ids.len() && reason == Stop::Completed;
     Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
@@ -293,13 +310,15 @@ struct Fleet {
     alive: BTreeSet<usize>,
     /// Ids of the agents lost, in order.
     failures: Vec<u32>,
+    /// Each UAV's agent process (the latest, after a rejoin).
+    pids: BTreeMap<u32, u32>,
 }
 
 impl Fleet {
     fn new(ids: Vec<u32>) -> Fleet {
         let index = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
         let alive = (0..ids.len()).collect();
-        Fleet { ids, index, alive, failures: Vec::new() }
+        Fleet { ids, index, alive, failures: Vec::new(), pids: BTreeMap::new() }
     }
 
     /// Its vehicle holds its position from now on.
@@ -307,6 +326,15 @@ impl Fleet {
         if self.alive.remove(&i) {
             self.failures.push(self.ids[i]);
             ls.fail(i);
+        }
+    }
+
+    /// A lost UAV's agent, restarted with the same id, said it is ready: from the next instant it
+    /// senses again and its first plan replaces the hold.
+    fn rejoin(&mut self, i: usize, pid: u32, ls: &mut Lockstep) {
+        if self.alive.insert(i) {
+            self.pids.insert(self.ids[i], pid);
+            ls.rejoin(i);
         }
     }
 }
@@ -385,6 +413,17 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
                         && waiting.remove(&i)
                     {
                         answers.on_time.insert(i, d);
+                    }
+                }
+                Some(Body::Ready(r)) => {
+                    if let Some(&i) = fleet.index.get(&r.id)
+                        && !fleet.alive.contains(&i)
+                    {
+                        fleet.rejoin(i, r.pid, ls);
+                        eprintln!(
+                            "world-sim: agent {} is back at t = {t:.1} s (pid {}): its vehicle holds until its first plan",
+                            r.id, r.pid
+                        );
                     }
                 }
                 Some(Body::Done(d)) if d.step < step && args.clock == ClockKind::Realtime => {

@@ -2,8 +2,9 @@
 
 #![allow(dead_code)]
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, ChildStdout, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 pub fn root() -> &'static Path {
@@ -113,4 +114,52 @@ pub fn short_config(dir: &Path) -> PathBuf {
     let p = dir.join("short.toml");
     std::fs::write(&p, SHORT).unwrap();
     p
+}
+
+/// Reads world-sim's `--progress` lines until simulated time reaches `t` (bounded); the rest of
+/// its standard output is the caller's to drain.
+pub fn wait_for_time(world: &mut Guard, t: f64) -> BufReader<ChildStdout> {
+    let stdout = world.0.as_mut().unwrap().stdout.take().unwrap();
+    let mut reader = BufReader::new(stdout);
+    let t0 = Instant::now();
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(reader.read_line(&mut line).unwrap() > 0, "world-sim ended before t = {t}");
+        let p: results::Progress = serde_json::from_str(&line).unwrap();
+        if p.t >= t {
+            return reader;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "no progress to t = {t}");
+    }
+}
+
+/// Drains what world-sim still prints (so that it never blocks on a full pipe), then waits for
+/// it to end (bounded).
+pub fn finish(world: &mut Guard, mut reader: BufReader<ChildStdout>, limit: Duration) -> std::process::ExitStatus {
+    let drain = std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = std::io::Read::read_to_string(&mut reader, &mut rest);
+    });
+    let status = world.wait(limit);
+    let _ = drain.join();
+    status
+}
+
+/// The five agents of urban for mission `id`, each with `extra` arguments (`{u}` is the UAV's
+/// id) and its log in `dir/agent-<u>.log`.
+pub fn urban_agents(id: &str, dir: &Path, extra: &[&str]) -> Vec<Guard> {
+    (1..=5)
+        .map(|u| {
+            let args: Vec<String> = extra.iter().map(|a| a.replace("{u}", &u.to_string())).collect();
+            Guard::spawn(
+                Command::new(env!("CARGO_BIN_EXE_agent"))
+                    .args(["--id", &u.to_string(), "configs/urban.toml", "--mission-id", id])
+                    .args(&args)
+                    .current_dir(root())
+                    .stdout(Stdio::null())
+                    .stderr(std::fs::File::create(dir.join(format!("agent-{u}.log"))).unwrap()),
+            )
+        })
+        .collect()
 }

@@ -206,6 +206,25 @@ fn path(dir: &Path, name: &str) -> String {
     dir.join(name).display().to_string()
 }
 
+/// Which end of the TLS link a program is.
+#[derive(Debug, Clone, Copy)]
+enum Side {
+    Listens,
+    Connects,
+}
+
+/// Mutual TLS with the certificate `<name>.pem` and key `<name>-key.pem` in `dir`.
+fn mutual_tls(ca: &str, side: Side, dir: &Path, name: &str) -> Transport {
+    let (cert, key) = (Some(path(dir, &format!("{name}.pem"))), Some(path(dir, &format!("{name}-key.pem"))));
+    let tls =
+        Tls { root_ca_certificate: ca.to_string(), enable_mtls: true, verify_name_on_connect: true, ..Tls::default() };
+    let tls = match side {
+        Side::Listens => Tls { listen_certificate: cert, listen_private_key: key, ..tls },
+        Side::Connects => Tls { connect_certificate: cert, connect_private_key: key, ..tls },
+    };
+    Transport { link: Link { protocols: vec!["tls"], tls } }
+}
+
 /// The CA, world-sim's and every agent's certificate and key, and their Zenoh configs.
 pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
     let mut out = Vec::new();
@@ -253,19 +272,7 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
             listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", plan.port)] }),
             connect: None,
             scouting: scouting(),
-            transport: Transport {
-                link: Link {
-                    protocols: vec!["tls"],
-                    tls: Tls {
-                        root_ca_certificate: ca.clone(),
-                        enable_mtls: true,
-                        listen_private_key: Some(path(plan.dir, "world-sim-key.pem")),
-                        listen_certificate: Some(path(plan.dir, "world-sim.pem")),
-                        verify_name_on_connect: true,
-                        ..Tls::default()
-                    },
-                },
-            },
+            transport: mutual_tls(&ca, Side::Listens, plan.dir, "world-sim"),
             access_control: Some(acl(plan.uavs)),
         }),
         false,
@@ -282,19 +289,7 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
                 listen: None,
                 connect: Some(Endpoints { endpoints: vec![format!("tls/{host}:{}", plan.port)] }),
                 scouting: scouting(),
-                transport: Transport {
-                    link: Link {
-                        protocols: vec!["tls"],
-                        tls: Tls {
-                            root_ca_certificate: ca.clone(),
-                            enable_mtls: true,
-                            connect_private_key: Some(path(plan.dir, &format!("uav-{id}-key.pem"))),
-                            connect_certificate: Some(path(plan.dir, &format!("uav-{id}.pem"))),
-                            verify_name_on_connect: true,
-                            ..Tls::default()
-                        },
-                    },
-                },
+                transport: mutual_tls(&ca, Side::Connects, plan.dir, &format!("uav-{id}")),
                 access_control: None,
             }),
             false,

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 7;
+pub const SCHEMA_VERSION: u32 = 8;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -131,6 +131,15 @@ pub struct IntruderAt {
 pub struct FailedAgent {
     pub uav: u32,
     pub t_s: f64,
+    /// When an agent restarted with the same id took over again, if one did.
+    pub rejoined_s: Option<f64>,
+}
+
+impl FailedAgent {
+    /// Whether UAV `uav`'s agent was gone at time `t`.
+    pub fn absent(&self, uav: u32, t: f64) -> bool {
+        self.uav == uav && self.t_s <= t && self.rejoined_s.is_none_or(|r| r > t)
+    }
 }
 
 /// When and which UAV, for the lowest altitude flown.
@@ -156,7 +165,7 @@ pub enum MissReason {
     Soft,
     /// The plan met the goal, the vehicle did not follow it closely enough.
     Tracking,
-    /// Its agent was gone before the arrival: the vehicle held where it was.
+    /// Its agent was gone at the arrival (and had not rejoined): the vehicle held where it was.
     AgentFailed,
 }
 

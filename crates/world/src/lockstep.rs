@@ -78,10 +78,16 @@ impl Lockstep {
         if self.failed[i].is_none() {
             match &outcome.fly {
                 Some(Fly::Plan(msg)) => match Plan::from_params(&msg.segments) {
-                    Ok(plan) => self.world.set_plan(i, plan),
+                    Ok(plan) => {
+                        self.world.set_plan(i, plan);
+                        self.world.release(i);
+                    }
                     Err(e) => rebuilt = Err(e),
                 },
-                Some(Fly::Dmpc { track, .. }) => self.world.set_dmpc(i, track.clone()),
+                Some(Fly::Dmpc { track, .. }) => {
+                    self.world.set_dmpc(i, track.clone());
+                    self.world.release(i);
+                }
                 None => {}
             }
         }
@@ -100,7 +106,7 @@ impl Lockstep {
         }
         let t = self.world.time();
         self.failed[i] = Some(t);
-        self.tally.failed.push(FailedAgent { uav: self.world.mission().uavs[i].id, t_s: t });
+        self.tally.failed.push(FailedAgent { uav: self.world.mission().uavs[i].id, t_s: t, rejoined_s: None });
         let here = self.world.vehicle(i).state().p;
         self.world.hold(i, Reference::hover(here));
     }
@@ -108,6 +114,17 @@ impl Lockstep {
     /// Whether UAV `i`'s agent failed, and when.
     pub fn failed(&self, i: usize) -> Option<f64> {
         self.failed[i]
+    }
+
+    /// UAV `i`'s agent is back (restarted with the same id): from its first plan on, the vehicle
+    /// flies it instead of holding; until then it holds where it is.
+    pub fn rejoin(&mut self, i: usize) {
+        if self.failed[i].take().is_some() {
+            let (uav, t) = (self.world.mission().uavs[i].id, self.world.time());
+            if let Some(f) = self.tally.failed.iter_mut().rev().find(|f| f.uav == uav) {
+                f.rejoined_s = Some(t);
+            }
+        }
     }
 
     /// Counts messages seen by the world itself (e.g. garbage on its keys).
@@ -154,6 +171,17 @@ impl Lockstep {
     }
 
     /// The run's results, as flown in `mode`.
+    /// The metrics of the run so far, as `finish` would give them now (world-sim writes them
+    /// every few simulated seconds, so that a crash loses little).
+    pub fn metrics_so_far(&self, mode: RunMode, wall_time_s: f64) -> results::Metrics {
+        build(&self.world, &self.recorder, &self.tally, &self.opts, self.seed, mode, wall_time_s)
+    }
+
+    /// What the recorder has sampled so far.
+    pub fn samples(&self) -> &[results::Sample] {
+        &self.recorder.samples
+    }
+
     pub fn finish(self, mode: RunMode, wall_time_s: f64) -> RunResult {
         let metrics = build(&self.world, &self.recorder, &self.tally, &self.opts, self.seed, mode, wall_time_s);
         RunResult { metrics, recorder: self.recorder, solves: self.tally.solves, problems: self.tally.problems }

@@ -165,7 +165,7 @@ pub(crate) fn build(
                 time_s: a.time,
                 position_error_m: a.position_error,
                 velocity_error_mps: a.velocity_error,
-                reason: if tally.failed.iter().any(|f| f.uav == a.uav && f.t_s <= a.time) {
+                reason: if tally.failed.iter().any(|f| f.absent(a.uav, a.time)) {
                     MissReason::AgentFailed
                 } else {
                     said.map_or(MissReason::Tracking, |x| x.reason.into())

@@ -122,6 +122,11 @@ impl World {
         self.held[i] = Some(reference);
     }
 
+    /// Vehicle `i` no longer holds: it follows what it is given next (a rejoined agent's plan).
+    pub fn release(&mut self, i: usize) {
+        self.held[i] = None;
+    }
+
     /// What vehicle `i` is asked to follow now: its plan, or hovering at its start until the first.
     pub fn reference(&self, i: usize, t: f64) -> Reference {
         if let Some(r) = self.held[i] {

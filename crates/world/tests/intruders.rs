@@ -100,7 +100,7 @@ fn a_uav_whose_agent_died_is_avoided_by_its_body() {
         };
         let x = fly(&m, opts);
         let at = format!("{solver:?}");
-        assert_eq!(x.failed_agents, vec![FailedAgent { uav: 2, t_s: 5.0 }], "{at}");
+        assert_eq!(x.failed_agents, vec![FailedAgent { uav: 2, t_s: 5.0, rejoined_s: None }], "{at}");
         assert_eq!(x.collisions.total(), 0, "{at}: {:?}", x.collisions);
         assert!(x.min_separation_m.is_some_and(|d| d >= m.config.params.r_safe), "{at}: {:?}", x.min_separation_at);
         assert!(x.replans_for_bodies > 0, "{at}: U1 never saw U2's body in its way");

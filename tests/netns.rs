@@ -1,0 +1,138 @@
+//! Separate hosts for real: world-sim in one network namespace, the agents in two others, joined
+//! by veth pairs on a private test range, running the README's secure separate-machine commands
+//! (`launcher certs`, `world-sim -c`, `agent -c`), in lockstep and in real time.
+//!
+//! Needs root (`ip netns`), as the project's machines give; the kernel has no netem, so the
+//! links are ideal and the test is about addresses, certificates and routing, not delay.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use common::*;
+
+fn ip(args: &[&str]) {
+    let o = Command::new("ip").args(args).output().expect("the ip command (iproute2)");
+    assert!(o.status.success(), "ip {}: {}", args.join(" "), String::from_utf8_lossy(&o.stderr));
+}
+
+/// Three namespaces: `w` (world-sim, 10.201.1.1 and 10.201.2.1), `a` (10.201.1.2) and `b`
+/// (10.201.2.2), each joined to `w` by a veth pair; deleted on drop.
+struct Hosts {
+    names: [String; 3],
+}
+
+impl Hosts {
+    fn new(tag: &str) -> Hosts {
+        let n = std::process::id() % 100_000;
+        let names = [format!("ts{tag}w{n}"), format!("ts{tag}a{n}"), format!("ts{tag}b{n}")];
+        let hosts = Hosts { names };
+        let [w, a, b] = &hosts.names;
+        for ns in &hosts.names {
+            ip(&["netns", "add", ns]);
+            ip(&["-n", ns, "link", "set", "lo", "up"]);
+        }
+        for (peer, net, k) in [(a, "10.201.1", "a"), (b, "10.201.2", "b")] {
+            let (here, there) = (format!("v{tag}{k}w{n}"), format!("v{tag}w{k}{n}"));
+            ip(&["link", "add", &here, "netns", w, "type", "veth", "peer", "name", &there, "netns", peer]);
+            ip(&["-n", w, "addr", "add", &format!("{net}.1/24"), "dev", &here]);
+            ip(&["-n", peer, "addr", "add", &format!("{net}.2/24"), "dev", &there]);
+            ip(&["-n", w, "link", "set", &here, "up"]);
+            ip(&["-n", peer, "link", "set", &there, "up"]);
+        }
+        hosts
+    }
+
+    /// `program args` inside namespace `ns` (0: world, 1: a, 2: b).
+    fn command(&self, ns: usize, program: &str) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.names[ns], program]);
+        c
+    }
+}
+
+impl Drop for Hosts {
+    fn drop(&mut self) {
+        for ns in &self.names {
+            let _ = Command::new("ip").args(["netns", "del", ns]).output();
+        }
+    }
+}
+
+/// The crossing mission flown across the three hosts; its results folder.
+fn fly(tag: &str, clock: &[&str]) -> PathBuf {
+    let dir = scratch(&format!("netns-{tag}"));
+    let cfg = short_config(&dir);
+    let cfg = cfg.to_str().unwrap();
+    let certs = dir.join("certs");
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", certs.to_str().unwrap(), "--uavs", "3", "--host", "10.201.1.1", "--host", "10.201.2.1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let hosts = Hosts::new(tag);
+    let out = dir.join("run");
+    let config = |name: &str| certs.join(name).display().to_string();
+    let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
+    let mut world = Guard::spawn(
+        hosts
+            .command(0, env!("CARGO_BIN_EXE_world-sim"))
+            .args([cfg, "--uavs", "3", "--mission-id", "demo", "--out", out.to_str().unwrap()])
+            .args(["-c", &config("world-sim.json5")])
+            .args(clock)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log("world-sim.log")),
+    );
+    // Agents 1 and 2 on host a (their configs connect to 10.201.1.1), agent 3 on host b.
+    let agent = |ns: usize, id: u32, extra: &[&str]| {
+        Guard::spawn(
+            hosts
+                .command(ns, env!("CARGO_BIN_EXE_agent"))
+                .args(["--id", &id.to_string(), cfg, "--mission-id", "demo"])
+                .args(["-c", &config(&format!("agent-{id}.json5"))])
+                .args(extra)
+                .stdout(Stdio::null())
+                .stderr(log(&format!("agent-{id}.log"))),
+        )
+    };
+    let mut agents = [agent(1, 1, &[]), agent(1, 2, &[]), agent(2, 3, &["-e", "tls/10.201.2.1:7447"])];
+    let status = world.wait(Duration::from_secs(120));
+    let text = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    assert_eq!(status.code(), Some(0), "{}\n{}", text("world-sim.log"), text("agent-3.log"));
+    for a in &mut agents {
+        assert_eq!(a.wait(Duration::from_secs(30)).code(), Some(0));
+    }
+    drop(hosts);
+    out
+}
+
+fn in_process(dir: &Path) -> PathBuf {
+    let cfg = short_config(dir);
+    let ip = dir.join("ip");
+    let o = launcher(
+        &["--uavs", "3", cfg.to_str().unwrap(), "--in-process", "--out", ip.to_str().unwrap()],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.status.code(), Some(0));
+    ip
+}
+
+#[test]
+fn three_hosts_in_lockstep_fly_what_one_process_flies() {
+    let out = fly("l", &[]);
+    let ip = in_process(out.parent().unwrap());
+    assert_eq!(comparable(metrics(&out)), comparable(metrics(&ip)));
+    assert_eq!(std::fs::read(out.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+}
+
+#[test]
+fn three_hosts_in_real_time_fly_safely() {
+    let out = fly("r", &["--clock", "realtime", "--speed", "4"]);
+    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0, "{:?}", m.collisions);
+    assert!(m.failed_agents.is_empty(), "{:?}", m.failed_agents);
+    assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "{:?}", m.min_separation_m);
+}
