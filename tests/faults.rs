@@ -251,24 +251,7 @@ fn a_restarted_agent_rejoins_urban_in_lockstep_and_meets_its_slot() {
     let dir = scratch("rejoin-lockstep");
     let (port, out) = (free_port(), dir.join("run"));
     let id = format!("rejoin{port}");
-    let mut world = Guard::spawn(
-        Command::new(env!("CARGO_BIN_EXE_world-sim"))
-            .args([
-                "configs/urban.toml",
-                "--uavs",
-                "5",
-                "--mission-id",
-                &id,
-                "--out",
-                out.to_str().unwrap(),
-                "--progress",
-            ])
-            .args(["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
-    );
+    let mut world = urban_world(&id, &out, &dir, &["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"]);
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let mut agents = urban_agents(&id, &dir, &["-e", &endpoint, "--no-multicast-scouting"]);
     let reader = wait_for_time(&mut world, 30.0);

@@ -9,7 +9,6 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -48,15 +47,7 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
     let id = format!("replay{port}");
     let out = dir.join("mp");
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
-    let mut world = Guard::spawn(
-        Command::new(env!("CARGO_BIN_EXE_world-sim"))
-            .args(["configs/urban.toml", "--uavs", "5", "--mission-id", &id, "--out", out.to_str().unwrap()])
-            .args(["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting", "--progress"])
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
-    );
+    let mut world = urban_world(&id, &out, &dir, &["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"]);
     // Listen before any agent speaks, keeping the first payload on every key.
     let first: Arc<Mutex<BTreeMap<String, Vec<u8>>>> = Arc::default();
     let (session, _subscriber) = rt.block_on(async {

@@ -5,7 +5,7 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::*;
@@ -65,23 +65,11 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
     assert_eq!(key_mode & 0o077, 0, "private keys are the owner's only");
     let id = format!("secure{port}");
     let out = dir.join("mp");
-    let mut world = Guard::spawn(
-        Command::new(env!("CARGO_BIN_EXE_world-sim"))
-            .args([
-                "configs/urban.toml",
-                "--uavs",
-                "5",
-                "--mission-id",
-                &id,
-                "--out",
-                out.to_str().unwrap(),
-                "--progress",
-            ])
-            .args(["-c", certs.join("world-sim.json5").to_str().unwrap(), "-l", &format!("tls/127.0.0.1:{port}")])
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
+    let mut world = urban_world(
+        &id,
+        &out,
+        &dir,
+        &["-c", certs.join("world-sim.json5").to_str().unwrap(), "-l", &format!("tls/127.0.0.1:{port}")],
     );
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     // Readiness: a certified session gets in once the router listens (bounded).

@@ -163,3 +163,26 @@ pub fn urban_agents(id: &str, dir: &Path, extra: &[&str]) -> Vec<Guard> {
         })
         .collect()
 }
+
+/// world-sim flying urban in lockstep for mission `id` into `out`, with `--progress` on its piped
+/// standard output, the Zenoh arguments `zenoh`, and its log in `dir/world-sim.log`.
+pub fn urban_world(id: &str, out: &Path, dir: &Path, zenoh: &[&str]) -> Guard {
+    Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_world-sim"))
+            .args([
+                "configs/urban.toml",
+                "--uavs",
+                "5",
+                "--mission-id",
+                id,
+                "--out",
+                out.to_str().unwrap(),
+                "--progress",
+            ])
+            .args(zenoh)
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
+    )
+}
