@@ -1,9 +1,9 @@
 //! `agent --id N CONFIG`: one UAV's planner as its own process, talking over Zenoh.
 //!
 //! It links the planner, the protocol and the programs' boundary, not the simulator: this is
-//! the program that would run on a UAV's own computer.
-
-mod inbox;
+//! the program that would run on a UAV's own computer. world-sim is its sensors and its radio:
+//! each `Sense` carries what the UAV senses and the broadcasts it heard, so an instant never
+//! waits for a neighbour.
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -16,8 +16,7 @@ use app::clock::WallClock;
 use app::{cli, net};
 use brain::Brain;
 use clap::{Args as ClapArgs, Parser};
-use inbox::Inbox;
-use proto::{Body, Channel, Control, Done, Envelope, Gate, Keys, Ready, Reject, Sender, Stamp, decode};
+use proto::{Body, Channel, Control, Done, Envelope, Gate, Keys, Ready, Reject, Sender, Sense, Stamp, decode};
 use tokio::sync::mpsc;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
@@ -51,9 +50,6 @@ struct Timeouts {
     /// Leave with an error when world-sim has been silent (or gone) this long, s.
     #[arg(long, default_value_t = 15.0)]
     world_timeout: f64,
-    /// Step an instant without the neighbours' broadcasts that have not arrived after this long, s.
-    #[arg(long, default_value_t = 5.0)]
-    plan_timeout: f64,
     /// Repeat the readiness message this often until world-sim starts the mission, s.
     #[arg(long, default_value_t = 0.25)]
     ready_interval: f64,
@@ -61,11 +57,7 @@ struct Timeouts {
 
 impl Timeouts {
     fn check(&self) -> Result<(), String> {
-        for (name, v) in [
-            ("--world-timeout", self.world_timeout),
-            ("--plan-timeout", self.plan_timeout),
-            ("--ready-interval", self.ready_interval),
-        ] {
+        for (name, v) in [("--world-timeout", self.world_timeout), ("--ready-interval", self.ready_interval)] {
             if !(v > 0.0 && v.is_finite() && v < 1e6) {
                 return Err(format!("{name} {v}: must be a positive number of seconds"));
             }
@@ -77,10 +69,6 @@ impl Timeouts {
         Duration::from_secs_f64(self.world_timeout)
     }
 
-    fn plan(&self) -> Duration {
-        Duration::from_secs_f64(self.plan_timeout)
-    }
-
     fn ready(&self) -> Duration {
         Duration::from_secs_f64(self.ready_interval)
     }
@@ -88,7 +76,6 @@ impl Timeouts {
 
 enum Event {
     Sense(Vec<u8>),
-    Broadcast(String, Vec<u8>),
     Control(Vec<u8>),
     WorldAlive(bool),
     Interrupted,
@@ -128,19 +115,15 @@ async fn run(args: Args) -> Result<ExitCode> {
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
     let session = args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY).await?;
     let (net, rx) = Net::open(session, &keys, id).await?;
-    let period = 1.0 / mission.config.physics.sense_rate;
     let mut agent = Agent {
         id,
         brain,
-        inbox: Inbox::new(id),
         malformed: 0,
         rejected: brain::Rejected::default(),
         net,
         stamp: Stamp::new(&args.mission_id, Sender::Uav(id), app::clock::first_sequence()),
         gate: Gate::new(&args.mission_id),
         told: BTreeSet::new(),
-        now: 0.0,
-        period,
         keys,
     };
     let end = agent.run(rx, args.timeouts).await;
@@ -170,7 +153,6 @@ struct Net {
     session: zenoh::Session,
     _subscribers: Vec<Subscriber<()>>,
     _token: zenoh::liveliness::LivelinessToken,
-    plan: Publisher<'static>,
     done: Publisher<'static>,
 }
 
@@ -180,8 +162,6 @@ impl Net {
         let bytes = |s: &zenoh::sample::Sample| s.payload().to_bytes().into_owned();
         let subscribers = vec![
             net::forward(&session, keys.sense(id), &tx, move |s| Event::Sense(bytes(s))).await?,
-            net::forward(&session, keys.plans(), &tx, move |s| Event::Broadcast(s.key_expr().to_string(), bytes(s)))
-                .await?,
             net::forward(&session, keys.control(), &tx, move |s| Event::Control(bytes(s))).await?,
             net::forward_liveliness(&session, keys.alive_world(), &tx, |s| {
                 Event::WorldAlive(s.kind() == SampleKind::Put)
@@ -193,10 +173,9 @@ impl Net {
                 let _ = tx.send(Event::Interrupted);
             }
         });
-        let plan = net::publisher(&session, keys.plan(id)).await?;
         let done = net::publisher(&session, keys.done(id)).await?;
         let token = net::token(&session, keys.alive(id)).await?;
-        Ok((Net { session, _subscribers: subscribers, _token: token, plan, done }, rx))
+        Ok((Net { session, _subscribers: subscribers, _token: token, done }, rx))
     }
 }
 
@@ -212,7 +191,6 @@ enum End {
 struct Agent {
     id: u32,
     brain: Brain,
-    inbox: Inbox,
     /// Undecodable payloads since the last `Done` (reported in it).
     malformed: u64,
     /// Well-formed messages refused since the last `Done` (reported in it).
@@ -224,33 +202,25 @@ struct Agent {
     gate: Gate,
     /// The senders and reasons already logged: each pair is logged once, then only counted.
     told: BTreeSet<(Sender, Reject)>,
-    /// The newest instant world-sim asked for, s: a neighbour's plan may be one instant ahead.
-    now: f64,
-    /// The sensing period, s.
-    period: f64,
     keys: Keys,
 }
 
 impl Agent {
     /// The event loop: announce readiness until world-sim starts, then step every instant it
-    /// sends once its inbox is ready.
+    /// sends. When several wait (a slow step in real time), only the newest is stepped, with
+    /// every broadcast heard in those before it.
     async fn run(&mut self, mut rx: mpsc::UnboundedReceiver<Event>, limits: Timeouts) -> Result<End> {
         let ready = Body::Ready(Ready { id: self.id, pid: std::process::id() });
         net::put(&self.net.done, self.stamp.seal(0.0, ready.clone())).await?;
         let mut started = false;
         let mut next_ready = Instant::now() + limits.ready();
         let mut heard_world = Instant::now();
-        let mut waiting_since = Instant::now();
+        let mut pending: Option<Sense> = None;
         loop {
-            let force = self.inbox.is_waiting() && waiting_since.elapsed() > limits.plan();
-            if let Some(r) = self.inbox.take(force) {
-                if !r.missing.is_empty() {
-                    eprintln!(
-                        "agent {}: warning: plans of {:?} did not arrive for t = {:.1} s; stepping without them",
-                        self.id, r.missing, r.sense.sensed.t
-                    );
-                }
-                self.step(r).await?;
+            if rx.is_empty()
+                && let Some(s) = pending.take()
+            {
+                self.step(s).await?;
                 heard_world = Instant::now();
             }
             // Sleep until the next thing that can happen without an event.
@@ -258,27 +228,19 @@ impl Agent {
             if !started {
                 wake = wake.min(next_ready);
             }
-            if self.inbox.is_waiting() {
-                wake = wake.min(waiting_since + limits.plan());
-            }
             let timeout = wake.saturating_duration_since(Instant::now());
             match tokio::time::timeout(timeout, rx.recv()).await {
                 Ok(Some(Event::Sense(bytes))) => {
                     let key = self.keys.sense(self.id);
                     // world-sim keeps the time: its instants are never "in the future".
-                    if let Some(Body::Sense(s)) = self.admit(Channel::Sense, &key, &bytes, f64::INFINITY) {
+                    if let Some(Body::Sense(mut s)) = self.admit(Channel::Sense, &key, &bytes, f64::INFINITY) {
                         started = true;
                         heard_world = Instant::now();
-                        waiting_since = Instant::now();
-                        self.now = self.now.max(s.sensed.t);
-                        self.inbox.sense(s);
-                    }
-                }
-                Ok(Some(Event::Broadcast(key, bytes))) => {
-                    // A neighbour that stepped an instant sooner may already have broadcast for it.
-                    let latest = self.now + 1.5 * self.period;
-                    if let Some(Body::Broadcast(b)) = self.admit(Channel::Plan, &key, &bytes, latest) {
-                        self.inbox.hear(b);
+                        if let Some(old) = pending.take() {
+                            // Heard is heard: the skipped instant's broadcasts go first.
+                            s.heard = old.heard.into_iter().chain(s.heard).collect();
+                        }
+                        pending = Some(s);
                     }
                 }
                 Ok(Some(Event::Control(bytes))) => {
@@ -334,16 +296,13 @@ impl Agent {
         }
     }
 
-    /// One lockstep instant: step the planner, broadcast, report.
-    async fn step(&mut self, r: inbox::Ready) -> Result<()> {
-        let mut outcome = self.brain.step(&r.sense.sensed, &r.inbox, &WallClock::new());
+    /// One instant: step the planner on what it senses and heard, report the outcome (its
+    /// broadcast goes out on world-sim's radio).
+    async fn step(&mut self, sense: Sense) -> Result<()> {
+        let mut outcome = self.brain.step(&sense.sensed, &sense.heard, &WallClock::new());
         outcome.messages.malformed += std::mem::take(&mut self.malformed);
         outcome.messages.rejected += std::mem::take(&mut self.rejected);
-        let t = r.sense.sensed.t;
-        if let Some(b) = outcome.broadcast() {
-            net::put(&self.net.plan, self.stamp.seal(t, Body::Broadcast(b))).await?;
-        }
-        let done = Done { id: self.id, step: r.sense.step, outcome };
-        net::put(&self.net.done, self.stamp.seal(t, Body::Done(done))).await
+        let done = Done { id: self.id, step: sense.step, outcome };
+        net::put(&self.net.done, self.stamp.seal(sense.sensed.t, Body::Done(done))).await
     }
 }

@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use app::choices::{PlannerArg, Planning};
+use app::choices::{CommArgs, PlannerArg, Planning};
 use app::clock::WallClock;
 use app::store;
 use clap::Args;
@@ -386,6 +386,7 @@ fn fly_planners(
                 in_process: false,
                 secure: false,
                 planning: Planning { planner, solver: None, seed },
+                comm: CommArgs::default(),
             };
             let flown = fly_processes(&a.config, uavs, &dir, &args)?;
             if flown.interrupted {

@@ -13,6 +13,7 @@ mod certs;
 mod check;
 mod compare;
 mod mission;
+mod network;
 mod seeds;
 mod solvers;
 mod track;
@@ -44,6 +45,8 @@ enum Command {
     Check(check::CheckArgs),
     /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md, plots.
     Compare(compare::CompareArgs),
+    /// The mission in process over a grid of radio losses and delays, per planner: collisions, separation, arrivals.
+    Network(network::NetworkArgs),
     /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
     Solvers(solvers::SolversArgs),
     /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
@@ -104,6 +107,7 @@ fn main() -> ExitCode {
         Some(Command::Certs(a)) => certs::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Check(a)) => check::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Compare(a)) => compare::run_cmd(&a),
+        Some(Command::Network(a)) => network::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Track(a)) => track::run(&a).map(|()| ExitCode::SUCCESS),

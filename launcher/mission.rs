@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, anyhow};
-use app::choices::Planning;
+use app::choices::{CommArgs, Planning};
 use app::clock::WallClock;
 use app::store;
 use clap::Args;
@@ -41,6 +41,9 @@ pub struct MissionArgs {
     pub secure: bool,
     #[command(flatten)]
     pub planning: Planning,
+    /// The radio between the UAVs, over the config's [comm] (in process and as processes alike).
+    #[command(flatten)]
+    pub comm: CommArgs,
 }
 
 /// UTC "YYYYmmdd-HHMMSS" (no date library needed for a folder name).
@@ -71,7 +74,8 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
             "no mission config given: try `launcher --uavs 5 configs/urban.toml`, or `launcher --help`".to_string(),
         ));
     };
-    let mission = app::cli::load_mission(config)?;
+    let mut mission = app::cli::load_mission(config)?;
+    a.comm.apply(&mut mission.config.comm).map_err(Failure::Usage)?;
     let defined = mission.uavs.len();
     let uavs = a.uavs.unwrap_or(defined);
     if uavs == 0 || uavs > defined {
@@ -194,6 +198,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         "--progress".into(),
     ];
     wargs.extend(zenoh_config("world-sim.json5"));
+    wargs.extend(a.comm.to_args());
     if let Some(x) = a.speed {
         wargs.extend(["--clock".into(), "realtime".into(), "--speed".into(), x.to_string()]);
     }

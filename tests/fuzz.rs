@@ -67,9 +67,15 @@ fn envelopes() -> Vec<Envelope> {
     };
     let prediction = PredictionMessage { id: 3, t: 1.0, h: 0.5, position: [1.0; 3], positions: vec![[2.0; 3]; 5] };
     let bodies = [
-        (Sender::World, Body::Sense(Sense { step: 7, sensed, expect: vec![2, 3], last: false })),
-        (Sender::Uav(2), Body::Broadcast(Broadcast::Plan(plan.clone()))),
-        (Sender::Uav(3), Body::Broadcast(Broadcast::Prediction(prediction))),
+        (
+            Sender::World,
+            Body::Sense(Sense {
+                step: 7,
+                sensed,
+                heard: vec![Broadcast::Plan(plan.clone()), Broadcast::Prediction(prediction)],
+                last: false,
+            }),
+        ),
         (
             Sender::Uav(2),
             Body::Done(Done { id: 2, step: 7, outcome: Outcome { fly: Some(Fly::Plan(plan)), ..Outcome::default() } }),
@@ -139,11 +145,11 @@ fn fuzz_decode(seed: u64, inputs: u64) -> Tally {
     let mut rng = Rng(seed);
     let mut tally = Tally::default();
     let mut gate = Gate::new("urban");
-    let channels = [Channel::Sense, Channel::Plan, Channel::Done, Channel::Control];
+    let channels = [Channel::Sense, Channel::Done, Channel::Control];
     for _ in 0..inputs {
         let pick = rng.below(samples.len());
         let input = mutate(&mut rng, &samples[pick]);
-        let (channel, key) = (channels[rng.below(4)], Some(rng.below(6) as u32));
+        let (channel, key) = (channels[rng.below(channels.len())], Some(rng.below(6) as u32));
         tally.inputs += 1;
         let ok = catch_unwind(AssertUnwindSafe(|| match decode(&input) {
             Ok(envelope) => {

@@ -7,9 +7,9 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use brain::Broadcast;
+use brain::{Fly, Outcome};
 use planner::PlanMessage;
-use proto::{Body, Sender, Stamp};
+use proto::{Body, Done, Sender, Stamp};
 use taug::TrajectoryParams;
 
 fn config(mode: &str, port: u16, listen: bool) -> zenoh::Config {
@@ -32,7 +32,10 @@ fn plan_to_neighbour_latency() {
         let b = zenoh::open(config("client", port, false)).await.unwrap();
         let seg = TrajectoryParams { t_start: 1.0, duration: 10.0, p0: [1.0; 3], v0: [0.0; 3], p_goal: [9.0; 3], v_goal: [1.0; 3], k: [0.3; 3] };
         let plan = PlanMessage { id: 1, version: 1, t: 0.0, position: [0.0; 3], segments: vec![seg, seg] };
-        let payload = Stamp::new("urban", Sender::Uav(1), 1).seal(0.0, Body::Broadcast(Broadcast::Plan(plan)));
+        // A plan as an agent sends it to world-sim's radio: in its outcome.
+        let outcome = Outcome { fly: Some(Fly::Plan(plan)), ..Outcome::default() };
+        let payload =
+            Stamp::new("urban", Sender::Uav(1), 1).seal(0.0, Body::Done(Done { id: 1, step: 0, outcome }));
         // b echoes a's plans back.
         let pub_b = b.declare_publisher("lat/back").await.unwrap();
         let sub_b = b.declare_subscriber("lat/plan").await.unwrap();

@@ -138,3 +138,32 @@ fn wind_noise_and_model_error_are_the_same_over_zenoh_as_in_process() {
     let track = |d: &std::path::Path| std::fs::read_to_string(d.join("track.csv")).unwrap();
     assert_eq!(track(&mp), track(&ip), "the same flight, step for step");
 }
+
+#[test]
+fn a_bad_radio_is_the_same_over_zenoh_as_in_process() {
+    // world-sim is the radio: the same seeded losses, delays and bursts as in process, for
+    // either planner; and a flag out of range is a usage error naming it.
+    let dir = scratch("radio");
+    let cfg = short_config(&dir);
+    let radio = ["--loss", "0.3", "--delay", "0.2", "--jitter", "0.05", "--burst", "2"];
+    for planner in ["taug", "dmpc"] {
+        let (mp, ip) = (dir.join(format!("{planner}-mp")), dir.join(format!("{planner}-ip")));
+        for (out, extra) in [(&mp, None), (&ip, Some("--in-process"))] {
+            let mut args =
+                vec!["--uavs", "3", cfg.to_str().unwrap(), "--planner", planner, "--out", out.to_str().unwrap()];
+            args.extend(radio);
+            args.extend(extra);
+            let o = launcher(&args, Duration::from_secs(120));
+            assert!(o.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        let (a, b) = (metrics(&mp), metrics(&ip));
+        assert!(a["radio"]["lost"].as_u64().unwrap() > 0, "{}", a["radio"]);
+        assert_eq!(comparable(a), comparable(b), "{planner}");
+        let track = |d: &std::path::Path| std::fs::read_to_string(d.join("track.csv")).unwrap();
+        assert_eq!(track(&mp), track(&ip), "{planner}: the same flight, step for step");
+    }
+    let o = launcher(&["--uavs", "3", cfg.to_str().unwrap(), "--loss", "1.5"], Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--loss 1.5: must lie in [0, 1)"), "{err}");
+}

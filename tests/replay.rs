@@ -1,9 +1,9 @@
 //! Replayed and forged messages mid-mission change nothing: every one is refused and counted.
 //!
-//! A Zenoh client of world-sim's router keeps the first message it sees on every `sense/*`,
-//! `plan/*` and `done/*` key of a lockstep urban run, publishes each again 20 times once the
-//! mission is 40 s in, and adds forgeries: a plan on another UAV's key, one of another mission,
-//! one dated far ahead. The run must be byte-identical to the in-process one (the same as a run
+//! A Zenoh client of world-sim's router keeps the first message it sees on every `sense/*` and
+//! `done/*` key of a lockstep urban run, publishes each again 20 times once the mission is 40 s
+//! in, and adds forgeries: UAV 3's outcome on UAV 2's key, one of another mission, one dated far
+//! ahead, and a UAV's message on world-sim's key to an agent. The run must be byte-identical to the in-process one (the same as a run
 //! without the replay: `multiprocess.rs`), and its metrics must count the refusals.
 
 mod common;
@@ -68,9 +68,9 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
     // 40 s into the mission (bounded), replay and forge.
     let reader = wait_for_time(&mut world, 40.0);
     let captured = first.lock().unwrap().clone();
-    let plan3 = decode(&captured[&format!("tauswarm/{id}/plan/3")]).unwrap();
+    let done3 = decode(&captured[&format!("tauswarm/{id}/done/3")]).unwrap();
     let done2 = decode(&captured[&format!("tauswarm/{id}/done/2")]).unwrap();
-    for k in ["sense", "plan", "done"] {
+    for k in ["sense", "done"] {
         assert!((1..=5).all(|u| captured.contains_key(&format!("tauswarm/{id}/{k}/{u}"))), "{k}: {captured:?}");
     }
     rt.block_on(async {
@@ -79,12 +79,12 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
                 session.put(key, payload.clone()).await.unwrap();
             }
         }
-        // UAV 3's plan on UAV 2's key; UAV 3's plan of another mission; dated far ahead, with a
-        // sequence number above anything real; a Done for world-sim dated far ahead.
+        // UAV 3's message on UAV 2's key and on UAV 4's sense key, with a sequence number above
+        // anything real; UAV 3's of another mission; UAV 2's dated far ahead.
         let forgeries = [
-            (format!("tauswarm/{id}/plan/2"), forged(&plan3, |e| e.seq = u64::MAX)),
-            (format!("tauswarm/{id}/plan/3"), forged(&plan3, |e| e.mission = "elsewhere".into())),
-            (format!("tauswarm/{id}/plan/3"), forged(&plan3, |e| (e.seq, e.t) = (u64::MAX, 1e6))),
+            (format!("tauswarm/{id}/done/2"), forged(&done3, |e| e.seq = u64::MAX)),
+            (format!("tauswarm/{id}/sense/4"), forged(&done3, |e| e.seq = u64::MAX)),
+            (format!("tauswarm/{id}/done/3"), forged(&done3, |e| e.mission = "elsewhere".into())),
             (format!("tauswarm/{id}/done/2"), forged(&done2, |e| (e.seq, e.t) = (u64::MAX, 1e6))),
         ];
         for (key, payload) in forgeries {
@@ -103,7 +103,7 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
     assert_eq!(log.lines().filter(|l| l.contains(&said) && l.contains("in the future")).count(), 1, "{log}");
     let agent4 = std::fs::read_to_string(dir.join("agent-4.log")).unwrap();
     assert!(
-        agent4.contains(&format!("from UAV 3 on tauswarm/{id}/plan/2")) && agent4.contains("mismatched"),
+        agent4.contains(&format!("from UAV 3 on tauswarm/{id}/sense/4")) && agent4.contains("mismatched"),
         "{agent4}"
     );
     let ip = dir.join("ip");
@@ -117,9 +117,9 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
         app::store::read_metrics(&ip.join("metrics.json")).unwrap(),
     );
     let r = mp.messages.rejected;
-    // World-sim refused the done/* replays, the agents the sense/* and plan/* ones.
-    assert!(r.stale >= 20 * 15, "{r:?}");
-    assert!(r.mismatched >= 2 * 5 && r.future >= 5, "every agent refused both forgeries: {r:?}");
+    // World-sim refused the done/* replays, the agents the sense/* ones.
+    assert!(r.stale >= 20 * 10, "{r:?}");
+    assert!(r.mismatched >= 3 && r.future >= 1, "every forgery refused: {r:?}");
     assert_eq!(ip_metrics.messages.rejected, brain::Rejected::default(), "no network, no refusals");
     let without = |mut v: serde_json::Value| {
         v["messages"].as_object_mut().unwrap().remove("rejected");

@@ -8,8 +8,9 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use brain::Broadcast;
 use common::*;
-use proto::decode;
+use proto::{Body, Envelope, Sender, decode};
 
 /// A Zenoh client config: the file `launcher certs` wrote for UAV `id`, or TLS without a
 /// certificate of its own (None), pointed at `port`.
@@ -96,28 +97,50 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
         plain.insert_json5("transport/unicast/open_timeout", "2000").unwrap();
         assert!(zenoh::open(plain).await.is_err(), "a plain TCP session connected to the TLS router");
     });
-    // UAV 2's credentials hear UAV 3's plans (every agent does) but cannot speak for it.
-    let heard = std::sync::Arc::new(std::sync::Mutex::new(None::<Vec<u8>>));
-    let _sub = rt.block_on(async {
+    // UAV 2's credentials hear UAV 2's own sense key, which carries what its radio heard (UAV 3's
+    // plans among it), but not UAV 3's, and cannot speak for UAV 3.
+    let heard = std::sync::Arc::new(std::sync::Mutex::new(None::<(u64, Broadcast)>));
+    let overheard = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let _subs = rt.block_on(async {
         let keep = heard.clone();
-        spy.declare_subscriber(format!("tauswarm/{id}/plan/3"))
+        let own = spy
+            .declare_subscriber(format!("tauswarm/{id}/sense/2"))
             .callback(move |s| {
-                keep.lock().unwrap().get_or_insert_with(|| s.payload().to_bytes().into_owned());
+                let Ok(Envelope { body: Body::Sense(sense), .. }) = decode(&s.payload().to_bytes()) else { return };
+                if let Some(b) = sense.heard.iter().find(|b| b.sender() == 3) {
+                    *keep.lock().unwrap() = Some((sense.step, b.clone()));
+                }
             })
             .await
-            .unwrap()
+            .unwrap();
+        let count = overheard.clone();
+        let other = spy
+            .declare_subscriber(format!("tauswarm/{id}/sense/3"))
+            .callback(move |_| {
+                count.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            })
+            .await
+            .unwrap();
+        (own, other)
     });
     let config = certs.join("agent-{u}.json5").display().to_string();
     let _agents = urban_agents(&id, &dir, &["-c", &config]);
     let reader = wait_for_time(&mut world, 40.0);
-    let plan3 = heard.lock().unwrap().clone().expect("UAV 2's certificate may hear UAV 3's plans");
-    let real = decode(&plan3).unwrap();
+    let (step, plan3) = heard.lock().unwrap().clone().expect("UAV 2's certificate hears its own radio");
+    assert_eq!(overheard.load(std::sync::atomic::Ordering::SeqCst), 0, "UAV 2's certificate heard UAV 3's sense key");
+    let Broadcast::Plan(plan3) = plan3 else { panic!("tau-G broadcasts plans") };
     rt.block_on(async {
-        // Well-formed, newest-numbered, plausibly dated: believed if it got through.
-        let mut forged = real.clone();
-        forged.seq = u64::MAX - 1;
-        forged.t = 40.0;
-        for key in ["plan/3", "done/3", "sense/1", "control"] {
+        // Well-formed, newest-numbered, plausibly dated: believed if it got through. Each goes
+        // twice, so that a delivered one shows as a duplicate at least.
+        let outcome = brain::Outcome { fly: Some(brain::Fly::Plan(plan3)), ..brain::Outcome::default() };
+        let forged = Envelope {
+            mission: id.clone(),
+            sender: Sender::Uav(3),
+            seq: u64::MAX - 1,
+            t: 40.0,
+            body: Body::Done(proto::Done { id: 3, step: step + 1, outcome }),
+        };
+        for key in ["done/3", "sense/1", "control", "done/3", "sense/1", "control"] {
             spy.put(format!("tauswarm/{id}/{key}"), proto::encode(&forged)).await.unwrap();
         }
         let _ = spy.close().await;

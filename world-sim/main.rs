@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use app::choices::Planning;
+use app::choices::{CommArgs, Planning};
 use app::{cli, net, store};
 use clap::{Parser, ValueEnum};
 use proto::{Body, Channel, Control, Gate, Keys, Reject, Sender, Sense, Stamp, decode};
@@ -48,6 +48,9 @@ struct Args {
     /// What the agents were told (the metrics name it).
     #[command(flatten)]
     planning: Planning,
+    /// The radio between the UAVs (world-sim is their radio), over the config's [comm].
+    #[command(flatten)]
+    comm: CommArgs,
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
     clock: ClockKind,
     /// Real-time speed factor (with --clock realtime).
@@ -104,10 +107,14 @@ fn main() -> ExitCode {
 }
 
 async fn run(args: Args) -> Result<ExitCode> {
-    let mission = match cli::mission_or_exit("world-sim", &args.config) {
+    let mut mission = match cli::mission_or_exit("world-sim", &args.config) {
         Ok(m) => m,
         Err(code) => return Ok(code),
     };
+    if let Err(e) = args.comm.apply(&mut mission.config.comm) {
+        eprintln!("world-sim: error: {e}");
+        return Ok(ExitCode::from(cli::USAGE));
+    }
     let keys = match cli::keys_or_exit("world-sim", &args.mission_id) {
         Ok(k) => k,
         Err(code) => return Ok(code),
@@ -136,14 +143,13 @@ async fn run(args: Args) -> Result<ExitCode> {
     let (pids, mut stop) = wait_ready(&mut net, &mut ls, &fleet, &args).await?;
     fleet.pids = pids;
     let wall0 = Instant::now();
-    let mut expect: Vec<u32> = Vec::new();
     let mut next_progress = 0.0;
     let mut next_save = SAVE_EVERY;
     while stop.is_none() {
         let t = ls.time();
-        send_senses(&mut net, &ls, &fleet, &expect).await?;
+        send_senses(&mut net, &mut ls, &fleet).await?;
         let answers = gather(&mut net, &mut ls, &mut fleet, &args, &mut stop).await;
-        expect = apply(&mut ls, answers);
+        apply(&mut ls, answers);
         if args.progress && t >= next_progress {
             next_progress = t + 1.0;
             // One JSON line per simulated second: the launcher reads it back as `results::Progress`.
@@ -375,11 +381,11 @@ async fn wait_ready(
     Ok((pids, None))
 }
 
-/// Sends each live agent what its UAV senses now, and whose broadcasts to wait for.
-async fn send_senses(net: &mut Net, ls: &Lockstep, fleet: &Fleet, expect: &[u32]) -> Result<()> {
+/// Sends each live agent what its UAV senses now and what its radio heard.
+async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet) -> Result<()> {
     let (step, last) = (ls.instant(), ls.is_last_instant());
     for &i in &fleet.alive {
-        let msg = Sense { step, sensed: ls.sense(i), expect: expect.to_vec(), last };
+        let msg = Sense { step, sensed: ls.sense(i), heard: ls.heard(i), last };
         let bytes = net.stamp.seal(ls.time(), Body::Sense(msg));
         net::put(&net.sense[i], bytes).await?;
     }
@@ -464,17 +470,11 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
     answers
 }
 
-/// Applies the answers (late ones first, then in id order); returns the UAVs that broadcast,
-/// which the next instant's agents must wait for.
-fn apply(ls: &mut Lockstep, answers: Answers) -> Vec<u32> {
-    let mut published = Vec::new();
+/// Applies the answers (late ones first, then in id order): their plans fly and go on the radio.
+fn apply(ls: &mut Lockstep, answers: Answers) {
     for (i, d) in answers.late.into_iter().chain(answers.on_time) {
-        if d.outcome.fly.is_some() {
-            published.push(d.id);
-        }
         if let Err(e) = ls.apply(i, d.outcome) {
             eprintln!("world-sim: warning: agent {} sent a plan that cannot be rebuilt: {e}", d.id);
         }
     }
-    published
 }

@@ -118,3 +118,66 @@ mod tests {
         assert_eq!(SolverArg::Pso.kind(), SolverKind::Pso);
     }
 }
+
+/// The radio's channel model on the command line: each flag overrides the config's `[comm]`
+/// value of the same name.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Args)]
+pub struct CommArgs {
+    /// Probability that a broadcast does not reach a listener, in [0, 1) ([comm] loss).
+    #[arg(long, value_name = "P")]
+    pub loss: Option<f64>,
+    /// Fixed radio delay, s ([comm] delay).
+    #[arg(long, value_name = "S")]
+    pub delay: Option<f64>,
+    /// Extra radio delay drawn uniformly in [0, S] per broadcast and listener ([comm] jitter).
+    #[arg(long, value_name = "S")]
+    pub jitter: Option<f64>,
+    /// Losses come in runs of this many broadcasts on average ([comm] burst).
+    #[arg(long, value_name = "N")]
+    pub burst: Option<f64>,
+}
+
+impl CommArgs {
+    /// The config's channel with these flags over it, checked; the error names the flag (or the
+    /// config's field, when a flag made it wrong).
+    pub fn apply(&self, comm: &mut scenario::Comm) -> Result<(), String> {
+        let set = |v: Option<f64>, into: &mut f64| {
+            if let Some(v) = v {
+                *into = v;
+            }
+        };
+        set(self.loss, &mut comm.loss);
+        set(self.delay, &mut comm.delay);
+        set(self.jitter, &mut comm.jitter);
+        if self.burst.is_some() {
+            comm.burst = self.burst;
+        }
+        comm.check().map_err(|e| {
+            let flagged = match e.field {
+                "loss" => self.loss.is_some(),
+                "delay" => self.delay.is_some(),
+                "jitter" => self.jitter.is_some(),
+                "burst" => self.burst.is_some(),
+                _ => false,
+            };
+            if flagged {
+                format!("--{} {}", e.field, e.why)
+            } else {
+                format!("[comm] {} = {} (with the --loss/--delay/--jitter/--burst given)", e.field, e.why)
+            }
+        })
+    }
+
+    /// The same flags, for a child process.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (name, v) in
+            [("--loss", self.loss), ("--delay", self.delay), ("--jitter", self.jitter), ("--burst", self.burst)]
+        {
+            if let Some(v) = v {
+                out.extend([name.to_string(), v.to_string()]);
+            }
+        }
+        out
+    }
+}

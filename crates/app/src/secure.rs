@@ -137,9 +137,9 @@ struct ZenohConfig {
     access_control: Option<AccessControl>,
 }
 
-/// The rules under which UAV `id`'s agent may talk to the router: put on its own `plan`, `done`
-/// and `alive` keys, hear what it needs (its `sense`, every `plan`, `control`, world-sim's
-/// liveliness), and nothing else.
+/// The rules under which UAV `id`'s agent may talk to the router: put on its own `done` and
+/// `alive` keys, hear what it needs (its `sense`, which carries what its radio heard, `control`,
+/// world-sim's liveliness), and nothing else.
 fn uav_rules(id: u32) -> Vec<Rule> {
     let rule = |what: &str, messages: Vec<&'static str>, flow: &'static str, keys: Vec<String>| Rule {
         id: format!("uav-{id}-{what}"),
@@ -148,8 +148,8 @@ fn uav_rules(id: u32) -> Vec<Rule> {
         permission: "allow",
         key_exprs: keys,
     };
-    let own = vec![key(&format!("plan/{id}")), key(&format!("done/{id}"))];
-    let hears = vec![key(&format!("sense/{id}")), key("plan/*"), key("control")];
+    let own = vec![key(&format!("done/{id}"))];
+    let hears = vec![key(&format!("sense/{id}")), key("control")];
     vec![
         rule("says", vec!["put"], "ingress", own.clone()),
         rule("lives", vec!["liveliness_token"], "ingress", vec![key(&format!("alive/{id}"))]),
@@ -157,9 +157,9 @@ fn uav_rules(id: u32) -> Vec<Rule> {
         rule("watches", vec!["declare_liveliness_subscriber", "liveliness_query"], "ingress", vec![key("alive/world")]),
         rule("hears", vec!["put"], "egress", hears),
         rule("sees", vec!["liveliness_token", "reply"], "egress", vec![key("alive/world")]),
-        // The router tells the agent who listens to its keys, so that its publishers send: the
-        // subscriptions are world-sim's `done/*` and the agents' `plan/*`, wider than its own.
-        rule("is-heard", vec!["declare_subscriber"], "egress", vec![key("plan/*"), key("done/*")]),
+        // The router tells the agent who listens to its keys, so that its publisher sends: the
+        // subscription is world-sim's `done/*`, wider than its own key.
+        rule("is-heard", vec!["declare_subscriber"], "egress", vec![key("done/*")]),
     ]
 }
 

@@ -71,7 +71,7 @@ impl Brain {
                         match core.observe_neighbour(msg) {
                             Ok(Heard::Accepted) => out.messages.received += 1,
                             Ok(Heard::OutOfRange) => out.messages.out_of_range += 1,
-                            Ok(Heard::Own) => {}
+                            Ok(Heard::Own | Heard::Old) => {}
                             Err(_) => out.messages.malformed += 1,
                         }
                     }

@@ -99,6 +99,7 @@ impl Bodies {
                 weight: 1.0,
                 speed: b.v.length(),
                 inflation: Inflation {
+                    body: true,
                     radius: b.radius,
                     growth: model.growth,
                     since: *ts,

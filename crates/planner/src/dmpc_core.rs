@@ -230,7 +230,10 @@ impl DmpcCore {
         {
             return false;
         }
-        self.neighbours.insert(msg.id, msg.clone());
+        // A radio can reorder: an older prediction than the one held is not taken.
+        if self.neighbours.get(&msg.id).is_none_or(|held| held.t <= msg.t) {
+            self.neighbours.insert(msg.id, msg.clone());
+        }
         true
     }
 

@@ -13,6 +13,13 @@
 //!   once; one with a larger id is left to that UAV for one sampling period,
 //!   then resolved here too. Only replans of smaller-id neighbours trigger a
 //!   replan, so rounds settle instead of ping-ponging.
+//! - A heard plan is as old as the radio made it: one older than the plan held from the same
+//!   sender is ignored, and a conflict left to a larger id waits at least the round trip to it
+//!   (twice the latency its newest plan arrived with) before this UAV resolves it too. A plan
+//!   unheard for `neighbour_timeout` is dropped and its sender dodged as a sensed body, whose
+//!   margin grows with the sighting's age. Inflating merely late plans was measured and made
+//!   things worse (BENCHMARKS.md, "The network"): it turns resolvable conflicts into unresolvable
+//!   ones in dense traffic.
 //! - Within `freeze` s of a fixed arrival only a conflict makes it replan:
 //!   a short remaining duration makes any correction violent.
 //! - Safety before deadlines. Every plan is checked, certified between samples
@@ -167,6 +174,8 @@ pub enum Heard {
     OutOfRange,
     /// Its own id.
     Own,
+    /// Older than the plan already held from that sender: ignored.
+    Old,
 }
 
 /// The UAV's own state as last sensed.
@@ -182,8 +191,11 @@ struct Known {
     /// The plan's highest speed.
     speed: f64,
     position: DVec3,
+    /// When it was sent, s.
     heard: f64,
     version: u32,
+    /// How old it was when the first tick after it saw it, s (None until then).
+    latency: Option<f64>,
 }
 
 /// A plan that could be flown, with how it rates on the local problem and its certified clearance.
@@ -312,6 +324,10 @@ impl Core {
         {
             return Ok(Heard::OutOfRange);
         }
+        if self.neighbours.get(&msg.id).is_some_and(|k| msg.t < k.heard) {
+            // Older than what it holds (a radio can reorder): the newer plan stands.
+            return Ok(Heard::Old);
+        }
         let changed = self.neighbours.get(&msg.id).is_none_or(|k| k.version != msg.version);
         // The same plan again (its rebroadcast) is not rebuilt; anything else is, and validated.
         let (plan, speed) = match self.neighbours.get(&msg.id) {
@@ -325,7 +341,8 @@ impl Core {
         if changed && msg.id < self.cfg.id {
             self.neighbour_replanned = true;
         }
-        self.neighbours.insert(msg.id, Known { plan, speed, position: sender, heard: msg.t, version: msg.version });
+        let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None };
+        self.neighbours.insert(msg.id, known);
         Ok(Heard::Accepted)
     }
 
@@ -364,6 +381,9 @@ impl Core {
         let mut actions = Vec::new();
         let Some(Observed { p, v }) = self.state else { return actions };
         self.neighbours.retain(|_, k| t - k.heard <= self.cfg.neighbour_timeout);
+        for k in self.neighbours.values_mut() {
+            k.latency.get_or_insert((t - k.heard).max(0.0));
+        }
         // What a plan over the window could reach of what was seen.
         let s = self.cfg.settings;
         let reach = s.v_max * s.plan_window() + 2.0 * s.plan_clearance();
@@ -408,9 +428,11 @@ impl Core {
         });
         let mine = match conflict {
             Some(Conflict { with: Party::Neighbour(j), .. }) if j > self.cfg.id => {
-                // Theirs to resolve first; ours if it persists for a sampling period.
+                // Theirs to resolve first; ours if it persists for a sampling period, or for the
+                // round trip to them when the radio is slower than that.
                 let since = *self.deferred_since.get_or_insert(t);
-                t - since >= self.cfg.ts
+                let latency = self.neighbours.get(&j).and_then(|k| k.latency).unwrap_or(0.0);
+                t - since >= self.cfg.ts.max(2.0 * latency)
             }
             Some(_) => true,
             None => {

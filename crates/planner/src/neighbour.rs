@@ -47,9 +47,13 @@ impl Neighbour {
 }
 
 /// A margin added to a neighbour's separation: a sensed body's radius, growing with the age of
-/// the sighting it is predicted from (MATH.md 11).
+/// the sighting it is predicted from (MATH.md 11); or, for a heard plan older than the radio
+/// usually delivers, how far its sender may have strayed from it since.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Inflation {
+    /// A sensed body (no heard plan): conflicts with it are `Party::Body`.
+    #[serde(default)]
+    pub body: bool,
     pub radius: f64,
     /// m/s.
     pub growth: f64,
@@ -60,7 +64,7 @@ pub struct Inflation {
 }
 
 impl Inflation {
-    pub const NONE: Inflation = Inflation { radius: 0.0, growth: 0.0, since: 0.0, cap: 0.0 };
+    pub const NONE: Inflation = Inflation { body: false, radius: 0.0, growth: 0.0, since: 0.0, cap: 0.0 };
 
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
@@ -68,7 +72,7 @@ impl Inflation {
     }
 
     pub fn is_body(&self) -> bool {
-        self.radius > 0.0 || self.growth > 0.0
+        self.body
     }
 }
 

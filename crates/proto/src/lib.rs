@@ -16,8 +16,9 @@ use serde::{Deserialize, Serialize};
 
 /// Bumped whenever a message changes shape (2: `Sense` carries `Sensed`, `Done` an `Outcome`;
 /// 3: `Sensed` carries the bodies seen, outcomes the unresolved and unmet reports; 4: outcomes
-/// carry the tick's time; 5: the DMPC's miss reasons; 6: every body travels in an `Envelope`).
-pub const PROTOCOL_VERSION: u16 = 6;
+/// carry the tick's time; 5: the DMPC's miss reasons; 6: every body travels in an `Envelope`;
+/// 7: world-sim is the radio: a `Sense` carries the broadcasts heard, no agent puts on `plan/*`).
+pub const PROTOCOL_VERSION: u16 = 7;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -26,9 +27,9 @@ pub struct Sense {
     pub step: u64,
     /// The planner's input, as the in-process runner passes it.
     pub sensed: Sensed,
-    /// The UAVs that broadcast at the previous instant: wait for those broadcasts (their `t` is
-    /// that instant's) before stepping.
-    pub expect: Vec<u32>,
+    /// The broadcasts this UAV's radio heard since the previous instant (the channel model
+    /// decides which, and when: see `world::Radio`), in sender order.
+    pub heard: Vec<Broadcast>,
     /// The instant's plans are the last: the mission ends after this instant.
     pub last: bool,
 }
@@ -38,7 +39,7 @@ pub struct Sense {
 pub struct Done {
     pub id: u32,
     pub step: u64,
-    /// Exactly what the in-process runner would apply (its broadcast also went out on the plan key).
+    /// Exactly what the in-process runner would apply; its broadcast goes on world-sim's radio.
     pub outcome: Outcome,
 }
 
@@ -62,8 +63,6 @@ pub enum Control {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Body {
     Sense(Sense),
-    /// A plan (tau-G) or a prediction (DMPC), on the sender's plan key.
-    Broadcast(Broadcast),
     Done(Done),
     Ready(Ready),
     Control(Control),
@@ -158,8 +157,6 @@ impl Stamp {
 pub enum Channel {
     /// `sense/<uav>`: world-sim to one agent.
     Sense,
-    /// `plan/<uav>`: one agent's broadcast.
-    Plan,
     /// `done/<uav>`: one agent to world-sim.
     Done,
     /// `control`: world-sim to everyone.
@@ -171,7 +168,7 @@ impl Channel {
     fn owner(self, key_uav: Option<u32>) -> Option<Sender> {
         match self {
             Channel::Sense | Channel::Control => Some(Sender::World),
-            Channel::Plan | Channel::Done => key_uav.map(Sender::Uav),
+            Channel::Done => key_uav.map(Sender::Uav),
         }
     }
 
@@ -179,7 +176,6 @@ impl Channel {
     fn carries(self, body: &Body) -> Option<Option<u32>> {
         match (self, body) {
             (Channel::Sense, Body::Sense(_)) | (Channel::Control, Body::Control(_)) => Some(None),
-            (Channel::Plan, Body::Broadcast(b)) => Some(Some(b.sender())),
             (Channel::Done, Body::Done(d)) => Some(Some(d.id)),
             (Channel::Done, Body::Ready(r)) => Some(Some(r.id)),
             _ => None,
@@ -291,15 +287,6 @@ impl Keys {
         format!("{}/sense/{id}", self.root)
     }
 
-    /// One agent's plans, to its neighbours.
-    pub fn plan(&self, id: u32) -> String {
-        format!("{}/plan/{id}", self.root)
-    }
-
-    pub fn plans(&self) -> String {
-        format!("{}/plan/*", self.root)
-    }
-
     /// One agent's outcomes and readiness, to world-sim.
     pub fn done(&self, id: u32) -> String {
         format!("{}/done/{id}", self.root)
@@ -326,7 +313,7 @@ impl Keys {
         format!("{}/alive/*", self.root)
     }
 
-    /// The UAV id at the end of a key of this mission, e.g. `.../plan/3` → 3.
+    /// The UAV id at the end of a key of this mission, e.g. `.../done/3` → 3.
     pub fn uav_of(&self, key: &str) -> Option<u32> {
         key.strip_prefix(&self.root)?.rsplit('/').next()?.parse().ok()
     }
@@ -339,9 +326,9 @@ mod tests {
     #[test]
     fn keys_are_namespaced_and_ids_parse() {
         let k = Keys::new("urban-42").unwrap();
-        assert_eq!(k.plan(3), "tauswarm/urban-42/plan/3");
-        assert_eq!(k.uav_of(&k.plan(3)), Some(3));
-        assert_eq!(k.uav_of("tauswarm/other/plan/3"), None);
+        assert_eq!(k.done(3), "tauswarm/urban-42/done/3");
+        assert_eq!(k.uav_of(&k.done(3)), Some(3));
+        assert_eq!(k.uav_of("tauswarm/other/done/3"), None);
         assert_eq!(k.uav_of(&k.alive_world()), None);
         assert!(Keys::new("a/b").is_err() && Keys::new("").is_err() && Keys::new("x*").is_err());
     }

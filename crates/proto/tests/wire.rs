@@ -43,11 +43,9 @@ fn samples() -> Vec<Body> {
                 points: vec![DVec3::new(5.0, 5.0, -20.0); 3],
                 bodies: vec![planner::BodySeen { p: DVec3::splat(2.0), v: DVec3::X, radius: 0.5 }],
             },
-            expect: vec![2, 3],
+            heard: vec![Broadcast::Plan(plan.clone()), Broadcast::Prediction(prediction.clone())],
             last: false,
         }),
-        Body::Broadcast(Broadcast::Plan(plan.clone())),
-        Body::Broadcast(Broadcast::Prediction(prediction.clone())),
         Body::Done(Done {
             id: 2,
             step: 7,
@@ -114,7 +112,6 @@ fn samples() -> Vec<Body> {
 /// A body in the envelope its sender would put it in.
 fn sealed(body: Body) -> Envelope {
     let sender = match &body {
-        Body::Broadcast(b) => Sender::Uav(b.sender()),
         Body::Done(d) => Sender::Uav(d.id),
         Body::Ready(r) => Sender::Uav(r.id),
         Body::Sense(_) | Body::Control(_) => Sender::World,
@@ -159,28 +156,31 @@ fn garbage_is_an_error_not_a_panic() {
     }
 }
 
-fn plan_of(id: u32, t: f64) -> Body {
-    Body::Broadcast(Broadcast::Plan(PlanMessage { id, version: 1, t, position: [0.0; 3], segments: Vec::new() }))
+fn done_of(id: u32, step: u64) -> Body {
+    Body::Done(Done { id, step, outcome: Outcome::default() })
 }
 
 #[test]
 fn the_gate_takes_each_message_once_and_in_order() {
     let mut stamp = Stamp::new("urban-7", Sender::Uav(2), 100);
     let mut gate = Gate::new("urban-7");
-    let first = decode(&stamp.seal(0.1, plan_of(2, 0.1))).unwrap();
-    let second = decode(&stamp.seal(0.2, plan_of(2, 0.2))).unwrap();
+    let first = decode(&stamp.seal(0.1, done_of(2, 1))).unwrap();
+    let second = decode(&stamp.seal(0.2, done_of(2, 2))).unwrap();
     assert_eq!((first.seq, second.seq), (100, 101), "one number per message");
-    assert_eq!(gate.admit(Channel::Plan, Some(2), &first, 0.3), Ok(()));
-    assert_eq!(gate.admit(Channel::Plan, Some(2), &second, 0.3), Ok(()));
-    assert_eq!(gate.admit(Channel::Plan, Some(2), &second, 0.3), Err(Reject::Duplicate));
-    assert_eq!(gate.admit(Channel::Plan, Some(2), &first, 0.3), Err(Reject::Stale), "a replay");
-    // Per channel: the same sender's done key keeps its own order.
-    let done = decode(&stamp.seal(0.2, Body::Done(Done { id: 2, step: 2, outcome: Outcome::default() }))).unwrap();
-    assert_eq!(gate.admit(Channel::Done, Some(2), &done, 0.3), Ok(()));
+    assert_eq!(gate.admit(Channel::Done, Some(2), &first, 0.3), Ok(()));
+    assert_eq!(gate.admit(Channel::Done, Some(2), &second, 0.3), Ok(()));
+    assert_eq!(gate.admit(Channel::Done, Some(2), &second, 0.3), Err(Reject::Duplicate));
+    assert_eq!(gate.admit(Channel::Done, Some(2), &first, 0.3), Err(Reject::Stale), "a replay");
+    // Per channel: world-sim's control key keeps an order of its own beside its sense keys.
+    let mut world = Stamp::new("urban-7", Sender::World, 50);
+    let control = decode(&world.seal(0.1, Body::Control(Control::Start))).unwrap();
+    let sense = decode(&world.seal(0.1, sense_body())).unwrap();
+    assert_eq!(gate.admit(Channel::Sense, Some(2), &sense, 0.3), Ok(()));
+    assert_eq!(gate.admit(Channel::Control, None, &control, 0.3), Ok(()), "older, but on another key");
     // A restarted sender starts above its old numbers and is believed again.
     let mut restarted = Stamp::new("urban-7", Sender::Uav(2), 10_000);
-    let again = decode(&restarted.seal(0.3, plan_of(2, 0.3))).unwrap();
-    assert_eq!(gate.admit(Channel::Plan, Some(2), &again, 0.3), Ok(()));
+    let again = decode(&restarted.seal(0.3, done_of(2, 3))).unwrap();
+    assert_eq!(gate.admit(Channel::Done, Some(2), &again, 0.3), Ok(()));
 }
 
 #[test]
@@ -196,10 +196,10 @@ fn the_gate_refuses_what_does_not_belong() {
     // Another mission, a sender other than the key's, a body naming someone else, a body that
     // does not belong on the key, world-sim's keys from a UAV.
     for (channel, key, e) in [
-        (Channel::Plan, Some(2), msg("other", Sender::Uav(2), 0.1, plan_of(2, 0.1))),
-        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(3), 0.1, plan_of(3, 0.1))),
-        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(2), 0.1, plan_of(3, 0.1))),
-        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(2), 0.1, Body::Ready(Ready { id: 2, pid: 1 }))),
+        (Channel::Done, Some(2), msg("other", Sender::Uav(2), 0.1, done_of(2, 1))),
+        (Channel::Done, Some(2), msg("urban-7", Sender::Uav(3), 0.1, done_of(3, 1))),
+        (Channel::Done, Some(2), msg("urban-7", Sender::Uav(2), 0.1, done_of(3, 1))),
+        (Channel::Done, Some(2), msg("urban-7", Sender::Uav(2), 0.1, Body::Control(Control::Start))),
         (Channel::Done, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Ready(Ready { id: 2, pid: 1 }))),
         (Channel::Control, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Control(Control::Start))),
         (Channel::Sense, Some(1), msg("urban-7", Sender::Uav(1), 0.1, Body::Control(Control::Start))),
@@ -208,8 +208,8 @@ fn the_gate_refuses_what_does_not_belong() {
     }
     // Dated after what the receiver accepts (or not a time at all).
     for t in [1.5, f64::NAN, f64::INFINITY] {
-        let e = msg("urban-7", Sender::Uav(2), t, plan_of(2, t));
-        assert_eq!(gate.admit(Channel::Plan, Some(2), &e, 1.0), Err(Reject::Future), "{t}");
+        let e = msg("urban-7", Sender::Uav(2), t, done_of(2, 1));
+        assert_eq!(gate.admit(Channel::Done, Some(2), &e, 1.0), Err(Reject::Future), "{t}");
     }
     // None of the refusals moved the sequence: the real message is still taken.
     let e = msg("urban-7", Sender::World, 0.1, Body::Control(Control::Start));
@@ -220,4 +220,10 @@ fn the_gate_refuses_what_does_not_belong() {
     }
     assert_eq!(counts, Rejected { stale: 2, duplicate: 1, mismatched: 1, future: 1 });
     assert_eq!(counts.total(), 5);
+}
+
+fn sense_body() -> Body {
+    let sensed =
+        Sensed { t: 0.1, p: DVec3::ZERO, v: DVec3::ZERO, target: None, points: Vec::new(), bodies: Vec::new() };
+    Body::Sense(Sense { step: 1, sensed, heard: Vec::new(), last: false })
 }

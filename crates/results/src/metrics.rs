@@ -7,7 +7,8 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 5 added the
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 9 added the
+/// radio's counts (`radio`). Version 5 added the
 /// planners' time on every tick (`planner_cpu`). Version 4 added the
 /// intruders (`collisions.uav_intruder`, `min_intruder_*`, `replans_for_bodies`) and the agents
 /// that failed (`failed_agents`). Version 3 added ground
@@ -15,7 +16,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 8;
+pub const SCHEMA_VERSION: u32 = 9;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -334,6 +335,21 @@ pub struct UavMetric {
     pub max_speed_mps: f64,
 }
 
+/// The radio's fate of every broadcast, counted once per receiver it could reach.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RadioCounts {
+    /// Heard by a UAV within range.
+    pub delivered: u64,
+    /// Drawn lost on the way (the `[comm]` loss, in bursts or not).
+    pub lost: u64,
+    /// Beyond the radio's range, on the true positions at the sending instant.
+    pub out_of_range: u64,
+    /// Arrived after a newer broadcast of the same sender (jitter reorders): not heard, as any
+    /// receiver would drop it.
+    pub late: u64,
+}
+
 /// One UAV's agent process.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct AgentEntry {
@@ -387,6 +403,8 @@ pub struct Metrics {
     pub planner_cpu: PlannerCpu,
     pub local_solve: LocalSolve,
     pub messages: Messages,
+    /// What the radio between the UAVs did with their broadcasts (the `[comm]` channel model).
+    pub radio: RadioCounts,
     pub per_uav: Vec<UavMetric>,
     /// The agent processes (empty in process).
     pub agents: Vec<AgentEntry>,

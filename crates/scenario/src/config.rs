@@ -22,6 +22,8 @@ pub struct MissionConfig {
     #[serde(default)]
     pub disturbance: Disturbance,
     #[serde(default)]
+    pub comm: Comm,
+    #[serde(default)]
     pub vehicle: QuadParams,
     #[serde(default)]
     pub controller: Gains,
@@ -229,6 +231,79 @@ impl Default for Disturbance {
             mass_error: 0.0,
             inertia_error: 0.0,
         }
+    }
+}
+
+/// The radio between the UAVs, seeded by the mission's seed: which broadcasts arrive, and when.
+/// The default is the ideal channel: every broadcast reaches every UAV within `range` at the
+/// next sensing instant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Comm {
+    /// Probability that one broadcast does not reach one receiver (the long-run fraction with
+    /// bursts), in [0, 1).
+    pub loss: f64,
+    /// Fixed delay, s (rounded to whole physics steps; a broadcast is heard at the first sensing
+    /// instant after it arrives).
+    pub delay: f64,
+    /// Extra delay drawn uniformly in [0, jitter] per broadcast and receiver, s.
+    pub jitter: f64,
+    /// Mean length of a run of losses on one link, in broadcasts (a two-state Gilbert-Elliott
+    /// channel); none: every loss is independent.
+    pub burst: Option<f64>,
+    /// Radio range on the UAVs' true positions, m; default: `params.r_comm`.
+    pub range: Option<f64>,
+}
+
+impl Default for Comm {
+    fn default() -> Self {
+        Comm { loss: 0.0, delay: 0.0, jitter: 0.0, burst: None, range: None }
+    }
+}
+
+/// A `[comm]` value out of bounds: the field (as in the file, and the CLI flag's name) and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field} = {why}")]
+pub struct CommError {
+    pub field: &'static str,
+    pub why: String,
+}
+
+impl Comm {
+    /// Whether this is the ideal channel (no loss, no delay).
+    pub fn is_ideal(&self) -> bool {
+        self.loss == 0.0 && self.delay == 0.0 && self.jitter == 0.0
+    }
+
+    /// Every value within its bounds (the config and the CLI flags are checked alike).
+    pub fn check(&self) -> Result<(), CommError> {
+        let bad = |field, why: String| Err(CommError { field, why });
+        if !(self.loss >= 0.0 && self.loss < 1.0) {
+            return bad("loss", format!("{}: must lie in [0, 1) (1 would silence the radio)", self.loss));
+        }
+        for (field, v) in [("delay", self.delay), ("jitter", self.jitter)] {
+            if !(0.0..=60.0).contains(&v) {
+                return bad(field, format!("{v}: must lie in [0, 60] s"));
+            }
+        }
+        if let Some(b) = self.burst {
+            let least = (self.loss / (1.0 - self.loss)).max(1.0);
+            if !(b.is_finite() && b >= least) {
+                return bad(
+                    "burst",
+                    format!(
+                        "{b}: a mean run of losses is at least 1 broadcast, and at least {least:.3} for loss = {}",
+                        self.loss
+                    ),
+                );
+            }
+        }
+        if let Some(r) = self.range
+            && !(r > 0.0 && r.is_finite())
+        {
+            return bad("range", format!("{r}: must be positive"));
+        }
+        Ok(())
     }
 }
 

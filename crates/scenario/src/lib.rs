@@ -16,7 +16,7 @@ mod task;
 mod validate;
 
 pub use building::{Building, BuildingSpec, Nearest};
-pub use config::{Disturbance, MissionConfig, Solver};
+pub use config::{Comm, CommError, Disturbance, MissionConfig, Solver};
 pub use error::{ConfigError, FieldPath, Seg};
 pub use feasibility::least_time;
 pub use formation::{Change, Formation, Formations};

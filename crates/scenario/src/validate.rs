@@ -116,8 +116,13 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
     }
     positive(at.key("sense_rate"), c.physics.sense_rate)?;
     disturbance(c)?;
+    comm(c)?;
     c.vehicle.validate().map_err(|e| invalid(root.key("vehicle").key(e.field), format!("{}: {}", e.value, e.why)))?;
     Ok(())
+}
+
+fn comm(c: &MissionConfig) -> Result<(), Invalid> {
+    c.comm.check().map_err(|e| invalid(FieldPath::root().key("comm").key(e.field), e.why))
 }
 
 fn disturbance(c: &MissionConfig) -> Result<(), Invalid> {

@@ -231,3 +231,25 @@ fn a_bad_disturbance_is_named() {
     let e = error(&edit(&calm, "mass_error = 0.1", "mass_eror = 0.1"));
     assert!(e.to_string().contains("mass_eror"), "an unknown key: {e}");
 }
+
+#[test]
+fn a_bad_radio_is_named() {
+    let lossy = format!("{}\n[comm]\nloss = 0.3\ndelay = 0.2\njitter = 0.05\nburst = 2.0\n", urban());
+    let m = Mission::from_toml("lossy.toml", &lossy).unwrap_or_else(|e| panic!("a lossy radio is valid: {e}"));
+    assert_eq!((m.config.comm.loss, m.config.comm.range), (0.3, None), "the range defaults to r_comm");
+    let cases = [
+        ("loss = 0.3", "loss = 1.0", "comm.loss", "[0, 1)"),
+        ("delay = 0.2", "delay = -0.1", "comm.delay", "-0.1"),
+        ("jitter = 0.05", "jitter = nan", "comm.jitter", "NaN"),
+        ("burst = 2.0", "burst = 0.5", "comm.burst", "at least 1"),
+        ("burst = 2.0", "burst = 2.0\nrange = 0.0", "comm.range", "positive"),
+    ];
+    for (from, to, field, word) in cases {
+        let e = error(&edit(&lossy, from, to));
+        assert_eq!(e.field, field, "{from} -> {to}: {e}");
+        assert!(e.to_string().contains(word), "{from} -> {to}: {e}");
+        assert!(e.line.is_some(), "{e}");
+    }
+    let e = error(&edit(&lossy, "jitter = 0.05", "jiter = 0.05"));
+    assert!(e.to_string().contains("jiter"), "an unknown key: {e}");
+}

@@ -16,6 +16,8 @@ pub enum Channel {
     Obstacle = 4,
     BodyPosition = 5,
     BodyVelocity = 6,
+    /// The radio: `uav` is the sender, `index` twice the receiver (plus one for the jitter).
+    Radio = 7,
 }
 
 /// Which draw: the seed, the UAV (index), the physics step, the channel and an index within it
@@ -30,12 +32,22 @@ pub struct Draw {
 }
 
 impl Draw {
-    /// Three independent standard normal numbers.
-    pub fn normal3(&self) -> DVec3 {
+    fn hash(&self) -> u64 {
         let mut h = mix(self.seed ^ 0x7461_7573_7761_726d);
         for x in [self.uav as u64, self.step, self.channel as u64, self.index as u64] {
             h = mix(h ^ x);
         }
+        h
+    }
+
+    /// One uniform number in [0, 1).
+    pub fn uniform(&self) -> f64 {
+        (mix(self.hash().wrapping_add(0x9E37_79B9_7F4A_7C15)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Three independent standard normal numbers.
+    pub fn normal3(&self) -> DVec3 {
+        let mut h = self.hash();
         let mut next = || {
             h = mix(h.wrapping_add(0x9E37_79B9_7F4A_7C15));
             // In (0, 1]: the logarithm below stays finite.

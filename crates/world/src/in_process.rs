@@ -1,7 +1,7 @@
 //! The in-process runner: the world and one planner per UAV wired with plain calls, in simulated
 //! time, on the lockstep schedule of `lockstep.rs`.
 
-use brain::{Brain, Broadcast, Clock};
+use brain::{Brain, Clock};
 use results::{Progress, RunMode};
 use scenario::Mission;
 
@@ -33,11 +33,9 @@ pub fn run(
     if opts.record_problems {
         brains.iter_mut().for_each(Brain::record_problems);
     }
-    let mut mailbox: Vec<Broadcast> = Vec::new();
     let mut next_progress = 0.0;
     loop {
         let t = ls.time();
-        let inbox = std::mem::take(&mut mailbox);
         if let Some((i, at)) = fail
             && t >= at
         {
@@ -48,8 +46,8 @@ pub fn run(
                 continue;
             }
             let sensed = ls.sense(i);
-            let outcome = brain.step(&sensed, &inbox, clock);
-            mailbox.extend(outcome.broadcast());
+            let heard = ls.heard(i);
+            let outcome = brain.step(&sensed, &heard, clock);
             // A plan made by this process's own core always rebuilds from its parameters.
             let _ = ls.apply(i, outcome);
         }

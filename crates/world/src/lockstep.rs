@@ -1,19 +1,22 @@
 //! The lockstep schedule every runner keeps: sense, apply each UAV's outcome, advance the physics.
 //!
-//! Every `1 / sense_rate` s each UAV gets what it senses and the plans
-//! published at the previous instant, then steps; the plan it publishes flies
-//! at once and reaches the others at the next instant. The in-process runner
-//! steps the brains with plain calls; `world-sim` sends the same inputs over
-//! Zenoh and waits for every live agent's outcome. Either way the world sees
-//! the same sequence, which is why their results agree.
+//! Every `1 / sense_rate` s each UAV gets what it senses and the broadcasts
+//! its radio heard (`radio.rs`: on the ideal channel, those of the previous
+//! instant within range), then steps; the plan it publishes flies at once and
+//! goes on the radio. The in-process runner steps the brains with plain calls;
+//! `world-sim` sends the same inputs over Zenoh and waits for every live
+//! agent's outcome. Either way the world sees the same sequence, which is why
+//! their results agree.
 
-use brain::{Fly, Outcome, Sensed};
+use brain::{Broadcast, Fly, Outcome, Sensed};
+use glam::DVec3;
 use planner::{Plan, PlanError};
 use results::{FailedAgent, Progress, RunMode};
 use scenario::Mission;
 use vehicle::Reference;
 
 use crate::metrics::{Tally, build};
+use crate::radio::Radio;
 use crate::record::Recorder;
 use crate::run::{RunOptions, RunResult};
 use crate::world::{World, WorldError};
@@ -29,6 +32,7 @@ pub struct Lockstep {
     seed: u64,
     opts: RunOptions,
     failed: Vec<Option<f64>>,
+    radio: Radio,
 }
 
 impl Lockstep {
@@ -40,7 +44,19 @@ impl Lockstep {
         let sense_every = ((1.0 / world.mission().config.physics.sense_rate) / world.dt()).round().max(1.0) as u64;
         let recorder = Recorder::new(&world);
         let n = world.len();
-        Ok(Lockstep { world, recorder, tally: Tally::new(n), end_step, sense_every, seed, opts, failed: vec![None; n] })
+        let m = &world.mission().config;
+        let radio = Radio::new(m.comm, m.params.r_comm, seed, world.dt());
+        Ok(Lockstep {
+            world,
+            recorder,
+            tally: Tally::new(n),
+            end_step,
+            sense_every,
+            seed,
+            opts,
+            failed: vec![None; n],
+            radio,
+        })
     }
 
     pub fn world(&self) -> &World {
@@ -70,9 +86,20 @@ impl Lockstep {
         self.world.sense(i)
     }
 
-    /// Takes UAV `i`'s outcome: its new plan or track flies from now on, its counters add up. A
-    /// plan whose parameters do not rebuild is counted as malformed and returned as the error;
-    /// the vehicle keeps its previous plan.
+    /// What UAV `i`'s radio hears at this instant (take it once per instant, before any
+    /// outcome of this instant is applied or after: this instant's broadcasts are not in it).
+    pub fn heard(&mut self, i: usize) -> Vec<Broadcast> {
+        self.radio.take(self.world.steps(), i)
+    }
+
+    /// Every UAV's true position, None for one whose agent is gone (it does not listen).
+    fn listeners(&self) -> Vec<Option<DVec3>> {
+        (0..self.world.len()).map(|j| self.failed[j].is_none().then(|| self.world.vehicle(j).state().p)).collect()
+    }
+
+    /// Takes UAV `i`'s outcome: its new plan or track flies from now on and goes on the radio,
+    /// its counters add up. A plan whose parameters do not rebuild is counted as malformed and
+    /// returned as the error; the vehicle keeps its previous plan.
     pub fn apply(&mut self, i: usize, outcome: Outcome) -> Result<(), PlanError> {
         let mut rebuilt = Ok(());
         if self.failed[i].is_none() {
@@ -90,6 +117,11 @@ impl Lockstep {
                 }
                 None => {}
             }
+            // What flies is what the others hear; a plan that does not rebuild does neither.
+            if let (Some(b), Ok(())) = (outcome.broadcast(), &rebuilt) {
+                let listeners = self.listeners();
+                self.radio.send(self.world.steps(), i, &b, &listeners);
+            }
         }
         if rebuilt.is_err() {
             self.tally.messages.malformed += 1;
@@ -106,6 +138,7 @@ impl Lockstep {
         }
         let t = self.world.time();
         self.failed[i] = Some(t);
+        self.radio.forget(i);
         self.tally.failed.push(FailedAgent { uav: self.world.mission().uavs[i].id, t_s: t, rejoined_s: None });
         let here = self.world.vehicle(i).state().p;
         self.world.hold(i, Reference::hover(here));
@@ -174,7 +207,13 @@ impl Lockstep {
     /// The metrics of the run so far, as `finish` would give them now (world-sim writes them
     /// every few simulated seconds, so that a crash loses little).
     pub fn metrics_so_far(&self, mode: RunMode, wall_time_s: f64) -> results::Metrics {
-        build(&self.world, &self.recorder, &self.tally, &self.opts, self.seed, mode, wall_time_s)
+        self.build(mode, wall_time_s)
+    }
+
+    fn build(&self, mode: RunMode, wall_time_s: f64) -> results::Metrics {
+        let mut m = build(&self.world, &self.recorder, &self.tally, &self.opts, self.seed, mode, wall_time_s);
+        m.radio = self.radio.counts();
+        m
     }
 
     /// What the recorder has sampled so far.
@@ -183,7 +222,7 @@ impl Lockstep {
     }
 
     pub fn finish(self, mode: RunMode, wall_time_s: f64) -> RunResult {
-        let metrics = build(&self.world, &self.recorder, &self.tally, &self.opts, self.seed, mode, wall_time_s);
+        let metrics = self.build(mode, wall_time_s);
         RunResult { metrics, recorder: self.recorder, solves: self.tally.solves, problems: self.tally.problems }
     }
 }

@@ -296,6 +296,7 @@ pub(crate) fn build(
         local_solve: LocalSolve { infeasible },
         planner_cpu: planner_cpu(&tally.ticks, &ids, world.time()),
         messages: tally.messages,
+        radio: results::RadioCounts::default(),
         per_uav: (0..n)
             .map(|i| UavMetric {
                 uav: m.uavs[i].id,

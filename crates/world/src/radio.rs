@@ -1,0 +1,254 @@
+//! The radio between the UAVs (the `[comm]` channel model): which broadcasts reach which UAVs,
+//! and at which sensing instant.
+//!
+//! A broadcast sent at physics step s reaches a listener within range (on the true positions at
+//! s) unless drawn lost, after the fixed delay plus a uniform jitter, rounded to whole physics
+//! steps; the listener hears it at the first sensing instant after s at or past its arrival. So
+//! the ideal channel (the default) hears every broadcast at the next instant, as lockstep always
+//! did. Every draw is a pure function of the seed, the link and the sending step (`Draw`), so
+//! the in-process runner and world-sim hear the same broadcasts whatever order they ask in.
+//!
+//! Losses are independent, or in bursts: a two-state Gilbert-Elliott channel per link whose
+//! long-run loss is `loss` and whose runs of losses last `burst` broadcasts on average.
+
+use std::collections::BTreeMap;
+
+use brain::Broadcast;
+use glam::DVec3;
+use results::RadioCounts;
+use scenario::Comm;
+
+use crate::disturbance::{Channel, Draw};
+
+/// A broadcast on its way to one listener.
+#[derive(Debug, Clone)]
+struct InFlight {
+    /// The physics step it arrives at.
+    arrive: u64,
+    /// The physics step it was sent at.
+    sent: u64,
+    from: usize,
+    to: usize,
+    msg: Broadcast,
+}
+
+/// The radio of one mission.
+#[derive(Debug, Clone)]
+pub struct Radio {
+    comm: Comm,
+    range: f64,
+    seed: u64,
+    dt: f64,
+    in_flight: Vec<InFlight>,
+    /// Per link (sender, listener): in a run of losses.
+    bursting: BTreeMap<(usize, usize), bool>,
+    /// Per link: the sending step of the newest broadcast heard.
+    newest: BTreeMap<(usize, usize), u64>,
+    counts: RadioCounts,
+}
+
+impl Radio {
+    /// `r_comm` is the range unless `comm.range` names one; `dt` is the physics step.
+    pub fn new(comm: Comm, r_comm: f64, seed: u64, dt: f64) -> Radio {
+        Radio {
+            range: comm.range.unwrap_or(r_comm),
+            comm,
+            seed,
+            dt,
+            in_flight: Vec::new(),
+            bursting: BTreeMap::new(),
+            newest: BTreeMap::new(),
+            counts: RadioCounts::default(),
+        }
+    }
+
+    pub fn counts(&self) -> RadioCounts {
+        self.counts
+    }
+
+    /// UAV `from` broadcasts `msg` at physics step `step`. `listeners` holds every UAV's true
+    /// position, None for one that does not listen (its agent is gone); `from`'s own is skipped.
+    pub fn send(&mut self, step: u64, from: usize, msg: &Broadcast, listeners: &[Option<DVec3>]) {
+        let Some(Some(here)) = listeners.get(from).copied() else { return };
+        for (to, there) in listeners.iter().enumerate() {
+            let Some(there) = *there else { continue };
+            if to == from {
+                continue;
+            }
+            if here.distance(there) > self.range {
+                self.counts.out_of_range += 1;
+                continue;
+            }
+            let seed = self.seed;
+            let draw = |k: usize| Draw { seed, uav: from, step, channel: Channel::Radio, index: 2 * to + k };
+            if self.lost(from, to, draw(0).uniform()) {
+                self.counts.lost += 1;
+                continue;
+            }
+            let delay = self.comm.delay + self.comm.jitter * draw(1).uniform();
+            let arrive = step + (delay / self.dt).round() as u64;
+            self.in_flight.push(InFlight { arrive, sent: step, from, to, msg: msg.clone() });
+        }
+    }
+
+    /// Whether the broadcast on link (from, to) with draw `u` is lost; moves the link's state.
+    fn lost(&mut self, from: usize, to: usize, u: f64) -> bool {
+        let loss = self.comm.loss;
+        if loss == 0.0 {
+            return false;
+        }
+        let Some(burst) = self.comm.burst else { return u < loss };
+        // Stationary bad fraction loss, mean bad run burst (`Comm::check` keeps p_enter <= 1).
+        let (p_enter, p_leave) = (loss / (burst * (1.0 - loss)), 1.0 / burst);
+        let bad = self.bursting.entry((from, to)).or_insert(false);
+        *bad = if *bad { u >= p_leave } else { u < p_enter };
+        *bad
+    }
+
+    /// What UAV `to` hears at the sensing instant of physics step `step`: what was sent before
+    /// `step` and has arrived by it, in sender order, oldest first. A broadcast older than one
+    /// already heard from the same sender is late and dropped.
+    pub fn take(&mut self, step: u64, to: usize) -> Vec<Broadcast> {
+        let mut ready = Vec::new();
+        let mut i = 0;
+        while i < self.in_flight.len() {
+            let f = &self.in_flight[i];
+            if f.to == to && f.arrive <= step && f.sent < step {
+                ready.push(self.in_flight.swap_remove(i));
+            } else {
+                i += 1;
+            }
+        }
+        ready.sort_by_key(|f| (f.from, f.sent));
+        let mut heard = Vec::with_capacity(ready.len());
+        for f in ready {
+            let newest = self.newest.entry((f.from, to)).or_insert(0);
+            if f.sent < *newest {
+                self.counts.late += 1;
+                continue;
+            }
+            *newest = f.sent;
+            self.counts.delivered += 1;
+            heard.push(f.msg);
+        }
+        heard
+    }
+
+    /// UAV `to` stops listening (its agent is gone): what is on its way to it is dropped, and a
+    /// restarted agent starts afresh.
+    pub fn forget(&mut self, to: usize) {
+        self.in_flight.retain(|f| f.to != to);
+        self.newest.retain(|(_, l), _| *l != to);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use planner::PlanMessage;
+
+    use super::*;
+
+    fn plan(id: u32, t: f64) -> Broadcast {
+        Broadcast::Plan(PlanMessage { id, version: 1, t, position: [0.0; 3], segments: Vec::new() })
+    }
+
+    fn three() -> Vec<Option<DVec3>> {
+        vec![Some(DVec3::ZERO), Some(DVec3::new(30.0, 0.0, 0.0)), Some(DVec3::new(60.0, 0.0, 0.0))]
+    }
+
+    #[test]
+    fn the_ideal_channel_delivers_within_range_at_the_next_instant() {
+        let mut r = Radio::new(Comm::default(), 40.0, 1, 0.001);
+        r.send(0, 0, &plan(1, 0.0), &three());
+        assert!(r.take(0, 1).is_empty(), "not at the instant it was sent");
+        assert_eq!(r.take(100, 1), vec![plan(1, 0.0)]);
+        assert!(r.take(100, 2).is_empty(), "60 m is beyond 40 m");
+        let c = r.counts();
+        assert_eq!((c.delivered, c.out_of_range, c.lost, c.late), (1, 1, 0, 0));
+    }
+
+    #[test]
+    fn a_delay_is_whole_physics_steps_heard_at_the_first_instant_after() {
+        let comm = Comm { delay: 0.25, ..Comm::default() };
+        let mut r = Radio::new(comm, 100.0, 1, 0.001);
+        r.send(0, 0, &plan(1, 0.0), &three());
+        assert!(r.take(200, 1).is_empty());
+        assert_eq!(r.take(300, 1).len(), 1, "arrived at step 250, heard at the instant of 300");
+    }
+
+    #[test]
+    fn losses_have_their_rate_and_are_the_same_in_any_order() {
+        let comm = Comm { loss: 0.3, ..Comm::default() };
+        let positions = vec![Some(DVec3::ZERO); 6];
+        let run = |order: &[usize]| {
+            let mut r = Radio::new(comm, 40.0, 7, 0.001);
+            let mut heard = Vec::new();
+            for k in 0..500u64 {
+                for &from in order {
+                    r.send(k * 100, from, &plan(from as u32, k as f64), &positions);
+                }
+                for to in 0..6 {
+                    heard.push((to, r.take(k * 100 + 100, to)));
+                }
+            }
+            (heard, r.counts())
+        };
+        let (a, ca) = run(&[0, 1, 2, 3, 4, 5]);
+        let (b, cb) = run(&[5, 3, 1, 0, 2, 4]);
+        assert_eq!((a, ca), (b, cb));
+        let rate = ca.lost as f64 / (ca.lost + ca.delivered) as f64;
+        assert!((rate - 0.3).abs() < 0.02, "{rate}");
+    }
+
+    #[test]
+    fn bursts_keep_the_rate_and_lengthen_the_runs() {
+        let comm = Comm { loss: 0.3, burst: Some(4.0), ..Comm::default() };
+        let positions = vec![Some(DVec3::ZERO); 2];
+        let mut r = Radio::new(comm, 40.0, 3, 0.001);
+        let mut runs = Vec::new();
+        let mut run = 0;
+        for k in 0..20_000u64 {
+            r.send(k * 100, 0, &plan(1, k as f64), &positions);
+            if r.take(k * 100 + 100, 1).is_empty() {
+                run += 1;
+            } else if run > 0 {
+                runs.push(run);
+                run = 0;
+            }
+        }
+        let c = r.counts();
+        let rate = c.lost as f64 / (c.lost + c.delivered) as f64;
+        let mean = runs.iter().sum::<u32>() as f64 / runs.len() as f64;
+        assert!((rate - 0.3).abs() < 0.03, "{rate}");
+        assert!((mean - 4.0).abs() < 0.4, "{mean}");
+    }
+
+    #[test]
+    fn jitter_reorders_and_the_older_broadcast_is_late() {
+        let comm = Comm { jitter: 0.5, ..Comm::default() };
+        let positions = vec![Some(DVec3::ZERO); 2];
+        let mut r = Radio::new(comm, 40.0, 11, 0.001);
+        for k in 0..200u64 {
+            r.send(k * 100, 0, &plan(1, k as f64 * 0.1), &positions);
+        }
+        let mut last = -1.0;
+        for k in 1..300u64 {
+            for b in r.take(k * 100, 1) {
+                assert!(b.t() > last, "never older than one heard");
+                last = b.t();
+            }
+        }
+        let c = r.counts();
+        assert!(c.late > 0 && c.delivered + c.late == 200, "{c:?}");
+    }
+
+    #[test]
+    fn a_listener_that_is_gone_gets_nothing_and_a_silent_sender_sends_nothing() {
+        let mut r = Radio::new(Comm { delay: 1.0, ..Comm::default() }, 40.0, 1, 0.001);
+        r.send(0, 0, &plan(1, 0.0), &three());
+        r.forget(1);
+        assert!(r.take(2000, 1).is_empty());
+        r.send(0, 0, &plan(1, 0.0), &[None, Some(DVec3::ZERO)]);
+        assert!(r.take(2000, 1).is_empty());
+    }
+}

@@ -1,0 +1,83 @@
+//! The reference and stress missions over a bad radio (the `[comm]` channel model): no collision
+//! and nobody inside another's PAZ at 30 % loss and 200 ms delay (with jitter and bursts, and at
+//! 50 % and 300 ms), every feasible arrival still exact; the radio seeded like everything else.
+
+use brain::NoClock;
+use planner::PlannerKind;
+use results::{Metrics, MissReason};
+use scenario::{Comm, Mission};
+use world::{RunOptions, run};
+
+fn mission(path: &str, comm: Comm) -> Mission {
+    let path = format!("{}/../../configs/{path}", env!("CARGO_MANIFEST_DIR"));
+    let mut m = Mission::from_toml(&path, &std::fs::read_to_string(&path).unwrap()).unwrap();
+    comm.check().unwrap();
+    m.config.comm = comm;
+    m
+}
+
+fn fly(m: &Mission, planner: PlannerKind) -> Metrics {
+    run(m.clone(), RunOptions::new(planner, m.uavs.len()), &NoClock, &mut |_| {}).unwrap().metrics
+}
+
+const BAD: Comm = Comm { loss: 0.3, delay: 0.2, jitter: 0.05, burst: Some(2.0), range: None };
+const WORSE: Comm = Comm { loss: 0.5, delay: 0.3, jitter: 0.1, burst: Some(3.0), range: None };
+
+/// No collision, the PAZ kept, and every arrival exact unless `misses` allows planned misses.
+fn assert_safe(name: &str, m: &Mission, x: &Metrics, misses: bool) {
+    let r_safe = m.config.params.r_safe;
+    println!(
+        "{name}: separation {:?}, radio {:?}, unresolved {}, missed {}",
+        x.min_separation_m,
+        x.radio,
+        x.unresolved_conflicts,
+        x.missed_arrivals.len()
+    );
+    assert_eq!(x.collisions.total(), 0, "{name}: {:?}", x.collisions);
+    assert!(x.min_separation_m.is_none_or(|d| d >= r_safe), "{name}: {:?}", x.min_separation_at);
+    assert!(x.radio.lost > 0 && x.radio.delivered > 0, "{name}: the radio lost nothing: {:?}", x.radio);
+    if misses {
+        for miss in &x.missed_arrivals {
+            assert_ne!(miss.reason, MissReason::Tracking, "{name}: a miss the planner did not decide: {miss:?}");
+        }
+    } else {
+        assert!(x.missed_arrivals.is_empty(), "{name}: {:?}", x.missed_arrivals);
+    }
+}
+
+#[test]
+fn the_reference_missions_fly_safely_and_exactly_over_a_bad_radio() {
+    for name in ["urban.toml", "middle10.toml", "intruders.toml"] {
+        let m = mission(name, BAD);
+        assert_safe(name, &m, &fly(&m, PlannerKind::TauG), false);
+    }
+    let m = mission("urban.toml", WORSE);
+    assert_safe("urban.toml at 50 %, 300 ms", &m, &fly(&m, PlannerKind::TauG), false);
+}
+
+#[test]
+fn the_stress_suite_flies_safely_over_a_bad_radio() {
+    for name in ["swap8", "forest", "corridor", "fast_target", "barely_feasible", "crossing3d", "forest_dense"] {
+        let m = mission(&format!("stress/{name}.toml"), BAD);
+        assert_safe(name, &m, &fly(&m, PlannerKind::TauG), name == "forest_dense");
+    }
+    let m = mission("stress/swap8.toml", WORSE);
+    assert_safe("swap8 at 50 %, 300 ms", &m, &fly(&m, PlannerKind::TauG), false);
+}
+
+#[test]
+fn the_radio_is_seeded_and_the_ideal_one_loses_nothing() {
+    let m = mission("crossing.toml", BAD);
+    let (a, b) = (fly(&m, PlannerKind::TauG), fly(&m, PlannerKind::TauG));
+    assert_eq!(a.radio, b.radio);
+    assert_eq!(a.arrivals, b.arrivals);
+    let mut other = m.clone();
+    other.config.mission.seed += 1;
+    assert_ne!(fly(&other, PlannerKind::TauG).radio, a.radio, "another seed, other losses");
+    let ideal = fly(&mission("crossing.toml", Comm::default()), PlannerKind::TauG);
+    assert_eq!((ideal.radio.lost, ideal.radio.late), (0, 0));
+    assert!(ideal.radio.delivered > 0);
+    // DMPC hears through the same radio.
+    let dmpc = fly(&m, PlannerKind::Dmpc);
+    assert!(dmpc.radio.lost > 0 && dmpc.radio.delivered > 0, "{:?}", dmpc.radio);
+}
