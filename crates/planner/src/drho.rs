@@ -241,8 +241,17 @@ pub struct Core {
     neighbour_replanned: bool,
     /// Since when a conflict with a larger id has been waiting for that UAV to resolve it.
     deferred_since: Option<f64>,
+    /// How many more instants a new plan is broadcast again before the sampling rhythm resumes.
+    repeats: u32,
     solves: u64,
 }
+
+/// A new plan goes out at the instant it is made and at the next `REPEATS` ones: on a lossy
+/// radio a neighbour misses all of them with probability loss^(REPEATS + 1) (2.7 % at 30 %)
+/// instead of loss, and otherwise learns it within a tick or two instead of a sampling period.
+/// On the ideal radio the repeats only refresh what the neighbours know of the sender's position
+/// (the cost's edge weights) a little more often.
+const REPEATS: u32 = 2;
 
 impl Core {
     /// A core for these goals, knowing the map `solids` (empty: sensing only, as the paper).
@@ -268,6 +277,7 @@ impl Core {
             next_sample: f64::NEG_INFINITY,
             neighbour_replanned: false,
             deferred_since: None,
+            repeats: 0,
             solves: 0,
         }
     }
@@ -479,8 +489,10 @@ impl Core {
             _ => false,
         };
         // Every sampling instant the plan in force is broadcast again, replanned or not: a
-        // neighbour coming into range learns it, and silence means the sender is gone.
-        if sampling && !replanned {
+        // neighbour coming into range learns it, and silence means the sender is gone. A new
+        // plan is repeated at the next instants too (`REPEATS`).
+        if !replanned && (sampling || self.repeats > 0) {
+            self.repeats = self.repeats.saturating_sub(1);
             self.publish(t, p, &mut actions);
         }
         actions
@@ -759,6 +771,7 @@ impl Core {
             self.version += 1;
             self.plan = Some(chosen.plan);
             self.plan_speed = chosen.speed;
+            self.repeats = REPEATS;
         }
         self.publish(t, p, actions);
     }

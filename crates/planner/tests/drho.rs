@@ -76,7 +76,8 @@ fn a_lone_uav_plans_once_and_then_only_rebroadcasts() {
     let actions = drive(&mut core, 0.0, 10.0, &[]);
     assert_eq!(solves(&actions), vec![(0.0, Reason::Initial)]);
     let publishes = actions.iter().filter(|(_, a)| matches!(a, Action::Publish(_))).count();
-    assert_eq!(publishes, 21, "once per sampling period of 0.5 s");
+    let times: Vec<f64> = actions.iter().filter(|(_, a)| matches!(a, Action::Publish(_))).map(|(t, _)| *t).collect();
+    assert_eq!(publishes, 23, "the new plan three instants running, then once per sampling period: {times:?}");
     let versions: Vec<u32> =
         actions.iter().filter_map(|(_, a)| if let Action::Publish(m) = a { Some(m.version) } else { None }).collect();
     assert!(versions.iter().all(|&v| v == 1), "the same plan every time: {versions:?}");

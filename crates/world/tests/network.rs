@@ -51,13 +51,27 @@ fn the_reference_missions_fly_safely_and_exactly_over_a_bad_radio() {
         let m = mission(name, BAD);
         assert_safe(name, &m, &fly(&m, PlannerKind::TauG), false);
     }
-    let m = mission("urban.toml", WORSE);
-    assert_safe("urban.toml at 50 %, 300 ms", &m, &fly(&m, PlannerKind::TauG), false);
+    for name in ["urban.toml", "middle10.toml"] {
+        let m = mission(name, WORSE);
+        assert_safe(&format!("{name} at 50 %, 300 ms"), &m, &fly(&m, PlannerKind::TauG), false);
+    }
 }
 
 #[test]
 fn the_stress_suite_flies_safely_over_a_bad_radio() {
-    for name in ["swap8", "forest", "corridor", "fast_target", "barely_feasible", "crossing3d", "forest_dense"] {
+    let missions = [
+        "swap8",
+        "forest",
+        "corridor",
+        "fast_target",
+        "barely_feasible",
+        "crossing3d",
+        "intruder_corridor",
+        "intruder_swap",
+        "intruder_waypoint",
+        "forest_dense",
+    ];
+    for name in missions {
         let m = mission(&format!("stress/{name}.toml"), BAD);
         assert_safe(name, &m, &fly(&m, PlannerKind::TauG), name == "forest_dense");
     }
