@@ -5,7 +5,6 @@
 //! each `Sense` carries what the UAV senses and the broadcasts it heard, so an instant never
 //! waits for a neighbour.
 
-use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -13,10 +12,11 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, bail};
 use app::choices::Planning;
 use app::clock::WallClock;
+use app::door::{Door, Refused};
 use app::{cli, net};
 use brain::Brain;
 use clap::{Args as ClapArgs, Parser};
-use proto::{Body, Channel, Control, Done, Envelope, Gate, Keys, Ready, Reject, Sender, Sense, Stamp, decode};
+use proto::{Body, Channel, Control, Done, Keys, Ready, Sender, Sense, Stamp};
 use tokio::sync::mpsc;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
@@ -122,8 +122,7 @@ async fn run(args: Args) -> Result<ExitCode> {
         rejected: brain::Rejected::default(),
         net,
         stamp: Stamp::new(&args.mission_id, Sender::Uav(id), app::clock::first_sequence()),
-        gate: Gate::new(&args.mission_id),
-        told: BTreeSet::new(),
+        door: Door::new(&prog, &keys, &args.mission_id),
         keys,
     };
     let end = agent.run(rx, args.timeouts).await;
@@ -198,10 +197,8 @@ struct Agent {
     net: Net,
     /// Numbers and dates what this agent sends.
     stamp: Stamp,
-    /// Refuses replayed, duplicated, mismatched and future messages.
-    gate: Gate,
-    /// The senders and reasons already logged: each pair is logged once, then only counted.
-    told: BTreeSet<(Sender, Reject)>,
+    /// Refuses malformed, replayed, duplicated, mismatched and future messages.
+    door: Door,
     keys: Keys,
 }
 
@@ -270,27 +267,16 @@ impl Agent {
     }
 
     /// The body of a payload from `key` when it decodes and passes the gate for a message dated
-    /// at most `latest`; otherwise counted (the first of each sender and reason logged) and None.
+    /// at most `latest`; otherwise counted for the next `Done` and None.
     fn admit(&mut self, channel: Channel, key: &str, bytes: &[u8], latest: f64) -> Option<Body> {
-        let envelope: Envelope = match decode(bytes) {
-            Ok(e) => e,
-            Err(e) => {
+        match self.door.admit(channel, key, bytes, latest) {
+            Ok(body) => Some(body),
+            Err(Refused::Malformed) => {
                 self.malformed += 1;
-                eprintln!("agent {}: warning: dropped a malformed message on {key}: {e}", self.id);
-                return None;
+                None
             }
-        };
-        match self.gate.admit(channel, self.keys.uav_of(key), &envelope, latest) {
-            Ok(()) => Some(envelope.body),
-            Err(why) => {
+            Err(Refused::Rejected(why)) => {
                 why.count(&mut self.rejected);
-                if self.told.insert((envelope.sender, why)) {
-                    eprintln!(
-                        "agent {}: warning: dropped a message from {} on {key} (seq {}, t = {:.2} s): {why}; \
-                         more like it are counted in metrics.json, not logged",
-                        self.id, envelope.sender, envelope.seq, envelope.t
-                    );
-                }
                 None
             }
         }

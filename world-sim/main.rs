@@ -9,9 +9,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use app::choices::{CommArgs, Planning};
+use app::door::{Door, Refused};
 use app::{cli, net, store};
 use clap::{Parser, ValueEnum};
-use proto::{Body, Channel, Control, Gate, Keys, Reject, Sender, Sense, Stamp, decode};
+use proto::{Body, Channel, Control, Keys, Sender, Sense, Stamp};
 use results::{AgentEntry, RunMode};
 use tokio::sync::mpsc;
 use world::{Lockstep, RunOptions};
@@ -211,13 +212,10 @@ struct Net {
     sense: Vec<Publisher<'static>>,
     control: Publisher<'static>,
     rx: mpsc::UnboundedReceiver<Event>,
-    keys: Keys,
     /// Numbers and dates what world-sim sends.
     stamp: Stamp,
-    /// Refuses replayed, duplicated, mismatched and future messages on `done/*`.
-    gate: Gate,
-    /// The senders and reasons already logged: each pair is logged once, then only counted.
-    told: BTreeSet<(Sender, Reject)>,
+    /// Refuses malformed, replayed, duplicated, mismatched and future messages on `done/*`.
+    door: Door,
 }
 
 impl Net {
@@ -265,10 +263,8 @@ impl Net {
             sense,
             control,
             rx,
-            keys: keys.clone(),
             stamp: Stamp::new(&args.mission_id, Sender::World, app::clock::first_sequence()),
-            gate: Gate::new(&args.mission_id),
-            told: BTreeSet::new(),
+            door: Door::new("world-sim", keys, &args.mission_id),
         })
     }
 
@@ -279,30 +275,18 @@ impl Net {
     }
 
     /// The body of a payload from `key` (a `done/<uav>` key), when it decodes and passes the gate
-    /// for a message dated at most `latest`; otherwise counted (and the first of each sender and
-    /// reason logged) and None.
+    /// for a message dated at most `latest`; otherwise counted and None.
     fn admit(&mut self, key: &str, bytes: &[u8], latest: f64, ls: &mut Lockstep) -> Option<Body> {
-        let envelope = match decode(bytes) {
-            Ok(e) => e,
-            Err(e) => {
-                eprintln!("world-sim: warning: dropped a malformed message on {key}: {e}");
+        match self.door.admit(Channel::Done, key, bytes, latest) {
+            Ok(body) => Some(body),
+            Err(Refused::Malformed) => {
                 ls.count_malformed(1);
-                return None;
+                None
             }
-        };
-        match self.gate.admit(Channel::Done, self.keys.uav_of(key), &envelope, latest) {
-            Ok(()) => Some(envelope.body),
-            Err(why) => {
+            Err(Refused::Rejected(why)) => {
                 let mut counts = brain::Rejected::default();
                 why.count(&mut counts);
                 ls.count_rejected(counts);
-                if self.told.insert((envelope.sender, why)) {
-                    eprintln!(
-                        "world-sim: warning: dropped a message from {} on {key} (seq {}, t = {:.2} s): {why}; \
-                         more like it are counted in metrics.json, not logged",
-                        envelope.sender, envelope.seq, envelope.t
-                    );
-                }
                 None
             }
         }
