@@ -12,6 +12,7 @@ mod args;
 mod certs;
 mod check;
 mod compare;
+mod generate;
 mod mission;
 mod network;
 mod seeds;
@@ -45,6 +46,8 @@ enum Command {
     Check(check::CheckArgs),
     /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md, plots.
     Compare(compare::CompareArgs),
+    /// A mission config made to order (swap, grid, forest, corridor) for N UAVs, feasible by construction.
+    Generate(generate::GenerateArgs),
     /// The mission in process over a grid of radio losses and delays, per planner: collisions, separation, arrivals.
     Network(network::NetworkArgs),
     /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
@@ -107,6 +110,7 @@ fn main() -> ExitCode {
         Some(Command::Certs(a)) => certs::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Check(a)) => check::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Compare(a)) => compare::run_cmd(&a),
+        Some(Command::Generate(a)) => generate::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Network(a)) => network::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),

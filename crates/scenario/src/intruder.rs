@@ -101,16 +101,8 @@ pub fn random_walk(
     seed: u64,
     until: f64,
 ) -> Vec<DVec3> {
-    let mut state = seed;
-    // SplitMix64: a stable stream for a given seed on every platform.
-    let mut uniform = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = crate::rng::SplitMix::new(seed);
+    let mut uniform = move || rng.uniform();
     let steps = (until / WALK_STEP).ceil().max(1.0) as usize + 1;
     let mut out = Vec::with_capacity(steps + 1);
     let (mut p, mut h) = (start, heading);

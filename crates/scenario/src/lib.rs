@@ -9,9 +9,11 @@ pub mod config;
 mod error;
 mod feasibility;
 mod formation;
+pub mod generate;
 mod intruder;
 mod mission;
 mod path;
+mod rng;
 mod task;
 mod validate;
 
