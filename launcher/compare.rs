@@ -387,6 +387,7 @@ fn fly_planners(
                 secure: false,
                 planning: Planning { planner, solver: None, seed },
                 comm: CommArgs::default(),
+                threads: None,
             };
             let flown = fly_processes(&a.config, uavs, &dir, &args)?;
             if flown.interrupted {

@@ -44,6 +44,10 @@ pub struct MissionArgs {
     /// The radio between the UAVs, over the config's [comm] (in process and as processes alike).
     #[command(flatten)]
     pub comm: CommArgs,
+    /// Threads for the simulation's parallel parts (in process: the planners and the physics; as
+    /// processes: world-sim's physics); default one per core. Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 /// UTC "YYYYmmdd-HHMMSS" (no date library needed for a folder name).
@@ -76,6 +80,9 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     };
     let mut mission = app::cli::load_mission(config)?;
     a.comm.apply(&mut mission.config.comm).map_err(Failure::Usage)?;
+    if a.in_process {
+        app::cli::use_threads(a.threads).map_err(Failure::Usage)?;
+    }
     let defined = mission.uavs.len();
     let uavs = a.uavs.unwrap_or(defined);
     if uavs == 0 || uavs > defined {
@@ -199,6 +206,9 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     ];
     wargs.extend(zenoh_config("world-sim.json5"));
     wargs.extend(a.comm.to_args());
+    if let Some(n) = a.threads {
+        wargs.extend(["--threads".into(), n.to_string()]);
+    }
     if let Some(x) = a.speed {
         wargs.extend(["--clock".into(), "realtime".into(), "--speed".into(), x.to_string()]);
     }

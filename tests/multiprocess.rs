@@ -167,3 +167,36 @@ fn a_bad_radio_is_the_same_over_zenoh_as_in_process() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--loss 1.5: must lie in [0, 1)"), "{err}");
 }
+
+#[test]
+fn the_thread_count_changes_nothing_and_a_generated_mission_is_the_same_over_zenoh() {
+    // A generated 50-UAV grid (enough for the physics to go parallel): in process on 1 and 3
+    // threads, and as processes, the same metrics.json and track.csv.
+    let dir = scratch("threads");
+    let cfg = dir.join("grid50.toml");
+    let o = launcher(
+        &["generate", "grid", "--uavs", "50", "--seed", "5", "--out", cfg.to_str().unwrap()],
+        Duration::from_secs(30),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs: Vec<(std::path::PathBuf, Vec<&str>)> = vec![
+        (dir.join("one"), vec!["--in-process", "--threads", "1"]),
+        (dir.join("three"), vec!["--in-process", "--threads", "3"]),
+        (dir.join("mp"), vec!["--threads", "2"]),
+    ];
+    for (out, extra) in &runs {
+        let mut args = vec![cfg.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = launcher(&args, Duration::from_secs(600));
+        assert_eq!(o.status.code(), Some(0), "{extra:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let track = |d: &std::path::Path| std::fs::read_to_string(d.join("track.csv")).unwrap();
+    let (one, three, mp) = (&runs[0].0, &runs[1].0, &runs[2].0);
+    assert_eq!(comparable(metrics(one)), comparable(metrics(three)));
+    assert_eq!(track(one), track(three), "1 and 3 threads: the same flight");
+    assert_eq!(comparable(metrics(one)), comparable(metrics(mp)));
+    assert_eq!(track(one), track(mp), "in process and as 50 agents: the same flight");
+    let o = launcher(&[cfg.to_str().unwrap(), "--in-process", "--threads", "0"], Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--threads 0"));
+}

@@ -52,6 +52,9 @@ struct Args {
     /// The radio between the UAVs (world-sim is their radio), over the config's [comm].
     #[command(flatten)]
     comm: CommArgs,
+    /// Threads for the vehicles of a physics step; default one per core (results do not depend on it).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
     clock: ClockKind,
     /// Real-time speed factor (with --clock realtime).
@@ -112,7 +115,7 @@ async fn run(args: Args) -> Result<ExitCode> {
         Ok(m) => m,
         Err(code) => return Ok(code),
     };
-    if let Err(e) = args.comm.apply(&mut mission.config.comm) {
+    if let Err(e) = args.comm.apply(&mut mission.config.comm).and_then(|()| cli::use_threads(args.threads)) {
         eprintln!("world-sim: error: {e}");
         return Ok(ExitCode::from(cli::USAGE));
     }

@@ -101,3 +101,14 @@ mod tests {
         assert_eq!(one_line(text), "error: the following required arguments were not provided: --T <SECONDS>");
     }
 }
+
+/// Sizes the thread pool the simulation's parallel parts run on (`--threads N`: the in-process
+/// runner's planners, the vehicles of a physics step); by default one thread per core. The
+/// results never depend on it.
+pub fn use_threads(threads: Option<usize>) -> Result<(), String> {
+    let Some(n) = threads else { return Ok(()) };
+    if n == 0 || n > 1024 {
+        return Err(format!("--threads {n}: choose 1 to 1024"));
+    }
+    rayon::ThreadPoolBuilder::new().num_threads(n).build_global().map_err(|e| format!("--threads {n}: {e}"))
+}

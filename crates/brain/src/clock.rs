@@ -1,7 +1,8 @@
 //! Time as an argument: libraries read no clocks, the programs pass one in.
 
 /// Time supplied by the program, in seconds since an origin of its choice.
-pub trait Clock {
+/// `Sync`: the in-process runner steps several planners at once against one clock.
+pub trait Clock: Sync {
     /// Wall-clock time (how long a run took).
     fn now(&self) -> f64;
 

@@ -1,7 +1,12 @@
 //! The in-process runner: the world and one planner per UAV wired with plain calls, in simulated
 //! time, on the lockstep schedule of `lockstep.rs`.
+//!
+//! Within an instant the planners are independent (each sees what it senses and heard, and its
+//! outcome is applied after all have stepped, in id order), so they step across the threads of
+//! the current rayon pool: the results are the same whatever the thread count.
 
-use brain::{Brain, Clock};
+use brain::{Brain, Broadcast, Clock, Sensed};
+use rayon::prelude::*;
 use results::{Progress, RunMode};
 use scenario::Mission;
 
@@ -41,15 +46,18 @@ pub fn run(
         {
             ls.fail(i);
         }
-        for (i, brain) in brains.iter_mut().enumerate() {
-            if ls.failed(i).is_some() {
-                continue;
+        let inputs: Vec<Option<(Sensed, Vec<Broadcast>)>> =
+            (0..brains.len()).map(|i| ls.failed(i).is_none().then(|| (ls.sense(i), ls.heard(i)))).collect();
+        let outcomes: Vec<_> = brains
+            .par_iter_mut()
+            .zip(inputs.par_iter())
+            .map(|(brain, input)| input.as_ref().map(|(sensed, heard)| brain.step(sensed, heard, clock)))
+            .collect();
+        for (i, outcome) in outcomes.into_iter().enumerate() {
+            if let Some(outcome) = outcome {
+                // A plan made by this process's own core always rebuilds from its parameters.
+                let _ = ls.apply(i, outcome);
             }
-            let sensed = ls.sense(i);
-            let heard = ls.heard(i);
-            let outcome = brain.step(&sensed, &heard, clock);
-            // A plan made by this process's own core always rebuilds from its parameters.
-            let _ = ls.apply(i, outcome);
         }
         if t >= next_progress {
             next_progress = t + 1.0;

@@ -3,6 +3,7 @@
 use brain::Sensed;
 use glam::DVec3;
 use planner::{BodySeen, DmpcTrack, Plan, TargetSeen};
+use rayon::prelude::*;
 use scenario::{Mission, Task};
 use vehicle::{QuadState, Reference, Vehicle};
 
@@ -21,6 +22,9 @@ pub enum WorldError {
 
 /// Horizontal scan rays of the distance sensor.
 pub const SCAN_RAYS: usize = 36;
+
+/// From this many vehicles on, a physics step runs them across the rayon pool's threads.
+const PARALLEL_VEHICLES: usize = 16;
 
 /// The simulated world.
 #[derive(Debug, Clone)]
@@ -148,9 +152,15 @@ impl World {
     /// One physics step of every vehicle.
     pub fn step(&mut self) {
         let t = self.time();
-        for i in 0..self.vehicles.len() {
-            let r = self.reference(i, t);
-            self.vehicles[i].step_in_wind(&r, self.dt, self.weather.wind(i));
+        let (dt, n) = (self.dt, self.vehicles.len());
+        let refs: Vec<(Reference, DVec3)> = (0..n).map(|i| (self.reference(i, t), self.weather.wind(i))).collect();
+        let fly = |(v, (r, wind)): (&mut Vehicle, &(Reference, DVec3))| v.step_in_wind(r, dt, *wind);
+        // Each vehicle steps alone: the same arithmetic on any thread. A few are not worth a
+        // thread's wake-up every millisecond.
+        if n >= PARALLEL_VEHICLES {
+            self.vehicles.par_iter_mut().zip(refs.par_iter()).for_each(fly);
+        } else {
+            self.vehicles.iter_mut().zip(refs.iter()).for_each(fly);
         }
         self.weather.advance(self.step, self.dt);
         self.step += 1;
