@@ -91,17 +91,6 @@ pub fn keys_or_exit(prog: &str, mission_id: &str) -> Result<proto::Keys, ExitCod
     })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn folding() {
-        let text = "error: the following required arguments were not provided:\n  --T <SECONDS>\n\nUsage: x\n";
-        assert_eq!(one_line(text), "error: the following required arguments were not provided: --T <SECONDS>");
-    }
-}
-
 /// Sizes the thread pool the simulation's parallel parts run on (`--threads N`: the in-process
 /// runner's planners, the vehicles of a physics step); by default one thread per core. The
 /// results never depend on it.
@@ -111,4 +100,15 @@ pub fn use_threads(threads: Option<usize>) -> Result<(), String> {
         return Err(format!("--threads {n}: choose 1 to 1024"));
     }
     rayon::ThreadPoolBuilder::new().num_threads(n).build_global().map_err(|e| format!("--threads {n}: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folding() {
+        let text = "error: the following required arguments were not provided:\n  --T <SECONDS>\n\nUsage: x\n";
+        assert_eq!(one_line(text), "error: the following required arguments were not provided: --T <SECONDS>");
+    }
 }

@@ -1,7 +1,7 @@
 //! Every tick of either planner is timed, not only its solves: a clock that moves one
 //! millisecond per reading shows which readings were taken.
 
-use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use brain::Clock;
 use planner::PlannerKind;
@@ -10,15 +10,14 @@ use world::{RunOptions, run};
 
 /// One millisecond more at every CPU reading; the wall clock stands still.
 #[derive(Default)]
-struct Ticking(Cell<u64>);
+struct Ticking(AtomicU64);
 
 impl Clock for Ticking {
     fn now(&self) -> f64 {
         0.0
     }
     fn cpu(&self) -> f64 {
-        self.0.set(self.0.get() + 1);
-        self.0.get() as f64 * 1e-3
+        (self.0.fetch_add(1, Ordering::SeqCst) + 1) as f64 * 1e-3
     }
 }
 
