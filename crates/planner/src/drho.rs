@@ -12,7 +12,9 @@
 //! - Priority by id: a conflict with a smaller id is this UAV's to resolve at
 //!   once; one with a larger id is left to that UAV for one sampling period,
 //!   then resolved here too. Only replans of smaller-id neighbours trigger a
-//!   replan, so rounds settle instead of ping-ponging.
+//!   replan, so rounds settle instead of ping-ponging; and only when its old or new plan comes
+//!   within `REPLAN_REACH` of the plan in force (BENCHMARKS.md: in a 50-UAV grid this cut the
+//!   solves by 80 % at the same cost).
 //! - A heard plan is as old as the radio made it: one older than the plan held from the same
 //!   sender is ignored, and a conflict left to a larger id waits at least the round trip to it
 //!   (twice the latency its newest plan arrived with) before this UAV resolves it too. A plan
@@ -253,6 +255,10 @@ pub struct Core {
 /// (the cost's edge weights) a little more often.
 const REPEATS: u32 = 2;
 
+/// A smaller id's replan makes this UAV replan when either of its plans comes this near the
+/// plan in force, m.
+const REPLAN_REACH: f64 = 10.0;
+
 impl Core {
     /// A core for these goals, knowing the map `solids` (empty: sensing only, as the paper).
     pub fn new(cfg: CoreConfig, goals: Vec<Goal>, solids: Vec<Solid>) -> Self {
@@ -349,11 +355,29 @@ impl Core {
             }
         };
         if changed && msg.id < self.cfg.id {
-            self.neighbour_replanned = true;
+            let old = self.neighbours.get(&msg.id).map(|k| &k.plan);
+            self.neighbour_replanned |= self.comes_near(msg.t, &plan, old);
         }
         let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None };
         self.neighbours.insert(msg.id, known);
         Ok(Heard::Accepted)
+    }
+
+    /// Whether a smaller id's replan (from `old` to `new`, sent at `t`) can change this UAV's
+    /// best plan: either plan comes within `REPLAN_REACH` of the plan in force over the plan
+    /// window. Farther, the local problem's cost and constraints near the plan in force are what
+    /// they were, and a replan from it would find it again; safety never rests on this (every
+    /// tick's conflict check sees every neighbour).
+    fn comes_near(&self, t: f64, new: &Plan, old: Option<&Plan>) -> bool {
+        let Some(mine) = &self.plan else { return true };
+        let s = &self.cfg.settings;
+        let steps = (s.plan_window() / s.sample_dt).ceil() as usize;
+        (0..=steps).any(|k| {
+            let at = t + k as f64 * s.sample_dt;
+            let here = mine.state(at).p;
+            new.state(at).p.distance(here) < REPLAN_REACH
+                || old.is_some_and(|o| o.state(at).p.distance(here) < REPLAN_REACH)
+        })
     }
 
     /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's

@@ -158,3 +158,22 @@ fn a_goal_too_far_for_the_limits_is_flown_to_late_within_them_and_the_miss_said(
     assert!(plan.state(plan.t_end()).p.distance(DVec3::new(120.0, 0.0, -20.0)) < 1e-6);
     assert!(plan.t_end() > 10.0);
 }
+
+#[test]
+fn only_a_smaller_id_replanning_near_this_uavs_plan_makes_it_replan() {
+    // UAV 2 flies from the origin 40 m east. UAV 1 (smaller id, so its replans are heard as a
+    // reason to replan) changes its plan once at t = 2 s: to fly 150 m north of UAV 2 in one
+    // case, alongside it 5 m away (near, but no conflict) in the other.
+    let replans_after = |from: [f64; 3], to: [f64; 3]| {
+        let mut core = Core::new(config(2, SolverKind::Sqp), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+        let before = neighbour_1([0.0, 200.0, -20.0], [40.0, 200.0, -20.0], 20.0);
+        drive(&mut core, 0.0, 1.9, std::slice::from_ref(&before));
+        let mut after = neighbour_1(from, to, 18.0);
+        after.version = 2;
+        after.segments[0].t_start = 2.0;
+        let actions = drive(&mut core, 2.0, 4.0, &[after]);
+        solves(&actions).into_iter().filter(|(_, r)| *r == Reason::NeighbourReplanned).count()
+    };
+    assert_eq!(replans_after([0.0, 200.0, -20.0], [40.0, 150.0, -20.0]), 0, "a replan 150 m away changes nothing");
+    assert_eq!(replans_after([0.0, 5.0, -20.0], [40.0, 5.0, -20.0]), 1, "a replan alongside it does");
+}
