@@ -18,6 +18,7 @@ use brain::Brain;
 use clap::{Args as ClapArgs, Parser};
 use proto::{Body, Channel, Control, Done, Keys, Ready, Sender, Sense, Stamp};
 use tokio::sync::mpsc;
+use tracing::{error, info};
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 
@@ -42,6 +43,8 @@ struct Args {
     timeouts: Timeouts,
     #[command(flatten)]
     zenoh: net::ZenohArgs,
+    #[command(flatten)]
+    verbosity: app::log::Verbosity,
 }
 
 /// How long the agent waits for what, in seconds.
@@ -87,26 +90,25 @@ fn main() -> ExitCode {
         Err(code) => return code,
     };
     let prog = format!("agent {}", args.id);
-    cli::run_main(&prog, 1, run(args))
+    cli::run_main(&prog, args.verbosity, 1, run(args))
 }
 
 async fn run(args: Args) -> Result<ExitCode> {
     let id = args.id;
-    let prog = format!("agent {id}");
     if let Err(e) = args.timeouts.check() {
-        eprintln!("{prog}: error: {e}");
+        error!("{e}");
         return Ok(ExitCode::from(cli::USAGE));
     }
-    let mission = match cli::mission_or_exit(&prog, &args.config) {
+    let mission = match cli::mission_or_exit(&args.config) {
         Ok(m) => m,
         Err(code) => return Ok(code),
     };
     let Some(index) = mission.uavs.iter().position(|u| u.id == id) else {
         let known: Vec<u32> = mission.uavs.iter().map(|u| u.id).collect();
-        eprintln!("{prog}: error: --id {id}: {} defines no UAV with this id (it has {known:?})", args.config.display());
+        error!("--id {id}: {} defines no UAV with this id (it has {known:?})", args.config.display());
         return Ok(ExitCode::from(cli::USAGE));
     };
-    let keys = match cli::keys_or_exit(&prog, &args.mission_id) {
+    let keys = match cli::keys_or_exit(&args.mission_id) {
         Ok(k) => k,
         Err(code) => return Ok(code),
     };
@@ -122,18 +124,18 @@ async fn run(args: Args) -> Result<ExitCode> {
         rejected: brain::Rejected::default(),
         net,
         stamp: Stamp::new(&args.mission_id, Sender::Uav(id), app::clock::first_sequence()),
-        door: Door::new(&prog, &keys, &args.mission_id),
+        door: Door::new(&keys, &args.mission_id),
         keys,
     };
     let end = agent.run(rx, args.timeouts).await;
     let _ = agent.net.session.close().await;
     match end? {
         End::Shutdown(reason) => {
-            eprintln!("{prog}: world-sim ended the mission ({reason}); leaving");
+            info!(reason = %reason, "world-sim ended the mission ({reason}); leaving");
             Ok(ExitCode::SUCCESS)
         }
         End::Interrupted => {
-            eprintln!("{prog}: interrupted; leaving");
+            info!("interrupted; leaving");
             Ok(ExitCode::from(130))
         }
         End::WorldGone => bail!("world-sim is gone (its liveliness token disappeared)"),
@@ -286,6 +288,14 @@ impl Agent {
     /// broadcast goes out on world-sim's radio).
     async fn step(&mut self, sense: Sense) -> Result<()> {
         let mut outcome = self.brain.step(&sense.sensed, &sense.heard, &WallClock::new());
+        tracing::debug!(
+            uav = self.id,
+            t = sense.sensed.t,
+            heard = sense.heard.len(),
+            solves = outcome.solves.len(),
+            tick_ms = outcome.tick_ms,
+            "stepped"
+        );
         outcome.messages.malformed += std::mem::take(&mut self.malformed);
         outcome.messages.rejected += std::mem::take(&mut self.rejected);
         let done = Done { id: self.id, step: sense.step, outcome };

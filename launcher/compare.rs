@@ -263,7 +263,7 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
         let root = if k == 0 { out.clone() } else { seed_dir(&out, seed) };
         match fly_planners(a, &mission, uavs, &root, if a.seeds == 1 { a.seed } else { Some(seed) })? {
             Flown::Interrupted => {
-                eprintln!("launcher: interrupted; the results so far are in {}", out.display());
+                tracing::warn!("interrupted; the results so far are in {}", out.display());
                 return Ok(ExitCode::FAILURE);
             }
             Flown::Done { agents_ok } => ok &= agents_ok,
@@ -314,12 +314,7 @@ pub fn run_cmd(a: &CompareArgs) -> Result<ExitCode, Failure> {
                 for &seed in &seeds {
                     let dir =
                         out.join("weather").join(conditions.dir()).join(seed.to_string()).join(planner_dir(planner));
-                    eprintln!(
-                        "launcher: flying {} in {} wind into {}",
-                        planner.label(),
-                        conditions.dir(),
-                        dir.display()
-                    );
+                    tracing::info!("flying {} in {} wind into {}", planner.label(), conditions.dir(), dir.display());
                     let opts = RunOptions { seed: Some(seed), ..RunOptions::new(planner, uavs) };
                     let result = world::run(windy.clone(), opts, &WallClock::new(), &mut |_| {})
                         .map_err(|e| Failure::Usage(e.to_string()))?;
@@ -371,7 +366,7 @@ fn fly_planners(
     let mut ok = true;
     for planner in [PlannerArg::Taug, PlannerArg::Dmpc, PlannerArg::DmpcTimed] {
         let dir = root.join(planner_dir(planner.kind()));
-        eprintln!("launcher: flying {} into {}", planner.kind().label(), dir.display());
+        tracing::info!("flying {} into {}", planner.kind().label(), dir.display());
         if a.in_process {
             let opts = RunOptions { seed, ..RunOptions::new(planner.kind(), uavs) };
             let result = world::run(mission.clone(), opts, &WallClock::new(), &mut |_| {})

@@ -35,6 +35,8 @@ struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
     #[command(flatten)]
+    verbosity: app::log::Verbosity,
+    #[command(flatten)]
     mission: mission::MissionArgs,
 }
 
@@ -105,6 +107,8 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => return app::cli::exit_for_clap_error(e),
     };
+    app::log::init("launcher", cli.verbosity);
+    mission::VERBOSITY.set(cli.verbosity).ok();
     let result = match cli.command {
         None => mission::run_mission(&cli.mission),
         Some(Command::Certs(a)) => certs::run(&a).map(|()| ExitCode::SUCCESS),

@@ -50,6 +50,9 @@ pub struct MissionArgs {
     pub threads: Option<usize>,
 }
 
+/// The launcher's `-v`/`-q`, passed on to world-sim and the agents it starts.
+pub static VERBOSITY: std::sync::OnceLock<app::log::Verbosity> = std::sync::OnceLock::new();
+
 /// UTC "YYYYmmdd-HHMMSS" (no date library needed for a folder name).
 pub fn timestamp() -> String {
     let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
@@ -109,7 +112,7 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     let flown = fly_processes(config, uavs, &out, a)?;
     crate::emit(&summary(&flown.metrics, &out))?;
     if flown.interrupted {
-        eprintln!("launcher: interrupted; the results so far are in {}", out.display());
+        tracing::warn!("interrupted; the results so far are in {}", out.display());
         return Ok(ExitCode::FAILURE);
     }
     Ok(exit_for(&flown.metrics, flown.agents_ok && flown.world_ok))
@@ -194,6 +197,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     };
     let mut common: Vec<String> = vec!["--mission-id".into(), mission_id.clone(), "--no-multicast-scouting".into()];
     common.extend(a.planning.to_args());
+    common.extend(VERBOSITY.get().map_or(Vec::new(), app::log::Verbosity::to_args));
     let mut wargs: Vec<String> = vec![
         config.display().to_string(),
         "--uavs".into(),
@@ -299,8 +303,9 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         };
         if code != Some(0) {
             agents_ok = false;
-            eprintln!(
-                "launcher: agent {id} ended with {} (log: {})",
+            tracing::warn!(
+                uav = *id,
+                "agent {id} ended with {} (log: {})",
                 code.map_or("a signal or a kill".to_string(), |c| format!("exit status {c}")),
                 out.join(format!("agent-{id}.log")).display()
             );

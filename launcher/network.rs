@@ -85,12 +85,7 @@ pub fn run_cmd(a: &NetworkArgs) -> Result<(), Failure> {
                 m.config.comm.burst = a.burst;
                 m.config.comm.check().map_err(|e| Failure::Usage(format!("--{} {}", e.field, e.why)))?;
                 let opts = RunOptions { seed: a.seed, ..RunOptions::new(planner.kind(), m.uavs.len()) };
-                eprintln!(
-                    "launcher: {} at {:.0} % loss, {:.0} ms delay",
-                    planner.kind().label(),
-                    loss * 100.0,
-                    delay * 1e3
-                );
+                tracing::info!("{} at {:.0} % loss, {:.0} ms delay", planner.kind().label(), loss * 100.0, delay * 1e3);
                 let r = run(m, opts, &WallClock::new(), &mut |_| {}).map_err(|e| Failure::Usage(e.to_string()))?;
                 cells.push(Cell::of(&r.metrics, loss, delay));
             }

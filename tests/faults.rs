@@ -1,4 +1,5 @@
-//! Faults: a killed agent is noticed and its vehicle holds; garbage on a plan key is counted, nothing crashes.
+//! Faults: a killed agent is noticed and its vehicle holds; garbage is counted and its warnings
+//! rate-limited, nothing crashes.
 
 mod common;
 
@@ -83,7 +84,7 @@ fn a_killed_agent_is_noticed_and_its_vehicle_holds() {
 }
 
 #[test]
-fn garbage_on_a_plan_key_is_counted_and_nothing_crashes() {
+fn garbage_is_counted_its_warnings_are_rate_limited_and_nothing_crashes() {
     let Flight { out, port, id, mut world, mut agents, .. } = fly("garbage");
     let _reader = wait_for_time(&mut world, 3.0);
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
@@ -93,11 +94,13 @@ fn garbage_on_a_plan_key_is_counted_and_nothing_crashes() {
         c.insert_json5("connect/endpoints", &format!(r#"["tcp/127.0.0.1:{port}"]"#)).unwrap();
         c.insert_json5("scouting/multicast/enabled", "false").unwrap();
         let s = zenoh::open(c).await.unwrap();
-        for (i, payload) in
-            [b"not postcard".to_vec(), vec![], vec![1, 0, 255, 255, 255], vec![0xff; 64]].into_iter().enumerate()
-        {
-            s.put(format!("tauswarm/{id}/plan/{}", 7 + i), payload.clone()).await.unwrap();
+        for payload in [b"not postcard".to_vec(), vec![], vec![1, 0, 255, 255, 255], vec![0xff; 64]] {
+            s.put(format!("tauswarm/{id}/sense/2"), payload.clone()).await.unwrap();
             s.put(format!("tauswarm/{id}/done/1"), payload).await.unwrap();
+        }
+        // A flood on one key: logged at the 1st, 10th and 100th, counted every time.
+        for _ in 0..146 {
+            s.put(format!("tauswarm/{id}/done/3"), b"flood".to_vec()).await.unwrap();
         }
         // A valid message from another mission must not leak in.
         s.put("tauswarm/other-mission/plan/1", b"x".to_vec()).await.unwrap();
@@ -107,7 +110,14 @@ fn garbage_on_a_plan_key_is_counted_and_nothing_crashes() {
     assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(out.with_extension("log")).unwrap());
     let m = metrics(&out);
     let malformed = m["messages"]["malformed"].as_u64().unwrap();
-    assert!(malformed >= 4, "garbage is counted: {m}");
+    assert!(malformed >= 4 + 4 + 146, "garbage is counted (world-sim's and agent 2's): {m}");
+    let log = std::fs::read_to_string(out.with_extension("log")).unwrap();
+    let flood: Vec<&str> = log.lines().filter(|l| l.contains(&format!("key=tauswarm/{id}/done/3"))).collect();
+    assert_eq!(flood.len(), 3, "{log}");
+    assert!(
+        flood[0].contains("count=1") && flood[1].contains("count=10") && flood[2].contains("count=100"),
+        "{flood:?}"
+    );
     for a in &mut agents {
         assert_eq!(a.wait(Duration::from_secs(20)).code(), Some(0));
     }

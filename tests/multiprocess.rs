@@ -200,3 +200,26 @@ fn the_thread_count_changes_nothing_and_a_generated_mission_is_the_same_over_zen
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--threads 0"));
 }
+
+#[test]
+fn the_launchers_verbosity_reaches_its_children() {
+    let dir = scratch("verbosity");
+    let cfg = short_config(&dir);
+    let (loud, quiet) = (dir.join("loud"), dir.join("quiet"));
+    for (out, flag) in [(&loud, "-v"), (&quiet, "-q")] {
+        let o = launcher(
+            &["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), flag],
+            Duration::from_secs(120),
+        );
+        assert_eq!(o.status.code(), Some(0), "{flag}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let log = |d: &std::path::Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert!(
+        log(&loud, "agent-1.log").contains("agent 1: debug: stepped (uav=1 t=0.000"),
+        "{}",
+        log(&loud, "agent-1.log")
+    );
+    assert!(log(&loud, "world-sim.log").contains("world-sim: completed at t = 22.0 s"));
+    assert!(!log(&quiet, "agent-1.log").contains("debug:"));
+    assert!(!log(&quiet, "world-sim.log").contains("completed at"), "-q keeps only warnings and errors");
+}

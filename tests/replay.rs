@@ -98,12 +98,15 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
     let log = std::fs::read_to_string(dir.join("world-sim.log")).unwrap();
     assert_eq!(status.code(), Some(0), "{log}");
     // Each sender and reason is logged once, not once per message.
-    let said = format!("dropped a message from UAV 2 on tauswarm/{id}/done/2");
-    assert_eq!(log.lines().filter(|l| l.contains(&said) && l.contains(": stale")).count(), 1, "{log}");
-    assert_eq!(log.lines().filter(|l| l.contains(&said) && l.contains("in the future")).count(), 1, "{log}");
+    let said =
+        |l: &&str| l.contains("dropped a message from UAV 2") && l.contains(&format!("key=tauswarm/{id}/done/2"));
+    assert_eq!(log.lines().filter(said).filter(|l| l.contains(": stale")).count(), 1, "{log}");
+    assert_eq!(log.lines().filter(said).filter(|l| l.contains("in the future")).count(), 1, "{log}");
     let agent4 = std::fs::read_to_string(dir.join("agent-4.log")).unwrap();
     assert!(
-        agent4.contains(&format!("from UAV 3 on tauswarm/{id}/sense/4")) && agent4.contains("mismatched"),
+        agent4.lines().any(|l| l.contains("from UAV 3")
+            && l.contains(&format!("key=tauswarm/{id}/sense/4"))
+            && l.contains("mismatched")),
         "{agent4}"
     );
     let ip = dir.join("ip");

@@ -10,11 +10,13 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use app::choices::{CommArgs, Planning};
 use app::door::{Door, Refused};
+use app::log::Repeats;
 use app::{cli, net, store};
 use clap::{Parser, ValueEnum};
 use proto::{Body, Channel, Control, Keys, Sender, Sense, Stamp};
 use results::{AgentEntry, RunMode};
 use tokio::sync::mpsc;
+use tracing::{error, info, warn};
 use world::{Lockstep, RunOptions};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -71,6 +73,8 @@ struct Args {
     progress: bool,
     #[command(flatten)]
     zenoh: net::ZenohArgs,
+    #[command(flatten)]
+    verbosity: app::log::Verbosity,
 }
 
 enum Event {
@@ -105,21 +109,21 @@ impl fmt::Display for Stop {
 
 fn main() -> ExitCode {
     match cli::parse::<Args>() {
-        Ok(args) => cli::run_main("world-sim", 2, run(args)),
+        Ok(args) => cli::run_main("world-sim", args.verbosity, 2, run(args)),
         Err(code) => code,
     }
 }
 
 async fn run(args: Args) -> Result<ExitCode> {
-    let mut mission = match cli::mission_or_exit("world-sim", &args.config) {
+    let mut mission = match cli::mission_or_exit(&args.config) {
         Ok(m) => m,
         Err(code) => return Ok(code),
     };
     if let Err(e) = args.comm.apply(&mut mission.config.comm).and_then(|()| cli::use_threads(args.threads)) {
-        eprintln!("world-sim: error: {e}");
+        error!("{e}");
         return Ok(ExitCode::from(cli::USAGE));
     }
-    let keys = match cli::keys_or_exit("world-sim", &args.mission_id) {
+    let keys = match cli::keys_or_exit(&args.mission_id) {
         Ok(k) => k,
         Err(code) => return Ok(code),
     };
@@ -136,7 +140,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     let mut ls = match Lockstep::new(mission, opts) {
         Ok(ls) => ls,
         Err(e) => {
-            eprintln!("world-sim: error: {e}");
+            error!("{e}");
             return Ok(ExitCode::from(2));
         }
     };
@@ -148,12 +152,14 @@ async fn run(args: Args) -> Result<ExitCode> {
     fleet.pids = pids;
     let wall0 = Instant::now();
     let mut next_progress = 0.0;
+    let mut unbuildable = Repeats::default();
     let mut next_save = SAVE_EVERY;
     while stop.is_none() {
         let t = ls.time();
+        tracing::trace!(t, agents = fleet.alive.len(), "instant");
         send_senses(&mut net, &mut ls, &fleet).await?;
         let answers = gather(&mut net, &mut ls, &mut fleet, &args, &mut stop).await;
-        apply(&mut ls, answers);
+        apply(&mut ls, answers, &mut unbuildable);
         if args.progress && t >= next_progress {
             next_progress = t + 1.0;
             // One JSON line per simulated second: the launcher reads it back as `results::Progress`.
@@ -177,7 +183,7 @@ async fn run(args: Args) -> Result<ExitCode> {
             let saved = store::write_metrics(&args.out.join("metrics.json"), &m)
                 .and_then(|()| store::write_track(&args.out.join("track.csv"), &m.ids(), ls.samples()));
             if let Err(e) = saved {
-                eprintln!("world-sim: warning: partial results not written: {e}");
+                warn!(t, "partial results not written: {e}");
             }
         }
         if !ls.advance() {
@@ -191,8 +197,8 @@ async fn run(args: Args) -> Result<ExitCode> {
     result.metrics.agents = fleet.pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
     let m = &result.metrics;
     store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;
-    eprintln!(
-        "world-sim: {reason} at t = {:.1} s; collisions {} UAV-UAV, {} UAV-building; min separation {:.3} m; results in {}",
+    info!(
+        "{reason} at t = {:.1} s; collisions {} UAV-UAV, {} UAV-building; min separation {:.3} m; results in {}",
         m.sim_time_s,
         m.collisions.uav_uav,
         m.collisions.uav_obstacle,
@@ -267,7 +273,7 @@ impl Net {
             control,
             rx,
             stamp: Stamp::new(&args.mission_id, Sender::World, app::clock::first_sequence()),
-            door: Door::new("world-sim", keys, &args.mission_id),
+            door: Door::new(keys, &args.mission_id),
         })
     }
 
@@ -413,9 +419,12 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
                         && !fleet.alive.contains(&i)
                     {
                         fleet.rejoin(i, r.pid, ls);
-                        eprintln!(
-                            "world-sim: agent {} is back at t = {t:.1} s (pid {}): its vehicle holds until its first plan",
-                            r.id, r.pid
+                        info!(
+                            uav = r.id,
+                            t,
+                            "agent {} is back at t = {t:.1} s (pid {}): its vehicle holds until its first plan",
+                            r.id,
+                            r.pid
                         );
                     }
                 }
@@ -433,7 +442,7 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
                     && fleet.alive.contains(&i)
                 {
                     waiting.remove(&i);
-                    eprintln!("world-sim: agent {id} is gone at t = {t:.1} s: its vehicle holds its position");
+                    warn!(uav = id, t, "agent {id} is gone at t = {t:.1} s: its vehicle holds its position");
                     fleet.lose(i, ls);
                 }
             }
@@ -443,9 +452,12 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
             Err(_) => {
                 if args.clock == ClockKind::Lockstep {
                     for i in std::mem::take(&mut waiting) {
-                        eprintln!(
-                            "world-sim: agent {} did not answer instant {step} within {} s: counted as failed",
-                            fleet.ids[i], args.step_timeout
+                        warn!(
+                            uav = fleet.ids[i],
+                            t,
+                            "agent {} did not answer instant {step} within {} s: counted as failed",
+                            fleet.ids[i],
+                            args.step_timeout
                         );
                         fleet.lose(i, ls);
                     }
@@ -458,10 +470,14 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
 }
 
 /// Applies the answers (late ones first, then in id order): their plans fly and go on the radio.
-fn apply(ls: &mut Lockstep, answers: Answers) {
+/// A plan that cannot be rebuilt is logged at its 1st, 10th, 100th, ... time per UAV.
+fn apply(ls: &mut Lockstep, answers: Answers, repeats: &mut Repeats) {
+    let t = ls.time();
     for (i, d) in answers.late.into_iter().chain(answers.on_time) {
-        if let Err(e) = ls.apply(i, d.outcome) {
-            eprintln!("world-sim: warning: agent {} sent a plan that cannot be rebuilt: {e}", d.id);
+        if let Err(e) = ls.apply(i, d.outcome)
+            && let Some(count) = repeats.tell(&d.id.to_string())
+        {
+            warn!(uav = d.id, t, count, "agent {} sent a plan that cannot be rebuilt: {e}", d.id);
         }
     }
 }

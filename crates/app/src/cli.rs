@@ -12,19 +12,26 @@ use scenario::{ConfigError, Mission};
 /// The exit code of a usage or input error.
 pub const USAGE: u8 = 2;
 
-/// Runs `body` on a multi-thread runtime; an error is printed as `prog: error: ...` with exit 1.
-pub fn run_main<F: Future<Output = anyhow::Result<ExitCode>>>(prog: &str, threads: usize, body: F) -> ExitCode {
+/// Starts the logs for `prog` (`crate::log`), then runs `body` on a multi-thread runtime; an
+/// error is logged as `prog: error: ...` with exit 1.
+pub fn run_main<F: Future<Output = anyhow::Result<ExitCode>>>(
+    prog: &str,
+    verbosity: crate::log::Verbosity,
+    threads: usize,
+    body: F,
+) -> ExitCode {
+    crate::log::init(prog, verbosity);
     let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(threads).enable_all().build() {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("{prog}: error: starting the runtime: {e}");
+            tracing::error!("starting the runtime: {e}");
             return ExitCode::FAILURE;
         }
     };
     match runtime.block_on(body) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("{prog}: error: {e:#}");
+            tracing::error!("{e:#}");
             ExitCode::FAILURE
         }
     }
@@ -75,18 +82,18 @@ pub fn load_mission(path: &Path) -> Result<Mission, LoadError> {
     Ok(Mission::from_toml(&file, &text)?)
 }
 
-/// The mission config, or its error printed as `prog: error: ...` and exit 2.
-pub fn mission_or_exit(prog: &str, path: &Path) -> Result<Mission, ExitCode> {
+/// The mission config, or its error logged and exit 2.
+pub fn mission_or_exit(path: &Path) -> Result<Mission, ExitCode> {
     load_mission(path).map_err(|e| {
-        eprintln!("{prog}: error: {e}");
+        tracing::error!("{e}");
         ExitCode::from(USAGE)
     })
 }
 
 /// The mission's Zenoh keys, or the `--mission-id` error printed and exit 2.
-pub fn keys_or_exit(prog: &str, mission_id: &str) -> Result<proto::Keys, ExitCode> {
+pub fn keys_or_exit(mission_id: &str) -> Result<proto::Keys, ExitCode> {
     proto::Keys::new(mission_id).map_err(|e| {
-        eprintln!("{prog}: error: --mission-id: {e}");
+        tracing::error!("--mission-id: {e}");
         ExitCode::from(USAGE)
     })
 }

@@ -5,6 +5,9 @@
 use std::collections::BTreeSet;
 
 use proto::{Body, Channel, Gate, Keys, Reject, Sender, decode};
+use tracing::warn;
+
+use crate::log::Repeats;
 
 /// Why a payload was not let in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -15,37 +18,44 @@ pub enum Refused {
     Rejected(Reject),
 }
 
-/// One program's door: its name for the logs, the mission's keys and the gate.
+/// One program's door: the mission's keys and the gate.
 #[derive(Debug, Clone)]
 pub struct Door {
-    prog: String,
     keys: Keys,
     gate: Gate,
     /// The senders and reasons already logged.
     told: BTreeSet<(Sender, Reject)>,
+    /// Malformed payloads, per key: logged at the 1st, 10th, 100th, ... with the count.
+    malformed: Repeats,
 }
 
 impl Door {
-    pub fn new(prog: &str, keys: &Keys, mission: &str) -> Door {
-        Door { prog: prog.to_string(), keys: keys.clone(), gate: Gate::new(mission), told: BTreeSet::new() }
+    pub fn new(keys: &Keys, mission: &str) -> Door {
+        Door { keys: keys.clone(), gate: Gate::new(mission), told: BTreeSet::new(), malformed: Repeats::default() }
     }
 
-    /// The body of a payload from `key` on `channel`, dated at most `latest`, or why not. Every
-    /// malformed payload is logged (there is no sender to group by); a refusal once per sender
-    /// and reason.
+    /// The body of a payload from `key` on `channel`, dated at most `latest`, or why not. A
+    /// malformed payload is logged at the 1st, 10th, 100th, ... on its key (there is no sender to
+    /// group by); a refusal once per sender and reason.
     pub fn admit(&mut self, channel: Channel, key: &str, bytes: &[u8], latest: f64) -> Result<Body, Refused> {
         let envelope = decode(bytes).map_err(|e| {
-            eprintln!("{}: warning: dropped a malformed message on {key}: {e}", self.prog);
+            if let Some(count) = self.malformed.tell(key) {
+                warn!(key, count, "dropped a malformed message: {e}");
+            }
             Refused::Malformed
         })?;
         match self.gate.admit(channel, self.keys.uav_of(key), &envelope, latest) {
             Ok(()) => Ok(envelope.body),
             Err(why) => {
                 if self.told.insert((envelope.sender, why)) {
-                    eprintln!(
-                        "{}: warning: dropped a message from {} on {key} (seq {}, t = {:.2} s): {why}; \
-                         more like it are counted in metrics.json, not logged",
-                        self.prog, envelope.sender, envelope.seq, envelope.t
+                    warn!(
+                        key,
+                        sender = %envelope.sender,
+                        seq = envelope.seq,
+                        t = envelope.t,
+                        reason = ?why,
+                        "dropped a message from {}: {why}; more like it are counted in metrics.json, not logged",
+                        envelope.sender
                     );
                 }
                 Err(Refused::Rejected(why))

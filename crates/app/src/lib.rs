@@ -4,6 +4,7 @@
 //! - [`cli`]: the runtime, command-line parsing and exit codes, loading a mission config;
 //! - [`choices`]: the planner and solver choices as the command lines spell them;
 //! - [`door`]: every received payload decoded and gated, refusals logged once per sender;
+//! - [`log`]: `tracing` events as plain lines, `RUST_LOG`, `-v`/`-q`, repeated warnings counted;
 //! - [`net`]: Zenoh's flags, sessions, subscriptions forwarded into an event loop, publishers;
 //! - [`clock`]: the wall clock the libraries are handed;
 //! - [`secure`]: development certificates and the Zenoh configs of a secure run (mutual TLS,
@@ -17,6 +18,7 @@ pub mod choices;
 pub mod cli;
 pub mod clock;
 pub mod door;
+pub mod log;
 pub mod net;
 pub mod secure;
 pub mod store;
