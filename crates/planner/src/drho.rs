@@ -12,9 +12,9 @@
 //! - Priority by id: a conflict with a smaller id is this UAV's to resolve at
 //!   once; one with a larger id is left to that UAV for one sampling period,
 //!   then resolved here too. Only replans of smaller-id neighbours trigger a
-//!   replan, so rounds settle instead of ping-ponging; and only when its old or new plan comes
-//!   within `REPLAN_REACH` of the plan in force (BENCHMARKS.md: in a 50-UAV grid this cut the
-//!   solves by 80 % at the same cost).
+//!   replan, so rounds settle instead of ping-ponging; and, while the vehicle is on its plan,
+//!   only when its old or new plan comes within `REPLAN_REACH` of the plan in force
+//!   (BENCHMARKS.md: in a 50-UAV grid this cut the solves by 80 % at the same cost).
 //! - A heard plan is as old as the radio made it: one older than the plan held from the same
 //!   sender is ignored, and a conflict left to a larger id waits at least the round trip to it
 //!   (twice the latency its newest plan arrived with) before this UAV resolves it too. A plan
@@ -241,6 +241,8 @@ pub struct Core {
     unmet: Option<UnmetReason>,
     next_sample: f64,
     neighbour_replanned: bool,
+    /// ... and one of those replans came near this UAV's plan (`comes_near`).
+    neighbour_replanned_near: bool,
     /// Since when a conflict with a larger id has been waiting for that UAV to resolve it.
     deferred_since: Option<f64>,
     /// How many more instants a new plan is broadcast again before the sampling rhythm resumes.
@@ -256,8 +258,12 @@ pub struct Core {
 const REPEATS: u32 = 2;
 
 /// A smaller id's replan makes this UAV replan when either of its plans comes this near the
-/// plan in force, m.
+/// plan in force, m...
 const REPLAN_REACH: f64 = 10.0;
+/// ...or whenever the vehicle is farther from its plan than this fraction of the tracking error
+/// bound: off its plan (in wind), a replan re-anchors it, and skipping those was measured to
+/// crash vehicles in strong wind (BENCHMARKS.md, "Scale").
+const ON_PLAN: f64 = 0.2;
 
 impl Core {
     /// A core for these goals, knowing the map `solids` (empty: sensing only, as the paper).
@@ -282,6 +288,7 @@ impl Core {
             planned_goal: None,
             next_sample: f64::NEG_INFINITY,
             neighbour_replanned: false,
+            neighbour_replanned_near: false,
             deferred_since: None,
             repeats: 0,
             solves: 0,
@@ -356,7 +363,8 @@ impl Core {
         };
         if changed && msg.id < self.cfg.id {
             let old = self.neighbours.get(&msg.id).map(|k| &k.plan);
-            self.neighbour_replanned |= self.comes_near(msg.t, &plan, old);
+            self.neighbour_replanned = true;
+            self.neighbour_replanned_near |= self.comes_near(msg.t, &plan, old);
         }
         let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None };
         self.neighbours.insert(msg.id, known);
@@ -483,21 +491,22 @@ impl Core {
                 Reason::Conflict
             });
         } else if reason.is_none() && sampling && !frozen {
-            let planned = self.plan.as_ref().map(|pl| pl.state(t));
-            if let Some(ps) = planned
-                && (ps.p - p).length() > self.cfg.tracking_error_bound
-            {
+            let off = self.plan.as_ref().map_or(f64::INFINITY, |pl| (pl.state(t).p - p).length());
+            if off > self.cfg.tracking_error_bound {
                 reason = Some(Reason::TrackingError);
             } else if self.planned_goal.is_none() {
                 reason = Some(Reason::Resume);
             } else if self.goal_changed(goal) {
                 reason = Some(Reason::TargetChanged);
-            } else if self.neighbour_replanned {
+            } else if self.neighbour_replanned_near
+                || (self.neighbour_replanned && off > ON_PLAN * self.cfg.tracking_error_bound)
+            {
                 reason = Some(Reason::NeighbourReplanned);
             }
         }
         if sampling {
             self.neighbour_replanned = false;
+            self.neighbour_replanned_near = false;
         }
         let replanned = match reason {
             Some(reason) if goal.time - t >= 0.2 => {
