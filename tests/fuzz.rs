@@ -12,12 +12,11 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use brain::{Broadcast, Fly, Outcome, Sensed};
-use glam::DVec3;
-use planner::{BodySeen, PlanMessage, PredictionMessage, TargetSeen};
-use proto::{Body, Channel, Control, Done, Envelope, Gate, PROTOCOL_VERSION, Ready, Sender, Sense, decode, encode};
+#[path = "../crates/proto/tests/samples/mod.rs"]
+mod samples;
+
+use proto::{Channel, Envelope, Gate, PROTOCOL_VERSION, decode, encode};
 use scenario::Mission;
-use taug::TrajectoryParams;
 
 /// SplitMix64: a seeded stream of numbers, enough to pick mutations reproducibly.
 struct Rng(u64);
@@ -46,48 +45,9 @@ struct Tally {
     panics: u64,
 }
 
+/// One valid message of every kind, as its sender would seal it.
 fn envelopes() -> Vec<Envelope> {
-    let seg = TrajectoryParams {
-        t_start: 1.5,
-        duration: 10.0,
-        p0: [1.0, 2.0, -20.0],
-        v0: [0.1, 0.0, 0.0],
-        p_goal: [30.0, 2.0, -20.0],
-        v_goal: [2.0, 0.0, 0.0],
-        k: [0.3, 0.2, 0.4],
-    };
-    let plan = PlanMessage { id: 2, version: 4, t: 0.6, position: [1.0; 3], segments: vec![seg, seg] };
-    let sensed = Sensed {
-        t: 0.7,
-        p: DVec3::new(1.0, 2.0, -20.0),
-        v: DVec3::ZERO,
-        target: Some(TargetSeen { task: 1, t: 0.7, p: DVec3::splat(3.0), v: DVec3::X }),
-        points: vec![DVec3::new(5.0, 5.0, -20.0); 3],
-        bodies: vec![BodySeen { p: DVec3::splat(2.0), v: DVec3::X, radius: 0.5 }],
-    };
-    let prediction = PredictionMessage { id: 3, t: 1.0, h: 0.5, position: [1.0; 3], positions: vec![[2.0; 3]; 5] };
-    let bodies = [
-        (
-            Sender::World,
-            Body::Sense(Sense {
-                step: 7,
-                sensed,
-                heard: vec![Broadcast::Plan(plan.clone()), Broadcast::Prediction(prediction)],
-                last: false,
-            }),
-        ),
-        (
-            Sender::Uav(2),
-            Body::Done(Done { id: 2, step: 7, outcome: Outcome { fly: Some(Fly::Plan(plan)), ..Outcome::default() } }),
-        ),
-        (Sender::Uav(5), Body::Ready(Ready { id: 5, pid: 1234 })),
-        (Sender::World, Body::Control(Control::Shutdown { reason: "completed".into() })),
-    ];
-    bodies
-        .into_iter()
-        .enumerate()
-        .map(|(i, (sender, body))| Envelope { mission: "urban".into(), sender, seq: 1000 + i as u64, t: 0.7, body })
-        .collect()
+    samples::samples().into_iter().map(samples::sealed).collect()
 }
 
 /// One structural mutation of `input`.
@@ -144,7 +104,7 @@ fn fuzz_decode(seed: u64, inputs: u64) -> Tally {
     let samples: Vec<Vec<u8>> = envelopes().iter().map(encode).collect();
     let mut rng = Rng(seed);
     let mut tally = Tally::default();
-    let mut gate = Gate::new("urban");
+    let mut gate = Gate::new("urban-7");
     let channels = [Channel::Sense, Channel::Done, Channel::Control];
     for _ in 0..inputs {
         let pick = rng.below(samples.len());

@@ -28,7 +28,6 @@ struct InFlight {
     /// The physics step it was sent at.
     sent: u64,
     from: usize,
-    to: usize,
     msg: Broadcast,
 }
 
@@ -39,7 +38,8 @@ pub struct Radio {
     range: f64,
     seed: u64,
     dt: f64,
-    in_flight: Vec<InFlight>,
+    /// Per listener, what is on its way to it.
+    in_flight: Vec<Vec<InFlight>>,
     /// Per link (sender, listener): in a run of losses.
     bursting: BTreeMap<(usize, usize), bool>,
     /// Per link: the sending step of the newest broadcast heard.
@@ -87,7 +87,10 @@ impl Radio {
             }
             let delay = self.comm.delay + self.comm.jitter * draw(1).uniform();
             let arrive = step + (delay / self.dt).round() as u64;
-            self.in_flight.push(InFlight { arrive, sent: step, from, to, msg: msg.clone() });
+            if self.in_flight.len() <= to {
+                self.in_flight.resize_with(listeners.len(), Vec::new);
+            }
+            self.in_flight[to].push(InFlight { arrive, sent: step, from, msg: msg.clone() });
         }
     }
 
@@ -109,16 +112,10 @@ impl Radio {
     /// `step` and has arrived by it, in sender order, oldest first. A broadcast older than one
     /// already heard from the same sender is late and dropped.
     pub fn take(&mut self, step: u64, to: usize) -> Vec<Broadcast> {
-        let mut ready = Vec::new();
-        let mut i = 0;
-        while i < self.in_flight.len() {
-            let f = &self.in_flight[i];
-            if f.to == to && f.arrive <= step && f.sent < step {
-                ready.push(self.in_flight.swap_remove(i));
-            } else {
-                i += 1;
-            }
-        }
+        let Some(queue) = self.in_flight.get_mut(to) else { return Vec::new() };
+        let (mut ready, waiting): (Vec<InFlight>, Vec<InFlight>) =
+            std::mem::take(queue).into_iter().partition(|f| f.arrive <= step && f.sent < step);
+        *queue = waiting;
         ready.sort_by_key(|f| (f.from, f.sent));
         let mut heard = Vec::with_capacity(ready.len());
         for f in ready {
@@ -137,7 +134,9 @@ impl Radio {
     /// UAV `to` stops listening (its agent is gone): what is on its way to it is dropped, and a
     /// restarted agent starts afresh.
     pub fn forget(&mut self, to: usize) {
-        self.in_flight.retain(|f| f.to != to);
+        if let Some(queue) = self.in_flight.get_mut(to) {
+            queue.clear();
+        }
         self.newest.retain(|(_, l), _| *l != to);
     }
 }
