@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use app::choices::{CommArgs, PlannerArg, Planning};
+use app::choices::{CommArgs, PlannerArg, Planning, ShowArgs};
 use app::clock::WallClock;
 use app::store;
 use clap::Args;
@@ -383,6 +383,7 @@ fn fly_planners(
                 planning: Planning { planner, solver: None, seed },
                 comm: CommArgs::default(),
                 threads: None,
+                show: ShowArgs::default(),
             };
             let flown = fly_processes(&a.config, uavs, &dir, &args)?;
             if flown.interrupted {

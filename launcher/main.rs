@@ -15,6 +15,7 @@ mod compare;
 mod generate;
 mod mission;
 mod network;
+mod replay;
 mod seeds;
 mod solvers;
 mod track;
@@ -54,6 +55,8 @@ enum Command {
     Network(network::NetworkArgs),
     /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
     Solvers(solvers::SolversArgs),
+    /// Serve a recorded run (run.mcap) in the live view's page: play, pause, seek, speed.
+    Replay(replay::ReplayArgs),
     /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
     Trajectory(trajectory::TrajectoryArgs),
     /// Fly Corke's quadrotor along one tau-G trajectory (same arguments) and report the tracking errors.
@@ -116,6 +119,7 @@ fn main() -> ExitCode {
         Some(Command::Compare(a)) => compare::run_cmd(&a),
         Some(Command::Generate(a)) => generate::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Network(a)) => network::run_cmd(&a).map(|()| ExitCode::SUCCESS),
+        Some(Command::Replay(a)) => replay::run(&a),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Track(a)) => track::run(&a).map(|()| ExitCode::SUCCESS),

@@ -8,8 +8,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, anyhow};
-use app::choices::{CommArgs, Planning};
+use app::choices::{CommArgs, Planning, ShowArgs};
 use app::clock::WallClock;
+use app::show::Show;
 use app::store;
 use clap::Args;
 use planner::Party;
@@ -48,6 +49,40 @@ pub struct MissionArgs {
     /// processes: world-sim's physics); default one per core. Results do not depend on it.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    #[command(flatten)]
+    pub show: ShowArgs,
+}
+
+/// The in-process run's watch: the progress bar, the recording, the view.
+struct Watching<'a> {
+    bar: &'a mut Bar,
+    show: &'a mut Show,
+    failed: Option<app::show::ShowError>,
+}
+
+impl world::Watch for Watching<'_> {
+    fn progress(&mut self, p: &Progress) {
+        self.bar.show(p);
+    }
+    fn wants_frames(&self) -> bool {
+        self.show.active()
+    }
+    fn map(&mut self, map: results::scene::SceneMap) {
+        if let Err(e) = self.show.map(&map) {
+            self.failed = Some(e);
+        }
+    }
+    fn frame(&mut self, frame: results::scene::Frame) {
+        self.show.frame(frame);
+    }
+}
+
+/// `--view ADDR`, checked by binding it (a busy port or an address that is not this machine's
+/// fails here, before anything starts), with a port of 0 turned into a free one (world-sim
+/// serves what it is told).
+fn resolve_view(addr: &str) -> Result<String, Failure> {
+    let l = std::net::TcpListener::bind(addr).map_err(|e| Failure::Usage(format!("--view {addr}: {e}")))?;
+    Ok(l.local_addr()?.to_string())
 }
 
 /// The launcher's `-v`/`-q`, passed on to world-sim and the agents it starts.
@@ -100,14 +135,30 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         return Err(Failure::Usage(format!("--speed {x}: must be a positive factor")));
     }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
+    let view = a.show.view.as_deref().map(resolve_view).transpose()?;
     if a.in_process {
+        std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+        let mut show =
+            Show::new(&out, !a.show.no_record, view.as_deref()).map_err(|e| Failure::Usage(e.to_string()))?;
+        if let Some(url) = show.url() {
+            tracing::info!("the live view is at {url}");
+        }
         let mut bar = Bar::new();
-        let result = world::run(mission.clone(), a.options(uavs), &WallClock::new(), &mut |p| bar.show(p))
+        let mut watching = Watching { bar: &mut bar, show: &mut show, failed: None };
+        let result = world::run_watched(mission.clone(), a.options(uavs), &WallClock::new(), &mut watching)
             .map_err(|e| Failure::Usage(e.to_string()))?;
+        if let Some(e) = watching.failed.take() {
+            return Err(Failure::Other(e.into()));
+        }
         bar.finish();
+        show.finish().map_err(|e| Failure::Other(e.into()))?;
         store::write_run(&out, &mission, &result.metrics, &result.recorder.samples)?;
         crate::emit(&summary(&result.metrics, &out))?;
         return Ok(exit_for(&result.metrics, true));
+    }
+    let a = &MissionArgs { show: ShowArgs { view, ..a.show.clone() }, ..a.clone() };
+    if let Some(v) = &a.show.view {
+        tracing::info!("the live view is at http://{v}/ once world-sim is up");
     }
     let flown = fly_processes(config, uavs, &out, a)?;
     crate::emit(&summary(&flown.metrics, &out))?;
@@ -210,6 +261,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     ];
     wargs.extend(zenoh_config("world-sim.json5"));
     wargs.extend(a.comm.to_args());
+    wargs.extend(a.show.to_args());
     if let Some(n) = a.threads {
         wargs.extend(["--threads".into(), n.to_string()]);
     }

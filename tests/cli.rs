@@ -214,3 +214,52 @@ fn generate_writes_a_config_check_accepts_and_refuses_what_it_cannot_make() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn replay_and_view_refuse_what_they_cannot_serve_with_a_clear_error() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let launcher = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let d = dir.to_str().unwrap();
+    let (code, err) = launcher(&["replay", d]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("run.mcap") && err.contains("no recording"), "{err}");
+    std::fs::write(dir.join("run.mcap"), b"garbage").unwrap();
+    let (code, err) = launcher(&["replay", d]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("run.mcap") && err.contains("not an MCAP recording"), "{err}");
+    // A real recording, then an instant it does not hold and an address that is none.
+    let run = dir.join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["--uavs", "3", "configs/crossing.toml", "--in-process", "--out", run.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (code, err) = launcher(&["replay", run.to_str().unwrap(), "--at", "99"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--at 99") && err.contains("from 0 to 22"), "{err}");
+    let (code, err) = launcher(&["replay", run.to_str().unwrap(), "--view", "nowhere"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--view nowhere"), "{err}");
+    let (code, err) = launcher(&["--uavs", "3", "configs/crossing.toml", "--in-process", "--view", "256.1.1.1:80"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--view 256.1.1.1:80"), "{err}");
+    // --no-record leaves no recording.
+    let bare = dir.join("bare");
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["--uavs", "3", "configs/crossing.toml", "--in-process", "--no-record", "--out", bare.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(bare.join("metrics.json").exists() && !bare.join("run.mcap").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -36,8 +36,26 @@ fn urban_multi_process_is_safe_exact_and_identical_to_in_process() {
     let dir = scratch("urban");
     let mp = dir.join("mp");
     let ip = dir.join("ip");
-    let o = launcher(&["--uavs", "5", "configs/urban.toml", "--out", mp.to_str().unwrap()], Duration::from_secs(300));
+    // Watched live by a browser that takes the page's websocket and then never reads: it is
+    // dropped, never waited for, and changes nothing.
+    let port = free_port();
+    let stalled = std::thread::spawn(move || {
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < Duration::from_secs(60) {
+            if let Ok((ws, _)) = tungstenite::connect(format!("ws://127.0.0.1:{port}/ws")) {
+                return Some(ws);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        None
+    });
+    let view = format!("127.0.0.1:{port}");
+    let o = launcher(
+        &["--uavs", "5", "configs/urban.toml", "--out", mp.to_str().unwrap(), "--view", &view],
+        Duration::from_secs(300),
+    );
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stalled.join().unwrap().is_some(), "the browser got the view's websocket");
     let m = metrics(&mp);
     assert_eq!(m["agents"].as_array().unwrap().len(), 5);
     let pids: BTreeSet<u64> = m["agents"].as_array().unwrap().iter().map(|a| a["pid"].as_u64().unwrap()).collect();
@@ -57,6 +75,12 @@ fn urban_multi_process_is_safe_exact_and_identical_to_in_process() {
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(comparable(metrics(&mp)), comparable(metrics(&ip)));
     assert_eq!(std::fs::read(mp.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+    // And records the same frames.
+    let (a, b) =
+        (app::recording::read(&mp.join("run.mcap")).unwrap(), app::recording::read(&ip.join("run.mcap")).unwrap());
+    assert_eq!(a.map, b.map);
+    assert!(a.frames.len() > 2000);
+    assert!(a.frames == b.frames, "the recordings' frames are identical");
     // world-sim draws the same figures the in-process run does.
     for fig in ["tracks", "separation", "uav1", "buildings", "speeds", "tracking_cost"] {
         for ext in ["png", "svg"] {

@@ -8,9 +8,10 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use app::choices::{CommArgs, Planning};
+use app::choices::{CommArgs, Planning, ShowArgs};
 use app::door::{Door, Refused};
 use app::log::Repeats;
+use app::show::Show;
 use app::{cli, net, store};
 use clap::{Parser, ValueEnum};
 use proto::{Body, Channel, Control, Keys, Sender, Sense, Stamp};
@@ -57,6 +58,9 @@ struct Args {
     /// Threads for the vehicles of a physics step; default one per core (results do not depend on it).
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// run.mcap in --out, and the live view.
+    #[command(flatten)]
+    show: ShowArgs,
     #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
     clock: ClockKind,
     /// Real-time speed factor (with --clock realtime).
@@ -145,6 +149,20 @@ async fn run(args: Args) -> Result<ExitCode> {
         }
     };
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let mut show = match Show::new(&args.out, !args.show.no_record, args.show.view.as_deref()) {
+        Ok(s) => s,
+        Err(e) => {
+            error!("{e}");
+            return Ok(ExitCode::from(cli::USAGE));
+        }
+    };
+    if let Some(url) = show.url() {
+        info!("the live view is at {url}");
+    }
+    if show.active() {
+        ls.watch();
+        show.map(&ls.scene_map())?;
+    }
     let ids: Vec<u32> = ls.world().mission().uavs[..args.uavs].iter().map(|u| u.id).collect();
     let mut net = Net::open(&args, &keys, &ids).await?;
     let mut fleet = Fleet::new(ids);
@@ -160,6 +178,9 @@ async fn run(args: Args) -> Result<ExitCode> {
         send_senses(&mut net, &mut ls, &fleet).await?;
         let answers = gather(&mut net, &mut ls, &mut fleet, &args, &mut stop).await;
         apply(&mut ls, answers, &mut unbuildable);
+        if let Some(frame) = ls.frame() {
+            show.frame(frame);
+        }
         if args.progress && t >= next_progress {
             next_progress = t + 1.0;
             // One JSON line per simulated second: the launcher reads it back as `results::Progress`.
@@ -197,6 +218,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     result.metrics.agents = fleet.pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
     let m = &result.metrics;
     store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;
+    show.finish().context("finishing the recording")?;
     info!(
         "{reason} at t = {:.1} s; collisions {} UAV-UAV, {} UAV-building; min separation {:.3} m; results in {}",
         m.sim_time_s,

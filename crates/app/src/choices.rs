@@ -181,3 +181,31 @@ impl CommArgs {
         out
     }
 }
+
+/// What a run shows as it goes: `run.mcap` in the results folder, and the live view.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Args)]
+pub struct ShowArgs {
+    /// Serve the live view at ADDR (host:port; port 0 picks a free one) and print its URL.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_VIEW)]
+    pub view: Option<String>,
+    /// Do not write run.mcap.
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+/// Where `--view` serves without an address.
+pub const DEFAULT_VIEW: &str = "127.0.0.1:8080";
+
+impl ShowArgs {
+    /// The same choices as world-sim's arguments.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut args = Vec::new();
+        if let Some(v) = &self.view {
+            args.extend(["--view".to_string(), v.clone()]);
+        }
+        if self.no_record {
+            args.push("--no-record".into());
+        }
+        args
+    }
+}

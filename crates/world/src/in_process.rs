@@ -11,7 +11,7 @@ use results::{Progress, RunMode};
 use scenario::Mission;
 
 use crate::lockstep::Lockstep;
-use crate::run::{RunOptions, RunResult};
+use crate::run::{RunOptions, RunResult, Watch};
 use crate::world::WorldError;
 
 /// Flies `mission` in this process with the planner `opts` names. Solve and wall times come from
@@ -20,7 +20,17 @@ pub fn run(
     mission: Mission,
     opts: RunOptions,
     clock: &dyn Clock,
-    progress: &mut dyn FnMut(&Progress),
+    mut progress: &mut dyn FnMut(&Progress),
+) -> Result<RunResult, WorldError> {
+    run_watched(mission, opts, clock, &mut progress)
+}
+
+/// [`run`], with `watch` following it (progress, and the scene if it takes it).
+pub fn run_watched(
+    mission: Mission,
+    opts: RunOptions,
+    clock: &dyn Clock,
+    watch: &mut dyn Watch,
 ) -> Result<RunResult, WorldError> {
     let wall0 = clock.now();
     let mut ls = Lockstep::new(mission, opts)?;
@@ -37,6 +47,10 @@ pub fn run(
         (0..ls.world().len()).map(|i| Brain::new(opts.planner, &m, i, opts.solver, seed)).collect();
     if opts.record_problems {
         brains.iter_mut().for_each(Brain::record_problems);
+    }
+    if watch.wants_frames() {
+        ls.watch();
+        watch.map(ls.scene_map());
     }
     let mut next_progress = 0.0;
     loop {
@@ -59,9 +73,12 @@ pub fn run(
                 let _ = ls.apply(i, outcome);
             }
         }
+        if let Some(frame) = ls.frame() {
+            watch.frame(frame);
+        }
         if t >= next_progress {
             next_progress = t + 1.0;
-            progress(&ls.progress());
+            watch.progress(&ls.progress());
         }
         if !ls.advance() {
             break;

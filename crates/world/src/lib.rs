@@ -13,13 +13,14 @@ mod metrics;
 mod radio;
 mod record;
 mod run;
+mod scene;
 mod world;
 
 pub use disturbance::{Channel, Draw, Weather, believed};
-pub use in_process::run;
+pub use in_process::{run, run_watched};
 pub use lockstep::Lockstep;
 pub use metrics::solve_times;
 pub use radio::Radio;
 pub use record::{Arrival, Recorder, TrackingTerms};
-pub use run::{AgentFailure, RunOptions, RunResult};
+pub use run::{AgentFailure, RunOptions, RunResult, Watch};
 pub use world::{SCAN_RAYS, World, WorldError};

@@ -11,6 +11,7 @@
 use brain::{Broadcast, Fly, Outcome, Sensed};
 use glam::DVec3;
 use planner::{Plan, PlanError};
+use results::scene::{Event, Frame, SceneMap};
 use results::{FailedAgent, Progress, RunMode};
 use scenario::Mission;
 use vehicle::Reference;
@@ -19,6 +20,7 @@ use crate::metrics::{Tally, build};
 use crate::radio::Radio;
 use crate::record::Recorder;
 use crate::run::{RunOptions, RunResult};
+use crate::scene::SceneLog;
 use crate::world::{World, WorldError};
 
 /// A mission being flown in lockstep.
@@ -33,6 +35,8 @@ pub struct Lockstep {
     opts: RunOptions,
     failed: Vec<Option<f64>>,
     radio: Radio,
+    /// What a viewer needs since its last frame, once someone watches.
+    scene: Option<SceneLog>,
 }
 
 impl Lockstep {
@@ -56,6 +60,7 @@ impl Lockstep {
             opts,
             failed: vec![None; n],
             radio,
+            scene: None,
         })
     }
 
@@ -92,6 +97,31 @@ impl Lockstep {
         self.radio.take(self.world.steps(), i)
     }
 
+    /// From now on the lockstep keeps what a viewer needs between frames (`frame`).
+    pub fn watch(&mut self) {
+        if self.scene.is_none() {
+            self.scene = Some(SceneLog::new(self.world.len()));
+        }
+    }
+
+    /// What does not change during the run, for a viewer.
+    pub fn scene_map(&self) -> SceneMap {
+        crate::scene::map(&self.world, self.radio_range(), self.end_time())
+    }
+
+    fn radio_range(&self) -> f64 {
+        let m = &self.world.mission().config;
+        m.comm.range.unwrap_or(m.params.r_comm)
+    }
+
+    /// This instant as a viewer sees it, with what happened since the last frame (after `watch`;
+    /// take it once every outcome of the instant is applied).
+    pub fn frame(&mut self) -> Option<Frame> {
+        let r_comm = self.radio_range();
+        let scene = self.scene.as_mut()?;
+        Some(scene.frame(&self.world, &self.recorder, &self.failed, r_comm))
+    }
+
     /// Every UAV's true position, None for one whose agent is gone (it does not listen).
     fn listeners(&self) -> Vec<Option<DVec3>> {
         (0..self.world.len()).map(|j| self.failed[j].is_none().then(|| self.world.vehicle(j).state().p)).collect()
@@ -102,7 +132,8 @@ impl Lockstep {
     /// returned as the error; the vehicle keeps its previous plan.
     pub fn apply(&mut self, i: usize, outcome: Outcome) -> Result<(), PlanError> {
         let mut rebuilt = Ok(());
-        if self.failed[i].is_none() {
+        let live = self.failed[i].is_none();
+        if live {
             match &outcome.fly {
                 Some(Fly::Plan(msg)) => match Plan::from_params(&msg.segments) {
                     Ok(plan) => {
@@ -126,6 +157,11 @@ impl Lockstep {
         if rebuilt.is_err() {
             self.tally.messages.malformed += 1;
         }
+        if let Some(scene) = &mut self.scene
+            && live
+        {
+            scene.outcome(&self.world, i, &outcome, outcome.fly.is_some() && rebuilt.is_ok());
+        }
         let uav = self.world.mission().uavs[i].id;
         self.tally.add(i, uav, Outcome { fly: None, ..outcome });
         rebuilt
@@ -142,6 +178,10 @@ impl Lockstep {
         self.tally.failed.push(FailedAgent { uav: self.world.mission().uavs[i].id, t_s: t, rejoined_s: None });
         let here = self.world.vehicle(i).state().p;
         self.world.hold(i, Reference::hover(here));
+        let uav = self.world.mission().uavs[i].id;
+        if let Some(scene) = &mut self.scene {
+            scene.event(Event::Lost { uav });
+        }
     }
 
     /// Whether UAV `i`'s agent failed, and when.
@@ -156,6 +196,9 @@ impl Lockstep {
             let (uav, t) = (self.world.mission().uavs[i].id, self.world.time());
             if let Some(f) = self.tally.failed.iter_mut().rev().find(|f| f.uav == uav) {
                 f.rejoined_s = Some(t);
+            }
+            if let Some(scene) = &mut self.scene {
+                scene.event(Event::Rejoined { uav });
             }
         }
     }

@@ -2,7 +2,8 @@
 
 use brain::SolveSample;
 use planner::{PlannerKind, SolverKind};
-use results::Metrics;
+use results::scene::{Frame, SceneMap};
+use results::{Metrics, Progress};
 
 use crate::record::Recorder;
 
@@ -49,4 +50,23 @@ pub struct RunResult {
     pub solves: Vec<SolveSample>,
     /// With `RunOptions::record_problems`: every local problem as posed, in order.
     pub problems: Vec<planner::RecordedProblem>,
+}
+
+/// Who follows a run as it goes: the progress bar, a recording, a live view.
+pub trait Watch {
+    /// About every simulated second.
+    fn progress(&mut self, _progress: &Progress) {}
+    /// Whether it takes the scene: then `map` hears once, `frame` at every sensing instant.
+    fn wants_frames(&self) -> bool {
+        false
+    }
+    fn map(&mut self, _map: SceneMap) {}
+    fn frame(&mut self, _frame: Frame) {}
+}
+
+/// A progress callback is a watch that takes no frames.
+impl<F: FnMut(&Progress)> Watch for F {
+    fn progress(&mut self, progress: &Progress) {
+        self(progress)
+    }
 }

@@ -111,6 +111,11 @@ impl World {
         self.plans[i].as_ref()
     }
 
+    /// The DMPC track vehicle `i` follows, if any.
+    pub fn dmpc(&self, i: usize) -> Option<&DmpcTrack> {
+        self.dmpc[i].as_ref()
+    }
+
     /// From now on vehicle `i` follows `plan`.
     pub fn set_plan(&mut self, i: usize, plan: Plan) {
         self.plans[i] = Some(plan);
