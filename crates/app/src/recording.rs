@@ -4,7 +4,7 @@
 //! Channels (times are simulated time, ns from the mission's start; the `world` frame is east,
 //! north, up):
 //! - `/scene` (`foxglove.SceneUpdate`): buildings once; every instant each UAV as a sphere of
-//!   R_safe coloured by its state, its radio links and open conflicts; each plan as it starts;
+//!   R_safe coloured by its state, open conflicts; the radio links every second; each plan as it starts;
 //! - `/tf` (`foxglove.FrameTransform`): `world` to `uav<id>` for every UAV, every instant;
 //! - `/uav/<id>/stats` (JSON): speed, closest neighbour, tracking error, for the Plot panel;
 //! - `/events` (`foxglove.Log`): replans with their reason, arrivals, unresolved conflicts,
@@ -160,15 +160,19 @@ impl Recording {
             });
         }
         let by_id: BTreeMap<u32, P3> = frame.uavs.iter().map(|u| (u.id, u.p)).collect();
-        let link_points: Vec<P3> = frame.links.iter().flat_map(|[a, b]| [by_id[a], by_id[b]]).collect();
-        let mut links = line(&link_points, rgba(0.6, 0.6, 0.6, 0.35), 0.05);
-        links.r#type = line_primitive::Type::LineList as i32;
-        entities.push(SceneEntity {
-            frame_id: "world".into(),
-            id: "links".into(),
-            lines: vec![links],
-            ..Default::default()
-        });
+        if let Some(pairs) = &frame.links {
+            // Replaced when the frame takes them again (every second).
+            let link_points: Vec<P3> =
+                pairs.iter().filter_map(|[a, b]| Some([*by_id.get(a)?, *by_id.get(b)?])).flatten().collect();
+            let mut links = line(&link_points, rgba(0.6, 0.6, 0.6, 0.35), 0.05);
+            links.r#type = line_primitive::Type::LineList as i32;
+            entities.push(SceneEntity {
+                frame_id: "world".into(),
+                id: "links".into(),
+                lines: vec![links],
+                ..Default::default()
+            });
+        }
         self.open.retain(|c| c.open_at(frame.t));
         self.open.extend(frame.conflicts.iter().copied());
         let open = &self.open;

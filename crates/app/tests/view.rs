@@ -28,7 +28,7 @@ fn snapshot(t: f64) -> results::scene::Snapshot {
         uavs: vec![],
         bodies: vec![],
         plans: vec![],
-        links: vec![],
+        links: None,
         conflicts: vec![],
         collisions: vec![],
         events: vec![],

@@ -61,8 +61,9 @@ pub struct Frame {
     pub bodies: Vec<BodyFrame>,
     /// Plans that started flying since the previous frame (a view keeps the newest per UAV).
     pub plans: Vec<PlanLine>,
-    /// Pairs within radio range (a < b): who can hear whom.
-    pub links: Vec<[u32; 2]>,
+    /// Pairs within radio range (a < b): who can hear whom. Taken every [`LINKS_EVERY`] s
+    /// (None in between: the last still stands), as there are up to N^2 / 2 of them.
+    pub links: Option<Vec<[u32; 2]>>,
     /// Conflicts the planners reported unresolved since the previous frame.
     pub conflicts: Vec<ConflictMark>,
     /// Pairs closer than the collision radius now.
@@ -214,6 +215,8 @@ pub struct Snapshot {
     pub frame: Frame,
     /// Each UAV's plan in force.
     pub current_plans: Vec<PlanLine>,
+    /// The radio links last taken.
+    pub links: Vec<[u32; 2]>,
     /// Each UAV's recent track, oldest first.
     pub trails: Vec<Trail>,
     /// Unresolved conflicts whose predicted instant is still ahead (or just past).
@@ -263,6 +266,8 @@ pub enum ViewCommand {
     Speed { speed: f32 },
 }
 
+/// How often a frame takes the radio links, s.
+pub const LINKS_EVERY: f64 = 1.0;
 /// How far back a trail reaches, s, and how often it takes a point.
 pub const TRAIL_SECONDS: f64 = 30.0;
 pub const TRAIL_EVERY: f64 = 0.5;
@@ -275,6 +280,7 @@ const CONFLICT_LINGER: f64 = 2.0;
 #[derive(Debug, Clone)]
 pub struct Scene {
     plans: BTreeMap<u32, PlanLine>,
+    links: Vec<[u32; 2]>,
     trails: BTreeMap<u32, VecDeque<P3>>,
     next_trail: f64,
     conflicts: Vec<ConflictMark>,
@@ -295,6 +301,7 @@ impl Scene {
     pub fn new() -> Scene {
         Scene {
             plans: BTreeMap::new(),
+            links: Vec::new(),
             trails: BTreeMap::new(),
             next_trail: f64::NEG_INFINITY,
             conflicts: Vec::new(),
@@ -310,6 +317,9 @@ impl Scene {
         let t = frame.t;
         for plan in &frame.plans {
             self.plans.insert(plan.uav, plan.clone());
+        }
+        if let Some(links) = &frame.links {
+            self.links = links.clone();
         }
         if t >= self.next_trail {
             self.next_trail = t + TRAIL_EVERY;
@@ -351,6 +361,7 @@ impl Scene {
         Some(Snapshot {
             frame,
             current_plans: self.plans.values().cloned().collect(),
+            links: self.links.clone(),
             trails: self.trails.iter().map(|(&uav, p)| Trail { uav, points: p.iter().copied().collect() }).collect(),
             open_conflicts: self.conflicts.clone(),
             recent: self.recent.iter().copied().collect(),
@@ -385,7 +396,7 @@ mod tests {
             } else {
                 vec![]
             },
-            links: vec![],
+            links: None,
             conflicts: vec![],
             collisions: vec![],
             events: vec![Event::Replanned { uav: 1, reason: Reason::Initial }],

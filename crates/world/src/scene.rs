@@ -3,7 +3,8 @@
 
 use glam::DVec3;
 use results::scene::{
-    BodyFrame, BodyKind, ConflictMark, Event, Frame, Goal, PlanLine, SceneMap, UavFrame, UavMap, UavState, cm, p3,
+    BodyFrame, BodyKind, ConflictMark, Event, Frame, Goal, LINKS_EVERY, PlanLine, SceneMap, UavFrame, UavMap, UavState,
+    cm, p3,
 };
 use scenario::{BuildingSpec, Task};
 
@@ -26,6 +27,8 @@ pub(crate) struct SceneLog {
     conflict_until: Vec<f64>,
     arrivals_seen: usize,
     colliding: Vec<[u32; 2]>,
+    /// When the links are taken next.
+    next_links: f64,
     /// The version of each UAV's plan last drawn (a plan is broadcast again unchanged).
     drawn: Vec<Option<u32>>,
 }
@@ -40,6 +43,7 @@ impl SceneLog {
             conflict_until: vec![f64::NEG_INFINITY; n],
             arrivals_seen: 0,
             colliding: Vec::new(),
+            next_links: f64::NEG_INFINITY,
             drawn: vec![None; n],
         }
     }
@@ -90,6 +94,10 @@ impl SceneLog {
         let r_collision = m.config.params.r_collision;
         let ps: Vec<DVec3> = (0..n).map(|i| world.vehicle(i).state().p).collect();
         let mut closest = vec![f64::INFINITY; n];
+        let take_links = t >= self.next_links;
+        if take_links {
+            self.next_links = t + LINKS_EVERY;
+        }
         let (mut links, mut colliding) = (Vec::new(), Vec::new());
         for a in 0..n {
             for b in a + 1..n {
@@ -97,7 +105,7 @@ impl SceneLog {
                 closest[a] = closest[a].min(d);
                 closest[b] = closest[b].min(d);
                 let pair = [m.uavs[a].id, m.uavs[b].id];
-                if d <= r_comm {
+                if take_links && d <= r_comm {
                     links.push(pair);
                 }
                 if d < r_collision {
@@ -168,7 +176,7 @@ impl SceneLog {
             uavs,
             bodies: intruders.chain(targets).collect(),
             plans: std::mem::take(&mut self.plans),
-            links,
+            links: take_links.then_some(links),
             conflicts: std::mem::take(&mut self.conflicts),
             collisions: colliding,
             events: std::mem::take(&mut self.events),
