@@ -37,16 +37,23 @@ pub struct GenerateArgs {
     pub out: Option<PathBuf>,
 }
 
+impl KindArg {
+    /// The generator's kind (`shell` only for a swap).
+    pub fn kind(self, shell: bool) -> Kind {
+        match self {
+            KindArg::Swap => Kind::Swap { shell },
+            KindArg::Grid => Kind::Grid,
+            KindArg::Forest => Kind::Forest,
+            KindArg::Corridor => Kind::Corridor,
+        }
+    }
+}
+
 pub fn run(a: &GenerateArgs) -> Result<(), Failure> {
     if a.shell && a.kind != KindArg::Swap {
         return Err(Failure::Usage("--shell: only a swap has a shell".into()));
     }
-    let kind = match a.kind {
-        KindArg::Swap => Kind::Swap { shell: a.shell },
-        KindArg::Grid => Kind::Grid,
-        KindArg::Forest => Kind::Forest,
-        KindArg::Corridor => Kind::Corridor,
-    };
+    let kind = a.kind.kind(a.shell);
     let text = generate(kind, a.uavs, a.seed).map_err(|e| match e {
         scenario::generate::GenerateError::Count(_) => Failure::Usage(e.to_string()),
         other => Failure::Other(other.into()),

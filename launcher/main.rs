@@ -16,6 +16,7 @@ mod generate;
 mod mission;
 mod network;
 mod replay;
+mod scale;
 mod seeds;
 mod solvers;
 mod track;
@@ -53,6 +54,8 @@ enum Command {
     Generate(generate::GenerateArgs),
     /// The mission in process over a grid of radio losses and delays, per planner: collisions, separation, arrivals.
     Network(network::NetworkArgs),
+    /// Generated missions at growing N, in process and as processes: scale.json and the scale curves' figure.
+    Scale(scale::ScaleArgs),
     /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
     Solvers(solvers::SolversArgs),
     /// Serve a recorded run (run.mcap) in the live view's page: play, pause, seek, speed.
@@ -120,6 +123,7 @@ fn main() -> ExitCode {
         Some(Command::Generate(a)) => generate::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Network(a)) => network::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Replay(a)) => replay::run(&a),
+        Some(Command::Scale(a)) => scale::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Track(a)) => track::run(&a).map(|()| ExitCode::SUCCESS),

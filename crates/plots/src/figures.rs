@@ -783,3 +783,75 @@ fn cost_ratio<DB: DrawingBackend>(area: &Area<DB>, runs: &[&Run]) -> Result<(), 
     out.push(("whole mission".to_string(), r, paint(r)));
     bars(area, &title, "cost ratio", &out, Some(1.0))
 }
+
+/// One curve of a scale panel: its label, colour and points (N, value).
+type Curve = (String, RGBColor, Vec<(f64, f64)>);
+
+/// The scale curves (`launcher scale`): real-time factor, local solve times and broadcasts heard
+/// per agent against the number of UAVs, in process and as processes, on log axes.
+pub(crate) fn scale<DB: DrawingBackend>(root: &Area<DB>, points: &[results::scale::ScalePoint]) -> Result<(), String> {
+    use results::RunMode;
+    root.fill(&WHITE).err_text()?;
+    let panels = root.split_evenly((1, 3));
+    let n_max = points.iter().map(|p| p.uavs).max().unwrap_or(10) as f64;
+    let by_mode = |mode: RunMode, f: fn(&results::scale::ScalePoint) -> f64| -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> = points.iter().filter(|p| p.mode == mode).map(|p| (p.uavs as f64, f(p))).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        v
+    };
+    let (ip, mp) = (color(0), color(1));
+    let rtf: Vec<Curve> = vec![
+        ("in process".into(), ip, by_mode(RunMode::InProcess, |p| p.real_time_factor)),
+        ("as processes".into(), mp, by_mode(RunMode::MultiProcess, |p| p.real_time_factor)),
+    ];
+    let solve: Vec<Curve> = vec![
+        ("median, in process".into(), ip, by_mode(RunMode::InProcess, |p| p.solve_median_ms)),
+        ("p99, in process".into(), color(2), by_mode(RunMode::InProcess, |p| p.solve_p99_ms)),
+        ("median, processes".into(), mp, by_mode(RunMode::MultiProcess, |p| p.solve_median_ms)),
+        ("p99, processes".into(), color(3), by_mode(RunMode::MultiProcess, |p| p.solve_p99_ms)),
+    ];
+    let heard: Vec<Curve> = vec![
+        ("heard, in process".into(), ip, by_mode(RunMode::InProcess, |p| p.heard_per_agent)),
+        ("sent, in process".into(), color(2), by_mode(RunMode::InProcess, |p| p.sent_per_agent)),
+    ];
+    let targets = [(1.0, "1x"), (5.0, "5x")];
+    scale_panel(&panels[0], "Real-time factor", "simulated s per wall s", n_max, &rtf, &targets)?;
+    scale_panel(&panels[1], "Local solve time", "ms", n_max, &solve, &[])?;
+    scale_panel(&panels[2], "Broadcasts per agent", "messages over the run", n_max, &heard, &[])
+}
+
+fn scale_panel<DB: DrawingBackend>(
+    area: &Area<DB>,
+    title: &str,
+    y_desc: &str,
+    n_max: f64,
+    curves: &[Curve],
+    targets: &[(f64, &str)],
+) -> Result<(), String> {
+    let values = curves.iter().flat_map(|c| c.2.iter().map(|p| p.1)).chain(targets.iter().map(|t| t.0));
+    let (lo, hi) = values.filter(|v| *v > 0.0).fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() { (lo / 2.0, hi * 2.0) } else { (0.1, 10.0) };
+    let mut entries: Vec<Entry> =
+        curves.iter().filter(|c| !c.2.is_empty()).map(|c| (c.0.clone(), c.1, false)).collect();
+    entries.extend(targets.iter().map(|t| (format!("target {}", t.1), RGBColor(120, 120, 120), true)));
+    let area = with_legend(area, &entries)?;
+    let mut chart = ChartBuilder::on(&area)
+        .caption(title, caption_style())
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(65)
+        .build_cartesian_2d((5.0..n_max * 1.5).log_scale(), (lo..hi).log_scale())
+        .err_text()?;
+    chart.configure_mesh().x_desc("UAVs").y_desc(y_desc).light_line_style(GRID).draw().err_text()?;
+    for (_, c, pts) in curves {
+        chart.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2))).err_text()?;
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled()))).err_text()?;
+    }
+    for &(v, _) in targets {
+        let grey = RGBColor(120, 120, 120);
+        chart
+            .draw_series(DashedLineSeries::new(vec![(5.0, v), (n_max * 1.5, v)], 10, 6, grey.stroke_width(2)))
+            .err_text()?;
+    }
+    Ok(())
+}

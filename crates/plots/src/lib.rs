@@ -130,6 +130,32 @@ fn render(kind: figures::Kind, mission: &Mission, runs: &[&Run]) -> Result<Figur
     Ok(Figure { name, caption: kind.caption(runs), svg, png })
 }
 
+/// The scale curves of `launcher scale` (`scale.png`, `scale.svg`).
+pub fn scale(points: &[results::scale::ScalePoint]) -> Result<Figure, PlotError> {
+    font()?;
+    if points.is_empty() {
+        return Err(PlotError::NoRuns);
+    }
+    let name = "scale";
+    let (w, h) = (1800, 520);
+    let draw_err = |message: String| PlotError::Draw { figure: name, message };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        figures::scale(&root, points).map_err(draw_err)?;
+        root.present().map_err(|e| draw_err(e.to_string()))?;
+    }
+    let mut rgb = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        figures::scale(&root, points).map_err(draw_err)?;
+        root.present().map_err(|e| draw_err(e.to_string()))?;
+    }
+    let png = encode_png(&rgb, w, h).map_err(|e| PlotError::Encode { figure: name, message: e.to_string() })?;
+    let caption = "Real-time factor, local solve times and broadcasts per agent against the number of UAVs".to_string();
+    Ok(Figure { name, caption, svg, png })
+}
+
 fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, png::EncodingError> {
     let mut out = Vec::new();
     {

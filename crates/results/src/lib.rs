@@ -5,6 +5,7 @@
 //! is what the README's metrics table documents; [`SCHEMA_VERSION`] changes whenever one does.
 
 mod metrics;
+pub mod scale;
 pub mod scene;
 mod track;
 

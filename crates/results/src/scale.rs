@@ -1,0 +1,49 @@
+//! One point of a scale curve: a generated mission flown with N UAVs, in process or as processes
+//! (`launcher scale` writes them to `scale.json` and reads them back for the figure).
+
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::{Metrics, RunMode};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScalePoint {
+    pub uavs: usize,
+    pub mode: RunMode,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall second.
+    pub real_time_factor: f64,
+    pub solve_median_ms: f64,
+    pub solve_p99_ms: f64,
+    /// Broadcasts taken per agent over the run.
+    pub heard_per_agent: f64,
+    pub sent_per_agent: f64,
+    pub collisions: u32,
+    pub min_separation_m: Option<f64>,
+    /// The worst error at any 4D arrival.
+    pub max_arrival_error_m: f64,
+    pub max_arrival_error_mps: f64,
+}
+
+impl ScalePoint {
+    pub fn new(m: &Metrics) -> ScalePoint {
+        let n = m.uavs.max(1) as f64;
+        let c = &m.collisions;
+        let worst = |f: fn(&crate::ArrivalMetric) -> f64| m.arrivals.iter().map(f).fold(0.0, f64::max);
+        ScalePoint {
+            uavs: m.uavs,
+            mode: m.mode,
+            sim_time_s: m.sim_time_s,
+            wall_time_s: m.wall_time_s,
+            real_time_factor: if m.wall_time_s > 0.0 { m.sim_time_s / m.wall_time_s } else { 0.0 },
+            solve_median_ms: m.local_solve_ms.median,
+            solve_p99_ms: m.local_solve_ms.p99,
+            heard_per_agent: m.messages.received as f64 / n,
+            sent_per_agent: m.messages.sent as f64 / n,
+            collisions: c.uav_uav + c.uav_obstacle + c.uav_ground + c.uav_intruder,
+            min_separation_m: m.min_separation_m,
+            max_arrival_error_m: worst(|a| a.max_position_error_m),
+            max_arrival_error_mps: worst(|a| a.max_velocity_error_mps),
+        }
+    }
+}

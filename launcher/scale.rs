@@ -1,0 +1,101 @@
+//! `launcher scale`: generated missions flown at growing N, in process and as processes; the
+//! curves (real-time factor, local solve times, broadcasts per agent) as `scale.json` and a figure.
+
+use std::path::PathBuf;
+
+use app::choices::{CommArgs, Planning, ShowArgs};
+use app::clock::WallClock;
+use app::store;
+use clap::Args;
+use results::scale::ScalePoint;
+use scenario::generate::generate;
+use world::RunOptions;
+
+use crate::Failure;
+use crate::generate::KindArg;
+use crate::mission::{MissionArgs, fly_processes};
+
+#[derive(Debug, Args)]
+pub struct ScaleArgs {
+    /// UAV counts to fly in process.
+    #[arg(long, value_delimiter = ',', default_value = "10,25,50,100")]
+    pub in_process: Vec<usize>,
+    /// UAV counts to fly as world-sim and one agent process each (lockstep); 0 for none.
+    #[arg(long, value_delimiter = ',', default_value = "10,25,50")]
+    pub processes: Vec<usize>,
+    /// The generated mission (see `launcher generate`).
+    #[arg(long, value_enum, default_value_t = KindArg::Grid)]
+    pub kind: KindArg,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Where the configs, the runs, scale.json and scale.png/.svg go.
+    #[arg(long, value_name = "DIR", default_value = "runs/scale")]
+    pub out: PathBuf,
+}
+
+pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Failure::Other(anyhow::anyhow!("creating {}: {e}", a.out.display())))?;
+    let name = format!("{:?}", a.kind).to_lowercase();
+    let config = |n: usize| -> Result<PathBuf, Failure> {
+        let text = generate(a.kind.kind(false), n, a.seed).map_err(|e| Failure::Usage(e.to_string()))?;
+        let path = a.out.join(format!("{name}{n}.toml"));
+        std::fs::write(&path, text).map_err(|e| Failure::Other(anyhow::anyhow!("writing {}: {e}", path.display())))?;
+        Ok(path)
+    };
+    let mut points = Vec::new();
+    for &n in a.in_process.iter().filter(|&&n| n > 0) {
+        let path = config(n)?;
+        let mission = app::cli::load_mission(&path)?;
+        tracing::info!("{name}{n}: in process");
+        let r = world::run(mission, RunOptions::new(planner::PlannerKind::TauG, n), &WallClock::new(), &mut |_| {})
+            .map_err(|e| Failure::Usage(e.to_string()))?;
+        points.push(ScalePoint::new(&r.metrics));
+    }
+    for &n in a.processes.iter().filter(|&&n| n > 0) {
+        let path = config(n)?;
+        let dir = a.out.join(format!("{name}{n}-processes"));
+        tracing::info!("{name}{n}: as {n} agent processes");
+        let args = MissionArgs {
+            config: Some(path.clone()),
+            uavs: Some(n),
+            out: Some(dir.clone()),
+            speed: None,
+            in_process: false,
+            secure: false,
+            planning: Planning { planner: app::choices::PlannerArg::Taug, solver: None, seed: None },
+            comm: CommArgs::default(),
+            threads: None,
+            show: ShowArgs { view: None, no_record: true },
+        };
+        let flown = fly_processes(&path, n, &dir, &args)?;
+        if flown.interrupted {
+            return Err(Failure::Other(anyhow::anyhow!("interrupted at {n} UAVs as processes")));
+        }
+        points.push(ScalePoint::new(&flown.metrics));
+    }
+    store::write_json(&a.out.join("scale.json"), &points)?;
+    let figure = plots::scale(&points).map_err(|e| Failure::Other(e.into()))?;
+    store::write_figures(&a.out, &[figure])?;
+    let mut text = String::from(
+        "| UAVs | mode | simulated | wall | x real time | solve median / p99 | heard per agent | collisions | worst arrival |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for p in &points {
+        text.push_str(&format!(
+            "| {} | {} | {:.0} s | {:.1} s | {:.1}x | {:.2} / {:.1} ms | {:.0} | {} | {:.1} mm, {:.1} mm/s |\n",
+            p.uavs,
+            p.mode.as_str(),
+            p.sim_time_s,
+            p.wall_time_s,
+            p.real_time_factor,
+            p.solve_median_ms,
+            p.solve_p99_ms,
+            p.heard_per_agent,
+            p.collisions,
+            p.max_arrival_error_m * 1e3,
+            p.max_arrival_error_mps * 1e3,
+        ));
+    }
+    text.push_str(&format!("\n{}: scale.json, scale.png, scale.svg\n", a.out.display()));
+    crate::emit(&text)
+}
