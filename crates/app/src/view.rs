@@ -22,6 +22,8 @@ pub const SEND_EVERY: Duration = Duration::from_millis(50);
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 /// How long a request's head may take to arrive.
 const READ_TIMEOUT: Duration = Duration::from_secs(5);
+/// Connections served at once (each has a thread); more are closed at once.
+pub const MAX_CONNECTIONS: usize = 32;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ViewError {
@@ -43,6 +45,7 @@ struct Hub {
     changed: Condvar,
     commands: Mutex<Vec<ViewCommand>>,
     clients: AtomicUsize,
+    connections: AtomicUsize,
 }
 
 /// A view being served.
@@ -114,12 +117,21 @@ fn to_json(msg: &ViewMessage) -> String {
 fn accept(listener: TcpListener, hub: Arc<Hub>) {
     for stream in listener.incoming() {
         let Ok(stream) = stream else { continue };
+        if hub.connections.load(Ordering::Relaxed) >= MAX_CONNECTIONS {
+            tracing::debug!("view: {MAX_CONNECTIONS} connections already; one more closed");
+            continue;
+        }
+        hub.connections.fetch_add(1, Ordering::Relaxed);
         let h = hub.clone();
-        let _ = std::thread::Builder::new().name("view-client".into()).spawn(move || {
+        let spawned = std::thread::Builder::new().name("view-client".into()).spawn(move || {
             if let Err(e) = client(stream, &h) {
                 tracing::debug!("view: a browser left: {e}");
             }
+            h.connections.fetch_sub(1, Ordering::Relaxed);
         });
+        if spawned.is_err() {
+            hub.connections.fetch_sub(1, Ordering::Relaxed);
+        }
     }
 }
 

@@ -115,3 +115,26 @@ fn a_browser_that_stops_reading_is_dropped_and_publishing_never_waits() {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+#[test]
+fn a_flood_of_idle_connections_is_bounded_and_the_page_comes_back() {
+    let view = View::serve("127.0.0.1:0").unwrap();
+    let addr = view.url().trim_start_matches("http://").trim_end_matches('/').to_string();
+    let idle: Vec<TcpStream> =
+        (0..app::view::MAX_CONNECTIONS + 8).map(|_| TcpStream::connect(&addr).unwrap()).collect();
+    // Each idle connection gives up on its request within the read timeout; then the page is served.
+    let t0 = Instant::now();
+    loop {
+        let mut s = TcpStream::connect(&addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let _ = write!(s, "GET / HTTP/1.1\r\nHost: {addr}\r\n\r\n");
+        let mut text = String::new();
+        let _ = s.read_to_string(&mut text);
+        if text.starts_with("HTTP/1.1 200 OK") {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "the page did not come back");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    drop(idle);
+}
