@@ -8,6 +8,8 @@ use std::path::PathBuf;
 use app::recording;
 use app::show::Show;
 use brain::NoClock;
+use foxglove::Decode;
+use foxglove::messages::{FrameTransform, Log, SceneUpdate};
 use planner::PlannerKind;
 use results::scene::{Frame, SceneMap};
 use scenario::Mission;
@@ -82,6 +84,28 @@ fn a_recording_has_foxglove_channels_every_instant_and_reads_back_into_the_same_
         }
         t.messages += 1;
         t.last = t.last.max(msg.log_time);
+        // Foxglove decodes what the SDK wrote: every protobuf message decodes as its schema.
+        match msg.channel.topic.as_str() {
+            "/scene" => {
+                let u = SceneUpdate::decode(&msg.data[..]).unwrap();
+                let uavs: Vec<_> = u.entities.iter().filter(|e| e.id.starts_with("uav/")).collect();
+                if msg.log_time > 0 || !uavs.is_empty() {
+                    assert_eq!(uavs.len(), 3, "a sphere per UAV at {} ns", msg.log_time);
+                    let size = uavs[0].spheres[0].size.unwrap();
+                    assert_eq!(size.x, 2.0 * m.config.params.r_safe, "the PAZ's diameter");
+                    assert!(uavs.iter().all(|e| e.frame_id == "world"));
+                }
+            }
+            "/tf" => {
+                let tf = FrameTransform::decode(&msg.data[..]).unwrap();
+                assert!(tf.parent_frame_id == "world" && tf.child_frame_id.starts_with("uav"), "{tf:?}");
+            }
+            "/events" => {
+                let log = Log::decode(&msg.data[..]).unwrap();
+                assert!(!log.message.is_empty() && log.name.starts_with("uav"));
+            }
+            _ => {}
+        }
     }
     let instants = watch.frames.len();
     let end = watch.frames.last().unwrap().t;
