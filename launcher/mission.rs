@@ -77,6 +77,13 @@ impl world::Watch for Watching<'_> {
     }
 }
 
+/// The live view ends with the run: say how to see it again.
+fn replay_hint(a: &MissionArgs, out: &Path) {
+    if a.show.view.is_some() && !a.show.no_record {
+        tracing::info!("the live view ended with the run; to watch it again: launcher replay {}", out.display());
+    }
+}
+
 /// `--view ADDR`, checked by binding it (a busy port or an address that is not this machine's
 /// fails here, before anything starts), with a port of 0 turned into a free one (world-sim
 /// serves what it is told).
@@ -154,6 +161,7 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         show.finish().map_err(|e| Failure::Other(e.into()))?;
         store::write_run(&out, &mission, &result.metrics, &result.recorder.samples)?;
         crate::emit(&summary(&result.metrics, &out))?;
+        replay_hint(a, &out);
         return Ok(exit_for(&result.metrics, true));
     }
     let a = &MissionArgs { show: ShowArgs { view, ..a.show.clone() }, ..a.clone() };
@@ -162,6 +170,7 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     }
     let flown = fly_processes(config, uavs, &out, a)?;
     crate::emit(&summary(&flown.metrics, &out))?;
+    replay_hint(a, &out);
     if flown.interrupted {
         tracing::warn!("interrupted; the results so far are in {}", out.display());
         return Ok(ExitCode::FAILURE);
