@@ -159,8 +159,8 @@ impl Recording {
                 ..Default::default()
             });
         }
-        let by_id: BTreeMap<u32, P3> = frame.uavs.iter().map(|u| (u.id, u.p)).collect();
         if let Some(pairs) = &frame.links {
+            let by_id: BTreeMap<u32, P3> = frame.uavs.iter().map(|u| (u.id, u.p)).collect();
             // Replaced when the frame takes them again (every second).
             let link_points: Vec<P3> =
                 pairs.iter().filter_map(|[a, b]| Some([*by_id.get(a)?, *by_id.get(b)?])).flatten().collect();

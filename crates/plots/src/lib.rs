@@ -112,22 +112,52 @@ fn render(kind: figures::Kind, mission: &Mission, runs: &[&Run]) -> Result<Figur
         return Err(PlotError::Empty { label: r.label });
     }
     let name = kind.name();
-    let (w, h) = kind.size(runs.len());
+    let (svg, png) = both(name, kind.size(runs.len()), &Paper { kind, mission, runs })?;
+    Ok(Figure { name, caption: kind.caption(runs), svg, png })
+}
+
+/// What one figure draws, on whichever backend.
+trait Drawing {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>;
+}
+
+struct Paper<'a> {
+    kind: figures::Kind,
+    mission: &'a Mission,
+    runs: &'a [&'a Run<'a>],
+}
+
+impl Drawing for Paper<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String> {
+        figures::draw(self.kind, root, self.mission, self.runs)
+    }
+}
+
+struct Scale<'a>(&'a [results::scale::ScalePoint]);
+
+impl Drawing for Scale<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String> {
+        figures::scale(root, self.0)
+    }
+}
+
+/// The same drawing as SVG text and as PNG bytes.
+fn both(name: &'static str, (w, h): (u32, u32), drawing: &impl Drawing) -> Result<(String, Vec<u8>), PlotError> {
     let draw_err = |message: String| PlotError::Draw { figure: name, message };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        figures::draw(kind, &root, mission, runs).map_err(draw_err)?;
+        drawing.draw(&root).map_err(draw_err)?;
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
     let mut rgb = vec![255u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        figures::draw(kind, &root, mission, runs).map_err(draw_err)?;
+        drawing.draw(&root).map_err(draw_err)?;
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
     let png = encode_png(&rgb, w, h).map_err(|e| PlotError::Encode { figure: name, message: e.to_string() })?;
-    Ok(Figure { name, caption: kind.caption(runs), svg, png })
+    Ok((svg, png))
 }
 
 /// The scale curves of `launcher scale` (`scale.png`, `scale.svg`).
@@ -137,21 +167,7 @@ pub fn scale(points: &[results::scale::ScalePoint]) -> Result<Figure, PlotError>
         return Err(PlotError::NoRuns);
     }
     let name = "scale";
-    let (w, h) = (1800, 520);
-    let draw_err = |message: String| PlotError::Draw { figure: name, message };
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        figures::scale(&root, points).map_err(draw_err)?;
-        root.present().map_err(|e| draw_err(e.to_string()))?;
-    }
-    let mut rgb = vec![255u8; w as usize * h as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        figures::scale(&root, points).map_err(draw_err)?;
-        root.present().map_err(|e| draw_err(e.to_string()))?;
-    }
-    let png = encode_png(&rgb, w, h).map_err(|e| PlotError::Encode { figure: name, message: e.to_string() })?;
+    let (svg, png) = both(name, (1800, 520), &Scale(points))?;
     let caption = "Real-time factor, local solve times and broadcasts per agent against the number of UAVs".to_string();
     Ok(Figure { name, caption, svg, png })
 }
