@@ -7,6 +7,11 @@
 //! length h with end values d0 and d1 the distance stays above `(d0 + d1 - w h) / 2`. Where that
 //! bound falls below the threshold the interval is bisected (a few levels: to under 2 ms), so a
 //! closest approach between samples is found, and elsewhere the samples alone certify.
+//!
+//! Before that, a coarse pass drops the neighbours that cannot come near (`relevant`): the same
+//! bound on intervals of about a second, from a tenth of the samples. A coarse interval's bound
+//! is never above the bound of a fine interval inside it, so a dropped neighbour could not have
+//! raised a conflict: the result is the one the full check gives (`conflict_among`).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -101,24 +106,24 @@ struct Track<'a> {
 /// The tracks of every neighbour and, if any, of the obstacles (points, solids and the ground as
 /// one distance), sampled at `times`. Obstacle distances are capped above `r` where they stop
 /// mattering.
+#[allow(clippy::too_many_arguments)]
 fn tracks<'a>(
     plan: &'a Plan,
     own_speed: f64,
-    neighbours: &'a [Neighbour],
+    neighbours: impl Iterator<Item = &'a Neighbour>,
     field: &'a Obstacles<'a>,
     times: &[f64],
+    here: &[DVec3],
     r: f64,
     dt: f64,
 ) -> Vec<Track<'a>> {
-    let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
     let mut out: Vec<Track<'a>> = neighbours
-        .iter()
         .map(|nb| Track {
             party: nb.party(),
             w: own_speed + nb.speed + nb.inflation.growth,
             samples: times
                 .iter()
-                .zip(&here)
+                .zip(here)
                 .map(|(&t, p)| nb.separation((nb.plan.state(t).p - *p).length(), t))
                 .collect(),
             distance: Box::new(move |t| nb.separation((nb.plan.state(t).p - plan.state(t).p).length(), t)),
@@ -136,9 +141,63 @@ fn tracks<'a>(
     out
 }
 
+/// The seconds between the samples of the coarse pass.
+const COARSE: f64 = 1.0;
+
+/// Which of `neighbours` may come closer than `r` to `plan` over `window`, by index: the
+/// certified bound of the conflict check on intervals of about `COARSE` s whose ends are samples
+/// of the fine check. A neighbour left out stays at least `r` away over the whole window.
+pub fn relevant(plan: &Plan, own_speed: f64, neighbours: &[Neighbour], window: Window, r: f64) -> Vec<usize> {
+    let times: Vec<f64> = window.times().collect();
+    let stride = coarse_stride(&times);
+    let here: Vec<DVec3> = coarse(&times, stride).map(|i| plan.state(times[i]).p).collect();
+    relevant_at(own_speed, neighbours, &times, stride, &here, r)
+}
+
+/// Every `stride`-th fine sample and the last.
+fn coarse(times: &[f64], stride: usize) -> impl Iterator<Item = usize> + '_ {
+    let last = times.len().saturating_sub(1);
+    (0..last).step_by(stride.max(1)).chain(std::iter::once(last))
+}
+
+fn coarse_stride(times: &[f64]) -> usize {
+    match times {
+        [a, b, ..] if b > a => ((COARSE / (b - a)).round() as usize).max(1),
+        _ => 1,
+    }
+}
+
+/// `relevant` with the own positions at the coarse samples (`here`, in `coarse` order).
+fn relevant_at(
+    own_speed: f64,
+    neighbours: &[Neighbour],
+    times: &[f64],
+    stride: usize,
+    here: &[DVec3],
+    r: f64,
+) -> Vec<usize> {
+    let idx: Vec<usize> = coarse(times, stride).collect();
+    (0..neighbours.len())
+        .filter(|&n| {
+            let nb = &neighbours[n];
+            let w = own_speed + nb.speed + nb.inflation.growth;
+            let d = |k: usize| nb.separation((nb.plan.state(times[idx[k]]).p - here[k]).length(), times[idx[k]]);
+            let mut before = d(0);
+            before < r
+                || (1..idx.len()).any(|k| {
+                    let now = d(k);
+                    let bound = (0.5 * (before + now - w * (times[idx[k]] - times[idx[k - 1]]))).min(before).min(now);
+                    before = now;
+                    bound < r
+                })
+        })
+        .collect()
+}
+
 /// The earliest predicted conflict of `plan` over `window` against neighbours' plans, obstacle
 /// points and known solids closer than `r_safe`, certified between samples; `None` when there is
-/// none. `own_speed` bounds the plan's speed (its exact maximum is best).
+/// none. `own_speed` bounds the plan's speed (its exact maximum is best). The neighbours that
+/// cannot come near are dropped first (`relevant`); the result is `conflict_among`'s.
 pub fn first_conflict(
     plan: &Plan,
     own_speed: f64,
@@ -148,9 +207,44 @@ pub fn first_conflict(
     window: Window,
     r_safe: f64,
 ) -> Option<Conflict> {
+    check(plan, own_speed, neighbours, obstacles, solids, window, r_safe, true)
+}
+
+/// `first_conflict` without the coarse pass: every neighbour sampled at every step.
+pub fn conflict_among(
+    plan: &Plan,
+    own_speed: f64,
+    neighbours: &[Neighbour],
+    obstacles: &[DVec3],
+    solids: &[Solid],
+    window: Window,
+    r_safe: f64,
+) -> Option<Conflict> {
+    check(plan, own_speed, neighbours, obstacles, solids, window, r_safe, false)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check(
+    plan: &Plan,
+    own_speed: f64,
+    neighbours: &[Neighbour],
+    obstacles: &[DVec3],
+    solids: &[Solid],
+    window: Window,
+    r_safe: f64,
+    prefilter: bool,
+) -> Option<Conflict> {
     let times: Vec<f64> = window.times().collect();
+    let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
     let field = Obstacles::new(obstacles, solids);
-    let tracks = tracks(plan, own_speed, neighbours, &field, &times, r_safe, window.dt);
+    let tracks = if prefilter {
+        let stride = coarse_stride(&times);
+        let coarse_here: Vec<DVec3> = coarse(&times, stride).map(|i| here[i]).collect();
+        let keep = relevant_at(own_speed, neighbours, &times, stride, &coarse_here, r_safe);
+        tracks(plan, own_speed, keep.iter().map(|&n| &neighbours[n]), &field, &times, &here, r_safe, window.dt)
+    } else {
+        tracks(plan, own_speed, neighbours.iter(), &field, &times, &here, r_safe, window.dt)
+    };
     // Interval by interval in time order; at the first with a conflict, the closest party.
     for i in 0..times.len().saturating_sub(1) {
         let mut found: Option<Conflict> = None;
@@ -200,7 +294,8 @@ pub fn clearance(
     let times: Vec<f64> = window.times().collect();
     let field = Obstacles::new(obstacles, solids);
     let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
-    for tr in tracks(plan, own_speed, neighbours, &field, &times, r, window.dt) {
+    let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
+    for tr in tracks(plan, own_speed, neighbours.iter(), &field, &times, &here, r, window.dt) {
         let mut seen = Seen::new();
         let mut min = tr.samples.first().copied().unwrap_or(f64::INFINITY);
         for i in 0..times.len().saturating_sub(1) {

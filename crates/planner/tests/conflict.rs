@@ -65,3 +65,83 @@ fn a_building_corner_between_samples_is_found() {
     let cl = clearance(&a, 6.0, &[], &[], &[corner], window, 1.5);
     assert!(cl.obstacle <= truth + 1e-9 && cl.obstacle > truth - 0.02, "{} vs {truth}", cl.obstacle);
 }
+
+/// A tiny deterministic stream for the random swarms below.
+struct Stream(u64);
+
+impl Stream {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (z ^ (z >> 31)) as f64 / u64::MAX as f64
+    }
+
+    fn within(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    fn point(&mut self, half: f64) -> [f64; 3] {
+        [self.within(-half, half), self.within(-half, half), self.within(-half, half)]
+    }
+
+    /// A tau-G plan from a random moving start to a random goal, started a little before 0.
+    fn plan(&mut self, half: f64) -> Option<Plan> {
+        let v0 = [self.within(-3.0, 3.0), self.within(-3.0, 3.0), self.within(-1.0, 1.0)];
+        let t = Trajectory::new(TrajectoryParams {
+            t_start: self.within(-2.0, 0.0),
+            duration: self.within(4.0, 14.0),
+            p0: self.point(half),
+            v0,
+            p_goal: self.point(half),
+            v_goal: [0.0; 3],
+            k: [self.within(0.1, 0.45), self.within(0.1, 0.45), self.within(0.1, 0.45)],
+        })
+        .ok()?;
+        Some(Plan::single(t))
+    }
+}
+
+#[test]
+fn the_coarse_pass_never_drops_a_neighbour_that_matters() {
+    // Dense random swarms (many near misses at the threshold): the check with the coarse pass
+    // finds exactly what the full check finds, and every neighbour that truly comes closer than
+    // r (sampled every 2 ms) is among the relevant ones.
+    let mut rng = Stream(7);
+    let (r, window) = (1.55, Window { t0: 0.0, length: 8.0, dt: 0.1 });
+    let (mut dropped, mut near, mut conflicts) = (0, 0, 0);
+    for case in 0..600 {
+        let half = if case % 2 == 0 { 8.0 } else { 30.0 };
+        let Some(own) = rng.plan(half) else { continue };
+        let own_speed = own.max_speed();
+        let mut neighbours: Vec<Neighbour> =
+            (0..12u32).filter_map(|id| rng.plan(half).map(|p| Neighbour::new(id + 2, p, 1.0))).collect();
+        // One predicted body with a growing margin, as the sensed ones are.
+        if let Some(p) = rng.plan(half) {
+            let mut body = Neighbour::new(99, p, 1.0);
+            body.inflation = planner::Inflation { body: true, radius: 0.3, growth: 0.5, since: -0.5, cap: 2.0 };
+            neighbours.push(body);
+        }
+        let fast = first_conflict(&own, own_speed, &neighbours, &[], &[], window, r);
+        let full = planner::conflict_among(&own, own_speed, &neighbours, &[], &[], window, r);
+        assert_eq!(fast, full, "case {case}");
+        conflicts += usize::from(full.is_some());
+        let keep = planner::relevant(&own, own_speed, &neighbours, window, r);
+        dropped += neighbours.len() - keep.len();
+        for (n, nb) in neighbours.iter().enumerate() {
+            let closest = (0..=4000)
+                .map(|i| {
+                    let t = i as f64 * 2e-3;
+                    nb.separation(nb.plan.state(t).p.distance(own.state(t).p), t)
+                })
+                .fold(f64::INFINITY, f64::min);
+            if closest < r {
+                near += 1;
+                assert!(keep.contains(&n), "case {case}: neighbour {n} comes within {closest} m but was dropped");
+            }
+        }
+    }
+    // The swarms did test something: near misses, conflicts, and neighbours dropped.
+    assert!(near > 80 && conflicts > 80 && dropped > 3000, "near {near}, conflicts {conflicts}, dropped {dropped}");
+}
