@@ -167,6 +167,13 @@ fn coarse_stride(times: &[f64]) -> usize {
     }
 }
 
+/// `relevant` with the own positions at every fine sample (`here`).
+fn relevant_near(own_speed: f64, neighbours: &[Neighbour], times: &[f64], here: &[DVec3], r: f64) -> Vec<usize> {
+    let stride = coarse_stride(times);
+    let coarse_here: Vec<DVec3> = coarse(times, stride).map(|i| here[i]).collect();
+    relevant_at(own_speed, neighbours, times, stride, &coarse_here, r)
+}
+
 /// `relevant` with the own positions at the coarse samples (`here`, in `coarse` order).
 fn relevant_at(
     own_speed: f64,
@@ -238,9 +245,7 @@ fn check(
     let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
     let field = Obstacles::new(obstacles, solids);
     let tracks = if prefilter {
-        let stride = coarse_stride(&times);
-        let coarse_here: Vec<DVec3> = coarse(&times, stride).map(|i| here[i]).collect();
-        let keep = relevant_at(own_speed, neighbours, &times, stride, &coarse_here, r_safe);
+        let keep = relevant_near(own_speed, neighbours, &times, &here, r_safe);
         tracks(plan, own_speed, keep.iter().map(|&n| &neighbours[n]), &field, &times, &here, r_safe, window.dt)
     } else {
         tracks(plan, own_speed, neighbours.iter(), &field, &times, &here, r_safe, window.dt)
@@ -281,7 +286,9 @@ impl Clearance {
     }
 }
 
-/// The certified clearance of `plan` over `window`, refined wherever it is below `r`.
+/// The certified clearance of `plan` over `window`, refined wherever it is below `r`. Below `r`
+/// it is a certified lower bound; `r` or more says only "at least `r`": the neighbours that cannot
+/// come within `r` are left out (`relevant`), so `closest` is one that can, if any.
 pub fn clearance(
     plan: &Plan,
     own_speed: f64,
@@ -295,7 +302,9 @@ pub fn clearance(
     let field = Obstacles::new(obstacles, solids);
     let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
     let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
-    for tr in tracks(plan, own_speed, neighbours.iter(), &field, &times, &here, r, window.dt) {
+    let keep = relevant_near(own_speed, neighbours, &times, &here, r);
+    let kept = keep.iter().map(|&n| &neighbours[n]);
+    for tr in tracks(plan, own_speed, kept, &field, &times, &here, r, window.dt) {
         let mut seen = Seen::new();
         let mut min = tr.samples.first().copied().unwrap_or(f64::INFINITY);
         for i in 0..times.len().saturating_sub(1) {

@@ -129,6 +129,8 @@ fn the_coarse_pass_never_drops_a_neighbour_that_matters() {
         conflicts += usize::from(full.is_some());
         let keep = planner::relevant(&own, own_speed, &neighbours, window, r);
         dropped += neighbours.len() - keep.len();
+        let cl = clearance(&own, own_speed, &neighbours, &[], &[], window, r);
+        let mut truth = f64::INFINITY;
         for (n, nb) in neighbours.iter().enumerate() {
             let closest = (0..=4000)
                 .map(|i| {
@@ -136,10 +138,16 @@ fn the_coarse_pass_never_drops_a_neighbour_that_matters() {
                     nb.separation(nb.plan.state(t).p.distance(own.state(t).p), t)
                 })
                 .fold(f64::INFINITY, f64::min);
+            truth = truth.min(closest);
             if closest < r {
                 near += 1;
                 assert!(keep.contains(&n), "case {case}: neighbour {n} comes within {closest} m but was dropped");
             }
+        }
+        // The clearance is certified below r, and "at least r" never hides a closer approach.
+        assert!(cl.neighbour <= truth + 1e-9 || (cl.neighbour >= r && truth >= r), "case {case}: {cl:?}, {truth}");
+        if truth < r {
+            assert!(cl.neighbour < r, "case {case}");
         }
     }
     // The swarms did test something: near misses, conflicts, and neighbours dropped.
