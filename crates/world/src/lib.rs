@@ -10,6 +10,7 @@ mod disturbance;
 mod in_process;
 mod lockstep;
 mod metrics;
+mod near;
 mod radio;
 mod record;
 mod run;

@@ -6,6 +6,7 @@ use glam::DVec3;
 use results::{BuildingAt, IntruderAt, PairAt, Sample, TrackPoint, UavAt};
 use scenario::TaskKind;
 
+use crate::near::Sweep;
 use crate::world::World;
 
 /// The error of one UAV at one of its arrival times.
@@ -43,7 +44,10 @@ pub struct Recorder {
     pub uav_intruder_collisions: u32,
     /// Per UAV, per intruder.
     intruder_in_collision: Vec<bool>,
-    pair_in_collision: Vec<bool>,
+    /// The pairs (i < j) closer than r_collision at the last step, sorted.
+    pairs_in_collision: Vec<(usize, usize)>,
+    /// Scratch for the pairs a sweep finds.
+    near: Vec<usize>,
     obstacle_in_collision: Vec<bool>,
     pub arrivals: Vec<Arrival>,
     pending: Vec<Vec<(usize, f64)>>,
@@ -103,7 +107,8 @@ impl Recorder {
             min_intruder_at: None,
             uav_intruder_collisions: 0,
             intruder_in_collision: vec![false; n * world.mission().intruders.len()],
-            pair_in_collision: vec![false; n * n],
+            pairs_in_collision: Vec::new(),
+            near: Vec::new(),
             obstacle_in_collision: vec![false; n],
             arrivals: Vec::new(),
             pending,
@@ -128,6 +133,13 @@ impl Recorder {
         let t = world.time();
         let m = world.mission();
         let ids: Vec<u32> = m.uavs[..n].iter().map(|u| u.id).collect();
+        // Only pairs nearer than the smallest separation so far (or than r_collision) can change
+        // what is recorded: the sweep finds them all, and the pairs are taken in index order as
+        // a pass over every pair would take them.
+        let sweep = Sweep::new((0..n).map(|i| world.vehicle(i).state().p));
+        let reach = self.min_separation.max(self.r_collision);
+        let mut near = std::mem::take(&mut self.near);
+        let mut colliding = Vec::new();
         for i in 0..n {
             let pi = world.vehicle(i).state().p;
             // The ground: z = 0, NED.
@@ -155,17 +167,19 @@ impl Recorder {
                 }
                 self.intruder_in_collision[slot] = hit;
             }
-            for j in i + 1..n {
+            sweep.within(i, reach, &mut near);
+            for &j in near.iter().filter(|&&j| j > i) {
                 let d = pi.distance(world.vehicle(j).state().p);
                 if d < self.min_separation {
                     self.min_separation = d;
                     self.min_separation_at = Some(PairAt { t_s: t, uavs: [ids[i], ids[j]] });
                 }
-                let hit = d < self.r_collision;
-                if hit && !self.pair_in_collision[i * n + j] {
-                    self.uav_uav_collisions += 1;
+                if d < self.r_collision {
+                    if self.pairs_in_collision.binary_search(&(i, j)).is_err() {
+                        self.uav_uav_collisions += 1;
+                    }
+                    colliding.push((i, j));
                 }
-                self.pair_in_collision[i * n + j] = hit;
             }
             while let Some(&(task, at)) = self.pending[i].last() {
                 if t + 1e-9 < at {
@@ -185,6 +199,8 @@ impl Recorder {
                 }
             }
         }
+        self.pairs_in_collision = colliding;
+        self.near = near;
         // Buildings at 100 Hz: parry queries cost more than the pair distances.
         if world.steps().is_multiple_of(10) {
             for (i, &id) in ids.iter().enumerate() {
@@ -214,6 +230,8 @@ impl Recorder {
         let m = world.mission();
         let v_max = m.config.params.v_max;
         let mut uavs = Vec::with_capacity(n);
+        let sweep = Sweep::new((0..n).map(|i| world.vehicle(i).state().p));
+        let mut near = std::mem::take(&mut self.near);
         for i in 0..n {
             let s = world.vehicle(i).state();
             let r = world.reference(i, t);
@@ -231,12 +249,11 @@ impl Recorder {
             let speed = over * over * dt;
             self.speed_excess[i] += speed;
             let mut conflict = 0.0;
-            for j in 0..n {
-                if j != i {
-                    let d = s.p.distance(world.vehicle(j).state().p);
-                    if d < self.r_safe {
-                        conflict += (self.r_safe - d).powi(2) * dt;
-                    }
+            sweep.within(i, self.r_safe, &mut near);
+            for &j in &near {
+                let d = s.p.distance(world.vehicle(j).state().p);
+                if d < self.r_safe {
+                    conflict += (self.r_safe - d).powi(2) * dt;
                 }
             }
             self.conflict_integral[i] += conflict;
@@ -268,6 +285,7 @@ impl Recorder {
                 self.formation_samples += 1;
             }
         }
+        self.near = near;
         self.samples.push(Sample { t, uavs });
     }
 }
