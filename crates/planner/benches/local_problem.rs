@@ -1,4 +1,5 @@
-//! Time per local problem (one SQP or PSO solve) with 0, 2, 4 and 8 neighbours.
+//! Time per local problem (one SQP or PSO solve) with 0, 2, 4 and 8 neighbours (and SQP with 48,
+//! as in a swarm, most of them far).
 //!
 //! Two geometries: `free`, neighbours flying in formation 4 m apart beside the own path
 //! (the common case: in range, weighing in, no conflict), and `crossing`, neighbours
@@ -87,7 +88,7 @@ fn bench(b: Bencher, solver: SolverKind, nbs: Vec<Neighbour>) {
     });
 }
 
-#[divan::bench(args = [0, 2, 4, 8])]
+#[divan::bench(args = [0, 2, 4, 8, 48])]
 fn sqp_free(b: Bencher, n: usize) {
     bench(b, SolverKind::Sqp, beside(n));
 }

@@ -463,6 +463,8 @@ impl Prepared<'_> {
         let mut min_nb = (f64::INFINITY, zero);
         let mut min_ob = (f64::INFINITY, zero);
         let k = this.neighbours.len();
+        // Each neighbour's centre distance at the previous sample.
+        let mut before_len = vec![f64::INFINITY; k];
         let mut last: Option<Jet> = None;
         // The derivative of the distance between a segment and the origin along its ends'.
         let chord_gradient = |c: DVec3, m: f64, t: f64, da: &[DVec3; DIM], db: &[DVec3; DIM]| -> [f64; DIM] {
@@ -484,13 +486,20 @@ impl Prepared<'_> {
                 let rel = *q - p;
                 // A body's margin grows with time: the interval's end has the larger.
                 let inflation = nb.inflation.at(t);
-                let d = rel.length() - inflation;
+                let len = rel.length();
+                let d = len - inflation;
+                let prev_len = std::mem::replace(&mut before_len[n], len);
                 match &last {
                     Some(lj) => {
                         let before = self.neighbour_positions[(i - 1) * k + n] - lj.p;
-                        let (m, st, c) = closest_to_origin(before, rel);
-                        if m - inflation < min_nb.0 {
-                            min_nb = (m - inflation, chord_gradient(c, m, st, &neg(&lj.dp), &neg(&j.dp)));
+                        // The chord is within half its length of an end: when that keeps it
+                        // beyond the smallest distance so far, it cannot be the new one.
+                        let spare = prev_len.min(len) - inflation - min_nb.0 - 1e-9;
+                        if !(spare > 0.0 && 4.0 * spare * spare >= (rel - before).length_squared()) {
+                            let (m, st, c) = closest_to_origin(before, rel);
+                            if m - inflation < min_nb.0 {
+                                min_nb = (m - inflation, chord_gradient(c, m, st, &neg(&lj.dp), &neg(&j.dp)));
+                            }
                         }
                     }
                     None if d < min_nb.0 => {
