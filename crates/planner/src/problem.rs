@@ -324,18 +324,25 @@ impl Problem<'_> {
         let n = (window / s.sample_dt).ceil().max(1.0) as usize;
         let dt = window / n as f64;
         let times: Vec<f64> = (0..=n).map(|i| self.t0 + i as f64 * dt).collect();
-        let mut neighbour_positions = Vec::with_capacity(times.len() * self.neighbours.len());
+        let k = self.neighbours.len();
+        let mut neighbour_positions = Vec::with_capacity(times.len() * k);
         for &t in &times {
             for nb in self.neighbours {
                 neighbour_positions.push(nb.plan.state(t).p);
             }
         }
+        let neighbour_reach = neighbour_positions.iter().map(|q| q.distance(self.p0)).collect();
+        let neighbour_steps = (0..neighbour_positions.len())
+            .map(|m| if m < k { 0.0 } else { neighbour_positions[m].distance(neighbour_positions[m - k]) })
+            .collect();
         Prepared {
             problem: self,
             times,
             dt,
             window,
             neighbour_positions,
+            neighbour_reach,
+            neighbour_steps,
             field: Obstacles::new(self.obstacles, self.solids),
         }
     }
@@ -350,6 +357,11 @@ pub struct Prepared<'a> {
     window: f64,
     /// Row per sample time, one column per neighbour.
     neighbour_positions: Vec<DVec3>,
+    /// The same rows: each neighbour's distance from the start p0, and how far it moved since the
+    /// sample before (0 in the first row). With the plan's own distance from p0 they bound the
+    /// separation from below, which spares measuring the neighbours that are far.
+    neighbour_reach: Vec<f64>,
+    neighbour_steps: Vec<f64>,
     /// The obstacles, prepared for the many distance queries.
     field: Obstacles<'a>,
 }
@@ -478,14 +490,27 @@ impl Prepared<'_> {
             g
         };
         let neg = |d: &[DVec3; DIM]| -> [DVec3; DIM] { std::array::from_fn(|i| -d[i]) };
+        let mut last_p = this.p0;
         for (i, &t) in self.times.iter().enumerate() {
             let j = at(t);
             let p = j.p;
             let row = &self.neighbour_positions[i * k..(i + 1) * k];
+            // The own distance from p0 and the own step since the last sample.
+            let (out, step) = (p.distance(this.p0), p.distance(last_p));
+            last_p = p;
             for (n, (nb, q)) in this.neighbours.iter().zip(row).enumerate() {
-                let rel = *q - p;
                 // A body's margin grows with time: the interval's end has the larger.
                 let inflation = nb.inflation.at(t);
+                // Triangle inequality: the centres are at least `far` apart, and the chord from
+                // the last sample within half the two steps of one of its ends. Where that keeps
+                // the neighbour beyond R_safe and beyond the nearest so far, it changes nothing.
+                let far = self.neighbour_reach[i * k + n] - out;
+                let chord_far = far.min(before_len[n]) - 0.5 * (self.neighbour_steps[i * k + n] + step);
+                if far - inflation >= r && chord_far - inflation - 1e-9 >= min_nb.0 {
+                    before_len[n] = far;
+                    continue;
+                }
+                let rel = *q - p;
                 let len = rel.length();
                 let d = len - inflation;
                 let prev_len = std::mem::replace(&mut before_len[n], len);
