@@ -95,7 +95,7 @@ impl Bodies {
             let Some(plan) = constant_velocity(*ts, b.p, b.v, 60.0) else { continue };
             out.push(Neighbour {
                 id: u32::MAX - k as u32,
-                plan,
+                plan: std::sync::Arc::new(plan),
                 weight: 1.0,
                 speed: b.v.length(),
                 inflation: Inflation {

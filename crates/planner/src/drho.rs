@@ -37,6 +37,7 @@
 //!   conflict is reported (`Action::Unresolved`) with its instant and party.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -189,7 +190,7 @@ struct Observed {
 
 #[derive(Debug, Clone)]
 struct Known {
-    plan: Plan,
+    plan: Arc<Plan>,
     /// The plan's highest speed.
     speed: f64,
     position: DVec3,
@@ -354,15 +355,17 @@ impl Core {
         let changed = self.neighbours.get(&msg.id).is_none_or(|k| k.version != msg.version);
         // The same plan again (its rebroadcast) is not rebuilt; anything else is, and validated.
         let (plan, speed) = match self.neighbours.get(&msg.id) {
-            Some(k) if !changed && k.plan.params() == msg.segments => (k.plan.clone(), k.speed),
+            Some(k) if !changed && k.plan.segments().iter().map(|x| x.params()).eq(msg.segments.iter()) => {
+                (k.plan.clone(), k.speed)
+            }
             _ => {
                 let plan = Plan::from_params(&msg.segments)?;
                 let speed = plan.max_speed();
-                (plan, speed)
+                (Arc::new(plan), speed)
             }
         };
         if changed && msg.id < self.cfg.id {
-            let old = self.neighbours.get(&msg.id).map(|k| &k.plan);
+            let old = self.neighbours.get(&msg.id).map(|k| k.plan.as_ref());
             self.neighbour_replanned = true;
             if !self.neighbour_replanned_near {
                 let old = old.map(|o| (o, self.neighbours.get(&msg.id).map_or(0.0, |k| k.speed)));

@@ -1,6 +1,8 @@
 //! What a plan keeps clear of besides solids: a neighbour's plan, or a sensed body predicted
 //! ahead with its margin, and who a conflict is with.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use crate::plan::Plan;
@@ -19,7 +21,8 @@ pub enum Party {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Neighbour {
     pub id: u32,
-    pub plan: Plan,
+    /// Shared: the same heard plan goes into every tick's list.
+    pub plan: Arc<Plan>,
     pub weight: f64,
     /// The plan's highest speed (what the separation between samples is certified with), m/s.
     pub speed: f64,
@@ -31,7 +34,7 @@ pub struct Neighbour {
 impl Neighbour {
     pub fn new(id: u32, plan: Plan, weight: f64) -> Neighbour {
         let speed = plan.max_speed();
-        Neighbour { id, plan, weight, speed, inflation: Inflation::NONE }
+        Neighbour { id, plan: Arc::new(plan), weight, speed, inflation: Inflation::NONE }
     }
 
     /// The separation that counts at `t`: the distance between centres less the inflation.
