@@ -115,7 +115,8 @@ async fn run(args: Args) -> Result<ExitCode> {
     let p = args.planning;
     let brain = Brain::new(p.planner(), &mission, index, p.solver(), p.seed.unwrap_or(mission.config.mission.seed));
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
-    let session = args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY).await?;
+    let session =
+        args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY, u64::from(id)).await?;
     let (net, rx) = Net::open(session, &keys, id).await?;
     let mut agent = Agent {
         id,

@@ -14,7 +14,7 @@ use app::show::Show;
 use app::store;
 use clap::Args;
 use planner::Party;
-use results::{ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, Metrics, Progress};
+use results::{ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, Metrics, Progress, RunMode};
 use world::RunOptions;
 
 use crate::Failure;
@@ -152,8 +152,9 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         }
         let mut bar = Bar::new();
         let mut watching = Watching { bar: &mut bar, show: &mut show, failed: None };
-        let result = world::run_watched(mission.clone(), a.options(uavs), &WallClock::new(), &mut watching)
+        let mut result = world::run_watched(mission.clone(), a.options(uavs), &WallClock::new(), &mut watching)
             .map_err(|e| Failure::Usage(e.to_string()))?;
+        result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
         if let Some(e) = watching.failed.take() {
             return Err(Failure::Other(e.into()));
         }
@@ -582,6 +583,13 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         msg.out_of_range,
         msg.malformed
     );
+    if let Some(s) = m.startup_s {
+        say!(o, "{:<22} every agent ready {s:.2} s after world-sim started", "startup");
+    }
+    if let Some(mb) = m.world_peak_rss_mb {
+        let who = if m.mode == RunMode::InProcess { "this process" } else { "world-sim" };
+        say!(o, "{:<22} {mb:.1} MB peak resident ({who})", "memory");
+    }
     say!(o, "{:<22} {}", "results", out.display());
     o
 }

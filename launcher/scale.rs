@@ -48,8 +48,10 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
         let path = config(n)?;
         let mission = app::cli::load_mission(&path)?;
         tracing::info!("{name}{n}: in process");
-        let r = world::run(mission, RunOptions::new(planner::PlannerKind::TauG, n), &WallClock::new(), &mut |_| {})
+        app::usage::reset_peak();
+        let mut r = world::run(mission, RunOptions::new(planner::PlannerKind::TauG, n), &WallClock::new(), &mut |_| {})
             .map_err(|e| Failure::Usage(e.to_string()))?;
+        r.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
         points.push(ScalePoint::new(&r.metrics));
     }
     for &n in a.processes.iter().filter(|&&n| n > 0) {

@@ -119,6 +119,7 @@ fn main() -> ExitCode {
 }
 
 async fn run(args: Args) -> Result<ExitCode> {
+    let started = Instant::now();
     let mut mission = match cli::mission_or_exit(&args.config) {
         Ok(m) => m,
         Err(code) => return Ok(code),
@@ -168,6 +169,8 @@ async fn run(args: Args) -> Result<ExitCode> {
     let mut fleet = Fleet::new(ids);
     let (pids, mut stop) = wait_ready(&mut net, &mut ls, &fleet, &args).await?;
     fleet.pids = pids;
+    let startup = started.elapsed().as_secs_f64();
+    info!("{} agents ready {startup:.2} s after world-sim started", fleet.ids.len());
     let wall0 = Instant::now();
     let mut next_progress = 0.0;
     let mut unbuildable = Repeats::default();
@@ -216,6 +219,8 @@ async fn run(args: Args) -> Result<ExitCode> {
     let mission = ls.world().mission().clone();
     let mut result = ls.finish(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
     result.metrics.agents = fleet.pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
+    result.metrics.startup_s = Some(startup);
+    result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
     let m = &result.metrics;
     store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;
     show.finish().context("finishing the recording")?;

@@ -27,4 +27,5 @@ pub mod recording;
 pub mod secure;
 pub mod show;
 pub mod store;
+pub mod usage;
 pub mod view;

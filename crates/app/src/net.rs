@@ -91,11 +91,22 @@ impl ZenohArgs {
         })
     }
 
-    /// Opens the session, retrying every `every` until `within` has passed: a client may start
-    /// before the router it connects to listens. A configuration error fails at once.
-    pub async fn open_retrying(&self, default_mode: Mode, within: Duration, every: Duration) -> Result<zenoh::Session> {
+    /// Opens the session, retrying until `within` has passed: a client may start before the
+    /// router it connects to listens. The waits grow from `first` to `RETRY_CAP`, each drawn
+    /// between half and one and a half times its nominal length from `jitter` (a UAV's id), so
+    /// that hundreds of agents started together do not knock in step. A configuration error
+    /// fails at once.
+    pub async fn open_retrying(
+        &self,
+        default_mode: Mode,
+        within: Duration,
+        first: Duration,
+        jitter: u64,
+    ) -> Result<zenoh::Session> {
         let config = self.config(default_mode)?;
         let give_up = Instant::now() + within;
+        let mut draw = scenario::SplitMix::new(jitter);
+        let mut wait = first;
         loop {
             match zenoh::open(config.clone()).await.or_anyhow() {
                 Ok(s) => return Ok(s),
@@ -104,11 +115,17 @@ impl ZenohArgs {
                         format!("opening the Zenoh session (connect {:?}) for {} s", self.connect, within.as_secs_f64())
                     });
                 }
-                Err(_) => tokio::time::sleep(every).await,
+                Err(_) => {
+                    tokio::time::sleep(wait.mul_f64(draw.range(0.5, 1.5))).await;
+                    wait = (wait * 2).min(RETRY_CAP);
+                }
             }
         }
     }
 }
+
+/// The longest nominal wait between two attempts to open a session.
+pub const RETRY_CAP: Duration = Duration::from_secs(1);
 
 /// A subscriber callback that sends `wrap(sample)` into `tx`; a closed channel drops the sample.
 fn into_channel<E: Send + 'static>(

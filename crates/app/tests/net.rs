@@ -44,7 +44,7 @@ fn a_router_and_a_client_exchange_through_the_helpers() {
         let endpoint = format!("tcp/127.0.0.1:{}", free_port());
         let router = args(std::slice::from_ref(&endpoint), &[]).open(Mode::Router).await.unwrap();
         let client = args(&[], std::slice::from_ref(&endpoint))
-            .open_retrying(Mode::Client, Duration::from_secs(10), Duration::from_millis(50))
+            .open_retrying(Mode::Client, Duration::from_secs(10), Duration::from_millis(50), 1)
             .await
             .unwrap();
         let (tx, mut rx) = mpsc::unbounded_channel::<(String, Vec<u8>)>();
@@ -76,5 +76,23 @@ fn a_router_and_a_client_exchange_through_the_helpers() {
         assert!(!tokio::time::timeout(within, lrx.recv()).await.unwrap().unwrap(), "the token vanishes");
         let _ = client.close().await;
         let _ = router.close().await;
+    });
+}
+
+#[test]
+fn a_client_started_before_its_router_connects_once_it_listens() {
+    // The agents' start: the client knocks (with growing, jittered waits) until the router is up.
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    rt.block_on(async {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+        let client_args = args(&[], std::slice::from_ref(&endpoint));
+        let client = tokio::spawn(async move {
+            client_args.open_retrying(Mode::Client, Duration::from_secs(20), Duration::from_millis(20), 7).await
+        });
+        tokio::time::sleep(Duration::from_millis(600)).await;
+        assert!(!client.is_finished(), "no router yet: still knocking");
+        let _router = args(std::slice::from_ref(&endpoint), &[]).open(Mode::Router).await.unwrap();
+        let session = tokio::time::timeout(Duration::from_secs(15), client).await.expect("connected in time");
+        session.unwrap().expect("a session once the router listens");
     });
 }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 9;
+pub const SCHEMA_VERSION: u32 = 10;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -371,6 +371,12 @@ pub struct Metrics {
     pub seed: u64,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
+    /// As processes: from world-sim's start to every agent ready, s (not in `wall_time_s`);
+    /// None in process.
+    pub startup_s: Option<f64>,
+    /// The peak resident memory of the process that ran the world (the launcher in process,
+    /// world-sim as processes), MB; None where the system does not say (Linux's /proc does).
+    pub world_peak_rss_mb: Option<f64>,
     pub collisions: Collisions,
     /// None with a single UAV.
     pub min_separation_m: Option<f64>,

@@ -18,6 +18,12 @@ pub struct ScalePoint {
     /// Broadcasts taken per agent over the run.
     pub heard_per_agent: f64,
     pub sent_per_agent: f64,
+    /// As processes: world-sim's start to every agent ready, s.
+    #[serde(default)]
+    pub startup_s: Option<f64>,
+    /// The peak resident memory of the launcher (in process) or world-sim (as processes), MB.
+    #[serde(default)]
+    pub world_peak_rss_mb: Option<f64>,
     pub collisions: u32,
     pub min_separation_m: Option<f64>,
     /// The worst error at any 4D arrival.
@@ -40,6 +46,8 @@ impl ScalePoint {
             solve_p99_ms: m.local_solve_ms.p99,
             heard_per_agent: m.messages.received as f64 / n,
             sent_per_agent: m.messages.sent as f64 / n,
+            startup_s: m.startup_s,
+            world_peak_rss_mb: m.world_peak_rss_mb,
             collisions: c.uav_uav + c.uav_obstacle + c.uav_ground + c.uav_intruder,
             min_separation_m: m.min_separation_m,
             max_arrival_error_m: worst(|a| a.max_position_error_m),

@@ -27,4 +27,5 @@ pub use mission::{LegTime, Mission, TargetState, moving_slot};
 pub use path::{
     Leg, LegKind, Path, PathArc, PathError, PathSpec, PathState, SegmentSpec, Turn, rotate_offset, rotate_offset_rate,
 };
+pub use rng::SplitMix;
 pub use task::{Target, Task, TaskKind, Uav};

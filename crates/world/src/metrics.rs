@@ -248,6 +248,8 @@ pub(crate) fn build(
         seed,
         sim_time_s: world.time(),
         wall_time_s,
+        startup_s: None,
+        world_peak_rss_mb: None,
         collisions: Collisions {
             uav_uav: rec.uav_uav_collisions,
             uav_obstacle: rec.uav_obstacle_collisions,
