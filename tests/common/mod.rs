@@ -97,10 +97,10 @@ pub fn metrics(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap()
 }
 
-/// The metrics without what legitimately differs between runs: wall times, pids, mode.
+/// The metrics without what legitimately differs between runs: wall times, startup, memory, pids, mode.
 pub fn comparable(mut v: serde_json::Value) -> serde_json::Value {
     if let Some(m) = v.as_object_mut() {
-        for k in ["wall_time_s", "agents", "mode", "local_solve_ms", "planner_cpu"] {
+        for k in ["wall_time_s", "startup_s", "world_peak_rss_mb", "agents", "mode", "local_solve_ms", "planner_cpu"] {
             m.remove(k);
         }
     }

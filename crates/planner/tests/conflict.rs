@@ -3,6 +3,9 @@
 use planner::{Neighbour, Plan, Window, clearance, first_conflict};
 use taug::{Trajectory, TrajectoryParams};
 
+mod common;
+use common::Stream;
+
 /// Uniform motion from `p` with velocity `v` from t = 0 for 10 s (and on after).
 fn straight(p: [f64; 3], v: [f64; 3]) -> Plan {
     let end = [p[0] + 10.0 * v[0], p[1] + 10.0 * v[1], p[2] + 10.0 * v[2]];
@@ -64,43 +67,6 @@ fn a_building_corner_between_samples_is_found() {
     assert!(conflict.distance <= truth + 1e-9, "{conflict:?}");
     let cl = clearance(&a, 6.0, &[], &[], &[corner], window, 1.5);
     assert!(cl.obstacle <= truth + 1e-9 && cl.obstacle > truth - 0.02, "{} vs {truth}", cl.obstacle);
-}
-
-/// A tiny deterministic stream for the random swarms below.
-struct Stream(u64);
-
-impl Stream {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        (z ^ (z >> 31)) as f64 / u64::MAX as f64
-    }
-
-    fn within(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-
-    fn point(&mut self, half: f64) -> [f64; 3] {
-        [self.within(-half, half), self.within(-half, half), self.within(-half, half)]
-    }
-
-    /// A tau-G plan from a random moving start to a random goal, started a little before 0.
-    fn plan(&mut self, half: f64) -> Option<Plan> {
-        let v0 = [self.within(-3.0, 3.0), self.within(-3.0, 3.0), self.within(-1.0, 1.0)];
-        let t = Trajectory::new(TrajectoryParams {
-            t_start: self.within(-2.0, 0.0),
-            duration: self.within(4.0, 14.0),
-            p0: self.point(half),
-            v0,
-            p_goal: self.point(half),
-            v_goal: [0.0; 3],
-            k: [self.within(0.1, 0.45), self.within(0.1, 0.45), self.within(0.1, 0.45)],
-        })
-        .ok()?;
-        Some(Plan::single(t))
-    }
 }
 
 #[test]

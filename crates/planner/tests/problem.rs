@@ -4,6 +4,8 @@ use glam::DVec3;
 use planner::{Neighbour, Plan, Problem, Settings, Shape, SolverKind, edge_weight, solve};
 use taug::{Trajectory, TrajectoryParams};
 
+mod common;
+
 fn settings(solver: SolverKind) -> Settings {
     Settings { look_ahead: 20.0, ..Settings::paper(solver) }
 }
@@ -246,4 +248,62 @@ fn the_via_point_follows_the_hermite_curve_at_any_fraction() {
     assert!(start.0.distance(base.p0) < 1e-6 && start.1.distance(base.v0) < 1e-6, "{start:?}");
     assert!(end.0.distance(base.p_goal) < 1e-6 && end.1.distance(base.v_goal) < 1e-6, "{end:?}");
     assert!((Problem { via_fraction: 0.25, ..base.clone() }.via(DVec3::ZERO).2 - 5.0).abs() < 1e-12);
+}
+
+#[test]
+fn neighbours_spared_by_the_triangle_inequality_change_no_evaluation() {
+    // Dense random swarms around random decisions: the separation terms equal a plain pass over
+    // every neighbour at every sample (the nearest chord, and R_safe's penalty integral), so the
+    // samples the evaluation skips as provably far could not have counted.
+    let mut rng = common::Stream(3);
+    let s = Settings::paper(SolverKind::Sqp);
+    let mut checked = 0;
+    for case in 0..150 {
+        let half = if case % 2 == 0 { 10.0 } else { 35.0 };
+        let nbs: Vec<Neighbour> = (0..30u32)
+            .filter_map(|id| rng.plan(half).map(|p| Neighbour::new(id + 2, p, rng.within(0.05, 1.0))))
+            .collect();
+        let p0 = DVec3::from_array(rng.point(half));
+        let p1 = DVec3::from_array(rng.point(half));
+        let pb = Problem { window: 10.0, ..problem(&s, &nbs, &[], p0, p1, DVec3::ZERO, Shape::Single) };
+        let pb = Problem { t_goal: rng.within(6.0, 20.0), ..pb };
+        let prepared = pb.prepare();
+        for _ in 0..4 {
+            let x = [rng.within(0.1, 0.4), rng.within(0.1, 0.4), rng.within(0.1, 0.4)];
+            let (Some(plan), Some((e, _))) = (pb.plan(&x), prepared.evaluate_with_gradient(&x)) else { continue };
+            let n = (pb.window / s.sample_dt).ceil() as usize;
+            let dt = pb.window / n as f64;
+            let times: Vec<f64> = (0..=n).map(|i| pb.t0 + i as f64 * dt).collect();
+            let (mut nearest, mut penalty) = (f64::INFINITY, 0.0);
+            for nb in &nbs {
+                let rel: Vec<DVec3> = times.iter().map(|&t| nb.plan.state(t).p - plan.state(t).p).collect();
+                for (i, r) in rel.iter().enumerate() {
+                    let d = r.length();
+                    if d < s.r_safe {
+                        penalty += nb.weight * (s.r_safe - d) * (s.r_safe - d) * dt;
+                    }
+                    nearest = nearest.min(if i == 0 {
+                        d
+                    } else {
+                        let (a, ab) = (rel[i - 1], *r - rel[i - 1]);
+                        let u = if ab.length_squared() > 0.0 {
+                            (-a.dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        };
+                        (a + ab * u).length()
+                    });
+                }
+            }
+            let norm = s.r_safe * s.r_safe * pb.window;
+            assert!(
+                (e.min_neighbour_distance - nearest).abs() < 1e-9,
+                "case {case}: {} vs {nearest}",
+                e.min_neighbour_distance
+            );
+            assert!((e.neighbours - penalty / norm).abs() < 1e-9 * (1.0 + penalty), "case {case}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 300, "{checked} evaluations checked");
 }
