@@ -27,8 +27,14 @@ fn least_time_1d(d: f64, s0: f64, s1: f64, v: f64, a: f64) -> f64 {
     // The farthest a flight of duration T can go: speed min(s0 + a t, v, s1 + a (T - t)), and the
     // nearest: max(s0 - a t, -v, s1 - a (T - t)). The first grows with T and the second shrinks,
     // so the least T is where d enters their range, found by bisection.
-    let farthest = |t: f64| integrate(|x| (s0 + a * x).min(v).min(s1 + a * (t - x)), t);
-    let nearest = |t: f64| integrate(|x| (s0 - a * x).max(-v).max(s1 - a * (t - x)), t);
+    let farthest = |t: f64| {
+        let kinks = [(v - s0) / a, t - (v - s1) / a, (s1 - s0 + a * t) / (2.0 * a)];
+        integrate(|x| (s0 + a * x).min(v).min(s1 + a * (t - x)), t, kinks)
+    };
+    let nearest = |t: f64| {
+        let kinks = [(s0 + v) / a, t - (s1 + v) / a, (s0 - s1 + a * t) / (2.0 * a)];
+        integrate(|x| (s0 - a * x).max(-v).max(s1 - a * (t - x)), t, kinks)
+    };
     let reaches = |t: f64| farthest(t) >= d && nearest(t) <= d;
     if reaches(t_min) {
         return t_min;
@@ -48,12 +54,15 @@ fn least_time_1d(d: f64, s0: f64, s1: f64, v: f64, a: f64) -> f64 {
     hi
 }
 
-/// ∫₀ᵀ f, f piecewise linear with at most four pieces: the midpoint rule on a fine grid is exact
-/// to far below a millisecond of flight.
-fn integrate(f: impl Fn(f64) -> f64, t: f64) -> f64 {
-    const N: usize = 4000;
-    let h = t / N as f64;
-    (0..N).map(|i| f((i as f64 + 0.5) * h)).sum::<f64>() * h
+/// ∫₀ᵀ f, exact for f the smallest (or largest) of three lines: between the points where two of
+/// them cross (`kinks`) f is one line, so the trapezoids there are exact.
+fn integrate(f: impl Fn(f64) -> f64, t: f64, kinks: [f64; 3]) -> f64 {
+    let mut at = [0.0, t, 0.0, 0.0, 0.0];
+    for (slot, k) in at[2..].iter_mut().zip(kinks) {
+        *slot = if k > 0.0 && k < t { k } else { 0.0 };
+    }
+    at.sort_by(f64::total_cmp);
+    at.windows(2).map(|w| 0.5 * (f(w[0]) + f(w[1])) * (w[1] - w[0])).sum()
 }
 
 #[cfg(test)]
