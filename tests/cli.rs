@@ -268,16 +268,21 @@ fn replay_and_view_refuse_what_they_cannot_serve_with_a_clear_error() {
 fn scale_flies_generated_missions_and_writes_its_points_and_figure() {
     let dir = std::env::temp_dir().join(format!("tauswarm-scale-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
-        .args(["scale", "--in-process", "4", "--processes", "0", "--out", dir.to_str().unwrap()])
+        .args(["scale", "--in-process", "4", "--processes", "3", "--out", dir.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = std::fs::read_to_string(dir.join("scale.json")).unwrap();
     let points: Vec<results::scale::ScalePoint> = serde_json::from_str(&text).unwrap();
-    assert_eq!(points.len(), 1);
+    assert_eq!(points.len(), 2);
     let p = &points[0];
     assert_eq!((p.uavs, p.mode, p.collisions), (4, results::RunMode::InProcess, 0));
     assert!(p.real_time_factor > 0.0 && p.max_arrival_error_m < 0.01, "{p:?}");
+    // Memory from /proc (this is Linux); startup only where there are agents to wait for.
+    assert!(p.world_peak_rss_mb.is_some_and(|mb| mb > 1.0) && p.startup_s.is_none(), "{p:?}");
+    let q = &points[1];
+    assert_eq!((q.uavs, q.mode, q.collisions), (3, results::RunMode::MultiProcess, 0));
+    assert!(q.startup_s.is_some_and(|s| s > 0.0) && q.world_peak_rss_mb.is_some_and(|mb| mb > 1.0), "{q:?}");
     assert!(std::fs::read(dir.join("scale.png")).unwrap().starts_with(b"\x89PNG"));
     assert!(dir.join("grid4.toml").exists());
     std::fs::remove_dir_all(&dir).ok();
