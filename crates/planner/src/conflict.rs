@@ -149,46 +149,31 @@ const COARSE: f64 = 1.0;
 /// of the fine check. A neighbour left out stays at least `r` away over the whole window.
 pub fn relevant(plan: &Plan, own_speed: f64, neighbours: &[Neighbour], window: Window, r: f64) -> Vec<usize> {
     let times: Vec<f64> = window.times().collect();
-    let stride = coarse_stride(&times);
-    let here: Vec<DVec3> = coarse(&times, stride).map(|i| plan.state(times[i]).p).collect();
-    relevant_at(own_speed, neighbours, &times, stride, &here, r)
+    relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r)
 }
 
-/// Every `stride`-th fine sample and the last.
-fn coarse(times: &[f64], stride: usize) -> impl Iterator<Item = usize> + '_ {
-    let last = times.len().saturating_sub(1);
-    (0..last).step_by(stride.max(1)).chain(std::iter::once(last))
-}
-
-fn coarse_stride(times: &[f64]) -> usize {
-    match times {
-        [a, b, ..] if b > a => ((COARSE / (b - a)).round() as usize).max(1),
-        _ => 1,
-    }
-}
-
-/// `relevant` with the own positions at every fine sample (`here`).
-fn relevant_near(own_speed: f64, neighbours: &[Neighbour], times: &[f64], here: &[DVec3], r: f64) -> Vec<usize> {
-    let stride = coarse_stride(times);
-    let coarse_here: Vec<DVec3> = coarse(times, stride).map(|i| here[i]).collect();
-    relevant_at(own_speed, neighbours, times, stride, &coarse_here, r)
-}
-
-/// `relevant` with the own positions at the coarse samples (`here`, in `coarse` order).
+/// `relevant` at the fine sample `times`, with the own position at the i-th of them `here(i)`
+/// (asked only at the coarse ones).
 fn relevant_at(
     own_speed: f64,
     neighbours: &[Neighbour],
     times: &[f64],
-    stride: usize,
-    here: &[DVec3],
+    here: impl Fn(usize) -> DVec3,
     r: f64,
 ) -> Vec<usize> {
-    let idx: Vec<usize> = coarse(times, stride).collect();
+    let stride = match times {
+        [a, b, ..] if b > a => ((COARSE / (b - a)).round() as usize).max(1),
+        _ => 1,
+    };
+    // Every `stride`-th fine sample and the last.
+    let last = times.len().saturating_sub(1);
+    let idx: Vec<usize> = (0..last).step_by(stride).chain(std::iter::once(last)).collect();
+    let mine: Vec<DVec3> = idx.iter().map(|&i| here(i)).collect();
     (0..neighbours.len())
         .filter(|&n| {
             let nb = &neighbours[n];
             let w = own_speed + nb.speed + nb.inflation.growth;
-            let d = |k: usize| nb.separation((nb.plan.state(times[idx[k]]).p - here[k]).length(), times[idx[k]]);
+            let d = |k: usize| nb.separation((nb.plan.state(times[idx[k]]).p - mine[k]).length(), times[idx[k]]);
             let mut before = d(0);
             before < r
                 || (1..idx.len()).any(|k| {
@@ -245,7 +230,7 @@ fn check(
     let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
     let field = Obstacles::new(obstacles, solids);
     let tracks = if prefilter {
-        let keep = relevant_near(own_speed, neighbours, &times, &here, r_safe);
+        let keep = relevant_at(own_speed, neighbours, &times, |i| here[i], r_safe);
         tracks(plan, own_speed, keep.iter().map(|&n| &neighbours[n]), &field, &times, &here, r_safe, window.dt)
     } else {
         tracks(plan, own_speed, neighbours.iter(), &field, &times, &here, r_safe, window.dt)
@@ -302,7 +287,7 @@ pub fn clearance(
     let field = Obstacles::new(obstacles, solids);
     let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
     let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
-    let keep = relevant_near(own_speed, neighbours, &times, &here, r);
+    let keep = relevant_at(own_speed, neighbours, &times, |i| here[i], r);
     let kept = keep.iter().map(|&n| &neighbours[n]);
     for tr in tracks(plan, own_speed, kept, &field, &times, &here, r, window.dt) {
         let mut seen = Seen::new();

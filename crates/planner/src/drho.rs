@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
 use crate::body::{Bodies, BodyModel, BodySeen};
-use crate::conflict::{Conflict, Window, clearance, first_conflict};
+use crate::conflict::{Conflict, Window, clearance, first_conflict, relevant};
 use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::memory::Memory;
 use crate::neighbour::{Inflation, Neighbour, Party, edge_weight};
@@ -365,11 +365,10 @@ impl Core {
             }
         };
         if changed && msg.id < self.cfg.id {
-            let old = self.neighbours.get(&msg.id).map(|k| k.plan.as_ref());
             self.neighbour_replanned = true;
             if !self.neighbour_replanned_near {
-                let old = old.map(|o| (o, self.neighbours.get(&msg.id).map_or(0.0, |k| k.speed)));
-                self.neighbour_replanned_near = self.comes_near(msg.t, (&plan, speed), old);
+                let old = self.neighbours.get(&msg.id).map(|k| (k.plan.clone(), k.speed));
+                self.neighbour_replanned_near = self.comes_near(msg.t, (plan.clone(), speed), old);
             }
         }
         let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None };
@@ -381,31 +380,23 @@ impl Core {
     /// can change this UAV's best plan: either plan comes within `REPLAN_REACH` of the plan in
     /// force at a sample of the plan window. Farther, the local problem's cost and constraints
     /// near the plan in force are what they were, and a replan from it would find it again;
-    /// safety never rests on this (every tick's conflict check sees every neighbour). Samples a
-    /// second apart come first: where the speeds keep the distance above the reach all through
-    /// such an interval, no sample inside it can be nearer.
-    fn comes_near(&self, t: f64, new: (&Plan, f64), old: Option<(&Plan, f64)>) -> bool {
+    /// safety never rests on this (every tick's conflict check sees every neighbour). The
+    /// conflict check's coarse pass (`relevant`) first leaves out a plan it certifies beyond the
+    /// reach over the whole window: no sample of it can be nearer.
+    fn comes_near(&self, t: f64, new: (Arc<Plan>, f64), old: Option<(Arc<Plan>, f64)>) -> bool {
         let Some(mine) = &self.plan else { return true };
         let s = &self.cfg.settings;
         let steps = (s.plan_window() / s.sample_dt).ceil() as usize;
-        let stride = ((1.0 / s.sample_dt).round() as usize).clamp(1, steps.max(1));
         let at = |k: usize| t + k as f64 * s.sample_dt;
-        let coarse: Vec<usize> = (0..steps).step_by(stride).chain(std::iter::once(steps)).collect();
-        let here: Vec<DVec3> = coarse.iter().map(|&k| mine.state(at(k)).p).collect();
-        [Some(new), old].into_iter().flatten().any(|(other, speed)| {
-            let w = self.plan_speed + speed;
-            let d: Vec<f64> = coarse.iter().zip(&here).map(|(&k, p)| other.state(at(k)).p.distance(*p)).collect();
-            (0..coarse.len()).any(|i| {
-                if d[i] < REPLAN_REACH {
-                    return true;
-                }
-                let Some(&next) = coarse.get(i + 1) else { return false };
-                let h = (next - coarse[i]) as f64 * s.sample_dt;
-                // The samples between may be nearer: look at each.
-                0.5 * (d[i] + d[i + 1] - w * h) < REPLAN_REACH
-                    && (coarse[i] + 1..next).any(|k| other.state(at(k)).p.distance(mine.state(at(k)).p) < REPLAN_REACH)
-            })
-        })
+        let others: Vec<Neighbour> = [Some(new), old]
+            .into_iter()
+            .flatten()
+            .map(|(plan, speed)| Neighbour { id: 0, plan, weight: 1.0, speed, inflation: Inflation::NONE })
+            .collect();
+        let window = Window { t0: t, length: steps as f64 * s.sample_dt, dt: s.sample_dt };
+        relevant(mine, self.plan_speed, &others, window, REPLAN_REACH)
+            .into_iter()
+            .any(|n| (0..=steps).any(|k| others[n].plan.state(at(k)).p.distance(mine.state(at(k)).p) < REPLAN_REACH))
     }
 
     /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's
