@@ -86,9 +86,14 @@ impl Bodies {
     /// from `u32::MAX` (no UAV's), in sighting order.
     pub fn moving_obstacles(&self, t: f64, neighbours: &[Neighbour], model: &BodyModel) -> Vec<Neighbour> {
         let mut out = Vec::new();
+        if self.seen.is_empty() {
+            return out;
+        }
+        // Where each heard plan puts its UAV now, once for every sighting.
+        let heard: Vec<DVec3> = neighbours.iter().map(|n| n.plan.state(t).p).collect();
         for (k, Sighting { t: ts, body: b }) in self.seen.iter().enumerate() {
             let here = b.p + b.v * (t - ts);
-            let known = neighbours.iter().any(|n| n.plan.state(t).p.distance(here) <= model.association);
+            let known = heard.iter().any(|p| p.distance(here) <= model.association);
             if known {
                 continue;
             }

@@ -186,6 +186,45 @@ fn relevant_at(
         .collect()
 }
 
+/// How long a neighbour is certified clear of a plan (`clear_until`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Certified {
+    /// Clear from the start until then (`NEG_INFINITY`: not even at the start).
+    pub until: f64,
+    /// Asked again from before this, the same plans give no later `until`: the end of the first
+    /// interval that could not be certified, or the start when the whole span was.
+    pub retry: f64,
+}
+
+/// Until when, from `t0` and for at most `span` s, `nb` is certified to stay far enough from
+/// `plan` that no check against `r` with samples at most `dt` apart finds a conflict with it: at
+/// least `r + w dt / 2` away, `w` the pair's Lipschitz constant, by the bound of the coarse pass.
+/// A fine interval's bound is then at least `r` wherever its ends are, on any grid, so leaving
+/// `nb` out of such a check over a window inside `[t0, until]` changes nothing, and the answer
+/// holds for as long as neither plan changes.
+pub fn clear_until(plan: &Plan, own_speed: f64, nb: &Neighbour, t0: f64, span: f64, dt: f64, r: f64) -> Certified {
+    let w = own_speed + nb.speed + nb.inflation.growth;
+    // The bound is computed in floating point: a micrometre more than the margin covers it.
+    let far = r + 0.5 * w * dt + 1e-6;
+    let n = (span / COARSE).ceil().max(1.0) as usize;
+    let step = span / n as f64;
+    let d = |t: f64| nb.separation((nb.plan.state(t).p - plan.state(t).p).length(), t);
+    let mut before = d(t0);
+    if before < far {
+        return Certified { until: f64::NEG_INFINITY, retry: t0 + step };
+    }
+    let mut until = t0;
+    for k in 1..=n {
+        let t = t0 + k as f64 * step;
+        let now = d(t);
+        if (0.5 * (before + now - w * step)).min(now) < far {
+            return Certified { until, retry: t };
+        }
+        (before, until) = (now, t);
+    }
+    Certified { until, retry: t0 }
+}
+
 /// The earliest predicted conflict of `plan` over `window` against neighbours' plans, obstacle
 /// points and known solids closer than `r_safe`, certified between samples; `None` when there is
 /// none. `own_speed` bounds the plan's speed (its exact maximum is best). The neighbours that
@@ -227,14 +266,18 @@ fn check(
     prefilter: bool,
 ) -> Option<Conflict> {
     let times: Vec<f64> = window.times().collect();
-    let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
     let field = Obstacles::new(obstacles, solids);
-    let tracks = if prefilter {
-        let keep = relevant_at(own_speed, neighbours, &times, |i| here[i], r_safe);
-        tracks(plan, own_speed, keep.iter().map(|&n| &neighbours[n]), &field, &times, &here, r_safe, window.dt)
+    let keep: Vec<usize> = if prefilter {
+        relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r_safe)
     } else {
-        tracks(plan, own_speed, neighbours.iter(), &field, &times, &here, r_safe, window.dt)
+        (0..neighbours.len()).collect()
     };
+    if keep.is_empty() && field.is_empty() {
+        return None;
+    }
+    let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
+    let kept = keep.iter().map(|&n| &neighbours[n]);
+    let tracks = tracks(plan, own_speed, kept, &field, &times, &here, r_safe, window.dt);
     // Interval by interval in time order; at the first with a conflict, the closest party.
     for i in 0..times.len().saturating_sub(1) {
         let mut found: Option<Conflict> = None;
@@ -286,8 +329,11 @@ pub fn clearance(
     let times: Vec<f64> = window.times().collect();
     let field = Obstacles::new(obstacles, solids);
     let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
+    let keep = relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r);
+    if keep.is_empty() && field.is_empty() {
+        return out;
+    }
     let here: Vec<DVec3> = times.iter().map(|&t| plan.state(t).p).collect();
-    let keep = relevant_at(own_speed, neighbours, &times, |i| here[i], r);
     let kept = keep.iter().map(|&n| &neighbours[n]);
     for tr in tracks(plan, own_speed, kept, &field, &times, &here, r, window.dt) {
         let mut seen = Seen::new();

@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
 use crate::body::{Bodies, BodyModel, BodySeen};
-use crate::conflict::{Conflict, Window, clearance, first_conflict, relevant};
+use crate::conflict::{Certified, Conflict, Window, clear_until, clearance, first_conflict, relevant};
 use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::memory::Memory;
 use crate::neighbour::{Inflation, Neighbour, Party, edge_weight};
@@ -199,7 +199,23 @@ struct Known {
     version: u32,
     /// How old it was when the first tick after it saw it, s (None until then).
     latency: Option<f64>,
+    /// Since when and until when this plan is certified clear of the plan in force (which
+    /// `own` names), for the conflict alarm (`conflict::clear_until`).
+    clear: Option<Clear>,
 }
+
+/// A neighbour's plan certified clear of the own plan of version `own` from `from` on against
+/// the alarm clearance (`conflict::clear_until`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Clear {
+    own: u32,
+    from: f64,
+    span: Certified,
+}
+
+/// How far past the conflict window a neighbour's clearance is certified at once, s: it then
+/// stands for this long at every tick instead of being checked again.
+const CLEAR_AHEAD: f64 = 8.0;
 
 /// A plan that could be flown, with how it rates on the local problem and its certified clearance.
 #[derive(Debug, Clone)]
@@ -371,7 +387,9 @@ impl Core {
                 self.neighbour_replanned_near = self.comes_near(msg.t, (plan.clone(), speed), old);
             }
         }
-        let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None };
+        // A rebroadcast keeps what was certified of its plan.
+        let clear = self.neighbours.get(&msg.id).filter(|k| Arc::ptr_eq(&k.plan, &plan)).and_then(|k| k.clear);
+        let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None, clear };
         self.neighbours.insert(msg.id, known);
         Ok(Heard::Accepted)
     }
@@ -468,16 +486,9 @@ impl Core {
         let frozen = fixed_arrival && goal.time - t < self.cfg.freeze;
         // Conflict alarm, at every tick, certified between samples.
         let window = Window { t0: t, length: s.look_ahead.min(self.horizon(t, goal)), dt: s.sample_dt };
+        let checked = self.not_clear(&neighbours, window, s.alarm_clearance());
         let conflict = self.plan.as_ref().and_then(|plan| {
-            first_conflict(
-                plan,
-                self.plan_speed,
-                &neighbours,
-                &self.obstacles,
-                &self.solids,
-                window,
-                s.alarm_clearance(),
-            )
+            first_conflict(plan, self.plan_speed, &checked, &self.obstacles, &self.solids, window, s.alarm_clearance())
         });
         let mine = match conflict {
             Some(Conflict { with: Party::Neighbour(j), .. }) if j > self.cfg.id => {
@@ -540,6 +551,39 @@ impl Core {
             self.publish(t, p, &mut actions);
         }
         actions
+    }
+
+    /// The neighbours the conflict alarm must look at over `window` against `r`: every sensed
+    /// body, and each heard plan not certified clear of the plan in force there. A certificate
+    /// covers `CLEAR_AHEAD` s past the window and stands until either plan changes, so a far
+    /// neighbour costs a check every few seconds instead of every tick; leaving it out gives
+    /// the alarm's answer exactly (`conflict::clear_until`).
+    fn not_clear(&mut self, neighbours: &[Neighbour], window: Window, r: f64) -> Vec<Neighbour> {
+        let Some(plan) = &self.plan else { return neighbours.to_vec() };
+        let (from, end) = (window.t0, window.t0 + window.length + 1e-6);
+        let mut out = Vec::new();
+        for nb in neighbours {
+            let known = match nb.party() {
+                Party::Neighbour(id) => self.neighbours.get_mut(&id).filter(|k| Arc::ptr_eq(&k.plan, &nb.plan)),
+                _ => None,
+            };
+            let Some(known) = known else {
+                out.push(nb.clone());
+                continue;
+            };
+            let own = self.version;
+            let covers = |c: &Clear| c.own == own && c.from <= from && end <= c.span.until;
+            // Asked again only once the window has moved past what stood in the way.
+            let stale = |c: &Clear| c.own != own || (!covers(c) && from >= c.span.retry);
+            if known.clear.is_none_or(|c| stale(&c)) {
+                let span = clear_until(plan, self.plan_speed, nb, from, window.length + CLEAR_AHEAD, window.dt, r);
+                known.clear = Some(Clear { own, from, span });
+            }
+            if !known.clear.is_some_and(|c| covers(&c)) {
+                out.push(nb.clone());
+            }
+        }
+        out
     }
 
     fn publish(&self, t: f64, p: DVec3, actions: &mut Vec<Action>) {

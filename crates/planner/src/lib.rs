@@ -18,7 +18,9 @@ mod rng;
 mod solve;
 
 pub use body::{Bodies, BodyModel, BodySeen};
-pub use conflict::{Clearance, Conflict, Window, clearance, conflict_among, first_conflict, relevant};
+pub use conflict::{
+    Certified, Clearance, Conflict, Window, clear_until, clearance, conflict_among, first_conflict, relevant,
+};
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessage};
 pub use drho::{Action, Core, CoreConfig, Heard, PlanMessage, Reason, SolveReport, Unmet, UnmetReason, Unresolved};

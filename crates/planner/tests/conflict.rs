@@ -119,3 +119,47 @@ fn the_coarse_pass_never_drops_a_neighbour_that_matters() {
     // The swarms did test something: near misses, conflicts, and neighbours dropped.
     assert!(near > 80 && conflicts > 80 && dropped > 3000, "near {near}, conflicts {conflicts}, dropped {dropped}");
 }
+
+#[test]
+fn a_neighbour_certified_clear_is_never_in_a_conflict_while_it_stands() {
+    // The DRHO core leaves out of the alarm a neighbour certified clear (`clear_until`) as long
+    // as neither plan changes, on windows that start later and sample another grid: on every
+    // such window the check without it gives what the check with it gives.
+    let mut rng = Stream(11);
+    let r = 1.55;
+    let (mut certified, mut windows, mut conflicts) = (0, 0, 0);
+    for case in 0..400 {
+        let half = if case % 2 == 0 { 7.0 } else { 30.0 };
+        let Some(own) = rng.plan(half) else { continue };
+        let own_speed = own.max_speed();
+        let neighbours: Vec<Neighbour> =
+            (0..10u32).filter_map(|id| rng.plan(half).map(|p| Neighbour::new(id + 2, p, 1.0))).collect();
+        let t0 = rng.within(0.0, 2.0);
+        let spans: Vec<planner::Certified> =
+            neighbours.iter().map(|nb| planner::clear_until(&own, own_speed, nb, t0, 16.0, 0.1, r)).collect();
+        for _ in 0..6 {
+            let start = t0 + rng.within(0.0, 8.0);
+            let window = Window { t0: start, length: rng.within(0.5, 8.0), dt: 0.1 };
+            let end = window.t0 + window.length + 1e-6;
+            let left: Vec<Neighbour> =
+                neighbours.iter().zip(&spans).filter(|(_, c)| c.until < end).map(|(nb, _)| nb.clone()).collect();
+            certified += neighbours.len() - left.len();
+            windows += 1;
+            let all = planner::conflict_among(&own, own_speed, &neighbours, &[], &[], window, r);
+            let some = planner::conflict_among(&own, own_speed, &left, &[], &[], window, r);
+            assert_eq!(all, some, "case {case}, window {window:?}");
+            conflicts += usize::from(all.is_some());
+        }
+        // What is certified is true: sampled every 2 ms, at least r and half a step's motion away.
+        for (nb, c) in neighbours.iter().zip(&spans) {
+            let w = own_speed + nb.speed;
+            let mut t = t0;
+            while t <= c.until {
+                let d = nb.plan.state(t).p.distance(own.state(t).p);
+                assert!(d >= r + 0.05 * w, "case {case}: {d} m at {t} s, certified until {}", c.until);
+                t += 2e-3;
+            }
+        }
+    }
+    assert!(certified > 2000 && conflicts > 100, "certified {certified}, conflicts {conflicts} of {windows} windows");
+}
