@@ -112,6 +112,13 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         -1.0 / 87178291200.0,
     ];
     let x2 = x * x;
+    // Below 1/32 (blade flapping angles, mostly) the first four and five terms suffice: the
+    // next ones are under 3e-18 relative.
+    if x.abs() < 0.03125 {
+        let s = x * (S[0] + x2 * (S[1] + x2 * (S[2] + x2 * S[3])));
+        let c = C[0] + x2 * (C[1] + x2 * (C[2] + x2 * (C[3] + x2 * C[4])));
+        return (s, c);
+    }
     let s = x * S.iter().rev().fold(0.0, |acc, &k| acc * x2 + k);
     let c = C.iter().rev().fold(0.0, |acc, &k| acc * x2 + k);
     (s, c)
