@@ -1,4 +1,4 @@
-//! Benchmarks of the hot tau-G evaluations: one 3D state, the closed-form extrema, the max speed.
+//! Benchmarks of the hot tau-G evaluations: one 3D state and its jet, the closed-form extrema, the max speed.
 
 use divan::{Bencher, black_box};
 use taug::{Trajectory, TrajectoryParams};
@@ -49,4 +49,11 @@ fn speed_bound_closed_form(b: Bencher) {
 fn max_speed(b: Bencher) {
     let traj = trajectory();
     b.bench_local(|| black_box(&traj).max_speed());
+}
+
+#[divan::bench]
+fn jet_3d(b: Bencher) {
+    let traj = trajectory();
+    let t = traj.t_start() + 0.4 * traj.duration();
+    b.bench_local(|| traj.jet(black_box(t)));
 }

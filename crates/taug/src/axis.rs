@@ -179,7 +179,8 @@ impl Axis {
         if chi_zero || chi0.abs() <= DEGENERATE_RATIO * dv0.abs() * duration {
             return Err(AxisError::Degenerate { chi0, dv0 });
         }
-        let mut rho = k * dv0 * duration / chi0;
+        // Grouped as `jet` groups it, which then shares this axis's power with its state.
+        let mut rho = k * (dv0 * duration) / chi0;
         if rho < -2.0 {
             // Rounding can put a mathematically exact ρ = -2 a few ulps below.
             if rho >= -2.0 * (1.0 + 1e-12) {
@@ -272,20 +273,28 @@ impl Axis {
         // Clamped: with ρ = -2, u = (1 - s)² may round to a tiny negative value.
         let u = (1.0 + s * (rho - (1.0 + rho) * s)).max(0.0);
         let up = (rho - 2.0 * (1.0 + rho) * s) * self.inv_t;
-        let c1 = self.chi0 * self.inv_k;
-        let bracket_coef = self.inv_k - 1.0;
-        let (chi, chid, chidd) = if self.k < 0.5 {
+        if self.k < 0.5 {
             // One powf: u^(1/k) = w u², u^(1/k - 1) = w u with w = u^(1/k - 2), exponent > 0.
             // exp(e ln u) is about twice as fast as powf and accurate to a few ulps here.
             let w = if u > 0.0 { ((self.inv_k - 2.0) * u.ln()).exp() } else { 0.0 };
-            (self.chi0 * w * u * u, c1 * w * u * up, c1 * w * (bracket_coef * up * up + u * self.upp))
-        } else {
-            (
-                self.chi0 * u.powf(self.inv_k),
-                c1 * u.powf(self.inv_k - 1.0) * up,
-                c1 * u.powf(self.inv_k - 2.0) * (bracket_coef * up * up + u * self.upp),
-            )
-        };
+            return self.guided_with(t, u, up, w);
+        }
+        let c1 = self.chi0 * self.inv_k;
+        let (chi, chid, chidd) = (
+            self.chi0 * u.powf(self.inv_k),
+            c1 * u.powf(self.inv_k - 1.0) * up,
+            c1 * u.powf(self.inv_k - 2.0) * ((self.inv_k - 1.0) * up * up + u * self.upp),
+        );
+        AxisState { x: self.x_t - self.v_t * (self.duration - t) - chi, v: self.v_t - chid, a: -chidd }
+    }
+
+    /// The guided formulas for k < 0.5 from u, u' and w = u^(1/k - 2).
+    #[inline]
+    fn guided_with(&self, t: f64, u: f64, up: f64, w: f64) -> AxisState {
+        let c1 = self.chi0 * self.inv_k;
+        let bracket_coef = self.inv_k - 1.0;
+        let (chi, chid, chidd) =
+            (self.chi0 * w * u * u, c1 * w * u * up, c1 * w * (bracket_coef * up * up + u * self.upp));
         AxisState { x: self.x_t - self.v_t * (self.duration - t) - chi, v: self.v_t - chid, a: -chidd }
     }
 
@@ -297,12 +306,12 @@ impl Axis {
     pub fn jet(&self, t: f64) -> AxisJet {
         let zero = AxisState { x: 0.0, v: 0.0, a: 0.0 };
         let unit = AxisState { x: 1.0, v: 0.0, a: 0.0 };
-        let state = self.state(t);
         if t < 0.0 {
+            let state = self.state(t);
             return AxisJet { state, dk: zero, dx0: unit, dxt: zero };
         }
         if t >= self.duration {
-            return AxisJet { state, dk: zero, dx0: zero, dxt: unit };
+            return AxisJet { state: self.state(t), dk: zero, dx0: zero, dxt: unit };
         }
         let uniform = self.kind == Kind::Uniform;
         let s = t * self.inv_t;
@@ -315,12 +324,19 @@ impl Axis {
         let u = rho.sub(one_rho.scale(s)).scale(s).offset(1.0);
         if u.v <= 0.0 {
             // At the very end (ρ = -2 rounds here first): the goal state, as `state` has it.
-            return AxisJet { state, dk: zero, dx0: zero, dxt: unit };
+            return AxisJet { state: self.state(t), dk: zero, dx0: zero, dxt: unit };
         }
         let up = rho.sub(one_rho.scale(2.0 * s)).scale(self.inv_t);
         let upp = one_rho.scale(-2.0 * self.inv_t * self.inv_t);
         let inv_k = Dual::constant(1.0).div(k);
         let w = inv_k.offset(-2.0).mul(u.ln()).exp();
+        // The values of u, u' and w are the very numbers `state` computes (ρ is grouped alike in
+        // `new`), so the state shares their one power; elsewhere `state` says what it is.
+        let state = if self.kind == Kind::Guided && self.k < 0.5 && t > 0.0 && rho.v == self.rho {
+            self.guided_with(t, u.v, up.v, w.v)
+        } else {
+            self.state(t)
+        };
         let c1 = chi0.mul(inv_k);
         let chi = chi0.mul(w).mul(u).mul(u);
         let chid = c1.mul(w).mul(u).mul(up);
