@@ -88,7 +88,7 @@ impl QuadState {
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll).
 pub fn rotation(yaw: f64, pitch: f64, roll: f64) -> DMat3 {
-    rotation_from(yaw.sin_cos(), sin_cos(pitch), sin_cos(roll))
+    rotation_from(sin_cos(yaw), sin_cos(pitch), sin_cos(roll))
 }
 
 /// (sin x, cos x): Taylor series to double precision for |x| < 0.25 (flapping and tilt
@@ -240,7 +240,7 @@ impl QuadModel {
     fn derivative_with(&self, s: &QuadState, rotors: &RotorTerms, wind: DVec3) -> Derivative {
         let (sp, cp) = sin_cos(s.roll);
         let (st, ct) = sin_cos(s.pitch);
-        let rot = rotation_from(s.yaw.sin_cos(), (st, ct), (sp, cp));
+        let rot = rotation_from(sin_cos(s.yaw), (st, ct), (sp, cp));
         let v_body = rot.transpose() * (s.v - wind);
         let o = s.omega;
         let mut thrust = DVec3::ZERO;
