@@ -1,5 +1,6 @@
 //! `launcher --uavs N CONFIG`: runs a whole mission, as processes over Zenoh or in this process.
 
+use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, Stdio};
@@ -351,10 +352,17 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     let status = world.wait().context("waiting for world-sim").map_err(Failure::Other)?;
     let mut agents_ok = true;
     let deadline = Instant::now() + Duration::from_secs(5);
+    // Each agent's peak memory, from the kernel as it is reaped: only the launcher sees it.
+    let mut peaks: BTreeMap<u32, f64> = BTreeMap::new();
     for (id, child) in &mut agents {
         let code = loop {
-            match child.try_wait() {
-                Ok(Some(s)) => break s.code(),
+            match app::usage::try_wait_with_peak(child) {
+                Ok(Some((s, peak))) => {
+                    if let Some(mb) = peak {
+                        peaks.insert(*id, mb);
+                    }
+                    break s.code();
+                }
                 Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
                 _ => {
                     let _ = child.kill();
@@ -383,7 +391,13 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
             metrics_path.display()
         )));
     }
-    let metrics = store::read_metrics(&metrics_path)?;
+    let mut metrics = store::read_metrics(&metrics_path)?;
+    if !peaks.is_empty() {
+        for a in &mut metrics.agents {
+            a.peak_rss_mb = peaks.get(&a.uav).copied();
+        }
+        store::write_metrics(&metrics_path, &metrics)?;
+    }
     Ok(Flown { metrics, agents_ok, world_ok: status.success(), interrupted: interrupted.load(Ordering::SeqCst) })
 }
 
@@ -589,6 +603,9 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
     if let Some(mb) = m.world_peak_rss_mb {
         let who = if m.mode == RunMode::InProcess { "this process" } else { "world-sim" };
         say!(o, "{:<22} {mb:.1} MB peak resident ({who})", "memory");
+    }
+    if let Some(a) = m.agent_memory() {
+        say!(o, "{:<22} median {:.1} MB, largest {:.1} MB peak resident", "agents' memory", a.median_mb, a.largest_mb);
     }
     say!(o, "{:<22} {}", "results", out.display());
     o

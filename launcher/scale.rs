@@ -80,12 +80,12 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
     let figure = plots::scale(&points).map_err(|e| Failure::Other(e.into()))?;
     store::write_figures(&a.out, &[figure])?;
     let mut text = String::from(
-        "| UAVs | mode | simulated | wall | x real time | solve median / p99 | heard per agent | startup | peak memory | collisions | worst arrival |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| UAVs | mode | simulated | wall | x real time | solve median / p99 | heard per agent | startup | peak memory | largest agent | collisions | worst arrival |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let or_blank = |x: Option<f64>, unit: &str| x.map_or(String::new(), |v| format!("{v:.1} {unit}"));
     for p in &points {
         text.push_str(&format!(
-            "| {} | {} | {:.0} s | {:.1} s | {:.1}x | {:.2} / {:.1} ms | {:.0} | {} | {} | {} | {:.1} mm, {:.1} mm/s |\n",
+            "| {} | {} | {:.0} s | {:.1} s | {:.1}x | {:.2} / {:.1} ms | {:.0} | {} | {} | {} | {} | {:.1} mm, {:.1} mm/s |\n",
             p.uavs,
             p.mode.as_str(),
             p.sim_time_s,
@@ -96,6 +96,7 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
             p.heard_per_agent,
             or_blank(p.startup_s, "s"),
             or_blank(p.world_peak_rss_mb, "MB"),
+            or_blank(p.agent_peak_rss_mb, "MB"),
             p.collisions,
             p.max_arrival_error_m * 1e3,
             p.max_arrival_error_mps * 1e3,

@@ -280,9 +280,15 @@ fn scale_flies_generated_missions_and_writes_its_points_and_figure() {
     assert!(p.real_time_factor > 0.0 && p.max_arrival_error_m < 0.01, "{p:?}");
     // Memory from /proc (this is Linux); startup only where there are agents to wait for.
     assert!(p.world_peak_rss_mb.is_some_and(|mb| mb > 1.0) && p.startup_s.is_none(), "{p:?}");
+    assert!(p.agent_peak_rss_mb.is_none(), "no agents in process: {p:?}");
     let q = &points[1];
     assert_eq!((q.uavs, q.mode, q.collisions), (3, results::RunMode::MultiProcess, 0));
     assert!(q.startup_s.is_some_and(|s| s > 0.0) && q.world_peak_rss_mb.is_some_and(|mb| mb > 1.0), "{q:?}");
+    // Each agent's peak, from the kernel as the launcher reaped it, is in the run's metrics too.
+    assert!(q.agent_peak_rss_mb.is_some_and(|mb| mb > 1.0), "{q:?}");
+    let m = app::store::read_metrics(&dir.join("grid3-processes/metrics.json")).unwrap();
+    assert_eq!(m.agents.len(), 3);
+    assert!(m.agents.iter().all(|a| a.peak_rss_mb.is_some_and(|mb| mb > 1.0)), "{:?}", m.agents);
     assert!(std::fs::read(dir.join("scale.png")).unwrap().starts_with(b"\x89PNG"));
     assert!(dir.join("grid4.toml").exists());
     std::fs::remove_dir_all(&dir).ok();

@@ -218,7 +218,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     net.shutdown(ls.time(), reason).await;
     let mission = ls.world().mission().clone();
     let mut result = ls.finish(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
-    result.metrics.agents = fleet.pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid }).collect();
+    result.metrics.agents = fleet.pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid, peak_rss_mb: None }).collect();
     result.metrics.startup_s = Some(startup);
     result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
     let m = &result.metrics;

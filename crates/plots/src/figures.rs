@@ -787,12 +787,12 @@ fn cost_ratio<DB: DrawingBackend>(area: &Area<DB>, runs: &[&Run]) -> Result<(), 
 /// One curve of a scale panel: its label, colour and points (N, value).
 type Curve = (String, RGBColor, Vec<(f64, f64)>);
 
-/// The scale curves (`launcher scale`): real-time factor, local solve times and broadcasts heard
-/// per agent against the number of UAVs, in process and as processes, on log axes.
+/// The scale curves (`launcher scale`): real-time factor, local solve times, broadcasts heard
+/// per agent and peak memory against the number of UAVs, in process and as processes, on log axes.
 pub(crate) fn scale<DB: DrawingBackend>(root: &Area<DB>, points: &[results::scale::ScalePoint]) -> Result<(), String> {
     use results::RunMode;
     root.fill(&WHITE).err_text()?;
-    let panels = root.split_evenly((1, 3));
+    let panels = root.split_evenly((2, 2));
     let n_max = points.iter().map(|p| p.uavs).max().unwrap_or(10) as f64;
     let by_mode = |mode: RunMode, f: fn(&results::scale::ScalePoint) -> f64| -> Vec<(f64, f64)> {
         let mut v: Vec<(f64, f64)> = points.iter().filter(|p| p.mode == mode).map(|p| (p.uavs as f64, f(p))).collect();
@@ -814,10 +814,23 @@ pub(crate) fn scale<DB: DrawingBackend>(root: &Area<DB>, points: &[results::scal
         ("heard, in process".into(), ip, by_mode(RunMode::InProcess, |p| p.heard_per_agent)),
         ("sent, in process".into(), color(2), by_mode(RunMode::InProcess, |p| p.sent_per_agent)),
     ];
+    // Memory where it was measured (a point without it is left out, not drawn at zero).
+    let measured = |mode: RunMode, f: fn(&results::scale::ScalePoint) -> Option<f64>| -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> =
+            points.iter().filter(|p| p.mode == mode).filter_map(|p| Some((p.uavs as f64, f(p)?))).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        v
+    };
+    let memory: Vec<Curve> = vec![
+        ("world, in process".into(), ip, measured(RunMode::InProcess, |p| p.world_peak_rss_mb)),
+        ("world-sim".into(), mp, measured(RunMode::MultiProcess, |p| p.world_peak_rss_mb)),
+        ("largest agent".into(), color(3), measured(RunMode::MultiProcess, |p| p.agent_peak_rss_mb)),
+    ];
     let targets = [(1.0, "1x"), (5.0, "5x")];
     scale_panel(&panels[0], "Real-time factor", "simulated s per wall s", n_max, &rtf, &targets)?;
     scale_panel(&panels[1], "Local solve time", "ms", n_max, &solve, &[])?;
-    scale_panel(&panels[2], "Broadcasts per agent", "messages over the run", n_max, &heard, &[])
+    scale_panel(&panels[2], "Broadcasts per agent", "messages over the run", n_max, &heard, &[])?;
+    scale_panel(&panels[3], "Peak memory", "MB resident", n_max, &memory, &[(15.0, "agent 15 MB")])
 }
 
 fn scale_panel<DB: DrawingBackend>(

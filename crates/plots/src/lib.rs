@@ -167,8 +167,10 @@ pub fn scale(points: &[results::scale::ScalePoint]) -> Result<Figure, PlotError>
         return Err(PlotError::NoRuns);
     }
     let name = "scale";
-    let (svg, png) = both(name, (1800, 520), &Scale(points))?;
-    let caption = "Real-time factor, local solve times and broadcasts per agent against the number of UAVs".to_string();
+    let (svg, png) = both(name, (1400, 1000), &Scale(points))?;
+    let caption =
+        "Real-time factor, local solve times, broadcasts per agent and peak memory against the number of UAVs"
+            .to_string();
     Ok(Figure { name, caption, svg, png })
 }
 

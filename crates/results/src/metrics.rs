@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 10;
+pub const SCHEMA_VERSION: u32 = 11;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -351,10 +351,14 @@ pub struct RadioCounts {
 }
 
 /// One UAV's agent process.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AgentEntry {
     pub uav: u32,
     pub pid: u32,
+    /// Its peak resident memory, MB, as the kernel reported it when the process ended (the
+    /// launcher adds it); None where nobody waited for it or the system does not say.
+    #[serde(default)]
+    pub peak_rss_mb: Option<f64>,
 }
 
 /// Everything the project reports about one run (the `metrics.json` file).
@@ -416,7 +420,22 @@ pub struct Metrics {
     pub agents: Vec<AgentEntry>,
 }
 
+/// The agents' peak resident memory over a run, MB.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentMemory {
+    pub median_mb: f64,
+    pub largest_mb: f64,
+}
+
 impl Metrics {
+    /// The agents' peak memory, where the launcher reported it for any.
+    pub fn agent_memory(&self) -> Option<AgentMemory> {
+        let mut mb: Vec<f64> = self.agents.iter().filter_map(|a| a.peak_rss_mb).collect();
+        mb.sort_by(f64::total_cmp);
+        let largest = *mb.last()?;
+        Some(AgentMemory { median_mb: mb[mb.len() / 2], largest_mb: largest })
+    }
+
     /// The UAVs' ids, in the order of every track sample.
     pub fn ids(&self) -> Vec<u32> {
         self.per_uav.iter().map(|u| u.uav).collect()

@@ -24,6 +24,9 @@ pub struct ScalePoint {
     /// The peak resident memory of the launcher (in process) or world-sim (as processes), MB.
     #[serde(default)]
     pub world_peak_rss_mb: Option<f64>,
+    /// As processes: the largest agent's peak resident memory, MB.
+    #[serde(default)]
+    pub agent_peak_rss_mb: Option<f64>,
     pub collisions: u32,
     pub min_separation_m: Option<f64>,
     /// The worst error at any 4D arrival.
@@ -48,6 +51,7 @@ impl ScalePoint {
             sent_per_agent: m.messages.sent as f64 / n,
             startup_s: m.startup_s,
             world_peak_rss_mb: m.world_peak_rss_mb,
+            agent_peak_rss_mb: m.agent_memory().map(|a| a.largest_mb),
             collisions: c.uav_uav + c.uav_obstacle + c.uav_ground + c.uav_intruder,
             min_separation_m: m.min_separation_m,
             max_arrival_error_m: worst(|a| a.max_position_error_m),
