@@ -243,11 +243,12 @@ impl QuadModel {
         let rot = rotation_from(sin_cos(s.yaw), (st, ct), (sp, cp));
         let v_body = rot.transpose() * (s.v - wind);
         let o = s.omega;
-        let mut thrust = DVec3::ZERO;
-        let mut torque = DVec3::ZERO;
+        // The flapping angles of all four rotors first, then their sines and cosines: eight
+        // independent series the processor overlaps, rather than one rotor's chain after another's.
+        let mut a1s = [0.0; 4];
+        let mut b1s = [0.0; 4];
         for i in 0..4 {
-            let hub = self.hubs[i];
-            let vr = o.cross(hub) + v_body;
+            let vr = o.cross(self.hubs[i]) + v_body;
             let vxy = (vr.x * vr.x + vr.y * vr.y).sqrt();
             let mu = (vxy * rotors.inv_tip[i]).min(0.9);
             let lc = vr.z * rotors.inv_tip[i];
@@ -259,13 +260,18 @@ impl QuadModel {
             };
             let beta1 = (self.flap_coef * mu - 2.0 * lc * mu) / (1.0 - mu * mu * 0.5);
             // β = Jᵀ [β1; 0] with J the rotation by the sideslip azimuth j.
-            let a1s = cj * beta1 - rotors.rate[i] * o.y;
-            let b1s = -sj * beta1 - rotors.rate[i] * o.x;
-            let (sa, ca) = sin_cos(a1s);
-            let (sb, cb) = sin_cos(b1s);
+            a1s[i] = cj * beta1 - rotors.rate[i] * o.y;
+            b1s[i] = -sj * beta1 - rotors.rate[i] * o.x;
+        }
+        let a = a1s.map(sin_cos);
+        let b = b1s.map(sin_cos);
+        let mut thrust = DVec3::ZERO;
+        let mut torque = DVec3::ZERO;
+        for i in 0..4 {
+            let ((sa, ca), (sb, cb)) = (a[i], b[i]);
             let t_i = rotors.thrust[i] * DVec3::new(-cb * sa, sb, -ca * cb);
             thrust += t_i;
-            torque += hub.cross(t_i);
+            torque += self.hubs[i].cross(t_i);
             // Drag torque -k ω|ω| e3 with the signed speed.
             torque.z += rotors.drag[i];
         }
