@@ -50,9 +50,9 @@ use crate::memory::Memory;
 use crate::neighbour::{Inflation, Neighbour, Party, edge_weight};
 use crate::obstacle::Solid;
 use crate::plan::{Plan, PlanError};
-use crate::problem::{Evaluation, Problem, Settings, Shape, Violation, k_range};
+use crate::problem::{Evaluation, Prepared, Problem, Settings, Shape, Violation, k_range};
 use crate::recorded::RecordedProblem;
-use crate::solve::{Solution, exact_limits, penalised, solve};
+use crate::solve::{Solution, exact_limits, penalised, solve_prepared};
 
 /// The core's parameters besides the local problem's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -659,6 +659,8 @@ impl Core {
         };
         let checker =
             Checker { settings: s, neighbours, obstacles: &self.obstacles, solids: &solids, t, window: problem.window };
+        // Sampled once: every solve and every candidate of this replan shares the window.
+        let prepared = problem.prepare();
         let warm = self.warm_start();
         self.solves += 1;
         let seed = self.cfg.seed ^ (u64::from(self.cfg.id) << 32) ^ self.solves.wrapping_mul(0x9E37_79B9);
@@ -667,12 +669,12 @@ impl Core {
         let take = |sol: Solution, shape: Shape, effort: &mut (u32, u32)| {
             effort.0 += sol.evaluations;
             effort.1 += sol.iterations;
-            checker.candidate(sol.plan, shape, true, &problem)
+            checker.candidate(sol.plan, shape, true, &prepared)
         };
         if self.record {
             actions.push(Action::Problem(Box::new(RecordedProblem::of(self.cfg.id, &problem, &warm, seed))));
         }
-        if let Some(sol) = solve(&problem, &warm, seed) {
+        if let Some(sol) = solve_prepared(&prepared, &warm, seed) {
             candidates.push(take(sol, Shape::Single, &mut effort));
         }
         if !candidates.first().is_some_and(|c| c.evaluation.feasible(&s)) {
@@ -680,6 +682,7 @@ impl Core {
             // point nudged to either side: a body that moved can leave the old detour's side
             // the wrong one, and SQP does not cross the obstacle to the other.
             let via = Problem { shape: Shape::Via, ..problem.clone() };
+            let via_prepared = prepared.for_problem(&via);
             let first = self.via_warm_start(&via, &warm);
             let nudged = via_start(&warm, self.cfg.id);
             let mut mirrored = nudged.clone();
@@ -703,7 +706,7 @@ impl Core {
                     let r = RecordedProblem::of(self.cfg.id, &via, &x0, seed ^ (1 + k as u64));
                     actions.push(Action::Problem(Box::new(r)));
                 }
-                if let Some(sol) = solve(&via, &x0, seed ^ (1 + k as u64)) {
+                if let Some(sol) = solve_prepared(&via_prepared, &x0, seed ^ (1 + k as u64)) {
                     candidates.push(take(sol, Shape::Via, &mut effort));
                 }
                 tried.push(x0);
@@ -727,7 +730,7 @@ impl Core {
             && keeps_goal
             && let Some(current) = &self.plan
         {
-            let c = checker.candidate(current.clone(), Shape::Single, true, &problem);
+            let c = checker.candidate(current.clone(), Shape::Single, true, &prepared);
             if c.evaluation.feasible(&s) {
                 chosen = Some(c);
             }
@@ -751,7 +754,8 @@ impl Core {
                 let late = Problem { t_goal: later.time, p_goal: later.p, v_goal: later.v, ..problem.clone() };
                 for shape in [Shape::Single, Shape::Via] {
                     let x0 = if shape == Shape::Single { warm.clone() } else { via_start(&warm, self.cfg.id) };
-                    if let Some(sol) = solve(&Problem { shape, ..late.clone() }, &x0, seed ^ 2) {
+                    let late = Problem { shape, ..late.clone() };
+                    if let Some(sol) = solve_prepared(&prepared.for_problem(&late), &x0, seed ^ 2) {
                         let c = take(sol, shape, &mut effort);
                         if c.evaluation.feasible(&s) {
                             chosen = Some(Candidate { reaches_goal: false, ..c });
@@ -767,7 +771,7 @@ impl Core {
         if chosen.is_none()
             && let Some(current) = &self.plan
         {
-            let c = checker.candidate(current.clone(), Shape::Single, false, &problem);
+            let c = checker.candidate(current.clone(), Shape::Single, false, &prepared);
             if c.evaluation.feasible(&s) {
                 chosen = Some(c);
             }
@@ -777,7 +781,7 @@ impl Core {
         if chosen.is_none() {
             last_resort = braking_plans(t, p0, v0, &s)
                 .into_iter()
-                .map(|pl| checker.candidate(pl, Shape::Single, false, &problem))
+                .map(|pl| checker.candidate(pl, Shape::Single, false, &prepared))
                 .collect();
             chosen = last_resort
                 .iter()
@@ -814,7 +818,7 @@ impl Core {
                         current.clone(),
                         Shape::Single,
                         self.planned_goal == Some(goal),
-                        &problem,
+                        &prepared,
                     ));
                 }
                 let mut pick: Option<Candidate> = None;
@@ -917,8 +921,8 @@ impl Checker<'_> {
     }
 
     /// A plan rated by the local problem, with its exact limits and certified clearance.
-    fn candidate(&self, plan: Plan, shape: Shape, reaches_goal: bool, problem: &Problem) -> Candidate {
-        let evaluation = exact_limits(problem.evaluate_plan(&plan), &plan);
+    fn candidate(&self, plan: Plan, shape: Shape, reaches_goal: bool, prepared: &Prepared) -> Candidate {
+        let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan);
         let speed = evaluation.max_speed;
         let c = clearance(
             &plan,

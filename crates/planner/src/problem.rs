@@ -366,9 +366,38 @@ pub struct Prepared<'a> {
     field: Obstacles<'a>,
 }
 
-impl Prepared<'_> {
+impl<'a> Prepared<'a> {
     pub fn problem(&self) -> &Problem<'_> {
         self.problem
+    }
+
+    /// The same samples for another problem over the same window, neighbours and obstacles (the
+    /// via problem of a single one, or the same goal later): nothing is sampled again, and the
+    /// numbers are those `problem.prepare()` would compute. Any other problem is prepared anew.
+    pub fn for_problem<'b>(&self, problem: &'b Problem<'b>) -> Prepared<'b>
+    where
+        'a: 'b,
+    {
+        let (a, b) = (self.problem, problem);
+        let same = a.t0 == b.t0
+            && a.window == b.window
+            && a.settings.sample_dt == b.settings.sample_dt
+            && std::ptr::eq(a.neighbours, b.neighbours)
+            && std::ptr::eq(a.obstacles, b.obstacles)
+            && std::ptr::eq(a.solids, b.solids);
+        if !same {
+            return problem.prepare();
+        }
+        Prepared {
+            problem,
+            times: self.times.clone(),
+            dt: self.dt,
+            window: self.window,
+            neighbour_positions: self.neighbour_positions.clone(),
+            neighbour_reach: self.neighbour_reach.clone(),
+            neighbour_steps: self.neighbour_steps.clone(),
+            field: self.field.clone(),
+        }
     }
 
     pub fn evaluate(&self, x: &[f64]) -> Evaluation {

@@ -19,12 +19,17 @@ pub struct Solution {
 
 /// Solves with the configured solver from the warm start `x0` (clamped into the bounds).
 pub fn solve(problem: &Problem, x0: &[f64], seed: u64) -> Option<Solution> {
+    solve_prepared(&problem.prepare(), x0, seed)
+}
+
+/// `solve` for a problem already prepared.
+pub fn solve_prepared(prepared: &Prepared, x0: &[f64], seed: u64) -> Option<Solution> {
+    let problem = prepared.problem();
     let bounds = problem.bounds()?;
     let x0: Vec<f64> = x0.iter().zip(&bounds).map(|(x, (lo, hi))| x.clamp(*lo, *hi)).collect();
-    let prepared = problem.prepare();
     match problem.settings.solver {
-        SolverKind::Sqp => multistart_sqp(&prepared, &bounds, &x0),
-        SolverKind::Pso => pso(&prepared, &bounds, &x0, seed),
+        SolverKind::Sqp => multistart_sqp(prepared, &bounds, &x0),
+        SolverKind::Pso => pso(prepared, &bounds, &x0, seed),
     }
 }
 
