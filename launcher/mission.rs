@@ -340,29 +340,35 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         });
     }
     let mut bar = Bar::new();
+    // Each agent's peak memory (a running peak, so the last reading before it ends is its peak
+    // but for that last stretch), read at every progress line and once more when world-sim ends.
+    let mut peaks: BTreeMap<u32, f64> = BTreeMap::new();
+    let mut read_peaks = |agents: &[(u32, Child)]| {
+        for (id, child) in agents {
+            if let Some(mb) = app::usage::peak_rss_mb_of(child.id()) {
+                let peak = peaks.entry(*id).or_insert(mb);
+                *peak = peak.max(mb);
+            }
+        }
+    };
     if let Some(stdout) = world.stdout.take() {
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
             // world-sim prints one `results::Progress` per line; anything else is not ours to show.
             if let Ok(p) = serde_json::from_str::<Progress>(&line) {
                 bar.show(&p);
+                read_peaks(&agents);
             }
         }
     }
+    read_peaks(&agents);
     bar.finish();
     let status = world.wait().context("waiting for world-sim").map_err(Failure::Other)?;
     let mut agents_ok = true;
     let deadline = Instant::now() + Duration::from_secs(5);
-    // Each agent's peak memory, from the kernel as it is reaped: only the launcher sees it.
-    let mut peaks: BTreeMap<u32, f64> = BTreeMap::new();
     for (id, child) in &mut agents {
         let code = loop {
-            match app::usage::try_wait_with_peak(child) {
-                Ok(Some((s, peak))) => {
-                    if let Some(mb) = peak {
-                        peaks.insert(*id, mb);
-                    }
-                    break s.code();
-                }
+            match child.try_wait() {
+                Ok(Some(s)) => break s.code(),
                 Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
                 _ => {
                     let _ = child.kill();

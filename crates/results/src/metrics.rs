@@ -355,8 +355,8 @@ pub struct RadioCounts {
 pub struct AgentEntry {
     pub uav: u32,
     pub pid: u32,
-    /// Its peak resident memory, MB, as the kernel reported it when the process ended (the
-    /// launcher adds it); None where nobody waited for it or the system does not say.
+    /// Its peak resident memory, MB, as the launcher last read it while the agent ran (Linux's
+    /// /proc); None where world-sim ran without the launcher or the system does not say.
     #[serde(default)]
     pub peak_rss_mb: Option<f64>,
 }
