@@ -830,7 +830,7 @@ pub(crate) fn scale<DB: DrawingBackend>(root: &Area<DB>, points: &[results::scal
     scale_panel(&panels[0], "Real-time factor", "simulated s per wall s", n_max, &rtf, &targets)?;
     scale_panel(&panels[1], "Local solve time", "ms", n_max, &solve, &[])?;
     scale_panel(&panels[2], "Broadcasts per agent", "messages over the run", n_max, &heard, &[])?;
-    scale_panel(&panels[3], "Peak memory", "MB resident", n_max, &memory, &[(15.0, "agent 15 MB")])
+    scale_panel(&panels[3], "Peak memory", "MB resident", n_max, &memory, &[(15.0, "15 MB")])
 }
 
 fn scale_panel<DB: DrawingBackend>(
