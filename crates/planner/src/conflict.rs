@@ -191,8 +191,9 @@ fn relevant_at(
 pub struct Certified {
     /// Clear from the start until then (`NEG_INFINITY`: not even at the start).
     pub until: f64,
-    /// Asked again from before this, the same plans give no later `until`: the end of the first
-    /// interval that could not be certified, or the start when the whole span was.
+    /// When asking again is worth it: the end of the first interval that could not be
+    /// certified (from earlier, the same plans most likely fail there again), or the start when
+    /// the whole span was.
     pub retry: f64,
 }
 

@@ -794,37 +794,32 @@ pub(crate) fn scale<DB: DrawingBackend>(root: &Area<DB>, points: &[results::scal
     root.fill(&WHITE).err_text()?;
     let panels = root.split_evenly((2, 2));
     let n_max = points.iter().map(|p| p.uavs).max().unwrap_or(10) as f64;
-    let by_mode = |mode: RunMode, f: fn(&results::scale::ScalePoint) -> f64| -> Vec<(f64, f64)> {
-        let mut v: Vec<(f64, f64)> = points.iter().filter(|p| p.mode == mode).map(|p| (p.uavs as f64, f(p))).collect();
-        v.sort_by(|a, b| a.0.total_cmp(&b.0));
-        v
-    };
-    let (ip, mp) = (color(0), color(1));
-    let rtf: Vec<Curve> = vec![
-        ("in process".into(), ip, by_mode(RunMode::InProcess, |p| p.real_time_factor)),
-        ("as processes".into(), mp, by_mode(RunMode::MultiProcess, |p| p.real_time_factor)),
-    ];
-    let solve: Vec<Curve> = vec![
-        ("median, in process".into(), ip, by_mode(RunMode::InProcess, |p| p.solve_median_ms)),
-        ("p99, in process".into(), color(2), by_mode(RunMode::InProcess, |p| p.solve_p99_ms)),
-        ("median, processes".into(), mp, by_mode(RunMode::MultiProcess, |p| p.solve_median_ms)),
-        ("p99, processes".into(), color(3), by_mode(RunMode::MultiProcess, |p| p.solve_p99_ms)),
-    ];
-    let heard: Vec<Curve> = vec![
-        ("heard, in process".into(), ip, by_mode(RunMode::InProcess, |p| p.heard_per_agent)),
-        ("sent, in process".into(), color(2), by_mode(RunMode::InProcess, |p| p.sent_per_agent)),
-    ];
-    // Memory where it was measured (a point without it is left out, not drawn at zero).
-    let measured = |mode: RunMode, f: fn(&results::scale::ScalePoint) -> Option<f64>| -> Vec<(f64, f64)> {
+    // A mode's points of one quantity, by N; a point without it is left out, not drawn at zero.
+    let by_mode = |mode: RunMode, f: fn(&results::scale::ScalePoint) -> Option<f64>| -> Vec<(f64, f64)> {
         let mut v: Vec<(f64, f64)> =
             points.iter().filter(|p| p.mode == mode).filter_map(|p| Some((p.uavs as f64, f(p)?))).collect();
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         v
     };
+    let (ip, mp) = (color(0), color(1));
+    let rtf: Vec<Curve> = vec![
+        ("in process".into(), ip, by_mode(RunMode::InProcess, |p| Some(p.real_time_factor))),
+        ("as processes".into(), mp, by_mode(RunMode::MultiProcess, |p| Some(p.real_time_factor))),
+    ];
+    let solve: Vec<Curve> = vec![
+        ("median, in process".into(), ip, by_mode(RunMode::InProcess, |p| Some(p.solve_median_ms))),
+        ("p99, in process".into(), color(2), by_mode(RunMode::InProcess, |p| Some(p.solve_p99_ms))),
+        ("median, processes".into(), mp, by_mode(RunMode::MultiProcess, |p| Some(p.solve_median_ms))),
+        ("p99, processes".into(), color(3), by_mode(RunMode::MultiProcess, |p| Some(p.solve_p99_ms))),
+    ];
+    let heard: Vec<Curve> = vec![
+        ("heard, in process".into(), ip, by_mode(RunMode::InProcess, |p| Some(p.heard_per_agent))),
+        ("sent, in process".into(), color(2), by_mode(RunMode::InProcess, |p| Some(p.sent_per_agent))),
+    ];
     let memory: Vec<Curve> = vec![
-        ("world, in process".into(), ip, measured(RunMode::InProcess, |p| p.world_peak_rss_mb)),
-        ("world-sim".into(), mp, measured(RunMode::MultiProcess, |p| p.world_peak_rss_mb)),
-        ("largest agent".into(), color(3), measured(RunMode::MultiProcess, |p| p.agent_peak_rss_mb)),
+        ("world, in process".into(), ip, by_mode(RunMode::InProcess, |p| p.world_peak_rss_mb)),
+        ("world-sim".into(), mp, by_mode(RunMode::MultiProcess, |p| p.world_peak_rss_mb)),
+        ("largest agent".into(), color(3), by_mode(RunMode::MultiProcess, |p| p.agent_peak_rss_mb)),
     ];
     let targets = [(1.0, "1x"), (5.0, "5x")];
     scale_panel(&panels[0], "Real-time factor", "simulated s per wall s", n_max, &rtf, &targets)?;
