@@ -88,6 +88,30 @@ fn lower_bound(d: &dyn Fn(f64) -> f64, w: f64, a: (f64, f64), b: (f64, f64), r: 
     go(d, w, a, b, r, DEPTH, seen)
 }
 
+/// A certified lower bound on the plan's height above the ground (NED: -z) from `from` to `to`,
+/// refined where it falls below `r` (`speed` bounds the plan's speed). Past the look-ahead
+/// window only the ground is looked at: it does not move, and a plan that reaches it later may
+/// not be replanned away in time (a tau-G axis that starts moving away from its goal keeps
+/// moving away for a time that grows with the segment's duration).
+pub fn ground_clearance(plan: &Plan, speed: f64, from: f64, to: f64, r: f64) -> f64 {
+    if to.is_nan() || from.is_nan() || to <= from {
+        return f64::INFINITY;
+    }
+    let n = (to - from).ceil().max(1.0) as usize;
+    let step = (to - from) / n as f64;
+    let height = |t: f64| -plan.state(t).p.z;
+    let mut seen = Seen::new();
+    let mut a = (from, height(from));
+    let mut least = f64::INFINITY;
+    for i in 1..=n {
+        let tb = if i == n { to } else { from + i as f64 * step };
+        let b = (tb, height(tb));
+        least = least.min(lower_bound(&height, speed, a, b, r, &mut seen));
+        a = b;
+    }
+    least
+}
+
 /// The cap on measured obstacle distances for a check against `r` with Lipschitz constant `w`:
 /// far enough above `r` that an interval between two capped samples never needs refining.
 fn cap(r: f64, w: f64, dt: f64) -> f64 {

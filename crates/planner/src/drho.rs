@@ -26,7 +26,8 @@
 //!   a short remaining duration makes any correction violent.
 //! - Safety before deadlines. Every plan is checked, certified between samples
 //!   (`conflict.rs`), against the neighbours' plans, the obstacles and the
-//!   ground, and its exact peak speed and acceleration against v_max and
+//!   ground over the window, against the ground to the plan's end (it neither moves
+//!   nor replans), and its exact peak speed and acceleration against v_max and
 //!   a_max. A plan outside the limits is never flown. In order, the UAV flies:
 //!   the cheapest feasible solution; else the plan in force, if it still
 //!   reaches this goal and is feasible; else, when only the limits stood in the
@@ -44,7 +45,9 @@ use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
 use crate::body::{Bodies, BodyModel, BodySeen};
-use crate::conflict::{Certified, Conflict, Window, clear_until, clearance, first_conflict, relevant};
+use crate::conflict::{
+    Certified, Conflict, Window, clear_until, clearance, first_conflict, ground_clearance, relevant,
+};
 use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::memory::Memory;
 use crate::neighbour::{Inflation, Neighbour, Party, edge_weight};
@@ -657,8 +660,15 @@ impl Core {
             window: self.horizon(t, goal),
             via_fraction,
         };
-        let checker =
-            Checker { settings: s, neighbours, obstacles: &self.obstacles, solids: &solids, t, window: problem.window };
+        let checker = Checker {
+            settings: s,
+            neighbours,
+            obstacles: &self.obstacles,
+            solids: &solids,
+            ground: self.solids.contains(&Solid::Ground),
+            t,
+            window: problem.window,
+        };
         // Sampled once: every solve and every candidate of this replan shares the window.
         let prepared = problem.prepare();
         let warm = self.warm_start();
@@ -909,6 +919,8 @@ struct Checker<'a> {
     neighbours: &'a [Neighbour],
     obstacles: &'a [DVec3],
     solids: &'a [Solid],
+    /// Whether the ground is known: then it is kept clear of over the whole plan.
+    ground: bool,
     t: f64,
     /// How long separation is checked, s.
     window: f64,
@@ -920,21 +932,22 @@ impl Checker<'_> {
         Window { t0: self.t, length: self.window, dt: s.sample_dt }
     }
 
-    /// A plan rated by the local problem, with its exact limits and certified clearance.
+    /// A plan rated by the local problem, with its exact limits and certified clearance: from
+    /// everything over the window, and from the ground to the plan's end.
     fn candidate(&self, plan: Plan, shape: Shape, reaches_goal: bool, prepared: &Prepared) -> Candidate {
         let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan);
         let speed = evaluation.max_speed;
-        let c = clearance(
-            &plan,
-            speed,
-            self.neighbours,
-            self.obstacles,
-            self.solids,
-            self.window(),
-            self.settings.plan_clearance(),
-        );
-        let evaluation =
-            Evaluation { min_neighbour_distance: c.neighbour, min_obstacle_distance: c.obstacle, ..evaluation };
+        let r = self.settings.plan_clearance();
+        let c = clearance(&plan, speed, self.neighbours, self.obstacles, self.solids, self.window(), r);
+        let later = match self.ground {
+            true => ground_clearance(&plan, speed, self.t + self.window, plan.t_end(), r),
+            false => f64::INFINITY,
+        };
+        let evaluation = Evaluation {
+            min_neighbour_distance: c.neighbour,
+            min_obstacle_distance: c.obstacle.min(later),
+            ..evaluation
+        };
         Candidate { plan, speed, evaluation, shape, reaches_goal }
     }
 
@@ -954,16 +967,21 @@ fn braking_plans(t: f64, p0: DVec3, v0: DVec3, s: &Settings) -> Vec<Plan> {
     let offsets = [DVec3::ZERO, side * 2.0, -side * 2.0, up * 2.0, -up * 2.0, side * 4.0, -side * 4.0];
     let mut out = Vec::new();
     for off in offsets {
-        // At least 1.5 s, and slow enough for a uniform braking at half of a_max.
-        let mut duration = (2.0 * speed / s.a_max).max(1.5) + off.length() / s.v_max.max(1e-6);
-        for _ in 0..4 {
-            if let Some(plan) = braking(t, p0, v0, p0 + v0 * (0.5 * duration) + off, duration, s)
-                && plan.within_limits(s.v_max, s.a_max, 0.0)
-            {
-                out.push(plan);
-                break;
+        // At least 1.5 s, and slow enough for a uniform braking at half of a_max; the stop half of
+        // `v0 duration` ahead (uniform braking) or, failing that, a third: at a half tau-G first
+        // speeds up (for k < 0.29), past v_max from within 4 % of it.
+        let duration = (2.0 * speed / s.a_max).max(1.5) + off.length() / s.v_max.max(1e-6);
+        'found: for ahead in [0.5, 1.0 / 3.0] {
+            let mut duration = duration;
+            for _ in 0..4 {
+                if let Some(plan) = braking(t, p0, v0, p0 + v0 * (ahead * duration) + off, duration, s)
+                    && plan.within_limits(s.v_max, s.a_max, 1e-12)
+                {
+                    out.push(plan);
+                    break 'found;
+                }
+                duration *= 2.0;
             }
-            duration *= 2.0;
         }
     }
     out
@@ -988,4 +1006,32 @@ fn braking(t: f64, p0: DVec3, v0: DVec3, stop: DVec3, duration: f64, s: &Setting
     })
     .ok()?;
     Some(Plan::single(seg))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::SolverKind;
+    use crate::rng::Rng;
+
+    /// The last resort is never empty: from any speed up to v_max, in any direction, braking
+    /// straight ahead to rest stays within the limits.
+    #[test]
+    fn braking_straight_ahead_is_within_the_limits_from_any_speed() {
+        let s = Settings::paper(SolverKind::Sqp);
+        let mut rng = Rng::new(7);
+        for i in 0..2000 {
+            let dir =
+                DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-0.5, 0.5)).normalize_or(DVec3::X);
+            let speed = if i % 4 == 0 { s.v_max } else { rng.range(0.0, s.v_max) };
+            let (p0, v0) = (DVec3::new(0.0, 0.0, -20.0), dir * speed);
+            let plans = braking_plans(3.0, p0, v0, &s);
+            let ahead = plans.first().map(|pl| (pl.state(pl.t_end()).p - p0).cross(dir).length());
+            assert!(ahead.is_some_and(|off| off < 1e-6), "not straight ahead from v0 = {v0:?}: {ahead:?}");
+            for pl in &plans {
+                assert!(pl.within_limits(s.v_max, s.a_max, 1e-12), "v0 = {v0:?}");
+                assert!(pl.state(pl.t_end()).v.length() < 1e-9);
+            }
+        }
+    }
 }

@@ -19,7 +19,8 @@ mod solve;
 
 pub use body::{Bodies, BodyModel, BodySeen};
 pub use conflict::{
-    Certified, Clearance, Conflict, Window, clear_until, clearance, conflict_among, first_conflict, relevant,
+    Certified, Clearance, Conflict, Window, clear_until, clearance, conflict_among, first_conflict, ground_clearance,
+    relevant,
 };
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessage};

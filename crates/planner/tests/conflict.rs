@@ -1,6 +1,6 @@
 //! Conflicts are found between samples: certified, not sampled.
 
-use planner::{Neighbour, Plan, Window, clearance, first_conflict};
+use planner::{Neighbour, Plan, Window, clearance, first_conflict, ground_clearance};
 use taug::{Trajectory, TrajectoryParams};
 
 mod common;
@@ -162,4 +162,37 @@ fn a_neighbour_certified_clear_is_never_in_a_conflict_while_it_stands() {
         }
     }
     assert!(certified > 2000 && conflicts > 100, "certified {certified}, conflicts {conflicts} of {windows} windows");
+}
+
+#[test]
+fn the_ground_is_kept_clear_of_to_the_plans_end_and_its_lowest_point_is_found_between_samples() {
+    // Level at 20 m for 30 s, then down to 0.4 m above the ground at 45 s and back up by 60 s.
+    let seg = |t0: f64, z0: f64, z1: f64, v0: f64, v1: f64| {
+        Trajectory::new(TrajectoryParams {
+            t_start: t0,
+            duration: 15.0,
+            p0: [t0, 0.0, z0],
+            v0: [1.0, 0.0, v0],
+            p_goal: [t0 + 15.0, 0.0, z1],
+            v_goal: [1.0, 0.0, v1],
+            k: [0.3; 3],
+        })
+        .unwrap()
+    };
+    let level = Plan::from_segments(vec![seg(0.0, -20.0, -20.0, 0.0, 0.0), seg(15.0, -20.0, -20.0, 0.0, 0.0)]).unwrap();
+    let long = |t0: f64| {
+        let mut s = *seg(t0, -20.0, -20.0, 0.0, 0.0).params();
+        s.duration = 30.0;
+        s.p_goal[0] = t0 + 30.0;
+        Trajectory::new(s).unwrap()
+    };
+    let dip = Plan::from_segments(vec![long(0.0), seg(30.0, -20.0, -0.4, 0.0, 0.0), seg(45.0, -0.4, -20.0, 0.0, 0.0)])
+        .unwrap();
+    let speed = 4.0;
+    assert!(ground_clearance(&level, speed, 10.0, level.t_end(), 1.6) >= 1.6);
+    let low = ground_clearance(&dip, speed, 10.0, dip.t_end(), 1.6);
+    assert!(low <= 0.4 && low > 0.3, "{low}");
+    // Before the dip, nothing; an empty span, nothing either.
+    assert!(ground_clearance(&dip, speed, 0.0, 30.0, 1.6) >= 1.6);
+    assert_eq!(ground_clearance(&dip, speed, 20.0, 20.0, 1.6), f64::INFINITY);
 }

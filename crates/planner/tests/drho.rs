@@ -177,3 +177,37 @@ fn only_a_smaller_id_replanning_near_this_uavs_plan_makes_it_replan() {
     assert_eq!(replans_after([0.0, 200.0, -20.0], [40.0, 150.0, -20.0]), 0, "a replan 150 m away changes nothing");
     assert_eq!(replans_after([0.0, 5.0, -20.0], [40.0, 5.0, -20.0]), 1, "a replan alongside it does");
 }
+
+/// A UAV low and sinking, its goal level with it and far off in time: a tau-G axis that starts
+/// away from its goal keeps going away for a time that grows with the duration, so a plan made
+/// from that start can reach the ground long after the look-ahead window. The plans flown never
+/// do, and it gets back onto a plan to its goal.
+#[test]
+fn a_uav_sinking_towards_the_ground_never_takes_a_plan_into_it() {
+    for (height, sink, solver) in
+        [(8.0, 0.7, SolverKind::Sqp), (6.0, 1.0, SolverKind::Sqp), (8.0, 0.7, SolverKind::Pso)]
+    {
+        let at = format!("{height} m, sinking {sink} m/s, {solver:?}");
+        let goal = goal([450.0, 140.0, -height], 150.0);
+        let mut core = Core::new(config(3, solver), goal, vec![planner::Solid::Ground]);
+        let (mut p, mut v) = (DVec3::new(0.0, 0.0, -height), DVec3::new(5.5, 1.7, sink));
+        let mut actions = Vec::new();
+        for k in 0..=600 {
+            let t = k as f64 / 10.0;
+            if let Some(plan) = core.plan() {
+                let s = plan.state(t);
+                (p, v) = (s.p, s.v);
+            }
+            core.observe_state(p, v);
+            actions.extend(core.tick(t).into_iter().map(|a| (t, a)));
+            let plan = core.plan().expect("a plan");
+            let lowest = (0..=1500).map(|i| -plan.state(t + i as f64 * 0.1).p.z).fold(f64::INFINITY, f64::min);
+            assert!(lowest >= 1.5, "{at}: at t = {t} the plan in force goes down to {lowest:.2} m");
+        }
+        assert!(!actions.iter().any(|(_, a)| matches!(a, Action::Unresolved(_))), "{at}");
+        let last = actions.iter().rev().find_map(|(_, a)| if let Action::Solved(r) = a { Some(*r) } else { None });
+        assert!(last.is_some_and(|r| r.feasible), "{at}: {last:?}");
+        let end = core.plan().unwrap().state(150.0);
+        assert!(end.p.distance(DVec3::new(450.0, 140.0, -height)) < 1e-6 && end.v.length() < 1e-6, "{at}: {end:?}");
+    }
+}
