@@ -64,6 +64,16 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
         p.a_max,
         p.ts
     );
+    let climb = brain::setup::climb(&m);
+    if climb < p.a_max {
+        say!(
+            o,
+            "  climbs at most {} m/s²: the vehicle's thrust-to-weight ratio is {} ({} % of full thrust planned)",
+            fmt(climb),
+            fmt(m.config.vehicle.thrust_to_weight()),
+            fmt(100.0 * brain::setup::THRUST_HEADROOM)
+        );
+    }
     say!(o, "buildings ({}):", m.buildings.len());
     for b in &m.buildings {
         let [x, y] = b.spec().center();

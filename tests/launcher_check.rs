@@ -26,6 +26,7 @@ fn the_reference_configs_are_valid_and_summarized() {
         "233.83",
         "arc around (270, 130)",
         "linear (121 -> 141 s)",
+        "climbs at most 2.1 m/s²: the vehicle's thrust-to-weight ratio is 1.35",
     ] {
         assert!(out.contains(needle), "{needle:?} missing from:\n{out}");
     }

@@ -14,6 +14,7 @@ pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
         r_comm: p.r_comm,
         v_max: p.v_max,
         a_max: p.a_max,
+        a_climb: climb(m),
         k_min: pl.k_min,
         k_max: pl.k_max,
         look_ahead: pl.look_ahead,
@@ -32,6 +33,20 @@ pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
         max_iterations: pl.max_iterations,
         particles: pl.particles,
     }
+}
+
+/// The share of the rotors' full thrust a plan may ask for: the rest steers (attitude torques
+/// come from differences in rotor speed, and a rotor at its limit gives none).
+pub const THRUST_HEADROOM: f64 = 0.9;
+
+/// The largest upward acceleration the vehicle gives with [`THRUST_HEADROOM`], within a_max:
+/// (headroom x thrust-to-weight - 1) g. Corke's quadrotor (1.35) climbs at 2.1 m/s² at most
+/// where it turns at 3; at all of its thrust a 2.9 m/s² climb saturated the rotors and lagged
+/// its plan by 0.55 m.
+pub fn climb(m: &Mission) -> f64 {
+    let v = &m.config.vehicle;
+    let up = (THRUST_HEADROOM * v.thrust_to_weight() - 1.0) * v.g;
+    up.clamp(0.05 * m.config.params.a_max, m.config.params.a_max)
 }
 
 /// UAV `i`'s tasks as planner goals.
@@ -112,5 +127,37 @@ pub fn dmpc_config(m: &Mission) -> DmpcConfig {
         r_min: p.r_safe,
         tracking_bound: m.config.planner.tracking_error_bound,
         ..DmpcConfig::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ONE: &str = r#"
+[mission]
+name = "one"
+end_time = 12.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [20.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 10.0
+"#;
+
+    #[test]
+    fn the_climb_limit_is_what_the_rotors_leave_within_a_max() {
+        let mut m = Mission::from_toml("one.toml", ONE).unwrap();
+        // Corke's quadrotor: thrust-to-weight 1.35, so (0.9 x 1.35 - 1) g = 2.1 m/s².
+        let up = climb(&m);
+        assert!((up - 2.10).abs() < 0.01, "{up}");
+        assert_eq!(settings(&m, None).a_climb, up);
+        // Rotors with thrust to spare: no bound beyond a_max.
+        m.config.vehicle.rotor_max = 2000.0;
+        assert_eq!(climb(&m), m.config.params.a_max);
     }
 }

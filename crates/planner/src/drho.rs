@@ -935,7 +935,7 @@ impl Checker<'_> {
     /// A plan rated by the local problem, with its exact limits and certified clearance: from
     /// everything over the window, and from the ground to the plan's end.
     fn candidate(&self, plan: Plan, shape: Shape, reaches_goal: bool, prepared: &Prepared) -> Candidate {
-        let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan);
+        let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan, &self.settings);
         let speed = evaluation.max_speed;
         let r = self.settings.plan_clearance();
         let c = clearance(&plan, speed, self.neighbours, self.obstacles, self.solids, self.window(), r);
@@ -975,7 +975,7 @@ fn braking_plans(t: f64, p0: DVec3, v0: DVec3, s: &Settings) -> Vec<Plan> {
             let mut duration = duration;
             for _ in 0..4 {
                 if let Some(plan) = braking(t, p0, v0, p0 + v0 * (ahead * duration) + off, duration, s)
-                    && plan.within_limits(s.v_max, s.a_max, 1e-12)
+                    && plan.within_limits(s, 1e-12)
                 {
                     out.push(plan);
                     break 'found;
@@ -1029,7 +1029,7 @@ mod tests {
             let ahead = plans.first().map(|pl| (pl.state(pl.t_end()).p - p0).cross(dir).length());
             assert!(ahead.is_some_and(|off| off < 1e-6), "not straight ahead from v0 = {v0:?}: {ahead:?}");
             for pl in &plans {
-                assert!(pl.within_limits(s.v_max, s.a_max, 1e-12), "v0 = {v0:?}");
+                assert!(pl.within_limits(&s, 1e-12), "v0 = {v0:?}");
                 assert!(pl.state(pl.t_end()).v.length() < 1e-9);
             }
         }

@@ -36,6 +36,11 @@ pub struct Settings {
     pub r_comm: f64,
     pub v_max: f64,
     pub a_max: f64,
+    /// The largest upward acceleration a plan may ask, m/s² (at most a_max): the rotors lift the
+    /// vehicle's weight and only a little more, and a climb that takes all of it leaves none to
+    /// steer with (the vehicle then lags its plan). Upward accelerations count a_max / a_climb
+    /// times their size against a_max ([`Settings::demand`]).
+    pub a_climb: f64,
     pub k_min: f64,
     pub k_max: f64,
     /// Conflicts are looked for this far ahead, s.
@@ -67,6 +72,19 @@ impl Settings {
         self.r_safe + 0.5 * self.margin
     }
 
+    /// How much of a_max the acceleration `a` asks: |a| with its upward part (NED: a.z < 0)
+    /// scaled by a_max / a_climb. At most a_max is within both limits.
+    #[inline]
+    pub fn demand(&self, a: DVec3) -> f64 {
+        DVec3::new(a.x, a.y, a.z * self.up_scale(a)).length()
+    }
+
+    /// The factor on an acceleration's vertical part in [`Settings::demand`].
+    #[inline]
+    pub fn up_scale(&self, a: DVec3) -> f64 {
+        if a.z < 0.0 && self.a_climb < self.a_max && self.a_climb > 0.0 { self.a_max / self.a_climb } else { 1.0 }
+    }
+
     /// The paper's parameters and this project's defaults (the mission config's defaults too).
     pub fn paper(solver: SolverKind) -> Settings {
         Settings {
@@ -75,6 +93,8 @@ impl Settings {
             r_comm: 40.0,
             v_max: 6.0,
             a_max: 3.0,
+            // No vehicle here: climbs as hard as turns (a mission's settings take its vehicle's).
+            a_climb: 3.0,
             k_min: 0.05,
             k_max: 0.40,
             look_ahead: 8.0,
@@ -145,7 +165,8 @@ pub struct Evaluation {
     /// Smallest distance to an obstacle point, a solid or the ground over the window (∞ without any).
     pub min_obstacle_distance: f64,
     pub max_speed: f64,
-    /// Largest |a| over the plan.
+    /// Largest acceleration demand over the plan ([`Settings::demand`]: |a|, climbs counted
+    /// harder).
     pub max_acceleration: f64,
 }
 
@@ -465,7 +486,14 @@ impl<'a> Prepared<'a> {
         let mut accels: Vec<(f64, [f64; DIM])> = Vec::with_capacity(NL + 1);
         let norms = |j: &Jet| {
             let sp = (j.v.length(), if GRAD { norm_gradient(j.v, &j.dv) } else { zero });
-            let ac = (j.a.length(), if GRAD { norm_gradient(j.a, &j.da) } else { zero });
+            let up = s.up_scale(j.a);
+            let a = DVec3::new(j.a.x, j.a.y, j.a.z * up);
+            let ac = if GRAD {
+                let da: [DVec3; DIM] = std::array::from_fn(|i| DVec3::new(j.da[i].x, j.da[i].y, j.da[i].z * up));
+                (a.length(), norm_gradient(a, &da))
+            } else {
+                (a.length(), zero)
+            };
             (sp, ac)
         };
         for i in 0..=NL {
@@ -732,7 +760,7 @@ pub fn least_segment_time(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, lower: f64
                 v_goal: v1.to_array(),
                 k: [k; 3],
             })
-            .is_ok_and(|t| Plan::single(t).within_limits(s.v_max, s.a_max, 0.0))
+            .is_ok_and(|t| Plan::single(t).within_limits(s, 0.0))
         })
     };
     let mut hi = lower.max(0.1);

@@ -3,7 +3,7 @@
 use std::cell::RefCell;
 
 use crate::plan::Plan;
-use crate::problem::{Evaluation, INVALID_COST, Prepared, Problem, SolverKind, Violation};
+use crate::problem::{Evaluation, INVALID_COST, Prepared, Problem, Settings, SolverKind, Violation};
 use crate::rng::Rng;
 
 /// The outcome of one local problem.
@@ -153,7 +153,7 @@ fn sqp(prepared: &Prepared, bounds: &[(f64, f64)], x0: &[f64]) -> Option<Solutio
     // SLSQP may end infeasible or worse than its start: keep the better of the two.
     let best = better(prepared, x0, &x);
     let plan = problem.plan(&best)?;
-    let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan);
+    let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan, problem.settings);
     let evaluations = cache.borrow().evaluations;
     let iterations = *iterations.borrow();
     Some(Solution { x: best, plan, evaluation, evaluations, iterations })
@@ -219,13 +219,14 @@ fn pso(prepared: &Prepared, bounds: &[(f64, f64)], x0: &[f64], seed: u64) -> Opt
         }
     }
     let plan = problem.plan(&g_pos)?;
-    let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan);
+    let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan, problem.settings);
     Some(Solution { x: g_pos, plan, evaluation, evaluations, iterations })
 }
 
-/// The optimizer samples the speed and the acceleration; the chosen plan gets their exact maxima.
-pub fn exact_limits(mut e: Evaluation, plan: &Plan) -> Evaluation {
+/// The optimizer samples the speed and the acceleration; the chosen plan gets their exact maxima
+/// (the acceleration as its demand against a_max, [`Settings::demand`]).
+pub fn exact_limits(mut e: Evaluation, plan: &Plan, s: &Settings) -> Evaluation {
     e.max_speed = e.max_speed.max(plan.max_speed());
-    e.max_acceleration = e.max_acceleration.max(plan.max_acceleration());
+    e.max_acceleration = e.max_acceleration.max(plan.max_demand(s));
     e
 }

@@ -145,7 +145,7 @@ fn a_goal_too_far_for_the_limits_is_flown_to_late_within_them_and_the_miss_said(
     for (_, a) in &actions {
         if let Action::Publish(m) = a {
             let plan = planner::Plan::from_params(&m.segments).unwrap();
-            assert!(plan.within_limits(s.v_max, s.a_max, 1e-3), "a plan beyond the limits: {m:?}");
+            assert!(plan.within_limits(&s, 1e-3), "a plan beyond the limits: {m:?}");
             published += 1;
         }
     }
@@ -209,5 +209,32 @@ fn a_uav_sinking_towards_the_ground_never_takes_a_plan_into_it() {
         assert!(last.is_some_and(|r| r.feasible), "{at}: {last:?}");
         let end = core.plan().unwrap().state(150.0);
         assert!(end.p.distance(DVec3::new(450.0, 140.0, -height)) < 1e-6 && end.v.length() < 1e-6, "{at}: {end:?}");
+    }
+}
+
+/// The rotors lift the weight and a little more: a plan never asks a harder climb than
+/// `a_climb`, though it turns and brakes at up to a_max.
+#[test]
+fn no_plan_climbs_harder_than_the_rotors_allow() {
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let mut cfg = config(1, solver);
+        cfg.settings.a_climb = 1.5;
+        let s = cfg.settings;
+        // 15 m up and 10 m on in 6 s: with a_climb = a_max the plan climbs at 2.1 m/s².
+        let mut core = Core::new(cfg, goal([10.0, 0.0, -35.0], 6.0), vec![]);
+        let actions = drive(&mut core, 0.0, 9.0, &[]);
+        let published: Vec<&PlanMessage> =
+            actions.iter().filter_map(|(_, a)| if let Action::Publish(m) = a { Some(m) } else { None }).collect();
+        assert!(!published.is_empty());
+        let mut hardest = 0.0f64;
+        for m in published {
+            let plan = planner::Plan::from_params(&m.segments).unwrap();
+            for k in 0..=1000 {
+                let a = plan.state(m.t + k as f64 * 0.01).a;
+                hardest = hardest.max(-a.z);
+                assert!(a.length() <= s.a_max * 1.001, "{solver:?}: |a| = {}", a.length());
+            }
+        }
+        assert!(hardest <= s.a_climb * 1.001 && hardest > 0.5, "{solver:?}: climbs at {hardest} m/s²");
     }
 }

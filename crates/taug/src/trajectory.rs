@@ -175,6 +175,14 @@ impl Trajectory {
         Peak { t: self.params.t_start + t, value: a2.sqrt() }
     }
 
+    /// The largest `measure(a(t))` on the segment, found like [`Trajectory::max_acceleration`]'s
+    /// peak: for limits that are not a plain |a| (a vehicle that climbs less hard than it
+    /// turns).
+    pub fn max_acceleration_by(&self, measure: impl Fn(DVec3) -> f64) -> Peak {
+        let (t, m) = self.peak(|t| measure(self.state_local(t).a), &[]);
+        Peak { t: self.params.t_start + t, value: m }
+    }
+
     /// The maximum of `f` over local time [0, T]: a grid of 24 steps plus `seeds`, every local
     /// maximum of it refined (two peaks of nearly equal height are common).
     fn peak(&self, f: impl Fn(f64) -> f64, seeds: &[f64]) -> (f64, f64) {

@@ -162,3 +162,23 @@ proptest! {
         check("xT", j.dxt, rebuilt(k, x0, xt - h), rebuilt(k, x0, xt + h), h)?;
     }
 }
+
+#[test]
+fn the_peak_of_a_measure_of_the_acceleration_is_the_peak_of_its_norm_for_the_norm() {
+    let traj = Trajectory::new(TrajectoryParams {
+        t_start: 2.0,
+        duration: 7.0,
+        p0: [0.0, 1.0, -20.0],
+        v0: [2.0, -1.0, 0.5],
+        p_goal: [30.0, 4.0, -26.0],
+        v_goal: [1.0, 0.0, 0.0],
+        k: [0.3, 0.2, 0.35],
+    })
+    .unwrap();
+    let plain = traj.max_acceleration();
+    let by = traj.max_acceleration_by(|a| a.length());
+    assert!((plain.value - by.value).abs() < 1e-12 && (plain.t - by.t).abs() < 1e-9, "{plain:?} {by:?}");
+    // Upward (NED -z) counted twice: the peak moves to where the climb is hardest.
+    let up = traj.max_acceleration_by(|a| glam::DVec3::new(a.x, a.y, if a.z < 0.0 { 2.0 * a.z } else { a.z }).length());
+    assert!(up.value >= plain.value);
+}
