@@ -2,8 +2,6 @@
 
 use taug::{State, Trajectory, TrajectoryError, TrajectoryParams};
 
-use crate::problem::Settings;
-
 /// Why a plan cannot be built from parameters.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
@@ -98,16 +96,5 @@ impl Plan {
     /// The largest |a| over the segments.
     pub fn max_acceleration(&self) -> f64 {
         self.segments.iter().map(|s| s.max_acceleration().value).fold(0.0, f64::max)
-    }
-
-    /// The largest acceleration demand over the segments ([`Settings::demand`], exact like
-    /// [`Plan::max_acceleration`]).
-    pub fn max_demand(&self, s: &Settings) -> f64 {
-        self.segments.iter().map(|seg| seg.max_acceleration_by(|a| s.demand(a)).value).fold(0.0, f64::max)
-    }
-
-    /// Whether the plan stays within the speed and acceleration limits (to `slack`, relative).
-    pub fn within_limits(&self, s: &Settings, slack: f64) -> bool {
-        self.max_speed() <= s.v_max * (1.0 + slack) && self.max_demand(s) <= s.a_max * (1.0 + slack)
     }
 }

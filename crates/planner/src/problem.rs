@@ -108,6 +108,20 @@ impl Settings {
     }
 }
 
+// A plan's limits are the settings' (plan.rs sits below this module: it knows no settings).
+impl Plan {
+    /// The largest acceleration demand over the segments ([`Settings::demand`], exact like
+    /// [`Plan::max_acceleration`]).
+    pub fn max_demand(&self, s: &Settings) -> f64 {
+        self.segments().iter().map(|seg| seg.max_acceleration_by(|a| s.demand(a)).value).fold(0.0, f64::max)
+    }
+
+    /// Whether the plan stays within the speed and acceleration limits (to `slack`, relative).
+    pub fn within_limits(&self, s: &Settings, slack: f64) -> bool {
+        self.max_speed() <= s.v_max * (1.0 + slack) && self.max_demand(s) <= s.a_max * (1.0 + slack)
+    }
+}
+
 /// The shape of the decision vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Shape {
