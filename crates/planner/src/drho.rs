@@ -11,7 +11,8 @@
 //!   continuous); from the sensed state otherwise.
 //! - Priority by id: a conflict with a smaller id is this UAV's to resolve at
 //!   once; one with a larger id is left to that UAV for one sampling period,
-//!   then resolved here too. Only replans of smaller-id neighbours trigger a
+//!   then resolved here too (at once if it is predicted before that period ends: a
+//!   yielding UAV boxed in by others may have no plan that resolves it). Only replans of smaller-id neighbours trigger a
 //!   replan, so rounds settle instead of ping-ponging; and, while the vehicle is on its plan,
 //!   only when its old or new plan comes within `REPLAN_REACH` of the plan in force
 //!   (BENCHMARKS.md: in a 50-UAV grid this cut the solves by 80 % at the same cost).
@@ -494,12 +495,14 @@ impl Core {
             first_conflict(plan, self.plan_speed, &checked, &self.obstacles, &self.solids, window, s.alarm_clearance())
         });
         let mine = match conflict {
-            Some(Conflict { with: Party::Neighbour(j), .. }) if j > self.cfg.id => {
+            Some(Conflict { with: Party::Neighbour(j), t: at, .. }) if j > self.cfg.id => {
                 // Theirs to resolve first; ours if it persists for a sampling period, or for the
-                // round trip to them when the radio is slower than that.
+                // round trip to them when the radio is slower than that, or at once if it comes
+                // before that wait is over (they may be unable to: waiting would only waste it).
                 let since = *self.deferred_since.get_or_insert(t);
                 let latency = self.neighbours.get(&j).and_then(|k| k.latency).unwrap_or(0.0);
-                t - since >= self.cfg.ts.max(2.0 * latency)
+                let wait = self.cfg.ts.max(2.0 * latency);
+                t - since >= wait || at <= since + wait
             }
             Some(_) => true,
             None => {
