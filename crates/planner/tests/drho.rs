@@ -238,3 +238,39 @@ fn no_plan_climbs_harder_than_the_rotors_allow() {
         assert!(hardest <= s.a_climb * 1.001 && hardest > 0.5, "{solver:?}: climbs at {hardest} m/s²");
     }
 }
+
+/// A conflict with a larger id is left to it for a sampling period, but not past the conflict:
+/// one due before the wait ends is resolved here at once (the other may have no plan that does).
+#[test]
+fn a_conflict_left_to_a_larger_id_is_taken_at_once_when_it_comes_before_the_wait_ends() {
+    for (cross, acts_at_once) in [(1.3, true), (4.0, false)] {
+        let mut core = Core::new(config(1, SolverKind::Sqp), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+        drive(&mut core, 0.0, 0.9, &[]);
+        // UAV 2 crosses this UAV's plan at `cross` s, heading north at 3 m/s, heard from 1.0 s.
+        let at = core.plan().unwrap().state(cross).p;
+        let p0 = at - DVec3::new(0.0, 3.0, 0.0) * (cross - 1.0);
+        let crosser = PlanMessage {
+            id: 2,
+            version: 1,
+            t: 1.0,
+            position: p0.to_array(),
+            segments: vec![taug::TrajectoryParams {
+                t_start: 1.0,
+                duration: 10.0,
+                p0: p0.to_array(),
+                v0: [0.0, 3.0, 0.0],
+                p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
+                v_goal: [0.0, 3.0, 0.0],
+                k: [0.3; 3],
+            }],
+        };
+        let actions = drive(&mut core, 1.0, 1.4, std::slice::from_ref(&crosser));
+        let conflict_replans: Vec<f64> =
+            solves(&actions).into_iter().filter(|(_, r)| *r == Reason::Conflict).map(|(t, _)| t).collect();
+        if acts_at_once {
+            assert_eq!(conflict_replans.first(), Some(&1.0), "crossing at {cross} s: {conflict_replans:?}");
+        } else {
+            assert!(conflict_replans.is_empty(), "crossing at {cross} s is UAV 2's first: {conflict_replans:?}");
+        }
+    }
+}
