@@ -942,9 +942,10 @@ impl Checker<'_> {
         let speed = evaluation.max_speed;
         let r = self.settings.plan_clearance();
         let c = clearance(&plan, speed, self.neighbours, self.obstacles, self.solids, self.window(), r);
-        let later = match self.ground {
-            true => ground_clearance(&plan, speed, self.t + self.window, plan.t_end(), r),
-            false => f64::INFINITY,
+        let later = if self.ground {
+            ground_clearance(&plan, speed, self.t + self.window, plan.t_end(), r)
+        } else {
+            f64::INFINITY
         };
         let evaluation = Evaluation {
             min_neighbour_distance: c.neighbour,
