@@ -64,14 +64,14 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
         p.a_max,
         p.ts
     );
-    let climb = brain::setup::climb(&m);
+    let climb = m.limits().a_climb;
     if climb < p.a_max {
         say!(
             o,
             "  climbs at most {} m/s²: the vehicle's thrust-to-weight ratio is {} ({} % of full thrust planned)",
             fmt(climb),
             fmt(m.config.vehicle.thrust_to_weight()),
-            fmt(100.0 * brain::setup::THRUST_HEADROOM)
+            fmt(100.0 * scenario::THRUST_HEADROOM)
         );
     }
     say!(o, "buildings ({}):", m.buildings.len());

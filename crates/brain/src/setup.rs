@@ -14,7 +14,7 @@ pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
         r_comm: p.r_comm,
         v_max: p.v_max,
         a_max: p.a_max,
-        a_climb: climb(m),
+        a_climb: m.limits().a_climb,
         k_min: pl.k_min,
         k_max: pl.k_max,
         look_ahead: pl.look_ahead,
@@ -33,20 +33,6 @@ pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
         max_iterations: pl.max_iterations,
         particles: pl.particles,
     }
-}
-
-/// The share of the rotors' full thrust a plan may ask for: the rest steers (attitude torques
-/// come from differences in rotor speed, and a rotor at its limit gives none).
-pub const THRUST_HEADROOM: f64 = 0.9;
-
-/// The largest upward acceleration the vehicle gives with [`THRUST_HEADROOM`], within a_max:
-/// (headroom x thrust-to-weight - 1) g. Corke's quadrotor (1.35) climbs at 2.1 m/s² at most
-/// where it turns at 3; at all of its thrust a 2.9 m/s² climb saturated the rotors and lagged
-/// its plan by 0.55 m.
-pub fn climb(m: &Mission) -> f64 {
-    let v = &m.config.vehicle;
-    let up = (THRUST_HEADROOM * v.thrust_to_weight() - 1.0) * v.g;
-    up.clamp(0.05 * m.config.params.a_max, m.config.params.a_max)
 }
 
 /// UAV `i`'s tasks as planner goals.
@@ -150,14 +136,11 @@ time = 10.0
 "#;
 
     #[test]
-    fn the_climb_limit_is_what_the_rotors_leave_within_a_max() {
-        let mut m = Mission::from_toml("one.toml", ONE).unwrap();
-        // Corke's quadrotor: thrust-to-weight 1.35, so (0.9 x 1.35 - 1) g = 2.1 m/s².
-        let up = climb(&m);
-        assert!((up - 2.10).abs() < 0.01, "{up}");
-        assert_eq!(settings(&m, None).a_climb, up);
-        // Rotors with thrust to spare: no bound beyond a_max.
-        m.config.vehicle.rotor_max = 2000.0;
-        assert_eq!(climb(&m), m.config.params.a_max);
+    fn the_planner_climbs_within_the_missions_limit() {
+        let m = Mission::from_toml("one.toml", ONE).unwrap();
+        // Corke's quadrotor: 2.1 m/s² up (`scenario::Limits::of`), 3 m/s² elsewhere.
+        let s = settings(&m, None);
+        assert_eq!(s.a_climb, m.limits().a_climb);
+        assert!(s.a_climb < s.a_max);
     }
 }

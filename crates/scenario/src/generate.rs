@@ -14,7 +14,7 @@ use glam::DVec3;
 
 use crate::config::Params;
 use crate::error::ConfigError;
-use crate::feasibility::least_time;
+use crate::feasibility::{Limits, least_time};
 use crate::mission::Mission;
 use crate::rng::SplitMix;
 
@@ -99,10 +99,8 @@ pub fn generate(kind: Kind, uavs: usize, seed: u64) -> Result<String, GenerateEr
         }
     };
     let p = Params::default();
-    let slowest = legs
-        .iter()
-        .map(|l| least_time(l.start, DVec3::ZERO, l.goal, DVec3::ZERO, p.v_max, p.a_max))
-        .fold(0.0, f64::max);
+    let lim = Limits::of(&p, &vehicle::QuadParams::default());
+    let slowest = legs.iter().map(|l| least_time(l.start, DVec3::ZERO, l.goal, DVec3::ZERO, &lim)).fold(0.0, f64::max);
     let time = (SLACK * slowest + MARGIN).ceil();
     let name = format!("{}{uavs}", kind.name());
     let mut t = String::new();
@@ -112,8 +110,8 @@ pub fn generate(kind: Kind, uavs: usize, seed: u64) -> Result<String, GenerateEr
     let _ = writeln!(
         t,
         "# Every UAV arrives at rest at T = {time} s: {SLACK} times the slowest leg's least feasible time\n\
-         # ({slowest:.2} s within v_max = {} m/s and a_max = {} m/s²) plus {MARGIN} s, rounded up.",
-        p.v_max, p.a_max
+         # ({slowest:.2} s within v_max = {} m/s, a_max = {} m/s² and climbs of {:.2} m/s²) plus {MARGIN} s, rounded up.",
+        p.v_max, p.a_max, lim.a_climb
     );
     let _ = writeln!(t, "[mission]\nname = \"{name}\"\ndescription = \"{about}, {uavs} UAVs.\"");
     let _ = writeln!(t, "seed = {seed}\nend_time = {:.1}\n", time + 5.0);

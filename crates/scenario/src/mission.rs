@@ -5,7 +5,7 @@ use glam::DVec3;
 use crate::building::Building;
 use crate::config::MissionConfig;
 use crate::error::{ConfigError, FieldPath, invalid, line_col, span_of};
-use crate::feasibility::least_time;
+use crate::feasibility::{Limits, least_time};
 use crate::formation::Formations;
 use crate::intruder::Intruder;
 use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
@@ -139,19 +139,24 @@ impl Mission {
     /// rest, for the first) to its arrival state, with the least time the limits allow for it.
     pub fn legs(&self, uav: usize) -> Vec<LegTime> {
         let Some(u) = self.uavs.get(uav) else { return Vec::new() };
-        let p = &self.config.params;
+        let lim = self.limits();
         let (mut from, mut from_v, mut from_t) = (u.start, DVec3::ZERO, 0.0);
         let mut out = Vec::new();
         for (j, task) in u.tasks.iter().enumerate() {
             let due = task.arrival_time();
             let Some(goal) = self.target_state(uav, j, due) else { break };
-            let least = least_time(from, from_v, goal.p, goal.v, p.v_max, p.a_max);
+            let least = least_time(from, from_v, goal.p, goal.v, &lim);
             out.push(LegTime { task: j, from: from_t, due, least });
             let end = task.end_time();
             let Some(last) = self.target_state(uav, j, end) else { break };
             (from, from_v, from_t) = (last.p, last.v, end);
         }
         out
+    }
+
+    /// The limits every plan keeps to: the params' speed and acceleration, and the vehicle's climb.
+    pub fn limits(&self) -> Limits {
+        Limits::of(&self.config.params, &self.config.vehicle)
     }
 
     pub fn name(&self) -> &str {
@@ -214,6 +219,12 @@ impl Mission {
     /// Every deadline leaves at least the least time its leg needs (to a microsecond's rounding).
     fn check_deadlines(&self) -> Result<(), crate::error::Invalid> {
         let p = &self.config.params;
+        let lim = self.limits();
+        let climb = if lim.a_climb < lim.a_max {
+            format!(" (climbs {:.2} m/s², what the vehicle's rotors leave)", lim.a_climb)
+        } else {
+            String::new()
+        };
         for (i, u) in self.uavs.iter().enumerate() {
             for leg in self.legs(i) {
                 if leg.available() < leg.least - 1e-6 {
@@ -223,7 +234,7 @@ impl Mission {
                         at,
                         format!(
                             "{}: UAV {} has {:.3} s for this leg (from t = {} s) but needs at least {:.3} s within \
-                             v_max = {} m/s and a_max = {} m/s²; the earliest feasible {key} is {:.3} s",
+                             v_max = {} m/s and a_max = {} m/s²{climb}; the earliest feasible {key} is {:.3} s",
                             leg.due,
                             u.id,
                             leg.available(),

@@ -253,3 +253,25 @@ fn a_bad_radio_is_named() {
     let e = error(&edit(&lossy, "jitter = 0.05", "jiter = 0.05"));
     assert!(e.to_string().contains("jiter"), "an unknown key: {e}");
 }
+
+#[test]
+fn a_climb_faster_than_the_rotors_allow_is_rejected() {
+    // 12 m straight up from rest to rest: 4 s at a_max = 3 m/s² both ways, but Corke's quadrotor
+    // climbs at 2.1 m/s² (`scenario::Limits`), so 4.41 s at least.
+    let one = |time: f64| {
+        format!(
+            "[mission]\nname = \"up\"\n\n[[uav]]\nid = 1\nstart = [0.0, 0.0, -20.0]\n[[uav.task]]\n\
+             kind = \"waypoint\"\nposition = [0.0, 0.0, -32.0]\nvelocity = [0.0, 0.0, 0.0]\ntime = {time:.1}\n"
+        )
+    };
+    let e = Mission::from_toml("up.toml", &one(4.2)).expect_err("too fast a climb");
+    let shown = e.to_string();
+    assert_eq!(e.field, "uav[0].task[0].time", "{shown}");
+    for w in ["needs at least 4.40", "climbs 2.10 m/s²", "earliest feasible time is 4.40"] {
+        assert!(shown.contains(w), "{shown:?} lacks {w:?}");
+    }
+    // The same leg down is braked by a climb as hard: rejected too; with the time it needs, valid.
+    let down = one(4.2).replace("start = [0.0, 0.0, -20.0]", "start = [0.0, 0.0, -44.0]");
+    assert!(Mission::from_toml("down.toml", &down).is_err());
+    Mission::from_toml("up.toml", &one(4.5)).expect("4.5 s is enough");
+}
