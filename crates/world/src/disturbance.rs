@@ -104,14 +104,46 @@ impl Weather {
 
     /// The gusts after physics step `step` of length `dt`.
     pub fn advance(&mut self, step: u64, dt: f64) {
-        if self.std <= 0.0 {
-            return;
-        }
-        let keep = (-dt / self.time).exp();
-        let spread = self.std * (1.0 - keep * keep).sqrt();
+        let gust = self.stepper(dt);
         for (i, g) in self.gusts.iter_mut().enumerate() {
-            let n = Draw { seed: self.seed, uav: i, step, channel: Channel::Gust, index: 0 }.normal3();
-            *g = *g * keep + n * spread;
+            gust.advance(i, step, g);
+        }
+    }
+
+    /// How each UAV's gust evolves over steps of length `dt`, and every gust, to advance apart:
+    /// each depends only on its own past and draws.
+    pub fn split(&mut self, dt: f64) -> (GustStep, &mut [DVec3]) {
+        (self.stepper(dt), &mut self.gusts)
+    }
+
+    fn stepper(&self, dt: f64) -> GustStep {
+        let keep = (-dt / self.time).exp();
+        GustStep {
+            mean: self.mean,
+            on: self.std > 0.0,
+            keep,
+            spread: self.std * (1.0 - keep * keep).sqrt(),
+            seed: self.seed,
+        }
+    }
+}
+
+/// One physics step of a UAV's gust (a first-order Gauss-Markov process).
+#[derive(Debug, Clone, Copy)]
+pub struct GustStep {
+    pub mean: DVec3,
+    on: bool,
+    keep: f64,
+    spread: f64,
+    seed: u64,
+}
+
+impl GustStep {
+    /// UAV `uav`'s gust `g` after physics step `step`.
+    pub fn advance(&self, uav: usize, step: u64, g: &mut DVec3) {
+        if self.on {
+            let n = Draw { seed: self.seed, uav, step, channel: Channel::Gust, index: 0 }.normal3();
+            *g = *g * self.keep + n * self.spread;
         }
     }
 }

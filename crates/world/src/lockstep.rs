@@ -234,16 +234,15 @@ impl Lockstep {
         if self.world.steps() >= self.end_step {
             return false;
         }
-        loop {
-            self.world.step();
-            self.recorder.after_step(&self.world);
-            if self.world.steps().is_multiple_of(self.sense_every) {
-                return true;
-            }
-            if self.world.steps() >= self.end_step {
-                return false;
-            }
+        // To the next sensing instant, or the end if that comes first.
+        let now = self.world.steps();
+        let next = (now / self.sense_every + 1) * self.sense_every;
+        let flown = self.world.fly(next.min(self.end_step) - now);
+        let dt = self.world.dt();
+        for (step, kin) in flown.steps() {
+            self.recorder.after_step(self.world.mission(), step, step as f64 * dt, kin);
         }
+        next <= self.end_step
     }
 
     /// The run's results, as flown in `mode`.

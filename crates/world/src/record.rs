@@ -4,10 +4,10 @@ use std::collections::BTreeMap;
 
 use glam::DVec3;
 use results::{BuildingAt, IntruderAt, PairAt, Sample, TrackPoint, UavAt};
-use scenario::TaskKind;
+use scenario::{Mission, TaskKind};
 
 use crate::near::Sweep;
-use crate::world::World;
+use crate::world::{Kin, World};
 
 /// The error of one UAV at one of its arrival times.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,20 +128,18 @@ impl Recorder {
     }
 
     /// After every physics step: separations (a collision counts once per encounter) and arrivals.
-    pub fn after_step(&mut self, world: &World) {
-        let n = world.len();
-        let t = world.time();
-        let m = world.mission();
+    pub fn after_step(&mut self, m: &Mission, step: u64, t: f64, kin: &[Kin]) {
+        let n = kin.len();
         let ids: Vec<u32> = m.uavs[..n].iter().map(|u| u.id).collect();
         // Only pairs nearer than the smallest separation so far (or than r_collision) can change
         // what is recorded: the sweep finds them all, and the pairs are taken in index order as
         // a pass over every pair would take them.
-        let sweep = Sweep::new((0..n).map(|i| world.vehicle(i).state().p));
+        let sweep = Sweep::new(kin.iter().map(|k| k.p));
         let reach = self.min_separation.max(self.r_collision);
         let mut near = std::mem::take(&mut self.near);
         let mut colliding = Vec::new();
         for i in 0..n {
-            let pi = world.vehicle(i).state().p;
+            let pi = kin[i].p;
             // The ground: z = 0, NED.
             let altitude = -pi.z;
             if altitude < self.min_altitude {
@@ -169,7 +167,7 @@ impl Recorder {
             }
             sweep.within(i, reach, &mut near);
             for &j in near.iter().filter(|&&j| j > i) {
-                let d = pi.distance(world.vehicle(j).state().p);
+                let d = pi.distance(kin[j].p);
                 if d < self.min_separation {
                     self.min_separation = d;
                     self.min_separation_at = Some(PairAt { t_s: t, uavs: [ids[i], ids[j]] });
@@ -187,7 +185,7 @@ impl Recorder {
                 }
                 self.pending[i].pop();
                 if let Some(target) = m.target_state(i, task, t) {
-                    let s = world.vehicle(i).state();
+                    let s = kin[i];
                     self.arrivals.push(Arrival {
                         uav: ids[i],
                         task,
@@ -202,9 +200,9 @@ impl Recorder {
         self.pairs_in_collision = colliding;
         self.near = near;
         // Buildings at 100 Hz: parry queries cost more than the pair distances.
-        if world.steps().is_multiple_of(10) {
+        if step.is_multiple_of(10) {
             for (i, &id) in ids.iter().enumerate() {
-                let p = world.vehicle(i).state().p;
+                let p = kin[i].p;
                 let nearest = m.nearest_building(p);
                 let d = nearest.map_or(f64::INFINITY, |(_, nr)| nr.distance);
                 if let Some((k, _)) = nearest

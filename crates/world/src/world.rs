@@ -23,8 +23,69 @@ pub enum WorldError {
 /// Horizontal scan rays of the distance sensor.
 pub const SCAN_RAYS: usize = 36;
 
-/// From this many vehicles on, a physics step runs them across the rayon pool's threads.
-const PARALLEL_VEHICLES: usize = 16;
+/// From this many vehicles on, they fly between sensing instants across the rayon pool's threads.
+const PARALLEL_VEHICLES: usize = 2;
+
+/// A vehicle's position and velocity, NED.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kin {
+    pub p: DVec3,
+    pub v: DVec3,
+}
+
+/// What every vehicle flew over [`World::fly`]'s steps: after step `first + s`, vehicle `i` was
+/// at `kin[s * n + i]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flown {
+    pub first: u64,
+    pub n: usize,
+    pub kin: Vec<Kin>,
+}
+
+impl Flown {
+    /// Every vehicle after each step, with the step's number.
+    pub fn steps(&self) -> impl Iterator<Item = (u64, &[Kin])> {
+        (self.first..).zip(self.kin.chunks(self.n.max(1)))
+    }
+}
+
+/// What one vehicle follows, in the order that decides it.
+#[derive(Debug, Clone, Copy)]
+struct Guide<'a> {
+    held: Option<Reference>,
+    dmpc: Option<&'a DmpcTrack>,
+    plan: Option<&'a Plan>,
+    start: DVec3,
+}
+
+impl<'a> Guide<'a> {
+    fn of(
+        held: &[Option<Reference>],
+        dmpc: &'a [Option<DmpcTrack>],
+        plans: &'a [Option<Plan>],
+        mission: &Mission,
+        i: usize,
+    ) -> Guide<'a> {
+        Guide { held: held[i], dmpc: dmpc[i].as_ref(), plan: plans[i].as_ref(), start: mission.uavs[i].start }
+    }
+
+    fn at(&self, t: f64) -> Reference {
+        if let Some(r) = self.held {
+            return r;
+        }
+        if let Some(track) = self.dmpc {
+            let (p, v, a) = track.state(t);
+            return Reference { p, v, a, yaw: 0.0 };
+        }
+        match self.plan {
+            Some(plan) => {
+                let s = plan.state(t);
+                Reference { p: s.p, v: s.v, a: s.a, yaw: 0.0 }
+            }
+            None => Reference::hover(self.start),
+        }
+    }
+}
 
 /// The simulated world.
 #[derive(Debug, Clone)]
@@ -138,37 +199,44 @@ impl World {
 
     /// What vehicle `i` is asked to follow now: its plan, or hovering at its start until the first.
     pub fn reference(&self, i: usize, t: f64) -> Reference {
-        if let Some(r) = self.held[i] {
-            return r;
-        }
-        if let Some(track) = &self.dmpc[i] {
-            let (p, v, a) = track.state(t);
-            return Reference { p, v, a, yaw: 0.0 };
-        }
-        match &self.plans[i] {
-            Some(plan) => {
-                let s = plan.state(t);
-                Reference { p: s.p, v: s.v, a: s.a, yaw: 0.0 }
-            }
-            None => Reference::hover(self.mission.uavs[i].start),
-        }
+        Guide::of(&self.held, &self.dmpc, &self.plans, &self.mission, i).at(t)
     }
 
-    /// One physics step of every vehicle.
-    pub fn step(&mut self) {
-        let t = self.time();
-        let (dt, n) = (self.dt, self.vehicles.len());
-        let refs: Vec<(Reference, DVec3)> = (0..n).map(|i| (self.reference(i, t), self.weather.wind(i))).collect();
-        let fly = |(v, (r, wind)): (&mut Vehicle, &(Reference, DVec3))| v.step_in_wind(r, dt, *wind);
-        // Each vehicle steps alone: the same arithmetic on any thread. A few are not worth a
-        // thread's wake-up every millisecond.
-        if n >= PARALLEL_VEHICLES {
-            self.vehicles.par_iter_mut().zip(refs.par_iter()).for_each(fly);
+    /// `k` physics steps of every vehicle; what each flew, step by step ([`Flown`]).
+    ///
+    /// Within the steps nothing the vehicles follow changes (plans change between sensing
+    /// instants), and each vehicle's next state depends only on its own state, reference and
+    /// gust: so each vehicle flies its `k` steps alone, across the rayon pool's threads, with the
+    /// same arithmetic as one step of all at a time.
+    pub fn fly(&mut self, k: u64) -> Flown {
+        let (dt, n, step0) = (self.dt, self.vehicles.len(), self.step);
+        let guides: Vec<Guide<'_>> =
+            (0..n).map(|i| Guide::of(&self.held, &self.dmpc, &self.plans, &self.mission, i)).collect();
+        let (gust, gusts) = self.weather.split(dt);
+        let fly = |(i, (v, g)): (usize, (&mut Vehicle, &mut DVec3))| -> Vec<Kin> {
+            (0..k)
+                .map(|s| {
+                    let step = step0 + s;
+                    let r = guides[i].at(step as f64 * dt);
+                    v.step_in_wind(&r, dt, gust.mean + *g);
+                    gust.advance(i, step, g);
+                    let st = v.state();
+                    Kin { p: st.p, v: st.v }
+                })
+                .collect()
+        };
+        // A few vehicles are not worth a thread's wake-up.
+        let per_vehicle: Vec<Vec<Kin>> = if n >= PARALLEL_VEHICLES {
+            self.vehicles.par_iter_mut().zip(gusts.par_iter_mut()).enumerate().map(fly).collect()
         } else {
-            self.vehicles.iter_mut().zip(refs.iter()).for_each(fly);
+            self.vehicles.iter_mut().zip(gusts.iter_mut()).enumerate().map(fly).collect()
+        };
+        self.step += k;
+        let mut kin = Vec::with_capacity(n * k as usize);
+        for s in 0..k as usize {
+            kin.extend(per_vehicle.iter().map(|v| v[s]));
         }
-        self.weather.advance(self.step, self.dt);
-        self.step += 1;
+        Flown { first: step0 + 1, n, kin }
     }
 
     /// What UAV `i` senses at the current time: its own state, the buildings and the bodies
