@@ -5,7 +5,7 @@ use brain::NoClock;
 use planner::PlannerKind;
 use results::Metrics;
 use scenario::Mission;
-use world::{RunOptions, run};
+use world::{RunOptions, World, run};
 
 const STRONG: &str = "\n[disturbance]\nwind_mean = [5.0, 0.0, 0.0]\ngust_std = 3.0\nposition_noise_std = 0.2\n\
                       velocity_noise_std = 0.2\nobstacle_noise_std = 0.2\nmass_error = 0.1\ninertia_error = -0.1\n";
@@ -58,5 +58,34 @@ fn both_planners_fly_through_strong_wind_and_noise_and_tau_g_hits_nothing() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn a_sensing_period_flown_at_once_is_its_steps_one_by_one_on_any_thread_count() {
+    // Hovering through strong gusts: every vehicle moves, each its own way.
+    let m = crossing(STRONG);
+    let n = m.uavs.len();
+    assert!(n >= 2, "enough vehicles to go parallel");
+    let mut w = World::new(m.clone(), n, 7).unwrap();
+    let mut kin = Vec::new();
+    for step in 1..=300 {
+        let flown = w.fly(1);
+        assert_eq!(flown.first, step);
+        kin.extend(flown.kin);
+    }
+    let states: Vec<_> = (0..n).map(|i| *w.vehicle(i).state()).collect();
+    assert_ne!(kin[0].p, kin[kin.len() - n].p, "the gusts moved the first vehicle");
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let (flown, at_end) = pool.install(|| {
+            let mut w = World::new(m.clone(), n, 7).unwrap();
+            let flown = w.fly(300);
+            (flown, (0..n).map(|i| *w.vehicle(i).state()).collect::<Vec<_>>())
+        });
+        assert_eq!(flown.first, 1);
+        assert_eq!(flown.kin, kin, "{threads} threads: the same steps");
+        assert_eq!(flown.steps().count(), 300);
+        assert_eq!(at_end, states, "{threads} threads: the same end");
     }
 }
