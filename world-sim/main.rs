@@ -404,8 +404,10 @@ async fn wait_ready(
 /// Sends each live agent what its UAV senses now and what its radio heard.
 async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet) -> Result<()> {
     let (step, last) = (ls.instant(), ls.is_last_instant());
+    let mut sensed = ls.sense_all();
     for &i in &fleet.alive {
-        let msg = Sense { step, sensed: ls.sense(i), heard: ls.heard(i), last };
+        let own = sensed.get_mut(i).and_then(Option::take).unwrap_or_else(|| ls.sense(i));
+        let msg = Sense { step, sensed: own, heard: ls.heard(i), last };
         let bytes = net.stamp.seal(ls.time(), Body::Sense(msg));
         net::put(&net.sense[i], bytes).await?;
     }

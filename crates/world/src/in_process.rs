@@ -61,7 +61,7 @@ pub fn run_watched(
             ls.fail(i);
         }
         let inputs: Vec<Option<(Sensed, Vec<Broadcast>)>> =
-            (0..brains.len()).map(|i| ls.failed(i).is_none().then(|| (ls.sense(i), ls.heard(i)))).collect();
+            ls.sense_all().into_iter().enumerate().map(|(i, sensed)| sensed.map(|s| (s, ls.heard(i)))).collect();
         let outcomes: Vec<_> = brains
             .par_iter_mut()
             .zip(inputs.par_iter())

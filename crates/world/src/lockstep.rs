@@ -11,17 +11,18 @@
 use brain::{Broadcast, Fly, Outcome, Sensed};
 use glam::DVec3;
 use planner::{Plan, PlanError};
+use rayon::prelude::*;
 use results::scene::{Event, Frame, SceneMap};
 use results::{FailedAgent, Progress, RunMode};
 use scenario::Mission;
 use vehicle::Reference;
 
 use crate::metrics::{Tally, build};
-use crate::radio::Radio;
+use crate::radio::{Listeners, Radio};
 use crate::record::Recorder;
 use crate::run::{RunOptions, RunResult};
 use crate::scene::SceneLog;
-use crate::world::{World, WorldError};
+use crate::world::{PARALLEL_VEHICLES, World, WorldError};
 
 /// A mission being flown in lockstep.
 #[derive(Debug)]
@@ -35,6 +36,8 @@ pub struct Lockstep {
     opts: RunOptions,
     failed: Vec<Option<f64>>,
     radio: Radio,
+    /// Where the UAVs listen at this instant, taken at its first broadcast.
+    listeners: Option<Listeners>,
     /// What a viewer needs since its last frame, once someone watches.
     scene: Option<SceneLog>,
 }
@@ -60,6 +63,7 @@ impl Lockstep {
             opts,
             failed: vec![None; n],
             radio,
+            listeners: None,
             scene: None,
         })
     }
@@ -89,6 +93,14 @@ impl Lockstep {
     /// is no longer heard, so the others keep clear of it).
     pub fn sense(&self, i: usize) -> Sensed {
         self.world.sense(i)
+    }
+
+    /// What every UAV whose agent is live senses now (None for a failed one), in UAV order:
+    /// [`Lockstep::sense`] of each, across the threads for a large swarm.
+    pub fn sense_all(&self) -> Vec<Option<Sensed>> {
+        let one = |i: usize| self.failed[i].is_none().then(|| self.sense(i));
+        let n = self.world.len();
+        if n >= PARALLEL_VEHICLES { (0..n).into_par_iter().map(one).collect() } else { (0..n).map(one).collect() }
     }
 
     /// What UAV `i`'s radio hears at this instant (take it once per instant, before any
@@ -123,7 +135,7 @@ impl Lockstep {
     }
 
     /// Every UAV's true position, None for one whose agent is gone (it does not listen).
-    fn listeners(&self) -> Vec<Option<DVec3>> {
+    fn positions(&self) -> Vec<Option<DVec3>> {
         (0..self.world.len()).map(|j| self.failed[j].is_none().then(|| self.world.vehicle(j).state().p)).collect()
     }
 
@@ -150,8 +162,12 @@ impl Lockstep {
             }
             // What flies is what the others hear; a plan that does not rebuild does neither.
             if let (Some(b), Ok(())) = (outcome.broadcast(), &rebuilt) {
-                let listeners = self.listeners();
-                self.radio.send(self.world.steps(), i, &b, &listeners);
+                if self.listeners.is_none() {
+                    self.listeners = Some(self.radio.listeners(self.positions()));
+                }
+                if let Some(listeners) = &self.listeners {
+                    self.radio.send(self.world.steps(), i, &b, listeners);
+                }
             }
         }
         if rebuilt.is_err() {
@@ -174,6 +190,7 @@ impl Lockstep {
         }
         let t = self.world.time();
         self.failed[i] = Some(t);
+        self.listeners = None;
         self.radio.forget(i);
         self.tally.failed.push(FailedAgent { uav: self.world.mission().uavs[i].id, t_s: t, rejoined_s: None });
         let here = self.world.vehicle(i).state().p;
@@ -193,6 +210,7 @@ impl Lockstep {
     /// flies it instead of holding; until then it holds where it is.
     pub fn rejoin(&mut self, i: usize) {
         if self.failed[i].take().is_some() {
+            self.listeners = None;
             let (uav, t) = (self.world.mission().uavs[i].id, self.world.time());
             if let Some(f) = self.tally.failed.iter_mut().rev().find(|f| f.uav == uav) {
                 f.rejoined_s = Some(t);
@@ -238,10 +256,8 @@ impl Lockstep {
         let now = self.world.steps();
         let next = (now / self.sense_every + 1) * self.sense_every;
         let flown = self.world.fly(next.min(self.end_step) - now);
-        let dt = self.world.dt();
-        for (step, kin) in flown.steps() {
-            self.recorder.after_step(self.world.mission(), step, step as f64 * dt, kin);
-        }
+        self.listeners = None;
+        self.recorder.after_steps(self.world.mission(), &flown, self.world.dt());
         next <= self.end_step
     }
 

@@ -19,6 +19,23 @@ use results::RadioCounts;
 use scenario::Comm;
 
 use crate::disturbance::{Channel, Draw};
+use crate::near::Cells;
+
+/// Where every UAV is at one instant, for the broadcasts sent then: None for one that does not
+/// listen (its agent is gone). Indexed in cells of the range, so a broadcast visits the UAVs
+/// near its sender rather than all of them.
+#[derive(Debug, Clone)]
+pub struct Listeners {
+    at: Vec<Option<DVec3>>,
+    cells: Cells,
+    live: usize,
+}
+
+impl Listeners {
+    fn len(&self) -> usize {
+        self.at.len()
+    }
+}
 
 /// A broadcast on its way to one listener.
 #[derive(Debug, Clone)]
@@ -66,19 +83,28 @@ impl Radio {
         self.counts
     }
 
-    /// UAV `from` broadcasts `msg` at physics step `step`. `listeners` holds every UAV's true
-    /// position, None for one that does not listen (its agent is gone); `from`'s own is skipped.
-    pub fn send(&mut self, step: u64, from: usize, msg: &Broadcast, listeners: &[Option<DVec3>]) {
-        let Some(Some(here)) = listeners.get(from).copied() else { return };
-        for (to, there) in listeners.iter().enumerate() {
-            let Some(there) = *there else { continue };
-            if to == from {
+    /// The listeners at one instant: every UAV's true position, None for one that does not
+    /// listen.
+    pub fn listeners(&self, at: Vec<Option<DVec3>>) -> Listeners {
+        let cells = Cells::new(at.iter().copied(), self.range);
+        let live = at.iter().flatten().count();
+        Listeners { at, cells, live }
+    }
+
+    /// UAV `from` broadcasts `msg` at physics step `step` to the `listeners` of this instant
+    /// (`from` itself is skipped).
+    pub fn send(&mut self, step: u64, from: usize, msg: &Broadcast, listeners: &Listeners) {
+        let Some(Some(here)) = listeners.at.get(from).copied() else { return };
+        let mut near = Vec::new();
+        listeners.cells.within(here, self.range, &mut near);
+        // Every live listener but the sender is in range or counted out of it.
+        let mut in_range = 0;
+        for to in near {
+            let Some(there) = listeners.at[to] else { continue };
+            if to == from || here.distance(there) > self.range {
                 continue;
             }
-            if here.distance(there) > self.range {
-                self.counts.out_of_range += 1;
-                continue;
-            }
+            in_range += 1;
             let seed = self.seed;
             let draw = |k: usize| Draw { seed, uav: from, step, channel: Channel::Radio, index: 2 * to + k };
             if self.lost(from, to, draw(0).uniform()) {
@@ -92,6 +118,7 @@ impl Radio {
             }
             self.in_flight[to].push(InFlight { arrive, sent: step, from, msg: msg.clone() });
         }
+        self.counts.out_of_range += (listeners.live - 1 - in_range) as u64;
     }
 
     /// Whether the broadcast on link (from, to) with draw `u` is lost; moves the link's state.
@@ -158,7 +185,7 @@ mod tests {
     #[test]
     fn the_ideal_channel_delivers_within_range_at_the_next_instant() {
         let mut r = Radio::new(Comm::default(), 40.0, 1, 0.001);
-        r.send(0, 0, &plan(1, 0.0), &three());
+        r.send(0, 0, &plan(1, 0.0), &r.listeners(three()));
         assert!(r.take(0, 1).is_empty(), "not at the instant it was sent");
         assert_eq!(r.take(100, 1), vec![plan(1, 0.0)]);
         assert!(r.take(100, 2).is_empty(), "60 m is beyond 40 m");
@@ -170,7 +197,7 @@ mod tests {
     fn a_delay_is_whole_physics_steps_heard_at_the_first_instant_after() {
         let comm = Comm { delay: 0.25, ..Comm::default() };
         let mut r = Radio::new(comm, 100.0, 1, 0.001);
-        r.send(0, 0, &plan(1, 0.0), &three());
+        r.send(0, 0, &plan(1, 0.0), &r.listeners(three()));
         assert!(r.take(200, 1).is_empty());
         assert_eq!(r.take(300, 1).len(), 1, "arrived at step 250, heard at the instant of 300");
     }
@@ -184,7 +211,7 @@ mod tests {
             let mut heard = Vec::new();
             for k in 0..500u64 {
                 for &from in order {
-                    r.send(k * 100, from, &plan(from as u32, k as f64), &positions);
+                    r.send(k * 100, from, &plan(from as u32, k as f64), &r.listeners(positions.clone()));
                 }
                 for to in 0..6 {
                     heard.push((to, r.take(k * 100 + 100, to)));
@@ -207,7 +234,7 @@ mod tests {
         let mut runs = Vec::new();
         let mut run = 0;
         for k in 0..20_000u64 {
-            r.send(k * 100, 0, &plan(1, k as f64), &positions);
+            r.send(k * 100, 0, &plan(1, k as f64), &r.listeners(positions.clone()));
             if r.take(k * 100 + 100, 1).is_empty() {
                 run += 1;
             } else if run > 0 {
@@ -228,7 +255,7 @@ mod tests {
         let positions = vec![Some(DVec3::ZERO); 2];
         let mut r = Radio::new(comm, 40.0, 11, 0.001);
         for k in 0..200u64 {
-            r.send(k * 100, 0, &plan(1, k as f64 * 0.1), &positions);
+            r.send(k * 100, 0, &plan(1, k as f64 * 0.1), &r.listeners(positions.clone()));
         }
         let mut last = -1.0;
         for k in 1..300u64 {
@@ -244,10 +271,48 @@ mod tests {
     #[test]
     fn a_listener_that_is_gone_gets_nothing_and_a_silent_sender_sends_nothing() {
         let mut r = Radio::new(Comm { delay: 1.0, ..Comm::default() }, 40.0, 1, 0.001);
-        r.send(0, 0, &plan(1, 0.0), &three());
+        r.send(0, 0, &plan(1, 0.0), &r.listeners(three()));
         r.forget(1);
         assert!(r.take(2000, 1).is_empty());
-        r.send(0, 0, &plan(1, 0.0), &[None, Some(DVec3::ZERO)]);
+        r.send(0, 0, &plan(1, 0.0), &r.listeners(vec![None, Some(DVec3::ZERO)]));
         assert!(r.take(2000, 1).is_empty());
+    }
+
+    #[test]
+    fn a_broadcast_reaches_exactly_the_listeners_within_range_wherever_they_are() {
+        let mut seed = 3u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 300.0 - 150.0
+        };
+        let mut at: Vec<Option<DVec3>> = (0..300).map(|_| Some(DVec3::new(next(), next(), next() * 0.1))).collect();
+        at[4] = None;
+        at[8] = Some(DVec3::new(f64::NAN, 0.0, 0.0));
+        let mut r = Radio::new(Comm::default(), 40.0, 1, 0.001);
+        let listeners = r.listeners(at.clone());
+        for from in 0..at.len() {
+            r.send(0, from, &plan(from as u32, 0.0), &listeners);
+        }
+        let (mut delivered, mut out) = (0, 0);
+        for (to, there) in at.iter().enumerate() {
+            let heard: Vec<u32> = r.take(100, to).iter().map(|b| b.sender()).collect();
+            let expected: Vec<u32> = match there {
+                None => Vec::new(),
+                Some(there) => (0..at.len())
+                    .filter(|&from| from != to)
+                    .filter_map(|from| at[from].map(|here| (from, here)))
+                    .filter(|(_, here)| {
+                        let near = !here.distance(*there).gt(&40.0);
+                        out += usize::from(!near);
+                        near
+                    })
+                    .map(|(from, _)| from as u32)
+                    .collect(),
+            };
+            delivered += expected.len();
+            assert_eq!(heard, expected, "listener {to}");
+        }
+        let c = r.counts();
+        assert_eq!((c.delivered, c.out_of_range), (delivered as u64, out as u64));
     }
 }

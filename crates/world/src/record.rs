@@ -6,8 +6,10 @@ use glam::DVec3;
 use results::{BuildingAt, IntruderAt, PairAt, Sample, TrackPoint, UavAt};
 use scenario::{Mission, TaskKind};
 
+use rayon::prelude::*;
+
 use crate::near::Sweep;
-use crate::world::{Kin, World};
+use crate::world::{Flown, Kin, PARALLEL_VEHICLES, World};
 
 /// The error of one UAV at one of its arrival times.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +68,45 @@ pub struct Recorder {
     pub tracking: Vec<BTreeMap<(usize, usize), TrackingTerms>>,
     last_p: Vec<DVec3>,
     last_target: Vec<Option<DVec3>>,
+}
+
+/// Two UAVs nearer than the reach at one step (i < j).
+#[derive(Debug, Clone, Copy)]
+struct Close {
+    i: usize,
+    j: usize,
+    d: f64,
+}
+
+/// What one step's positions give, measured apart from the recorder's state.
+#[derive(Debug, Clone, Default)]
+struct Measured {
+    /// Every pair nearer than the reach, by (i, j).
+    pairs: Vec<Close>,
+    /// At 100 Hz (parry queries cost more than the pair distances): each UAV's nearest building
+    /// and its distance.
+    buildings: Option<Vec<Option<(usize, f64)>>>,
+}
+
+impl Measured {
+    fn of(m: &Mission, step: u64, kin: &[Kin], reach: f64) -> Measured {
+        let sweep = Sweep::new(kin.iter().map(|k| k.p));
+        let mut near = Vec::new();
+        let mut pairs = Vec::new();
+        for (i, ki) in kin.iter().enumerate() {
+            sweep.within(i, reach, &mut near);
+            for &j in near.iter().filter(|&&j| j > i) {
+                let d = ki.p.distance(kin[j].p);
+                if d < reach {
+                    pairs.push(Close { i, j, d });
+                }
+            }
+        }
+        let buildings = step
+            .is_multiple_of(10)
+            .then(|| kin.iter().map(|k| m.nearest_building(k.p).map(|(b, nr)| (b, nr.distance))).collect());
+        Measured { pairs, buildings }
+    }
 }
 
 /// Eq. 19's terms accumulated while a UAV keeps its formation slot.
@@ -127,16 +168,28 @@ impl Recorder {
         }
     }
 
-    /// After every physics step: separations (a collision counts once per encounter) and arrivals.
-    pub fn after_step(&mut self, m: &Mission, step: u64, t: f64, kin: &[Kin]) {
+    /// After each step of a flown period ([`Flown`]), in order: separations (a collision counts
+    /// once per encounter), buildings and arrivals. The pairs and building distances are measured for every step at
+    /// once across the threads: the smallest separation only shrinks, so a pair no nearer than
+    /// it (or than r_collision) at the period's start changes nothing at any of its steps.
+    pub fn after_steps(&mut self, m: &Mission, flown: &Flown, dt: f64) {
+        let reach = self.min_separation.max(self.r_collision);
+        let measure = |(step, kin): (u64, &[Kin])| Measured::of(m, step, kin, reach);
+        let steps: Vec<(u64, &[Kin])> = flown.steps().collect();
+        let measured: Vec<Measured> = if flown.n >= PARALLEL_VEHICLES {
+            steps.par_iter().copied().map(measure).collect()
+        } else {
+            steps.iter().copied().map(measure).collect()
+        };
+        for (&(step, kin), measured) in steps.iter().zip(measured) {
+            self.take(m, step as f64 * dt, kin, measured);
+        }
+    }
+
+    /// One step's records, from what was measured of it.
+    fn take(&mut self, m: &Mission, t: f64, kin: &[Kin], measured: Measured) {
         let n = kin.len();
         let ids: Vec<u32> = m.uavs[..n].iter().map(|u| u.id).collect();
-        // Only pairs nearer than the smallest separation so far (or than r_collision) can change
-        // what is recorded: the sweep finds them all, and the pairs are taken in index order as
-        // a pass over every pair would take them.
-        let sweep = Sweep::new(kin.iter().map(|k| k.p));
-        let reach = self.min_separation.max(self.r_collision);
-        let mut near = std::mem::take(&mut self.near);
         let mut colliding = Vec::new();
         for i in 0..n {
             let pi = kin[i].p;
@@ -165,20 +218,6 @@ impl Recorder {
                 }
                 self.intruder_in_collision[slot] = hit;
             }
-            sweep.within(i, reach, &mut near);
-            for &j in near.iter().filter(|&&j| j > i) {
-                let d = pi.distance(kin[j].p);
-                if d < self.min_separation {
-                    self.min_separation = d;
-                    self.min_separation_at = Some(PairAt { t_s: t, uavs: [ids[i], ids[j]] });
-                }
-                if d < self.r_collision {
-                    if self.pairs_in_collision.binary_search(&(i, j)).is_err() {
-                        self.uav_uav_collisions += 1;
-                    }
-                    colliding.push((i, j));
-                }
-            }
             while let Some(&(task, at)) = self.pending[i].last() {
                 if t + 1e-9 < at {
                     break;
@@ -197,20 +236,29 @@ impl Recorder {
                 }
             }
         }
+        // In index order, as a pass over every pair would take them.
+        for Close { i, j, d } in measured.pairs {
+            if d < self.min_separation {
+                self.min_separation = d;
+                self.min_separation_at = Some(PairAt { t_s: t, uavs: [ids[i], ids[j]] });
+            }
+            if d < self.r_collision {
+                if self.pairs_in_collision.binary_search(&(i, j)).is_err() {
+                    self.uav_uav_collisions += 1;
+                }
+                colliding.push((i, j));
+            }
+        }
         self.pairs_in_collision = colliding;
-        self.near = near;
-        // Buildings at 100 Hz: parry queries cost more than the pair distances.
-        if step.is_multiple_of(10) {
-            for (i, &id) in ids.iter().enumerate() {
-                let p = kin[i].p;
-                let nearest = m.nearest_building(p);
-                let d = nearest.map_or(f64::INFINITY, |(_, nr)| nr.distance);
+        if let Some(buildings) = measured.buildings {
+            for (i, nearest) in buildings.into_iter().enumerate() {
+                let d = nearest.map_or(f64::INFINITY, |(_, d)| d);
                 if let Some((k, _)) = nearest
                     && d < self.min_obstacle_distance
                 {
                     self.min_obstacle_distance = d;
                     self.min_obstacle_at =
-                        Some(BuildingAt { t_s: t, uav: id, building: m.buildings[k].id().to_string() });
+                        Some(BuildingAt { t_s: t, uav: ids[i], building: m.buildings[k].id().to_string() });
                 }
                 let hit = d < self.r_collision;
                 if hit && !self.obstacle_in_collision[i] {

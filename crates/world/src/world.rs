@@ -8,6 +8,7 @@ use scenario::{Mission, Task};
 use vehicle::{QuadState, Reference, Vehicle};
 
 use crate::disturbance::{Channel, Draw, Weather, believed};
+use crate::near::Cells;
 
 /// Why a world cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -24,7 +25,7 @@ pub enum WorldError {
 pub const SCAN_RAYS: usize = 36;
 
 /// From this many vehicles on, they fly between sensing instants across the rayon pool's threads.
-const PARALLEL_VEHICLES: usize = 2;
+pub(crate) const PARALLEL_VEHICLES: usize = 2;
 
 /// A vehicle's position and velocity, NED.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,6 +102,8 @@ pub struct World {
     seed: u64,
     step: u64,
     dt: f64,
+    /// The vehicles' positions now in cells of R_view, for what each one's sensor sees.
+    seen: Cells,
 }
 
 impl World {
@@ -114,7 +117,7 @@ impl World {
             return Err(WorldError::TooManyUavs { asked: uavs, defined: mission.uavs.len() });
         }
         let c = &mission.config;
-        let vehicles = mission.uavs[..uavs]
+        let vehicles: Vec<Vehicle> = mission.uavs[..uavs]
             .iter()
             .map(|u| {
                 Vehicle::with_belief(
@@ -126,7 +129,9 @@ impl World {
             })
             .collect();
         let dt = c.physics.step;
+        let seen = seen_cells(&vehicles, c.params.r_view);
         Ok(World {
+            seen,
             vehicles,
             plans: vec![None; uavs],
             dmpc: vec![None; uavs],
@@ -232,6 +237,7 @@ impl World {
             self.vehicles.iter_mut().zip(gusts.iter_mut()).enumerate().map(fly).collect()
         };
         self.step += k;
+        self.seen = seen_cells(&self.vehicles, self.mission.config.params.r_view);
         let mut kin = Vec::with_capacity(n * k as usize);
         for s in 0..k as usize {
             kin.extend(per_vehicle.iter().map(|v| v[s]));
@@ -286,7 +292,9 @@ impl World {
     /// adds the noise).
     pub fn bodies(&self, i: usize, p: DVec3, t: f64) -> Vec<BodySeen> {
         let range = self.mission.config.params.r_view;
-        let vehicles = (0..self.vehicles.len()).filter(|&j| j != i).map(|j| {
+        let mut near = Vec::new();
+        self.seen.within(p, range, &mut near);
+        let vehicles = near.into_iter().filter(|&j| j != i).map(|j| {
             let s = self.vehicles[j].state();
             BodySeen { p: s.p, v: s.v, radius: 0.0 }
         });
@@ -331,4 +339,9 @@ impl World {
             .iter()
             .position(|task| matches!(*task, Task::Formation { arrive, until } if t >= arrive && t <= until))
     }
+}
+
+/// The vehicles' positions in cells of the sensor's range.
+fn seen_cells(vehicles: &[Vehicle], r_view: f64) -> Cells {
+    Cells::new(vehicles.iter().map(|v| Some(v.state().p)), r_view)
 }
