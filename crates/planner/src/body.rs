@@ -83,17 +83,36 @@ impl Bodies {
 
     /// The bodies to plan around at `t`: every one that is not a heard neighbour (whose plan is
     /// already there), as a constant-velocity plan with a growing margin. Their ids count down
-    /// from `u32::MAX` (no UAV's), in sighting order.
-    pub fn moving_obstacles(&self, t: f64, neighbours: &[Neighbour], model: &BodyModel) -> Vec<Neighbour> {
+    /// from `u32::MAX` (no UAV's), in sighting order. `last_heard` is where each neighbour was
+    /// when last heard from (or empty): it only orders the search.
+    pub fn moving_obstacles(
+        &self,
+        t: f64,
+        neighbours: &[Neighbour],
+        last_heard: &[DVec3],
+        model: &BodyModel,
+    ) -> Vec<Neighbour> {
         let mut out = Vec::new();
         if self.seen.is_empty() {
             return out;
         }
-        // Where each heard plan puts its UAV now, once for every sighting.
-        let heard: Vec<DVec3> = neighbours.iter().map(|n| n.plan.state(t).p).collect();
+        // Where each heard plan puts its UAV now, each asked once and only if needed: a sighting
+        // is nearly always the neighbour last heard nearest to it, so that one is asked first.
+        let mut heard: Vec<Option<DVec3>> = vec![None; neighbours.len()];
+        let mut is_near = |n: usize, here: DVec3| {
+            heard[n].get_or_insert_with(|| neighbours[n].plan.state(t).p).distance(here) <= model.association
+        };
+        let hinted = last_heard.len() == neighbours.len();
         for (k, Sighting { t: ts, body: b }) in self.seen.iter().enumerate() {
             let here = b.p + b.v * (t - ts);
-            let known = heard.iter().any(|p| p.distance(here) <= model.association);
+            let first = if hinted {
+                (0..last_heard.len()).min_by(|&a, &c| {
+                    last_heard[a].distance_squared(here).total_cmp(&last_heard[c].distance_squared(here))
+                })
+            } else {
+                None
+            };
+            let known = first.is_some_and(|n| is_near(n, here)) || (0..neighbours.len()).any(|n| is_near(n, here));
             if known {
                 continue;
             }
@@ -148,7 +167,7 @@ mod tests {
         b.observe(0.1, &[body(0.2, 2.0)], &m);
         assert_eq!(b.len(), 1, "the same body again");
         b.observe(1.0, &[], &m);
-        let obs = b.moving_obstacles(1.0, &[], &m);
+        let obs = b.moving_obstacles(1.0, &[], &[], &m);
         assert_eq!(obs.len(), 1);
         assert!((obs[0].plan.state(1.0).p.x - 2.0).abs() < 1e-9, "predicted at constant velocity");
         assert!((obs[0].inflation.at(1.0) - (0.5 + 0.9 * m.growth)).abs() < 1e-9, "its margin grew");
@@ -163,8 +182,33 @@ mod tests {
         b.observe(0.0, &[body(5.0, 0.0), body(20.0, 0.0)], &m);
         let nb =
             Neighbour::new(2, constant_velocity(0.0, DVec3::new(5.2, 0.0, -20.0), DVec3::ZERO, 60.0).unwrap(), 1.0);
-        let obs = b.moving_obstacles(0.0, &[nb], &m);
+        let obs = b.moving_obstacles(0.0, &[nb], &[], &m);
         assert_eq!(obs.len(), 1);
         assert_eq!(obs[0].plan.state(0.0).p.x, 20.0);
+    }
+
+    #[test]
+    fn where_the_neighbours_were_heard_orders_the_search_and_changes_nothing() {
+        let m = BodyModel::default();
+        let mut b = Bodies::default();
+        let seen: Vec<BodySeen> = (0..12).map(|i| body(3.0 * i as f64, 0.5)).collect();
+        b.observe(0.0, &seen, &m);
+        // Every other sighting is a heard neighbour, some a little off where the body is.
+        let nbs: Vec<Neighbour> = (0..12)
+            .step_by(2)
+            .map(|i| {
+                let p = DVec3::new(3.0 * i as f64 + 0.1 * i as f64, 0.0, -20.0);
+                Neighbour::new(i as u32, constant_velocity(0.0, p, DVec3::new(0.5, 0.0, 0.0), 60.0).unwrap(), 1.0)
+            })
+            .collect();
+        let ids = |v: Vec<Neighbour>| v.iter().map(|n| (n.id, n.plan.state(2.0).p)).collect::<Vec<_>>();
+        let plain = ids(b.moving_obstacles(1.0, &nbs, &[], &m));
+        let right: Vec<DVec3> = nbs.iter().map(|n| n.plan.state(0.0).p).collect();
+        let wrong: Vec<DVec3> = right.iter().rev().copied().collect();
+        let lost = vec![DVec3::NAN; nbs.len()];
+        assert_eq!(plain.len(), 6, "{plain:?}");
+        for hints in [right, wrong, lost] {
+            assert_eq!(ids(b.moving_obstacles(1.0, &nbs, &hints, &m)), plain);
+        }
     }
 }

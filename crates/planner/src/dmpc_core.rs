@@ -297,7 +297,7 @@ impl DmpcCore {
                     .map(|pl| Neighbour::new(m.id, pl, 1.0))
             })
             .collect();
-        for b in self.bodies.moving_obstacles(t, &known, &self.body_model) {
+        for b in self.bodies.moving_obstacles(t, &known, &[], &self.body_model) {
             nbs.push(steps.iter().map(|&s| b.plan.state(s).p).collect());
             margins.push(b.inflation.at(t + self.cfg.np as f64 * self.cfg.h));
         }

@@ -14,7 +14,8 @@
 //!   then resolved here too (at once if it is predicted before that period ends: a
 //!   yielding UAV boxed in by others may have no plan that resolves it). Only replans of smaller-id neighbours trigger a
 //!   replan, so rounds settle instead of ping-ponging; and, while the vehicle is on its plan,
-//!   only when its old or new plan comes within `REPLAN_REACH` of the plan in force
+//!   only when its old or new plan comes within `REPLAN_REACH` plan clearances of the plan in force
+//!   (`REPLAN_REACH_AMONG_OBSTACLES` among buildings)
 //!   (BENCHMARKS.md: in a 50-UAV grid this cut the solves by 80 % at the same cost).
 //! - A heard plan is as old as the radio made it: one older than the plan held from the same
 //!   sender is ignored, and a conflict left to a larger id waits at least the round trip to it
@@ -278,9 +279,16 @@ pub struct Core {
 /// (the cost's edge weights) a little more often.
 const REPEATS: u32 = 2;
 
-/// A smaller id's replan makes this UAV replan when either of its plans comes this near the
-/// plan in force, m...
-const REPLAN_REACH: f64 = 10.0;
+/// A smaller id's replan makes this UAV replan when either of its plans comes within this many
+/// plan clearances (R_safe plus the margin) of the plan in force: nearer, it shapes this UAV's
+/// cost or constraints, or did (a detour around its old plan); farther, it touches neither
+/// (BENCHMARKS.md, "Replans that matter": 4 m rather than 10 m at the defaults cut grid200's
+/// solves 11 431 -> 1 650 at the same flown cost)...
+const REPLAN_REACH: f64 = 2.5;
+/// ...or this many among buildings (10 m at the defaults): there the plan in force may be a poor
+/// local optimum between walls, and re-solving when a neighbour moves nearby was measured to get
+/// UAVs out of dead ends that the nearer reach left them in (configs/stress/forest_dense.toml)...
+const REPLAN_REACH_AMONG_OBSTACLES: f64 = 6.25;
 /// ...or whenever the vehicle is farther from its plan than this fraction of the tracking error
 /// bound: off its plan (in wind), a replan re-anchors it, and skipping those was measured to
 /// crash vehicles in strong wind (BENCHMARKS.md, "Scale").
@@ -416,9 +424,21 @@ impl Core {
             .map(|(plan, speed)| Neighbour { id: 0, plan, weight: 1.0, speed, inflation: Inflation::NONE })
             .collect();
         let window = Window { t0: t, length: steps as f64 * s.sample_dt, dt: s.sample_dt };
-        relevant(mine, self.plan_speed, &others, window, REPLAN_REACH)
+        let reach =
+            if self.among_obstacles() { REPLAN_REACH_AMONG_OBSTACLES } else { REPLAN_REACH } * s.plan_clearance();
+        relevant(mine, self.plan_speed, &others, window, reach)
             .into_iter()
-            .any(|n| (0..=steps).any(|k| others[n].plan.state(at(k)).p.distance(mine.state(at(k)).p) < REPLAN_REACH))
+            .any(|n| (0..=steps).any(|k| others[n].plan.state(at(k)).p.distance(mine.state(at(k)).p) < reach))
+    }
+
+    /// Whether a building was sensed within a plan's reach at the last tick, or the map has one there.
+    fn among_obstacles(&self) -> bool {
+        if !self.obstacles.is_empty() {
+            return true;
+        }
+        let s = &self.cfg.settings;
+        let reach = s.v_max * s.plan_window() + 2.0 * s.plan_clearance();
+        self.state.is_some_and(|me| self.solids.iter().any(|x| *x != Solid::Ground && x.signed_distance(me.p) <= reach))
     }
 
     /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's
@@ -478,7 +498,9 @@ impl Core {
             return actions;
         };
         let mut neighbours = self.neighbour_list(t, p);
-        let bodies = self.bodies.moving_obstacles(t, &neighbours, &self.cfg.bodies);
+        let last_heard: Vec<DVec3> =
+            neighbours.iter().map(|n| self.neighbours.get(&n.id).map_or(DVec3::NAN, |k| k.position)).collect();
+        let bodies = self.bodies.moving_obstacles(t, &neighbours, &last_heard, &self.cfg.bodies);
         neighbours.extend(bodies);
         let s = self.cfg.settings;
         let sampling = t >= self.next_sample - 1e-9;

@@ -163,7 +163,8 @@ fn a_goal_too_far_for_the_limits_is_flown_to_late_within_them_and_the_miss_said(
 fn only_a_smaller_id_replanning_near_this_uavs_plan_makes_it_replan() {
     // UAV 2 flies from the origin 40 m east. UAV 1 (smaller id, so its replans are heard as a
     // reason to replan) changes its plan once at t = 2 s: to fly 150 m north of UAV 2 in one
-    // case, alongside it 5 m away (near, but no conflict) in the other.
+    // case, alongside it 8 m away (beyond 2.5 plan clearances: it shapes nothing) in another,
+    // 2.5 m away (near, but no conflict) in the last.
     let replans_after = |from: [f64; 3], to: [f64; 3]| {
         let mut core = Core::new(config(2, SolverKind::Sqp), goal([40.0, 0.0, -20.0], 20.0), vec![]);
         let before = neighbour_1([0.0, 200.0, -20.0], [40.0, 200.0, -20.0], 20.0);
@@ -175,7 +176,9 @@ fn only_a_smaller_id_replanning_near_this_uavs_plan_makes_it_replan() {
         solves(&actions).into_iter().filter(|(_, r)| *r == Reason::NeighbourReplanned).count()
     };
     assert_eq!(replans_after([0.0, 200.0, -20.0], [40.0, 150.0, -20.0]), 0, "a replan 150 m away changes nothing");
-    assert_eq!(replans_after([0.0, 5.0, -20.0], [40.0, 5.0, -20.0]), 1, "a replan alongside it does");
+    // At t = 2 s UAV 2 is about 4 m east of the origin.
+    assert_eq!(replans_after([4.0, 8.0, -20.0], [40.0, 8.0, -20.0]), 0, "nor one 8 m alongside");
+    assert_eq!(replans_after([4.0, 2.5, -20.0], [40.0, 2.5, -20.0]), 1, "a replan close alongside it does");
 }
 
 /// A UAV low and sinking, its goal level with it and far off in time: a tau-G axis that starts
