@@ -173,15 +173,19 @@ impl Recorder {
     /// once across the threads: the smallest separation only shrinks, so a pair no nearer than
     /// it (or than r_collision) at the period's start changes nothing at any of its steps.
     pub fn after_steps(&mut self, m: &Mission, flown: &Flown, dt: f64) {
-        let reach = self.min_separation.max(self.r_collision);
-        let measure = |(step, kin): (u64, &[Kin])| Measured::of(m, step, kin, reach);
         let steps: Vec<(u64, &[Kin])> = flown.steps().collect();
+        let Some((&(step, kin), rest)) = steps.split_first() else { return };
+        // The first step alone: before any separation is known every pair is within reach.
+        let first = Measured::of(m, step, kin, self.min_separation.max(self.r_collision));
+        self.take(m, step as f64 * dt, kin, first);
+        let reach = self.min_separation.max(self.r_collision);
+        let measure = |&(step, kin): &(u64, &[Kin])| Measured::of(m, step, kin, reach);
         let measured: Vec<Measured> = if flown.n >= PARALLEL_VEHICLES {
-            steps.par_iter().copied().map(measure).collect()
+            rest.par_iter().map(measure).collect()
         } else {
-            steps.iter().copied().map(measure).collect()
+            rest.iter().map(measure).collect()
         };
-        for (&(step, kin), measured) in steps.iter().zip(measured) {
+        for (&(step, kin), measured) in rest.iter().zip(measured) {
             self.take(m, step as f64 * dt, kin, measured);
         }
     }
