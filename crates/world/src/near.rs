@@ -102,17 +102,23 @@ impl Cells {
     }
 }
 
+/// A seeded stream of uniform numbers in [lo, hi), for tests that scatter points.
+#[cfg(test)]
+pub(crate) fn uniform(seed: u64, lo: f64, hi: f64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 * (hi - lo) + lo
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn the_slab_holds_every_point_within_reach() {
-        let mut s = 11u64;
-        let mut next = || {
-            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 40.0 - 20.0
-        };
+        let mut next = uniform(11, -20.0, 20.0);
         let points: Vec<DVec3> = (0..300).map(|_| DVec3::new(next(), next(), next())).collect();
         // Two at the same x, to see ties kept.
         let mut points = points;
@@ -136,11 +142,7 @@ mod tests {
 
     #[test]
     fn the_cells_hold_every_point_within_reach() {
-        let mut s = 5u64;
-        let mut next = || {
-            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 200.0 - 100.0
-        };
+        let mut next = uniform(5, -100.0, 100.0);
         let mut points: Vec<Option<DVec3>> = (0..400).map(|_| Some(DVec3::new(next(), next(), next() * 0.1))).collect();
         points[5] = None;
         points[9] = Some(DVec3::new(f64::NAN, 0.0, 0.0));

@@ -280,11 +280,7 @@ mod tests {
 
     #[test]
     fn a_broadcast_reaches_exactly_the_listeners_within_range_wherever_they_are() {
-        let mut seed = 3u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 300.0 - 150.0
-        };
+        let mut next = crate::near::uniform(3, -150.0, 150.0);
         let mut at: Vec<Option<DVec3>> = (0..300).map(|_| Some(DVec3::new(next(), next(), next() * 0.1))).collect();
         at[4] = None;
         at[8] = Some(DVec3::new(f64::NAN, 0.0, 0.0));
