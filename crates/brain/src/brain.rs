@@ -1,5 +1,7 @@
 //! One UAV's planner of either kind: feed it what the UAV senses and heard, step, collect the outcome.
 
+use std::borrow::Borrow;
+
 use planner::{Action, Core, DmpcAction, DmpcCore, Heard, PlannerKind, SolverKind};
 use scenario::Mission;
 
@@ -54,7 +56,7 @@ impl Brain {
 
     /// Feeds the instant's inputs (the inbox in sender order), steps, and returns the outcome.
     /// Solve and tick times come from `clock`'s CPU time.
-    pub fn step(&mut self, sensed: &Sensed, inbox: &[Broadcast], clock: &dyn Clock) -> Outcome {
+    pub fn step<B: Borrow<Broadcast>>(&mut self, sensed: &Sensed, inbox: &[B], clock: &dyn Clock) -> Outcome {
         let start = clock.cpu();
         let mut out = Outcome::default();
         let id = self.id();
@@ -67,7 +69,7 @@ impl Brain {
                 core.observe_obstacles(sensed.t, &sensed.points);
                 core.observe_bodies(sensed.t, &sensed.bodies);
                 for b in inbox {
-                    if let Broadcast::Plan(msg) = b {
+                    if let Broadcast::Plan(msg) = b.borrow() {
                         match core.observe_neighbour(msg) {
                             Ok(Heard::Accepted) => out.messages.received += 1,
                             Ok(Heard::OutOfRange) => out.messages.out_of_range += 1,
@@ -103,7 +105,7 @@ impl Brain {
                 core.observe_obstacles(&sensed.points);
                 core.observe_bodies(sensed.t, &sensed.bodies);
                 for b in inbox {
-                    if let Broadcast::Prediction(msg) = b
+                    if let Broadcast::Prediction(msg) = b.borrow()
                         && msg.id != id
                     {
                         if core.observe_neighbour(msg) {

@@ -5,6 +5,8 @@
 //! outcome is applied after all have stepped, in id order), so they step across the threads of
 //! the current rayon pool: the results are the same whatever the thread count.
 
+use std::sync::Arc;
+
 use brain::{Brain, Broadcast, Clock, Sensed};
 use rayon::prelude::*;
 use results::{Progress, RunMode};
@@ -60,12 +62,13 @@ pub fn run_watched(
         {
             ls.fail(i);
         }
-        let inputs: Vec<Option<(Sensed, Vec<Broadcast>)>> =
-            ls.sense_all().into_iter().enumerate().map(|(i, sensed)| sensed.map(|s| (s, ls.heard(i)))).collect();
+        let inputs: Vec<(Option<Sensed>, Vec<Arc<Broadcast>>)> =
+            ls.sense_all().into_iter().zip(ls.heard_all()).collect();
+        // The inputs move into the threads, so that they are also dropped there.
         let outcomes: Vec<_> = brains
             .par_iter_mut()
-            .zip(inputs.par_iter())
-            .map(|(brain, input)| input.as_ref().map(|(sensed, heard)| brain.step(sensed, heard, clock)))
+            .zip(inputs.into_par_iter())
+            .map(|(brain, (sensed, heard))| sensed.map(|s| brain.step(&s, &heard, clock)))
             .collect();
         for (i, outcome) in outcomes.into_iter().enumerate() {
             if let Some(outcome) = outcome {

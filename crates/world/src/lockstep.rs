@@ -8,6 +8,8 @@
 //! agent's outcome. Either way the world sees the same sequence, which is why
 //! their results agree.
 
+use std::sync::Arc;
+
 use brain::{Broadcast, Fly, Outcome, Sensed};
 use glam::DVec3;
 use planner::{Plan, PlanError};
@@ -105,8 +107,14 @@ impl Lockstep {
 
     /// What UAV `i`'s radio hears at this instant (take it once per instant, before any
     /// outcome of this instant is applied or after: this instant's broadcasts are not in it).
-    pub fn heard(&mut self, i: usize) -> Vec<Broadcast> {
+    pub fn heard(&mut self, i: usize) -> Vec<Arc<Broadcast>> {
         self.radio.take(self.world.steps(), i)
+    }
+
+    /// [`Lockstep::heard`] for every UAV, across the threads.
+    pub fn heard_all(&mut self) -> Vec<Vec<Arc<Broadcast>>> {
+        let n = self.world.len();
+        self.radio.take_all(self.world.steps(), n, n >= PARALLEL_VEHICLES)
     }
 
     /// From now on the lockstep keeps what a viewer needs between frames (`frame`).
@@ -166,7 +174,7 @@ impl Lockstep {
                     self.listeners = Some(self.radio.listeners(self.positions()));
                 }
                 if let Some(listeners) = &self.listeners {
-                    self.radio.send(self.world.steps(), i, &b, listeners);
+                    self.radio.send(self.world.steps(), i, &Arc::new(b), listeners);
                 }
             }
         }

@@ -12,6 +12,7 @@
 //! long-run loss is `loss` and whose runs of losses last `burst` broadcasts on average.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use brain::Broadcast;
 use glam::DVec3;
@@ -45,7 +46,8 @@ struct InFlight {
     /// The physics step it was sent at.
     sent: u64,
     from: usize,
-    msg: Broadcast,
+    /// One broadcast is shared by all its listeners.
+    msg: Arc<Broadcast>,
 }
 
 /// The radio of one mission.
@@ -55,12 +57,12 @@ pub struct Radio {
     range: f64,
     seed: u64,
     dt: f64,
-    /// Per listener, what is on its way to it.
+    /// Per listener, what is on its way to it, and per sender the sending step of the newest
+    /// broadcast it heard from it.
     in_flight: Vec<Vec<InFlight>>,
+    newest: Vec<BTreeMap<usize, u64>>,
     /// Per link (sender, listener): in a run of losses.
     bursting: BTreeMap<(usize, usize), bool>,
-    /// Per link: the sending step of the newest broadcast heard.
-    newest: BTreeMap<(usize, usize), u64>,
     counts: RadioCounts,
 }
 
@@ -74,7 +76,7 @@ impl Radio {
             dt,
             in_flight: Vec::new(),
             bursting: BTreeMap::new(),
-            newest: BTreeMap::new(),
+            newest: Vec::new(),
             counts: RadioCounts::default(),
         }
     }
@@ -93,7 +95,7 @@ impl Radio {
 
     /// UAV `from` broadcasts `msg` at physics step `step` to the `listeners` of this instant
     /// (`from` itself is skipped).
-    pub fn send(&mut self, step: u64, from: usize, msg: &Broadcast, listeners: &Listeners) {
+    pub fn send(&mut self, step: u64, from: usize, msg: &Arc<Broadcast>, listeners: &Listeners) {
         let Some(Some(here)) = listeners.at.get(from).copied() else { return };
         let mut near = Vec::new();
         listeners.cells.within(here, self.range, &mut near);
@@ -115,8 +117,9 @@ impl Radio {
             let arrive = step + (delay / self.dt).round() as u64;
             if self.in_flight.len() <= to {
                 self.in_flight.resize_with(listeners.len(), Vec::new);
+                self.newest.resize_with(listeners.len(), BTreeMap::new);
             }
-            self.in_flight[to].push(InFlight { arrive, sent: step, from, msg: msg.clone() });
+            self.in_flight[to].push(InFlight { arrive, sent: step, from, msg: Arc::clone(msg) });
         }
         self.counts.out_of_range += (listeners.live - 1 - in_range) as u64;
     }
@@ -138,24 +141,35 @@ impl Radio {
     /// What UAV `to` hears at the sensing instant of physics step `step`: what was sent before
     /// `step` and has arrived by it, in sender order, oldest first. A broadcast older than one
     /// already heard from the same sender is late and dropped.
-    pub fn take(&mut self, step: u64, to: usize) -> Vec<Broadcast> {
-        let Some(queue) = self.in_flight.get_mut(to) else { return Vec::new() };
-        let (mut ready, waiting): (Vec<InFlight>, Vec<InFlight>) =
-            std::mem::take(queue).into_iter().partition(|f| f.arrive <= step && f.sent < step);
-        *queue = waiting;
-        ready.sort_by_key(|f| (f.from, f.sent));
-        let mut heard = Vec::with_capacity(ready.len());
-        for f in ready {
-            let newest = self.newest.entry((f.from, to)).or_insert(0);
-            if f.sent < *newest {
-                self.counts.late += 1;
-                continue;
-            }
-            *newest = f.sent;
-            self.counts.delivered += 1;
-            heard.push(f.msg);
-        }
-        heard
+    pub fn take(&mut self, step: u64, to: usize) -> Vec<Arc<Broadcast>> {
+        let (Some(queue), Some(newest)) = (self.in_flight.get_mut(to), self.newest.get_mut(to)) else {
+            return Vec::new();
+        };
+        let taken = take_arrived(queue, newest, step);
+        self.counts.late += taken.late;
+        self.counts.delivered += taken.heard.len() as u64;
+        taken.heard
+    }
+
+    /// [`Radio::take`] for every one of `n` UAVs, across the threads when `parallel`: each
+    /// listener's queue is its own, so the order does not matter.
+    pub fn take_all(&mut self, step: u64, n: usize, parallel: bool) -> Vec<Vec<Arc<Broadcast>>> {
+        use rayon::prelude::*;
+        let listeners = self.in_flight.iter_mut().zip(self.newest.iter_mut());
+        let mut taken: Vec<Taken> = if parallel {
+            listeners.collect::<Vec<_>>().into_par_iter().map(|(q, nw)| take_arrived(q, nw, step)).collect()
+        } else {
+            listeners.map(|(q, nw)| take_arrived(q, nw, step)).collect()
+        };
+        taken.resize_with(n, Taken::default);
+        taken
+            .into_iter()
+            .map(|t| {
+                self.counts.late += t.late;
+                self.counts.delivered += t.heard.len() as u64;
+                t.heard
+            })
+            .collect()
     }
 
     /// UAV `to` stops listening (its agent is gone): what is on its way to it is dropped, and a
@@ -164,8 +178,35 @@ impl Radio {
         if let Some(queue) = self.in_flight.get_mut(to) {
             queue.clear();
         }
-        self.newest.retain(|(_, l), _| *l != to);
+        if let Some(newest) = self.newest.get_mut(to) {
+            newest.clear();
+        }
     }
+}
+
+/// What one listener heard at an instant, and how many broadcasts came late.
+#[derive(Debug, Default)]
+struct Taken {
+    heard: Vec<Arc<Broadcast>>,
+    late: u64,
+}
+
+/// Out of one listener's `queue`, what has arrived by `step` and was sent before it (see
+/// [`Radio::take`]); `newest` is its sending step per sender.
+fn take_arrived(queue: &mut Vec<InFlight>, newest: &mut BTreeMap<usize, u64>, step: u64) -> Taken {
+    let mut ready: Vec<InFlight> = queue.extract_if(.., |f| f.arrive <= step && f.sent < step).collect();
+    ready.sort_by_key(|f| (f.from, f.sent));
+    let mut taken = Taken { heard: Vec::with_capacity(ready.len()), late: 0 };
+    for f in ready {
+        let last = newest.entry(f.from).or_insert(0);
+        if f.sent < *last {
+            taken.late += 1;
+            continue;
+        }
+        *last = f.sent;
+        taken.heard.push(f.msg);
+    }
+    taken
 }
 
 #[cfg(test)]
@@ -174,8 +215,8 @@ mod tests {
 
     use super::*;
 
-    fn plan(id: u32, t: f64) -> Broadcast {
-        Broadcast::Plan(PlanMessage { id, version: 1, t, position: [0.0; 3], segments: Vec::new() })
+    fn plan(id: u32, t: f64) -> Arc<Broadcast> {
+        Arc::new(Broadcast::Plan(PlanMessage { id, version: 1, t, position: [0.0; 3], segments: Vec::new() }))
     }
 
     fn three() -> Vec<Option<DVec3>> {
@@ -266,6 +307,34 @@ mod tests {
         }
         let c = r.counts();
         assert!(c.late > 0 && c.delivered + c.late == 200, "{c:?}");
+    }
+
+    #[test]
+    fn taking_for_all_listeners_at_once_hears_what_each_would_alone() {
+        let comm = Comm { loss: 0.2, jitter: 0.3, burst: Some(3.0), ..Comm::default() };
+        let mut next = crate::near::uniform(9, -60.0, 60.0);
+        let at: Vec<Option<DVec3>> = (0..40).map(|_| Some(DVec3::new(next(), next(), 0.0))).collect();
+        let run = |how: u8| {
+            let mut r = Radio::new(comm, 50.0, 5, 0.001);
+            let mut heard = Vec::new();
+            for k in 0..60u64 {
+                let listeners = r.listeners(at.clone());
+                for from in 0..at.len() {
+                    r.send(k * 100, from, &plan(from as u32, k as f64 * 0.1), &listeners);
+                }
+                let step = k * 100 + 100;
+                heard.push(match how {
+                    0 => (0..at.len()).map(|to| r.take(step, to)).collect(),
+                    1 => r.take_all(step, at.len(), false),
+                    _ => r.take_all(step, at.len(), true),
+                });
+            }
+            (heard, r.counts())
+        };
+        let one_by_one = run(0);
+        assert!(one_by_one.1.late > 0 && one_by_one.1.lost > 0, "{:?}", one_by_one.1);
+        assert_eq!(run(1), one_by_one);
+        assert_eq!(run(2), one_by_one);
     }
 
     #[test]

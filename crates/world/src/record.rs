@@ -8,7 +8,7 @@ use scenario::{Mission, TaskKind};
 
 use rayon::prelude::*;
 
-use crate::near::Sweep;
+use crate::near::{Cells, Sweep};
 use crate::world::{Flown, Kin, PARALLEL_VEHICLES, World};
 
 /// The error of one UAV at one of its arrival times.
@@ -102,11 +102,66 @@ impl Measured {
                 }
             }
         }
-        let buildings = step
-            .is_multiple_of(10)
-            .then(|| kin.iter().map(|k| m.nearest_building(k.p).map(|(b, nr)| (b, nr.distance))).collect());
-        Measured { pairs, buildings }
+        Measured { pairs, buildings: Measured::buildings(m, step, kin) }
     }
+
+    /// As [`Measured::of`], looking only at the `candidates` (sorted, i < j): every pair that
+    /// can be nearer than `reach` at this step.
+    fn among(m: &Mission, step: u64, kin: &[Kin], reach: f64, candidates: &[Pair]) -> Measured {
+        let pairs = candidates
+            .iter()
+            .filter_map(|&Pair { i, j }| {
+                let d = kin[i].p.distance(kin[j].p);
+                (d < reach).then_some(Close { i, j, d })
+            })
+            .collect();
+        Measured { pairs, buildings: Measured::buildings(m, step, kin) }
+    }
+
+    fn buildings(m: &Mission, step: u64, kin: &[Kin]) -> Option<Vec<Option<(usize, f64)>>> {
+        step.is_multiple_of(10)
+            .then(|| kin.iter().map(|k| m.nearest_building(k.p).map(|(b, nr)| (b, nr.distance))).collect())
+    }
+}
+
+/// Two UAVs (i < j).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Pair {
+    i: usize,
+    j: usize,
+}
+
+/// Every pair (sorted) that can be nearer than `reach` at one of `steps`, or None when the
+/// steps give no finite bound (a position or the reach not finite). Each UAV stays within its
+/// largest displacement `s_i` from where it was at the first step, so a pair `d0` apart there
+/// is at least `d0 - s_i - s_j` apart at every step: the pairs for which that is below `reach`
+/// are the only ones to measure.
+fn candidates(steps: &[(u64, &[Kin])], reach: f64, parallel: bool) -> Option<Vec<Pair>> {
+    let (_, start) = steps.first()?;
+    let n = start.len();
+    // NaN (a position not finite) wins over any number, so that it is seen below.
+    let widest = |a: f64, b: f64| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) };
+    let shift = |i: usize| steps.iter().map(|(_, kin)| kin[i].p.distance(start[i].p)).fold(0.0, widest);
+    let shifts: Vec<f64> =
+        if parallel { (0..n).into_par_iter().map(shift).collect() } else { (0..n).map(shift).collect() };
+    let largest = shifts.iter().copied().fold(0.0, widest);
+    let size = reach + 2.0 * largest;
+    if !(size.is_finite() && size > 0.0) {
+        return None;
+    }
+    let cells = Cells::new(start.iter().map(|k| Some(k.p)), size);
+    let near = |i: usize| -> Vec<Pair> {
+        let p = start[i].p;
+        let mut near = Vec::new();
+        cells.within(p, reach + shifts[i] + largest, &mut near);
+        near.into_iter()
+            .filter(|&j| j > i && p.distance(start[j].p) - shifts[i] - shifts[j] < reach)
+            .map(|j| Pair { i, j })
+            .collect()
+    };
+    let per_uav: Vec<Vec<Pair>> =
+        if parallel { (0..n).into_par_iter().map(near).collect() } else { (0..n).map(near).collect() };
+    Some(per_uav.concat())
 }
 
 /// Eq. 19's terms accumulated while a UAV keeps its formation slot.
@@ -179,12 +234,14 @@ impl Recorder {
         let first = Measured::of(m, step, kin, self.min_separation.max(self.r_collision));
         self.take(m, step as f64 * dt, kin, first);
         let reach = self.min_separation.max(self.r_collision);
-        let measure = |&(step, kin): &(u64, &[Kin])| Measured::of(m, step, kin, reach);
-        let measured: Vec<Measured> = if flown.n >= PARALLEL_VEHICLES {
-            rest.par_iter().map(measure).collect()
-        } else {
-            rest.iter().map(measure).collect()
+        let parallel = flown.n >= PARALLEL_VEHICLES;
+        let pairs = candidates(rest, reach, parallel);
+        let measure = |&(step, kin): &(u64, &[Kin])| match &pairs {
+            Some(pairs) => Measured::among(m, step, kin, reach, pairs),
+            None => Measured::of(m, step, kin, reach),
         };
+        let measured: Vec<Measured> =
+            if parallel { rest.par_iter().map(measure).collect() } else { rest.iter().map(measure).collect() };
         for (&(step, kin), measured) in rest.iter().zip(measured) {
             self.take(m, step as f64 * dt, kin, measured);
         }
@@ -351,4 +408,51 @@ fn formation_spacing(f: &scenario::Formations, name: &str, uavs: &[scenario::Uav
         }
     }
     if best.is_finite() { best } else { 1.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::near::uniform;
+
+    #[test]
+    fn the_candidates_hold_every_pair_nearer_than_the_reach_at_any_step() {
+        let (n, k) = (200, 25);
+        let mut next = uniform(5, -1.0, 1.0);
+        let mut p: Vec<DVec3> = (0..n).map(|_| DVec3::new(next(), next(), next()) * 12.0).collect();
+        let v: Vec<DVec3> = (0..n).map(|_| DVec3::new(next(), next(), next()) * 0.05).collect();
+        let mut kin = Vec::new();
+        for _ in 0..k {
+            for i in 0..n {
+                p[i] += v[i] + DVec3::new(next(), next(), next()) * 0.01;
+                kin.push(Kin { p: p[i], v: v[i] });
+            }
+        }
+        let steps: Vec<(u64, &[Kin])> = (0..).zip(kin.chunks(n)).collect();
+        for reach in [0.5, 1.5, 3.0] {
+            for parallel in [false, true] {
+                let pairs = candidates(&steps, reach, parallel).expect("finite");
+                assert!(pairs.windows(2).all(|w| w[0] < w[1]), "sorted, no repeats");
+                let mut seen = 0;
+                for (_, kin) in &steps {
+                    for i in 0..n {
+                        for j in i + 1..n {
+                            if kin[i].p.distance(kin[j].p) < reach {
+                                seen += 1;
+                                assert!(pairs.binary_search(&Pair { i, j }).is_ok(), "{i}-{j} at reach {reach}");
+                            }
+                        }
+                    }
+                }
+                assert!(seen > 0, "some pair comes within {reach}");
+                assert!(pairs.len() < n * (n - 1) / 2 / 5, "{} candidates at reach {reach}", pairs.len());
+            }
+        }
+        // A position that is not finite gives no bound: the caller measures every pair.
+        let mut lost = kin.clone();
+        lost[3 * n + 7].p.x = f64::NAN;
+        let steps: Vec<(u64, &[Kin])> = (0..).zip(lost.chunks(n)).collect();
+        assert!(candidates(&steps, 2.0, false).is_none());
+        assert!(candidates(&steps[..1], f64::INFINITY, false).is_none());
+    }
 }
