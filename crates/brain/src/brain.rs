@@ -1,12 +1,10 @@
 //! One UAV's planner of either kind: feed it what the UAV senses and heard, step, collect the outcome.
 
-use std::borrow::Borrow;
-
 use planner::{Action, Core, DmpcAction, DmpcCore, Heard, PlannerKind, SolverKind};
 use scenario::Mission;
 
 use crate::clock::Clock;
-use crate::outcome::{Broadcast, Fly, Outcome, Solve, SolveSample};
+use crate::outcome::{Broadcast, Fly, Inbound, Outcome, Solve, SolveSample};
 use crate::sensed::Sensed;
 use crate::setup;
 
@@ -56,7 +54,7 @@ impl Brain {
 
     /// Feeds the instant's inputs (the inbox in sender order), steps, and returns the outcome.
     /// Solve and tick times come from `clock`'s CPU time.
-    pub fn step<B: Borrow<Broadcast>>(&mut self, sensed: &Sensed, inbox: &[B], clock: &dyn Clock) -> Outcome {
+    pub fn step<B: Inbound>(&mut self, sensed: &Sensed, inbox: &[B], clock: &dyn Clock) -> Outcome {
         let start = clock.cpu();
         let mut out = Outcome::default();
         let id = self.id();
@@ -69,8 +67,12 @@ impl Brain {
                 core.observe_obstacles(sensed.t, &sensed.points);
                 core.observe_bodies(sensed.t, &sensed.bodies);
                 for b in inbox {
-                    if let Broadcast::Plan(msg) = b.borrow() {
-                        match core.observe_neighbour(msg) {
+                    if let Broadcast::Plan(msg) = b.broadcast() {
+                        let heard = match b.rebuilt() {
+                            Some(rebuilt) => core.observe_shared(msg, rebuilt),
+                            None => core.observe_neighbour(msg),
+                        };
+                        match heard {
                             Ok(Heard::Accepted) => out.messages.received += 1,
                             Ok(Heard::OutOfRange) => out.messages.out_of_range += 1,
                             Ok(Heard::Own | Heard::Old) => {}
@@ -105,7 +107,7 @@ impl Brain {
                 core.observe_obstacles(&sensed.points);
                 core.observe_bodies(sensed.t, &sensed.bodies);
                 for b in inbox {
-                    if let Broadcast::Prediction(msg) = b.borrow()
+                    if let Broadcast::Prediction(msg) = b.broadcast()
                         && msg.id != id
                     {
                         if core.observe_neighbour(msg) {

@@ -12,6 +12,6 @@ pub mod setup;
 
 pub use brain::Brain;
 pub use clock::{Clock, NoClock};
-pub use outcome::{Broadcast, Fly, Messages, Outcome, Rejected, Solve, SolveSample};
+pub use outcome::{Broadcast, Fly, Inbound, Messages, Outcome, Rejected, Shared, Solve, SolveSample};
 pub use sensed::Sensed;
 pub use setup::dmpc_config;

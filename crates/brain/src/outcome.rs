@@ -4,9 +4,71 @@
 //! in-process runner and the programs.
 
 use std::ops::AddAssign;
+use std::sync::Arc;
 
-use planner::{DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, SolveReport, Unmet, Unresolved, Violation};
+use planner::{
+    DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, Rebuilt, SolveReport, Unmet, Unresolved, Violation,
+};
 use serde::{Deserialize, Serialize};
+
+/// A broadcast as one process's radio hands it to all of its listeners: the plan in it is
+/// rebuilt once for all of them ([`Rebuilt`]). The broadcast cannot change once shared.
+#[derive(Debug)]
+pub struct Shared {
+    broadcast: Broadcast,
+    rebuilt: Rebuilt,
+}
+
+impl Shared {
+    pub fn new(broadcast: Broadcast) -> Shared {
+        Shared { broadcast, rebuilt: Rebuilt::default() }
+    }
+
+    pub fn broadcast(&self) -> &Broadcast {
+        &self.broadcast
+    }
+}
+
+/// The same broadcast, whatever was rebuilt of it.
+impl PartialEq for Shared {
+    fn eq(&self, other: &Shared) -> bool {
+        self.broadcast == other.broadcast
+    }
+}
+
+/// What a brain's inbox holds: a broadcast this process decoded alone, or one it shares.
+pub trait Inbound {
+    fn broadcast(&self) -> &Broadcast;
+    /// What the listeners of this broadcast share of its rebuilding, if they share it.
+    fn rebuilt(&self) -> Option<&Rebuilt>;
+}
+
+impl Inbound for Broadcast {
+    fn broadcast(&self) -> &Broadcast {
+        self
+    }
+    fn rebuilt(&self) -> Option<&Rebuilt> {
+        None
+    }
+}
+
+impl Inbound for Shared {
+    fn broadcast(&self) -> &Broadcast {
+        &self.broadcast
+    }
+    fn rebuilt(&self) -> Option<&Rebuilt> {
+        Some(&self.rebuilt)
+    }
+}
+
+impl<T: Inbound> Inbound for Arc<T> {
+    fn broadcast(&self) -> &Broadcast {
+        (**self).broadcast()
+    }
+    fn rebuilt(&self) -> Option<&Rebuilt> {
+        (**self).rebuilt()
+    }
+}
 
 /// What a UAV broadcasts to its neighbours.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

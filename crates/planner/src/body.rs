@@ -102,16 +102,10 @@ impl Bodies {
         let mut is_near = |n: usize, here: DVec3| {
             heard[n].get_or_insert_with(|| neighbours[n].plan.state(t).p).distance(here) <= model.association
         };
-        let hinted = last_heard.len() == neighbours.len();
+        let hints = (last_heard.len() == neighbours.len()).then(|| Hints::new(last_heard));
         for (k, Sighting { t: ts, body: b }) in self.seen.iter().enumerate() {
             let here = b.p + b.v * (t - ts);
-            let first = if hinted {
-                (0..last_heard.len()).min_by(|&a, &c| {
-                    last_heard[a].distance_squared(here).total_cmp(&last_heard[c].distance_squared(here))
-                })
-            } else {
-                None
-            };
+            let first = hints.as_ref().and_then(|h| h.nearest(here));
             let known = first.is_some_and(|n| is_near(n, here)) || (0..neighbours.len()).any(|n| is_near(n, here));
             if known {
                 continue;
@@ -132,6 +126,45 @@ impl Bodies {
             });
         }
         out
+    }
+}
+
+/// Where the neighbours were last heard, sorted along x: the one nearest to a point is found by
+/// looking outwards from the point's x until the x gap alone is farther than the best so far.
+struct Hints<'a> {
+    at: &'a [DVec3],
+    /// Indices of the finite positions by increasing x.
+    order: Vec<usize>,
+}
+
+impl<'a> Hints<'a> {
+    fn new(at: &'a [DVec3]) -> Hints<'a> {
+        let mut order: Vec<usize> = (0..at.len()).filter(|&n| at[n].is_finite()).collect();
+        order.sort_by(|&a, &b| at[a].x.total_cmp(&at[b].x));
+        Hints { at, order }
+    }
+
+    /// The index of a position nearest to `p` (None without any finite one, or for a `p` that is not).
+    fn nearest(&self, p: DVec3) -> Option<usize> {
+        if !p.is_finite() {
+            return None;
+        }
+        let start = self.order.partition_point(|&n| self.at[n].x < p.x);
+        let mut best: Option<(f64, usize)> = None;
+        // One side of `p`'s x, outwards; false once the x gap alone is beyond the best.
+        let mut visit = |n: usize| {
+            let d = self.at[n].distance_squared(p);
+            if best.is_some_and(|(b, _)| (self.at[n].x - p.x).powi(2) > b) {
+                return false;
+            }
+            if best.is_none_or(|(b, _)| d < b) {
+                best = Some((d, n));
+            }
+            true
+        };
+        let _ = self.order[start..].iter().all(|&n| visit(n));
+        let _ = self.order[..start].iter().rev().all(|&n| visit(n));
+        best.map(|(_, n)| n)
     }
 }
 
@@ -210,5 +243,26 @@ mod tests {
         for hints in [right, wrong, lost] {
             assert_eq!(ids(b.moving_obstacles(1.0, &nbs, &hints, &m)), plain);
         }
+    }
+
+    #[test]
+    fn the_hint_is_a_nearest_last_heard_position() {
+        let mut x = 7u64;
+        let mut next = move || {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 80.0 - 40.0
+        };
+        let mut at: Vec<DVec3> = (0..90).map(|_| DVec3::new(next(), next(), next() * 0.1)).collect();
+        at[5] = DVec3::NAN;
+        at[9].x = at[4].x;
+        let hints = Hints::new(&at);
+        for _ in 0..500 {
+            let p = DVec3::new(next() * 1.2, next() * 1.2, next() * 0.1);
+            let n = hints.nearest(p).expect("finite points");
+            let best = at.iter().filter(|q| q.is_finite()).map(|q| q.distance_squared(p)).fold(f64::INFINITY, f64::min);
+            assert_eq!(at[n].distance_squared(p), best);
+        }
+        assert_eq!(hints.nearest(DVec3::NAN), None);
+        assert_eq!(Hints::new(&[DVec3::NAN]).nearest(DVec3::ZERO), None);
     }
 }

@@ -40,7 +40,7 @@
 //!   conflict is reported (`Action::Unresolved`) with its instant and party.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -91,6 +91,23 @@ pub struct PlanMessage {
     /// The sender's position when it sent it.
     pub position: [f64; 3],
     pub segments: Vec<TrajectoryParams>,
+}
+
+/// A neighbour's plan rebuilt from a [`PlanMessage`]'s segments, with its top speed: built at
+/// most once, by whichever listener of the message asks first ([`Core::observe_shared`]).
+#[derive(Debug, Default)]
+pub struct Rebuilt(OnceLock<Result<(Arc<Plan>, f64), PlanError>>);
+
+impl Rebuilt {
+    fn get(&self, segments: &[TrajectoryParams]) -> Result<(Arc<Plan>, f64), PlanError> {
+        self.0
+            .get_or_init(|| {
+                let plan = Plan::from_params(segments)?;
+                let speed = plan.max_speed();
+                Ok((Arc::new(plan), speed))
+            })
+            .clone()
+    }
 }
 
 /// Why a replan happened.
@@ -367,6 +384,14 @@ impl Core {
 
     /// A neighbour's broadcast plan; rebuilt exactly from its parameters.
     pub fn observe_neighbour(&mut self, msg: &PlanMessage) -> Result<Heard, PlanError> {
+        self.observe_shared(msg, &Rebuilt::default())
+    }
+
+    /// [`Core::observe_neighbour`] with `rebuilt` shared by every listener of this same `msg`
+    /// (the in-process radio): the plan and its top speed are pure functions of the segments, so
+    /// whichever listener builds them first builds them for all, and each sees what it would
+    /// have built alone.
+    pub fn observe_shared(&mut self, msg: &PlanMessage, rebuilt: &Rebuilt) -> Result<Heard, PlanError> {
         if msg.id == self.cfg.id {
             return Ok(Heard::Own);
         }
@@ -376,31 +401,29 @@ impl Core {
         {
             return Ok(Heard::OutOfRange);
         }
-        if self.neighbours.get(&msg.id).is_some_and(|k| msg.t < k.heard) {
+        let known = self.neighbours.get(&msg.id);
+        if known.is_some_and(|k| msg.t < k.heard) {
             // Older than what it holds (a radio can reorder): the newer plan stands.
             return Ok(Heard::Old);
         }
-        let changed = self.neighbours.get(&msg.id).is_none_or(|k| k.version != msg.version);
+        let changed = known.is_none_or(|k| k.version != msg.version);
         // The same plan again (its rebroadcast) is not rebuilt; anything else is, and validated.
-        let (plan, speed) = match self.neighbours.get(&msg.id) {
+        let (plan, speed) = match known {
             Some(k) if !changed && k.plan.segments().iter().map(|x| x.params()).eq(msg.segments.iter()) => {
                 (k.plan.clone(), k.speed)
             }
-            _ => {
-                let plan = Plan::from_params(&msg.segments)?;
-                let speed = plan.max_speed();
-                (Arc::new(plan), speed)
-            }
+            _ => rebuilt.get(&msg.segments)?,
         };
+        let old = known.map(|k| (k.plan.clone(), k.speed, k.clear));
         if changed && msg.id < self.cfg.id {
             self.neighbour_replanned = true;
             if !self.neighbour_replanned_near {
-                let old = self.neighbours.get(&msg.id).map(|k| (k.plan.clone(), k.speed));
+                let old = old.as_ref().map(|(plan, speed, _)| (plan.clone(), *speed));
                 self.neighbour_replanned_near = self.comes_near(msg.t, (plan.clone(), speed), old);
             }
         }
         // A rebroadcast keeps what was certified of its plan.
-        let clear = self.neighbours.get(&msg.id).filter(|k| Arc::ptr_eq(&k.plan, &plan)).and_then(|k| k.clear);
+        let clear = old.filter(|(was, _, _)| Arc::ptr_eq(was, &plan)).and_then(|(_, _, clear)| clear);
         let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None, clear };
         self.neighbours.insert(msg.id, known);
         Ok(Heard::Accepted)

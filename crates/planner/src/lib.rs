@@ -24,7 +24,9 @@ pub use conflict::{
 };
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessage};
-pub use drho::{Action, Core, CoreConfig, Heard, PlanMessage, Reason, SolveReport, Unmet, UnmetReason, Unresolved};
+pub use drho::{
+    Action, Core, CoreConfig, Heard, PlanMessage, Reason, Rebuilt, SolveReport, Unmet, UnmetReason, Unresolved,
+};
 pub use goal::{Goal, GoalState, TargetSeen};
 pub use gradient::Gradient;
 pub use kind::PlannerKind;

@@ -277,3 +277,43 @@ fn a_conflict_left_to_a_larger_id_is_taken_at_once_when_it_comes_before_the_wait
         }
     }
 }
+
+#[test]
+fn listeners_sharing_one_rebuilt_message_act_as_each_would_alone() {
+    // Heard only from 2 s on, when UAV 2's first plan already flies into it.
+    let crossing = PlanMessage { version: 2, ..neighbour_1([-15.0, 0.0, -20.0], [15.0, 0.0, -20.0], 10.0) };
+    let bad = PlanMessage { id: 4, segments: vec![], ..crossing.clone() };
+    let core = || Core::new(config(2, SolverKind::Sqp), goal([0.0, 15.0, -20.0], 10.0), vec![]);
+    let (mut alone, mut a, mut b) = (core(), core(), core());
+    let mut acted = Vec::new();
+    for k in 0..=60 {
+        let t = k as f64 * 0.1;
+        let msg = PlanMessage { t, ..crossing.clone() };
+        let (shared, shared_bad) = (planner::Rebuilt::default(), planner::Rebuilt::default());
+        let mut each = Vec::new();
+        for (n, core) in [&mut alone, &mut a, &mut b].into_iter().enumerate() {
+            let (p, v) = match core.plan() {
+                Some(plan) => (plan.state(t).p, plan.state(t).v),
+                None => (DVec3::new(0.0, -15.0, -20.0), DVec3::ZERO),
+            };
+            core.observe_state(p, v);
+            let heard = if k < 20 {
+                (Ok(Heard::OutOfRange), Err(planner::PlanError::SegmentCount { got: 0, max: 1 }))
+            } else if n == 0 {
+                (core.observe_neighbour(&msg), core.observe_neighbour(&PlanMessage { t, ..bad.clone() }))
+            } else {
+                (
+                    core.observe_shared(&msg, &shared),
+                    core.observe_shared(&PlanMessage { t, ..bad.clone() }, &shared_bad),
+                )
+            };
+            assert!(heard.1.is_err(), "a malformed plan is refused, shared or not");
+            let actions: Vec<String> = core.tick(t).iter().map(|a| format!("{a:?}")).collect();
+            each.push((format!("{:?}", heard.0), actions));
+        }
+        assert_eq!(each[1], each[0], "t = {t}");
+        assert_eq!(each[2], each[0], "t = {t}");
+        acted.extend(each[0].1.clone());
+    }
+    assert!(acted.iter().filter(|a| a.starts_with("Solved")).count() >= 2, "it replans around the crossing: {acted:?}");
+}

@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use brain::{Brain, Broadcast, Clock, Sensed};
+use brain::{Brain, Clock, Sensed, Shared};
 use rayon::prelude::*;
 use results::{Progress, RunMode};
 use scenario::Mission;
@@ -62,8 +62,7 @@ pub fn run_watched(
         {
             ls.fail(i);
         }
-        let inputs: Vec<(Option<Sensed>, Vec<Arc<Broadcast>>)> =
-            ls.sense_all().into_iter().zip(ls.heard_all()).collect();
+        let inputs: Vec<(Option<Sensed>, Vec<Arc<Shared>>)> = ls.sense_all().into_iter().zip(ls.heard_all()).collect();
         // The inputs move into the threads, so that they are also dropped there.
         let outcomes: Vec<_> = brains
             .par_iter_mut()

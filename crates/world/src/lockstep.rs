@@ -10,7 +10,7 @@
 
 use std::sync::Arc;
 
-use brain::{Broadcast, Fly, Outcome, Sensed};
+use brain::{Fly, Outcome, Sensed, Shared};
 use glam::DVec3;
 use planner::{Plan, PlanError};
 use rayon::prelude::*;
@@ -107,12 +107,12 @@ impl Lockstep {
 
     /// What UAV `i`'s radio hears at this instant (take it once per instant, before any
     /// outcome of this instant is applied or after: this instant's broadcasts are not in it).
-    pub fn heard(&mut self, i: usize) -> Vec<Arc<Broadcast>> {
+    pub fn heard(&mut self, i: usize) -> Vec<Arc<Shared>> {
         self.radio.take(self.world.steps(), i)
     }
 
     /// [`Lockstep::heard`] for every UAV, across the threads.
-    pub fn heard_all(&mut self) -> Vec<Vec<Arc<Broadcast>>> {
+    pub fn heard_all(&mut self) -> Vec<Vec<Arc<Shared>>> {
         let n = self.world.len();
         self.radio.take_all(self.world.steps(), n, n >= PARALLEL_VEHICLES)
     }
@@ -174,7 +174,7 @@ impl Lockstep {
                     self.listeners = Some(self.radio.listeners(self.positions()));
                 }
                 if let Some(listeners) = &self.listeners {
-                    self.radio.send(self.world.steps(), i, &Arc::new(b), listeners);
+                    self.radio.send(self.world.steps(), i, &Arc::new(Shared::new(b)), listeners);
                 }
             }
         }

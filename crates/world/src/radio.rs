@@ -14,7 +14,7 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use brain::Broadcast;
+use brain::Shared;
 use glam::DVec3;
 use results::RadioCounts;
 use scenario::Comm;
@@ -47,7 +47,7 @@ struct InFlight {
     sent: u64,
     from: usize,
     /// One broadcast is shared by all its listeners.
-    msg: Arc<Broadcast>,
+    msg: Arc<Shared>,
 }
 
 /// The radio of one mission.
@@ -95,7 +95,7 @@ impl Radio {
 
     /// UAV `from` broadcasts `msg` at physics step `step` to the `listeners` of this instant
     /// (`from` itself is skipped).
-    pub fn send(&mut self, step: u64, from: usize, msg: &Arc<Broadcast>, listeners: &Listeners) {
+    pub fn send(&mut self, step: u64, from: usize, msg: &Arc<Shared>, listeners: &Listeners) {
         let Some(Some(here)) = listeners.at.get(from).copied() else { return };
         let mut near = Vec::new();
         listeners.cells.within(here, self.range, &mut near);
@@ -141,7 +141,7 @@ impl Radio {
     /// What UAV `to` hears at the sensing instant of physics step `step`: what was sent before
     /// `step` and has arrived by it, in sender order, oldest first. A broadcast older than one
     /// already heard from the same sender is late and dropped.
-    pub fn take(&mut self, step: u64, to: usize) -> Vec<Arc<Broadcast>> {
+    pub fn take(&mut self, step: u64, to: usize) -> Vec<Arc<Shared>> {
         let (Some(queue), Some(newest)) = (self.in_flight.get_mut(to), self.newest.get_mut(to)) else {
             return Vec::new();
         };
@@ -153,7 +153,7 @@ impl Radio {
 
     /// [`Radio::take`] for every one of `n` UAVs, across the threads when `parallel`: each
     /// listener's queue is its own, so the order does not matter.
-    pub fn take_all(&mut self, step: u64, n: usize, parallel: bool) -> Vec<Vec<Arc<Broadcast>>> {
+    pub fn take_all(&mut self, step: u64, n: usize, parallel: bool) -> Vec<Vec<Arc<Shared>>> {
         use rayon::prelude::*;
         let listeners = self.in_flight.iter_mut().zip(self.newest.iter_mut());
         let mut taken: Vec<Taken> = if parallel {
@@ -187,7 +187,7 @@ impl Radio {
 /// What one listener heard at an instant, and how many broadcasts came late.
 #[derive(Debug, Default)]
 struct Taken {
-    heard: Vec<Arc<Broadcast>>,
+    heard: Vec<Arc<Shared>>,
     late: u64,
 }
 
@@ -211,12 +211,19 @@ fn take_arrived(queue: &mut Vec<InFlight>, newest: &mut BTreeMap<usize, u64>, st
 
 #[cfg(test)]
 mod tests {
+    use brain::Broadcast;
     use planner::PlanMessage;
 
     use super::*;
 
-    fn plan(id: u32, t: f64) -> Arc<Broadcast> {
-        Arc::new(Broadcast::Plan(PlanMessage { id, version: 1, t, position: [0.0; 3], segments: Vec::new() }))
+    fn plan(id: u32, t: f64) -> Arc<Shared> {
+        Arc::new(Shared::new(Broadcast::Plan(PlanMessage {
+            id,
+            version: 1,
+            t,
+            position: [0.0; 3],
+            segments: Vec::new(),
+        })))
     }
 
     fn three() -> Vec<Option<DVec3>> {
@@ -301,8 +308,8 @@ mod tests {
         let mut last = -1.0;
         for k in 1..300u64 {
             for b in r.take(k * 100, 1) {
-                assert!(b.t() > last, "never older than one heard");
-                last = b.t();
+                assert!(b.broadcast().t() > last, "never older than one heard");
+                last = b.broadcast().t();
             }
         }
         let c = r.counts();
@@ -360,7 +367,7 @@ mod tests {
         }
         let (mut delivered, mut out) = (0, 0);
         for (to, there) in at.iter().enumerate() {
-            let heard: Vec<u32> = r.take(100, to).iter().map(|b| b.sender()).collect();
+            let heard: Vec<u32> = r.take(100, to).iter().map(|b| b.broadcast().sender()).collect();
             let expected: Vec<u32> = match there {
                 None => Vec::new(),
                 Some(there) => (0..at.len())
