@@ -9,9 +9,11 @@
 //! closest approach between samples is found, and elsewhere the samples alone certify.
 //!
 //! Before that, a coarse pass drops the neighbours that cannot come near (`relevant`): the same
-//! bound on intervals of about a second, from a tenth of the samples. A coarse interval's bound
-//! is never above the bound of a fine interval inside it, so a dropped neighbour could not have
-//! raised a conflict: the result is the one the full check gives (`conflict_among`).
+//! bound on intervals of about a second, from a tenth of the samples, each interval whose bound
+//! is below the threshold halved on the fine samples until its parts clear it or a fine
+//! interval does not. An interval's bound is never above the bound of an interval inside it, so
+//! a dropped neighbour could not have raised a conflict: the result is the one the full check
+//! gives (`conflict_among`).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -168,22 +170,37 @@ fn tracks<'a>(
 /// The seconds between the samples of the coarse pass.
 const COARSE: f64 = 1.0;
 
-/// Which of `neighbours` may come closer than `r` to `plan` over `window`, by index: the
-/// certified bound of the conflict check on intervals of about `COARSE` s whose ends are samples
-/// of the fine check. A neighbour left out stays at least `r` away over the whole window.
+/// Which of `neighbours` may come closer than `r` to `plan` over `window`, by index: those for
+/// which some interval between two consecutive samples of the fine check has a certified bound
+/// below `r`. A neighbour left out stays at least `r` away over the whole window, and no fine
+/// interval of the conflict check against `r` could flag it.
 pub fn relevant(plan: &Plan, own_speed: f64, neighbours: &[Neighbour], window: Window, r: f64) -> Vec<usize> {
     let times: Vec<f64> = window.times().collect();
-    relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r)
+    relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r, Refine::ToSamples)
+}
+
+/// How far `relevant_at` looks into an interval of the coarse pass whose bound is below `r`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Refine {
+    /// Not at all: the neighbour is kept.
+    No,
+    /// Halving it on the fine samples until every part's bound is at least `r` (dropped) or a
+    /// fine interval's is not (kept).
+    ToSamples,
 }
 
 /// `relevant` at the fine sample `times`, with the own position at the i-th of them `here(i)`
-/// (asked only at the coarse ones).
+/// (asked once at most per sample, and only where needed). First intervals of about `COARSE` s;
+/// an interval's bound is never above the bound of an interval inside it (both are certified
+/// from the same Lipschitz constant), so where a coarse one is at least `r` every fine one in it
+/// is too.
 fn relevant_at(
     own_speed: f64,
     neighbours: &[Neighbour],
     times: &[f64],
     here: impl Fn(usize) -> DVec3,
     r: f64,
+    refine: Refine,
 ) -> Vec<usize> {
     let stride = match times {
         [a, b, ..] if b > a => ((COARSE / (b - a)).round() as usize).max(1),
@@ -192,19 +209,41 @@ fn relevant_at(
     // Every `stride`-th fine sample and the last.
     let last = times.len().saturating_sub(1);
     let idx: Vec<usize> = (0..last).step_by(stride).chain(std::iter::once(last)).collect();
-    let mine: Vec<DVec3> = idx.iter().map(|&i| here(i)).collect();
+    let mine: Vec<std::cell::OnceCell<DVec3>> = vec![std::cell::OnceCell::new(); times.len()];
+    let own = |i: usize| *mine[i].get_or_init(|| here(i));
     (0..neighbours.len())
         .filter(|&n| {
             let nb = &neighbours[n];
             let w = own_speed + nb.speed + nb.inflation.growth;
-            let d = |k: usize| nb.separation((nb.plan.state(times[idx[k]]).p - mine[k]).length(), times[idx[k]]);
-            let mut before = d(0);
-            before < r
+            let d = |i: usize| (i, nb.separation((nb.plan.state(times[i]).p - own(i)).length(), times[i]));
+            // Whether the interval between samples a and b (index, distance) may hold a fine
+            // interval whose bound is below r.
+            fn near(
+                d: &dyn Fn(usize) -> (usize, f64),
+                times: &[f64],
+                w: f64,
+                r: f64,
+                refine: Refine,
+                a: (usize, f64),
+                b: (usize, f64),
+            ) -> bool {
+                let bound = (0.5 * (a.1 + b.1 - w * (times[b.0] - times[a.0]))).min(a.1).min(b.1);
+                if bound >= r {
+                    return false;
+                }
+                if refine == Refine::No || b.0 - a.0 <= 1 {
+                    return true;
+                }
+                let m = d((a.0 + b.0) / 2);
+                near(d, times, w, r, refine, a, m) || near(d, times, w, r, refine, m, b)
+            }
+            let mut before = d(idx[0]);
+            before.1 < r
                 || (1..idx.len()).any(|k| {
-                    let now = d(k);
-                    let bound = (0.5 * (before + now - w * (times[idx[k]] - times[idx[k - 1]]))).min(before).min(now);
+                    let now = d(idx[k]);
+                    let found = near(&d, times, w, r, refine, before, now);
                     before = now;
-                    bound < r
+                    found
                 })
         })
         .collect()
@@ -293,7 +332,7 @@ fn check(
     let times: Vec<f64> = window.times().collect();
     let field = Obstacles::new(obstacles, solids);
     let keep: Vec<usize> = if prefilter {
-        relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r_safe)
+        relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r_safe, Refine::ToSamples)
     } else {
         (0..neighbours.len()).collect()
     };
@@ -354,7 +393,8 @@ pub fn clearance(
     let times: Vec<f64> = window.times().collect();
     let field = Obstacles::new(obstacles, solids);
     let mut out = Clearance { neighbour: f64::INFINITY, closest: None, obstacle: f64::INFINITY };
-    let keep = relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r);
+    // Not refined: a neighbour whose coarse bound is below r reports its clearance (at least r).
+    let keep = relevant_at(own_speed, neighbours, &times, |i| plan.state(times[i]).p, r, Refine::No);
     if keep.is_empty() && field.is_empty() {
         return out;
     }
