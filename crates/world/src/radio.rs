@@ -57,10 +57,8 @@ pub struct Radio {
     range: f64,
     seed: u64,
     dt: f64,
-    /// Per listener, what is on its way to it, and per sender the sending step of the newest
-    /// broadcast it heard from it.
-    in_flight: Vec<Vec<InFlight>>,
-    newest: Vec<BTreeMap<usize, u64>>,
+    /// Per listener, what is on its way to it and what it heard last.
+    inboxes: Vec<Inbox>,
     /// Per link (sender, listener): in a run of losses.
     bursting: BTreeMap<(usize, usize), bool>,
     counts: RadioCounts,
@@ -74,9 +72,8 @@ impl Radio {
             comm,
             seed,
             dt,
-            in_flight: Vec::new(),
+            inboxes: Vec::new(),
             bursting: BTreeMap::new(),
-            newest: Vec::new(),
             counts: RadioCounts::default(),
         }
     }
@@ -115,11 +112,10 @@ impl Radio {
             }
             let delay = self.comm.delay + self.comm.jitter * draw(1).uniform();
             let arrive = step + (delay / self.dt).round() as u64;
-            if self.in_flight.len() <= to {
-                self.in_flight.resize_with(listeners.len(), Vec::new);
-                self.newest.resize_with(listeners.len(), BTreeMap::new);
+            if self.inboxes.len() <= to {
+                self.inboxes.resize_with(listeners.len(), Inbox::default);
             }
-            self.in_flight[to].push(InFlight { arrive, sent: step, from, msg: Arc::clone(msg) });
+            self.inboxes[to].queue.push(InFlight { arrive, sent: step, from, msg: Arc::clone(msg) });
         }
         self.counts.out_of_range += (listeners.live - 1 - in_range) as u64;
     }
@@ -142,44 +138,36 @@ impl Radio {
     /// `step` and has arrived by it, in sender order, oldest first. A broadcast older than one
     /// already heard from the same sender is late and dropped.
     pub fn take(&mut self, step: u64, to: usize) -> Vec<Arc<Shared>> {
-        let (Some(queue), Some(newest)) = (self.in_flight.get_mut(to), self.newest.get_mut(to)) else {
-            return Vec::new();
-        };
-        let taken = take_arrived(queue, newest, step);
-        self.counts.late += taken.late;
-        self.counts.delivered += taken.heard.len() as u64;
-        taken.heard
+        let Some(inbox) = self.inboxes.get_mut(to) else { return Vec::new() };
+        let taken = inbox.take(step);
+        self.counted(taken)
     }
 
     /// [`Radio::take`] for every one of `n` UAVs, across the threads when `parallel`: each
     /// listener's queue is its own, so the order does not matter.
     pub fn take_all(&mut self, step: u64, n: usize, parallel: bool) -> Vec<Vec<Arc<Shared>>> {
         use rayon::prelude::*;
-        let listeners = self.in_flight.iter_mut().zip(self.newest.iter_mut());
         let mut taken: Vec<Taken> = if parallel {
-            listeners.collect::<Vec<_>>().into_par_iter().map(|(q, nw)| take_arrived(q, nw, step)).collect()
+            self.inboxes.par_iter_mut().map(|inbox| inbox.take(step)).collect()
         } else {
-            listeners.map(|(q, nw)| take_arrived(q, nw, step)).collect()
+            self.inboxes.iter_mut().map(|inbox| inbox.take(step)).collect()
         };
-        taken.resize_with(n, Taken::default);
-        taken
-            .into_iter()
-            .map(|t| {
-                self.counts.late += t.late;
-                self.counts.delivered += t.heard.len() as u64;
-                t.heard
-            })
-            .collect()
+        // Nobody has been sent anything yet: every inbox is still empty.
+        taken.resize_with(n.max(taken.len()), Taken::default);
+        taken.into_iter().map(|t| self.counted(t)).collect()
+    }
+
+    fn counted(&mut self, taken: Taken) -> Vec<Arc<Shared>> {
+        self.counts.late += taken.late;
+        self.counts.delivered += taken.heard.len() as u64;
+        taken.heard
     }
 
     /// UAV `to` stops listening (its agent is gone): what is on its way to it is dropped, and a
     /// restarted agent starts afresh.
     pub fn forget(&mut self, to: usize) {
-        if let Some(queue) = self.in_flight.get_mut(to) {
-            queue.clear();
-        }
-        if let Some(newest) = self.newest.get_mut(to) {
-            newest.clear();
+        if let Some(inbox) = self.inboxes.get_mut(to) {
+            *inbox = Inbox::default();
         }
     }
 }
@@ -191,22 +179,32 @@ struct Taken {
     late: u64,
 }
 
-/// Out of one listener's `queue`, what has arrived by `step` and was sent before it (see
-/// [`Radio::take`]); `newest` is its sending step per sender.
-fn take_arrived(queue: &mut Vec<InFlight>, newest: &mut BTreeMap<usize, u64>, step: u64) -> Taken {
-    let mut ready: Vec<InFlight> = queue.extract_if(.., |f| f.arrive <= step && f.sent < step).collect();
-    ready.sort_by_key(|f| (f.from, f.sent));
-    let mut taken = Taken { heard: Vec::with_capacity(ready.len()), late: 0 };
-    for f in ready {
-        let last = newest.entry(f.from).or_insert(0);
-        if f.sent < *last {
-            taken.late += 1;
-            continue;
+/// One listener's side of the radio: its own, so that all of them are emptied at once.
+#[derive(Debug, Clone, Default)]
+struct Inbox {
+    /// What is on its way to it.
+    queue: Vec<InFlight>,
+    /// Per sender, the sending step of the newest broadcast it heard from it.
+    newest: BTreeMap<usize, u64>,
+}
+
+impl Inbox {
+    /// What has arrived by `step` and was sent before it ([`Radio::take`]).
+    fn take(&mut self, step: u64) -> Taken {
+        let mut ready: Vec<InFlight> = self.queue.extract_if(.., |f| f.arrive <= step && f.sent < step).collect();
+        ready.sort_by_key(|f| (f.from, f.sent));
+        let mut taken = Taken { heard: Vec::with_capacity(ready.len()), late: 0 };
+        for f in ready {
+            let last = self.newest.entry(f.from).or_insert(0);
+            if f.sent < *last {
+                taken.late += 1;
+                continue;
+            }
+            *last = f.sent;
+            taken.heard.push(f.msg);
         }
-        *last = f.sent;
-        taken.heard.push(f.msg);
+        taken
     }
-    taken
 }
 
 #[cfg(test)]
