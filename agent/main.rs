@@ -288,6 +288,7 @@ impl Agent {
     /// One instant: step the planner on what it senses and heard, report the outcome (its
     /// broadcast goes out on world-sim's radio).
     async fn step(&mut self, sense: Sense) -> Result<()> {
+        self.brain.set_rebroadcast(sense.rebroadcast);
         let mut outcome = self.brain.step(&sense.sensed, &sense.heard, &WallClock::new());
         tracing::debug!(
             uav = self.id,

@@ -408,7 +408,7 @@ async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet) -> Result<
     for &i in &fleet.alive {
         let own = sensed.get_mut(i).and_then(Option::take).unwrap_or_else(|| ls.sense(i));
         let heard = ls.heard(i).iter().map(|b| b.broadcast().clone()).collect();
-        let msg = Sense { step, sensed: own, heard, last };
+        let msg = Sense { step, sensed: own, heard, rebroadcast: ls.rebroadcast(), last };
         let bytes = net.stamp.seal(ls.time(), Body::Sense(msg));
         net::put(&net.sense[i], bytes).await?;
     }

@@ -1,6 +1,6 @@
 //! One UAV's planner of either kind: feed it what the UAV senses and heard, step, collect the outcome.
 
-use planner::{Action, Core, DmpcAction, DmpcCore, Heard, PlannerKind, SolverKind};
+use planner::{Action, Core, DmpcAction, DmpcCore, Heard, PlannerKind, Rebroadcast, SolverKind};
 use scenario::Mission;
 
 use crate::clock::Clock;
@@ -45,6 +45,14 @@ impl Brain {
         }
     }
 
+    /// How a tau-G brain broadcasts its plan again on this radio (`Rebroadcast::for_loss`); the
+    /// DMPC sends its prediction every period whatever the radio.
+    pub fn set_rebroadcast(&mut self, rebroadcast: Rebroadcast) {
+        if let Brain::Drho(core) = self {
+            core.set_rebroadcast(rebroadcast);
+        }
+    }
+
     pub fn id(&self) -> u32 {
         match self {
             Brain::Drho(c) => c.id(),
@@ -67,6 +75,9 @@ impl Brain {
                 core.observe_obstacles(sensed.t, &sensed.points);
                 core.observe_bodies(sensed.t, &sensed.bodies);
                 for b in inbox {
+                    if let Broadcast::Gone { id, t } = *b.broadcast() {
+                        core.observe_gone(id, t);
+                    }
                     if let Broadcast::Plan(msg) = b.broadcast() {
                         let heard = match b.rebuilt() {
                             Some(rebuilt) => core.observe_shared(msg, rebuilt),

@@ -16,16 +16,25 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug)]
 pub struct Shared {
     broadcast: Broadcast,
-    rebuilt: Rebuilt,
+    rebuilt: Arc<Rebuilt>,
 }
 
 impl Shared {
     pub fn new(broadcast: Broadcast) -> Shared {
-        Shared { broadcast, rebuilt: Rebuilt::default() }
+        Shared { broadcast, rebuilt: Arc::default() }
     }
 
     pub fn broadcast(&self) -> &Broadcast {
         &self.broadcast
+    }
+
+    /// The same plan as the sender would send it again at `t` from `position` (what a radio hands
+    /// a UAV coming into range): its rebuilding is shared with this one. None for anything but a
+    /// plan (a DMPC prediction goes out every period anyway).
+    pub fn restamped(&self, t: f64, position: [f64; 3]) -> Option<Shared> {
+        let Broadcast::Plan(msg) = &self.broadcast else { return None };
+        let broadcast = Broadcast::Plan(PlanMessage { t, position, ..msg.clone() });
+        Some(Shared { broadcast, rebuilt: Arc::clone(&self.rebuilt) })
     }
 }
 
@@ -70,11 +79,17 @@ impl<T: Inbound> Inbound for Arc<T> {
     }
 }
 
-/// What a UAV broadcasts to its neighbours.
+/// What a UAV broadcasts to its neighbours, or the radio says of one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Broadcast {
     Plan(PlanMessage),
     Prediction(PredictionMessage),
+    /// UAV `id`'s agent is gone since `t` (the network's liveliness, not a radio broadcast: the
+    /// lockstep saw it fail): what was heard of it until then no longer stands.
+    Gone {
+        id: u32,
+        t: f64,
+    },
 }
 
 impl Broadcast {
@@ -82,6 +97,7 @@ impl Broadcast {
         match self {
             Broadcast::Plan(m) => m.id,
             Broadcast::Prediction(m) => m.id,
+            Broadcast::Gone { id, .. } => *id,
         }
     }
 
@@ -90,6 +106,7 @@ impl Broadcast {
         match self {
             Broadcast::Plan(m) => m.t,
             Broadcast::Prediction(m) => m.t,
+            Broadcast::Gone { t, .. } => *t,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! From a mission to what each core needs: the local problem's settings, goals, the map, the DMPC tuning.
 
-use planner::{BodyModel, CoreConfig, DmpcConfig, Goal, Settings, Solid, SolverKind, Weights};
+use planner::{BodyModel, CoreConfig, DmpcConfig, Goal, Rebroadcast, Settings, Solid, SolverKind, Weights};
 use scenario::{BuildingSpec, Mission, Solver, Task};
 
 /// The local problem's settings from the config, with the solver possibly overridden.
@@ -59,11 +59,22 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         tracking_error_bound: c.planner.tracking_error_bound,
         target_horizon: c.planner.target_horizon,
         freeze: 2.0 * c.params.ts,
+        rebroadcast: Rebroadcast::for_loss(c.comm.loss),
         neighbour_timeout: 2.0,
+        hold_within: hold_within(m),
         memory: if c.planner.use_map { 0 } else { c.planner.memory },
         bodies: body_model(m),
         seed,
     }
+}
+
+/// How far a UAV holds a neighbour's plan without hearing it again (`CoreConfig::hold_within`):
+/// the radio's range and a quarter more, and at least four tracking error bounds more, so that
+/// where the plan puts its sender and where the radio finds it never differ by that much.
+pub fn hold_within(m: &Mission) -> f64 {
+    let c = &m.config;
+    let range = c.comm.range.unwrap_or(c.params.r_comm);
+    range + (0.25 * range).max(4.0 * c.planner.tracking_error_bound)
 }
 
 /// The building map as the planner's solids (with the ground, which every UAV knows), or only the

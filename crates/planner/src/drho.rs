@@ -19,9 +19,15 @@
 //!   (BENCHMARKS.md: in a 50-UAV grid this cut the solves by 80 % at the same cost).
 //! - A heard plan is as old as the radio made it: one older than the plan held from the same
 //!   sender is ignored, and a conflict left to a larger id waits at least the round trip to it
-//!   (twice the latency its newest plan arrived with) before this UAV resolves it too. A plan
-//!   unheard for `neighbour_timeout` is dropped and its sender dodged as a sensed body, whose
-//!   margin grows with the sighting's age. Inflating merely late plans was measured and made
+//!   (twice the latency its newest plan arrived with) before this UAV resolves it too.
+//! - What the radio needs ([`Rebroadcast`]). On a lossless one a plan goes out once, when it is
+//!   made: the radio hands a sender's latest plan to a UAV coming into range and says when an
+//!   agent is gone ([`Core::observe_gone`]), and a plan is held while it keeps its sender within
+//!   `hold_within` (the radio's range and a margin where plan and true position never part).
+//!   On a lossy one the plan in force goes out every sampling instant, a new one three ticks
+//!   running, and a plan unheard for `neighbour_timeout` is dropped. Either way a sender not
+//!   where its plan puts it is dodged as a sensed body, whose margin grows with the sighting's
+//!   age. Inflating merely late plans was measured and made
 //!   things worse (BENCHMARKS.md, "The network"): it turns resolvable conflicts into unresolvable
 //!   ones in dense traffic.
 //! - Within `freeze` s of a fixed arrival only a conflict makes it replan:
@@ -71,13 +77,39 @@ pub struct CoreConfig {
     pub target_horizon: f64,
     /// No replan (but for conflicts) this close to a fixed arrival, s.
     pub freeze: f64,
-    /// Neighbours not heard from for this long are forgotten, s.
+    /// How the plan goes out again, as the radio needs (set by the owner: [`Core::set_rebroadcast`]).
+    pub rebroadcast: Rebroadcast,
+    /// With [`Rebroadcast::EverySample`], neighbours not heard from for this long are forgotten, s.
     pub neighbour_timeout: f64,
+    /// With [`Rebroadcast::OnChange`], a neighbour's plan is held while it puts the sender within
+    /// this distance, m: beyond the radio's range by a margin its tracking error and the sensing
+    /// cannot bridge, so the radio hands the plan over again when the sender comes back into range.
+    pub hold_within: f64,
     /// How many sensed obstacle points it remembers (0: only the latest scan).
     pub memory: usize,
     /// How sensed bodies that are no heard neighbour are predicted.
     pub bodies: BodyModel,
     pub seed: u64,
+}
+
+/// When a UAV broadcasts its plan, which its radio decides (`world::Radio`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Rebroadcast {
+    /// A lossless radio: a plan goes out once, when it is made. A UAV coming into range is handed
+    /// the sender's latest plan by the radio, and one whose agent is gone is announced
+    /// ([`Core::observe_gone`]); a plan is held while its sender is within `hold_within`.
+    OnChange,
+    /// A lossy radio: the plan in force goes out again at every sampling instant and a new one at
+    /// the next `REPEATS` ticks too, and a neighbour unheard for `neighbour_timeout` is forgotten
+    /// (silence means gone).
+    EverySample,
+}
+
+impl Rebroadcast {
+    /// What a radio that loses `loss` of its broadcasts needs.
+    pub fn for_loss(loss: f64) -> Rebroadcast {
+        if loss > 0.0 { Rebroadcast::EverySample } else { Rebroadcast::OnChange }
+    }
 }
 
 /// A plan as broadcast: who, when, from where, which version, and the segments' 17 numbers.
@@ -289,11 +321,10 @@ pub struct Core {
     solves: u64,
 }
 
-/// A new plan goes out at the instant it is made and at the next `REPEATS` ones: on a lossy
-/// radio a neighbour misses all of them with probability loss^(REPEATS + 1) (2.7 % at 30 %)
-/// instead of loss, and otherwise learns it within a tick or two instead of a sampling period.
-/// On the ideal radio the repeats only refresh what the neighbours know of the sender's position
-/// (the cost's edge weights) a little more often.
+/// On a lossy radio ([`Rebroadcast::EverySample`]) a new plan goes out at the instant it is made
+/// and at the next `REPEATS` ones: a neighbour misses all of them with probability
+/// loss^(REPEATS + 1) (2.7 % at 30 %) instead of loss, and otherwise learns it within a tick or
+/// two instead of a sampling period.
 const REPEATS: u32 = 2;
 
 /// A smaller id's replan makes this UAV replan when either of its plans comes within this many
@@ -349,6 +380,11 @@ impl Core {
         self.plan.as_ref()
     }
 
+    /// The senders whose plans it holds, by id.
+    pub fn heard_from(&self) -> Vec<u32> {
+        self.neighbours.keys().copied().collect()
+    }
+
     /// The task being worked on (index into the goals), or `None` when all are done.
     pub fn task(&self) -> Option<usize> {
         (self.task < self.goals.len()).then_some(self.task)
@@ -396,8 +432,14 @@ impl Core {
             return Ok(Heard::Own);
         }
         let sender = DVec3::from_array(msg.position);
+        // Once sent, a plan is not sent again on a lossless radio: one the radio delivered on
+        // the true positions is kept if it is anywhere near (`hold_within`).
+        let hears = match self.cfg.rebroadcast {
+            Rebroadcast::EverySample => self.cfg.settings.r_comm,
+            Rebroadcast::OnChange => self.cfg.hold_within,
+        };
         if let Some(me) = self.state
-            && me.p.distance(sender) > self.cfg.settings.r_comm
+            && me.p.distance(sender) > hears
         {
             return Ok(Heard::OutOfRange);
         }
@@ -427,6 +469,19 @@ impl Core {
         let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None, clear };
         self.neighbours.insert(msg.id, known);
         Ok(Heard::Accepted)
+    }
+
+    /// The radio says UAV `id`'s agent is gone at `t`: its plans sent until then are forgotten
+    /// (its vehicle holds where it is; the sensor sees it as a body).
+    pub fn observe_gone(&mut self, id: u32, t: f64) {
+        if self.neighbours.get(&id).is_some_and(|k| k.heard <= t) {
+            self.neighbours.remove(&id);
+        }
+    }
+
+    /// How the plan goes out again from now on (the radio's owner knows whether it loses any).
+    pub fn set_rebroadcast(&mut self, rebroadcast: Rebroadcast) {
+        self.cfg.rebroadcast = rebroadcast;
     }
 
     /// Whether a smaller id's replan (from `old` to `new`, sent at `t`, each with its top speed)
@@ -479,26 +534,52 @@ impl Core {
         self.goals.get(self.task)?.state_at(self.task, self.target, t, self.cfg.target_horizon)
     }
 
-    fn neighbour_list(&self, t: f64, here: DVec3) -> Vec<Neighbour> {
-        let s = &self.cfg.settings;
+    /// The heard plans, each weighed (for the local problem's cost) by the distance to where it
+    /// puts its sender at `t` once [`Core::weigh`] is asked: until then the weight is 1.
+    fn neighbour_list(&self, t: f64) -> Vec<Neighbour> {
         self.neighbours
             .iter()
-            .filter(|(_, k)| t - k.heard <= self.cfg.neighbour_timeout)
+            .filter(|(_, k)| self.still_heard(t, k))
             .map(|(id, k)| Neighbour {
                 id: *id,
                 plan: k.plan.clone(),
-                weight: edge_weight(k.position.distance(here), s.r_safe, s.r_comm).max(0.05),
+                weight: 1.0,
                 speed: k.speed,
                 inflation: Inflation::NONE,
             })
             .collect()
     }
 
+    /// Weighs each heard plan by the distance from `here` to where it puts its sender at `t`
+    /// (rather than where it was sent from: with [`Rebroadcast::OnChange`] that can be long ago).
+    fn weigh(&self, t: f64, here: DVec3, neighbours: &mut [Neighbour]) {
+        let s = &self.cfg.settings;
+        for nb in neighbours.iter_mut().filter(|nb| matches!(nb.party(), Party::Neighbour(_))) {
+            nb.weight = edge_weight(nb.plan.state(t).p.distance(here), s.r_safe, s.r_comm).max(0.05);
+        }
+    }
+
+    /// Whether a held plan still stands at `t` as far as hearing goes.
+    fn still_heard(&self, t: f64, k: &Known) -> bool {
+        match self.cfg.rebroadcast {
+            Rebroadcast::EverySample => t - k.heard <= self.cfg.neighbour_timeout,
+            Rebroadcast::OnChange => true,
+        }
+    }
+
     /// Advances to time `t`: moves through the tasks, detects conflicts, replans when needed.
     pub fn tick(&mut self, t: f64) -> Vec<Action> {
         let mut actions = Vec::new();
         let Some(Observed { p, v }) = self.state else { return actions };
-        self.neighbours.retain(|_, k| t - k.heard <= self.cfg.neighbour_timeout);
+        match self.cfg.rebroadcast {
+            Rebroadcast::EverySample => self.neighbours.retain(|_, k| t - k.heard <= self.cfg.neighbour_timeout),
+            // Checked once a sampling period: the radio hands the plan over again on the way back.
+            Rebroadcast::OnChange if t >= self.next_sample - 1e-9 => {
+                let hold = self.cfg.hold_within;
+                self.neighbours.retain(|_, k| k.plan.state(t).p.distance(p) <= hold);
+            }
+            Rebroadcast::OnChange => {}
+        }
         for k in self.neighbours.values_mut() {
             k.latency.get_or_insert((t - k.heard).max(0.0));
         }
@@ -516,11 +597,13 @@ impl Core {
         let Some(goal) = self.goal(t) else {
             if t >= self.next_sample - 1e-9 {
                 self.next_sample = t + self.cfg.ts;
-                self.publish(t, p, &mut actions);
+                if self.cfg.rebroadcast == Rebroadcast::EverySample {
+                    self.publish(t, p, &mut actions);
+                }
             }
             return actions;
         };
-        let mut neighbours = self.neighbour_list(t, p);
+        let mut neighbours = self.neighbour_list(t);
         let last_heard: Vec<DVec3> =
             neighbours.iter().map(|n| self.neighbours.get(&n.id).map_or(DVec3::NAN, |k| k.position)).collect();
         let bodies = self.bodies.moving_obstacles(t, &neighbours, &last_heard, &self.cfg.bodies);
@@ -589,15 +672,17 @@ impl Core {
                     Some(c) if reason == Reason::Body => ((c.t - t) / (goal.time - t)).clamp(0.15, 0.85),
                     _ => 0.5,
                 };
+                self.weigh(t, p, &mut neighbours);
                 self.replan(t, p, v, goal, reason, via_at, &neighbours, &mut actions);
                 true
             }
             _ => false,
         };
-        // Every sampling instant the plan in force is broadcast again, replanned or not: a
-        // neighbour coming into range learns it, and silence means the sender is gone. A new
-        // plan is repeated at the next instants too (`REPEATS`).
-        if !replanned && (sampling || self.repeats > 0) {
+        // On a lossy radio the plan in force is broadcast again every sampling instant, replanned
+        // or not: a lost broadcast is made good, a neighbour coming into range learns it, and
+        // silence means the sender is gone. A new plan is repeated at the next instants too
+        // (`REPEATS`). On a lossless one the radio does the last two (`Rebroadcast::OnChange`).
+        if self.cfg.rebroadcast == Rebroadcast::EverySample && !replanned && (sampling || self.repeats > 0) {
             self.repeats = self.repeats.saturating_sub(1);
             self.publish(t, p, &mut actions);
         }

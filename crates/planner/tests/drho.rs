@@ -13,7 +13,9 @@ fn config(id: u32, solver: SolverKind) -> CoreConfig {
         tracking_error_bound: 0.5,
         target_horizon: 2.0,
         freeze: 1.0,
+        rebroadcast: planner::Rebroadcast::EverySample,
         neighbour_timeout: 2.0,
+        hold_within: 50.0,
         memory: 0,
         bodies: planner::BodyModel::default(),
         seed: 1,
@@ -316,4 +318,52 @@ fn listeners_sharing_one_rebuilt_message_act_as_each_would_alone() {
         acted.extend(each[0].1.clone());
     }
     assert!(acted.iter().filter(|a| a.starts_with("Solved")).count() >= 2, "it replans around the crossing: {acted:?}");
+}
+
+fn lossless(id: u32) -> CoreConfig {
+    CoreConfig { rebroadcast: planner::Rebroadcast::OnChange, ..config(id, SolverKind::Sqp) }
+}
+
+#[test]
+fn on_a_lossless_radio_a_plan_goes_out_once_when_it_is_made() {
+    let mut core = Core::new(lossless(1), goal([40.0, 10.0, -20.0], 20.0), vec![]);
+    let actions = drive(&mut core, 0.0, 10.0, &[]);
+    assert_eq!(solves(&actions), vec![(0.0, Reason::Initial)]);
+    let times: Vec<f64> = actions.iter().filter(|(_, a)| matches!(a, Action::Publish(_))).map(|(t, _)| *t).collect();
+    assert_eq!(times, vec![0.0], "the radio hands it to whoever comes into range later");
+}
+
+#[test]
+fn on_a_lossless_radio_a_heard_plan_stands_until_its_sender_is_gone_or_far() {
+    // Heard once, at t = 0: UAV 1 hovering on UAV 2's goal is still in the way 7 s later; on a
+    // lossy radio it is forgotten after the 2 s timeout and UAV 2 flies to its goal.
+    let squatter = neighbour_1([20.0, 0.0, -20.0], [20.0, 0.0, -20.0], 30.0);
+    let target = DVec3::new(20.0, 0.0, -20.0);
+    let heard_once = |cfg: CoreConfig| {
+        let mut core = Core::new(cfg, goal(target.to_array(), 8.0), vec![]);
+        core.observe_state(DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO);
+        assert_eq!(core.observe_neighbour(&squatter), Ok(Heard::Accepted));
+        drive(&mut core, 0.0, 7.0, &[]);
+        core
+    };
+    let mut core = heard_once(lossless(2));
+    assert_eq!(core.heard_from(), vec![1]);
+    let plan = core.plan().unwrap();
+    assert!((0..=300).all(|k| plan.state(k as f64 * 0.1).p.distance(target) >= 1.5), "it keeps clear of it");
+    let lossy = heard_once(config(2, SolverKind::Sqp));
+    assert!(lossy.heard_from().is_empty());
+    let d = lossy.plan().unwrap().state(8.0).p.distance(target);
+    assert!(d < 0.5, "forgotten: it flies to where UAV 1 hovers, {d} m off");
+    core.observe_gone(1, 7.0);
+    assert!(core.heard_from().is_empty(), "gone");
+
+    // A plan that takes its sender beyond `hold_within` (50 m) is let go at a sampling instant.
+    let leaving = neighbour_1([10.0, 5.0, -20.0], [120.0, 5.0, -20.0], 10.0);
+    let mut core = Core::new(lossless(2), goal([0.0, 0.0, -20.0], 30.0), vec![]);
+    core.observe_state(DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO);
+    assert_eq!(core.observe_neighbour(&leaving), Ok(Heard::Accepted));
+    drive(&mut core, 0.0, 2.0, &[]);
+    assert_eq!(core.heard_from(), vec![1], "still near");
+    drive(&mut core, 2.1, 10.0, &[]);
+    assert!(core.heard_from().is_empty(), "far beyond the radio's range");
 }

@@ -12,13 +12,15 @@
 use std::collections::BTreeMap;
 
 use brain::{Broadcast, Outcome, Rejected, Sensed};
+use planner::Rebroadcast;
 use serde::{Deserialize, Serialize};
 
 /// Bumped whenever a message changes shape (2: `Sense` carries `Sensed`, `Done` an `Outcome`;
 /// 3: `Sensed` carries the bodies seen, outcomes the unresolved and unmet reports; 4: outcomes
 /// carry the tick's time; 5: the DMPC's miss reasons; 6: every body travels in an `Envelope`;
-/// 7: world-sim is the radio: a `Sense` carries the broadcasts heard, no agent puts on `plan/*`).
-pub const PROTOCOL_VERSION: u16 = 7;
+/// 7: world-sim is the radio: a `Sense` carries the broadcasts heard, no agent puts on `plan/*`;
+/// 8: a `Sense` says how to rebroadcast, the radio hands plans over and says who is gone).
+pub const PROTOCOL_VERSION: u16 = 8;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,6 +32,9 @@ pub struct Sense {
     /// The broadcasts this UAV's radio heard since the previous instant (the channel model
     /// decides which, and when: see `world::Radio`), in sender order.
     pub heard: Vec<Broadcast>,
+    /// How the planner broadcasts its plan again on world-sim's radio (a lossy one needs the
+    /// plan in force every sampling instant): the same as the in-process runner tells it.
+    pub rebroadcast: Rebroadcast,
     /// The instant's plans are the last: the mission ends after this instant.
     pub last: bool,
 }

@@ -117,5 +117,5 @@ fn the_gate_refuses_what_does_not_belong() {
 fn sense_body() -> Body {
     let sensed =
         Sensed { t: 0.1, p: DVec3::ZERO, v: DVec3::ZERO, target: None, points: Vec::new(), bodies: Vec::new() };
-    Body::Sense(Sense { step: 1, sensed, heard: Vec::new(), last: false })
+    Body::Sense(Sense { step: 1, sensed, heard: Vec::new(), rebroadcast: planner::Rebroadcast::OnChange, last: false })
 }

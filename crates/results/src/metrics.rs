@@ -348,6 +348,12 @@ pub struct RadioCounts {
     /// Arrived after a newer broadcast of the same sender (jitter reorders): not heard, as any
     /// receiver would drop it.
     pub late: u64,
+    /// Of the delivered and the lost: a sender's latest plan handed to a UAV coming into range.
+    #[serde(default)]
+    pub handed_over: u64,
+    /// Told a UAV that another's agent is gone (not in `delivered`).
+    #[serde(default)]
+    pub gone_notices: u64,
 }
 
 /// One UAV's agent process.

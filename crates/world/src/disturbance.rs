@@ -18,6 +18,8 @@ pub enum Channel {
     BodyVelocity = 6,
     /// The radio: `uav` is the sender, `index` twice the receiver (plus one for the jitter).
     Radio = 7,
+    /// A sender's latest plan handed to a UAV coming into range: as `Radio`.
+    Handover = 8,
 }
 
 /// Which draw: the seed, the UAV (index), the physics step, the channel and an index within it

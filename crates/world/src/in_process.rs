@@ -47,6 +47,8 @@ pub fn run_watched(
     let seed = ls.seed();
     let mut brains: Vec<Brain> =
         (0..ls.world().len()).map(|i| Brain::new(opts.planner, &m, i, opts.solver, seed)).collect();
+    let rebroadcast = ls.rebroadcast();
+    brains.iter_mut().for_each(|b| b.set_rebroadcast(rebroadcast));
     if opts.record_problems {
         brains.iter_mut().for_each(Brain::record_problems);
     }

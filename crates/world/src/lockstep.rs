@@ -10,9 +10,9 @@
 
 use std::sync::Arc;
 
-use brain::{Fly, Outcome, Sensed, Shared};
+use brain::{Broadcast, Fly, Outcome, Sensed, Shared};
 use glam::DVec3;
-use planner::{Plan, PlanError};
+use planner::{Plan, PlanError, Rebroadcast};
 use rayon::prelude::*;
 use results::scene::{Event, Frame, SceneMap};
 use results::{FailedAgent, Progress, RunMode};
@@ -103,6 +103,12 @@ impl Lockstep {
         let one = |i: usize| self.failed[i].is_none().then(|| self.sense(i));
         let n = self.world.len();
         if n >= PARALLEL_VEHICLES { (0..n).into_par_iter().map(one).collect() } else { (0..n).map(one).collect() }
+    }
+
+    /// How the tau-G planners must broadcast their plans on this mission's radio: every agent
+    /// is told so (`Brain::set_rebroadcast`).
+    pub fn rebroadcast(&self) -> Rebroadcast {
+        Rebroadcast::for_loss(self.world.mission().config.comm.loss)
     }
 
     /// What UAV `i`'s radio hears at this instant (take it once per instant, before any
@@ -200,6 +206,8 @@ impl Lockstep {
         self.failed[i] = Some(t);
         self.listeners = None;
         self.radio.forget(i);
+        let gone = Broadcast::Gone { id: self.world.mission().uavs[i].id, t };
+        self.radio.gone(self.world.steps(), i, gone, self.world.len());
         self.tally.failed.push(FailedAgent { uav: self.world.mission().uavs[i].id, t_s: t, rejoined_s: None });
         let here = self.world.vehicle(i).state().p;
         self.world.hold(i, Reference::hover(here));
@@ -260,6 +268,13 @@ impl Lockstep {
         if self.world.steps() >= self.end_step {
             return false;
         }
+        // The UAVs that came into range of a sender hear its latest plan at the next instant.
+        let listeners = match self.listeners.take() {
+            Some(l) => l,
+            None => self.radio.listeners(self.positions()),
+        };
+        let n = self.world.len();
+        self.radio.hand_over(self.world.steps(), &listeners, n >= PARALLEL_VEHICLES);
         // To the next sensing instant, or the end if that comes first.
         let now = self.world.steps();
         let next = (now / self.sense_every + 1) * self.sense_every;

@@ -10,11 +10,17 @@
 //!
 //! Losses are independent, or in bursts: a two-state Gilbert-Elliott channel per link whose
 //! long-run loss is `loss` and whose runs of losses last `burst` broadcasts on average.
+//!
+//! A UAV coming into range of a sender is handed the sender's latest plan, as the sender would
+//! send it again then (`Radio::hand_over`; through the same channel), and every UAV is told when
+//! an agent is gone (`Radio::gone`): so a plan need only go out when it changes
+//! (`planner::Rebroadcast::OnChange`), and what a UAV hears grows with the plans that change
+//! near it, not with time.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use brain::Shared;
+use brain::{Broadcast, Shared};
 use glam::DVec3;
 use results::RadioCounts;
 use scenario::Comm;
@@ -61,6 +67,8 @@ pub struct Radio {
     inboxes: Vec<Inbox>,
     /// Per link (sender, listener): in a run of losses.
     bursting: BTreeMap<(usize, usize), bool>,
+    /// Per sender, its latest broadcast and the physics step it went out at (none once gone).
+    latest: Vec<Option<(u64, Arc<Shared>)>>,
     counts: RadioCounts,
 }
 
@@ -74,6 +82,7 @@ impl Radio {
             dt,
             inboxes: Vec::new(),
             bursting: BTreeMap::new(),
+            latest: Vec::new(),
             counts: RadioCounts::default(),
         }
     }
@@ -94,6 +103,10 @@ impl Radio {
     /// (`from` itself is skipped).
     pub fn send(&mut self, step: u64, from: usize, msg: &Arc<Shared>, listeners: &Listeners) {
         let Some(Some(here)) = listeners.at.get(from).copied() else { return };
+        if self.latest.len() <= from {
+            self.latest.resize(listeners.len(), None);
+        }
+        self.latest[from] = Some((step, Arc::clone(msg)));
         let mut near = Vec::new();
         listeners.cells.within(here, self.range, &mut near);
         // Every live listener but the sender is in range or counted out of it.
@@ -104,20 +117,95 @@ impl Radio {
                 continue;
             }
             in_range += 1;
-            let seed = self.seed;
-            let draw = |k: usize| Draw { seed, uav: from, step, channel: Channel::Radio, index: 2 * to + k };
-            if self.lost(from, to, draw(0).uniform()) {
-                self.counts.lost += 1;
-                continue;
-            }
-            let delay = self.comm.delay + self.comm.jitter * draw(1).uniform();
-            let arrive = step + (delay / self.dt).round() as u64;
-            if self.inboxes.len() <= to {
-                self.inboxes.resize_with(listeners.len(), Inbox::default);
-            }
-            self.inboxes[to].queue.push(InFlight { arrive, sent: step, from, msg: Arc::clone(msg) });
+            self.offer(Channel::Radio, step, from, to, msg, listeners.len());
         }
         self.counts.out_of_range += (listeners.live - 1 - in_range) as u64;
+    }
+
+    /// Puts `msg` on link (from, to) at `step` through the channel: drawn lost, or queued with its
+    /// delay (draws of `channel`). Whether it went.
+    fn offer(&mut self, channel: Channel, step: u64, from: usize, to: usize, msg: &Arc<Shared>, n: usize) -> bool {
+        let seed = self.seed;
+        let draw = |k: usize| Draw { seed, uav: from, step, channel, index: 2 * to + k };
+        if self.lost(from, to, draw(0).uniform()) {
+            self.counts.lost += 1;
+            return false;
+        }
+        let delay = self.comm.delay + self.comm.jitter * draw(1).uniform();
+        let arrive = step + (delay / self.dt).round() as u64;
+        if self.inboxes.len() <= to {
+            self.inboxes.resize_with(n.max(to + 1), Inbox::default);
+        }
+        self.inboxes[to].queue.push(InFlight { arrive, sent: step, from, msg: Arc::clone(msg) });
+        true
+    }
+
+    /// After the instant's broadcasts at `step`: each live UAV that has come within range of a
+    /// sender since the last call is handed the sender's latest plan, stamped with this instant
+    /// and the sender's position, through the channel (a plan sent at this very step has
+    /// reached it already). Each listener's side is found across the threads when `parallel`.
+    pub fn hand_over(&mut self, step: u64, listeners: &Listeners, parallel: bool) {
+        use rayon::prelude::*;
+        let n = listeners.len();
+        if self.inboxes.len() < n {
+            self.inboxes.resize_with(n, Inbox::default);
+        }
+        let range = self.range;
+        let entered = |(to, inbox): (usize, &mut Inbox)| -> Vec<usize> {
+            let Some(Some(here)) = listeners.at.get(to).copied() else {
+                inbox.near.clear();
+                return Vec::new();
+            };
+            let mut now = Vec::new();
+            listeners.cells.within(here, range, &mut now);
+            now.retain(|&from| from != to && listeners.at[from].is_some_and(|p| p.distance(here) <= range));
+            now.sort_unstable();
+            let entered = now.iter().copied().filter(|from| inbox.near.binary_search(from).is_err()).collect();
+            inbox.near = now;
+            entered
+        };
+        let entered: Vec<Vec<usize>> = if parallel {
+            self.inboxes.par_iter_mut().enumerate().map(entered).collect()
+        } else {
+            self.inboxes.iter_mut().enumerate().map(entered).collect()
+        };
+        let t = step as f64 * self.dt;
+        let mut restamped: BTreeMap<usize, Option<Arc<Shared>>> = BTreeMap::new();
+        for (to, froms) in entered.into_iter().enumerate() {
+            for from in froms {
+                let Some(Some((sent, latest))) = self.latest.get(from) else { continue };
+                if *sent >= step {
+                    continue;
+                }
+                let Some(here) = listeners.at[from] else { continue };
+                let msg =
+                    restamped.entry(from).or_insert_with(|| latest.restamped(t, here.to_array()).map(Arc::new)).clone();
+                if let Some(msg) = msg
+                    && self.offer(Channel::Handover, step, from, to, &msg, n)
+                {
+                    self.counts.handed_over += 1;
+                }
+            }
+        }
+    }
+
+    /// UAV `from`'s agent is gone at `step`: every other UAV is told so at the next instant
+    /// (`gone`, a `Broadcast::Gone`), whatever the range and the channel: it is the network's
+    /// liveliness, as Zenoh's would be. Its latest plan is handed to nobody from now on.
+    pub fn gone(&mut self, step: u64, from: usize, gone: Broadcast, n: usize) {
+        if let Some(latest) = self.latest.get_mut(from) {
+            *latest = None;
+        }
+        if self.inboxes.len() < n {
+            self.inboxes.resize_with(n, Inbox::default);
+        }
+        let msg = Arc::new(Shared::new(gone));
+        for (to, inbox) in self.inboxes.iter_mut().enumerate() {
+            if to != from {
+                inbox.queue.push(InFlight { arrive: step, sent: step, from, msg: Arc::clone(&msg) });
+                self.counts.gone_notices += 1;
+            }
+        }
     }
 
     /// Whether the broadcast on link (from, to) with draw `u` is lost; moves the link's state.
@@ -159,7 +247,8 @@ impl Radio {
 
     fn counted(&mut self, taken: Taken) -> Vec<Arc<Shared>> {
         self.counts.late += taken.late;
-        self.counts.delivered += taken.heard.len() as u64;
+        self.counts.delivered +=
+            taken.heard.iter().filter(|m| !matches!(m.broadcast(), Broadcast::Gone { .. })).count() as u64;
         taken.heard
     }
 
@@ -186,6 +275,8 @@ struct Inbox {
     queue: Vec<InFlight>,
     /// Per sender, the sending step of the newest broadcast it heard from it.
     newest: BTreeMap<usize, u64>,
+    /// The senders within range at the last hand-over, in order.
+    near: Vec<usize>,
 }
 
 impl Inbox {
@@ -209,7 +300,6 @@ impl Inbox {
 
 #[cfg(test)]
 mod tests {
-    use brain::Broadcast;
     use planner::PlanMessage;
 
     use super::*;
@@ -340,6 +430,61 @@ mod tests {
         assert!(one_by_one.1.late > 0 && one_by_one.1.lost > 0, "{:?}", one_by_one.1);
         assert_eq!(run(1), one_by_one);
         assert_eq!(run(2), one_by_one);
+    }
+
+    #[test]
+    fn a_uav_coming_into_range_is_handed_the_latest_plan_as_sent_again_then() {
+        let mut r = Radio::new(Comm::default(), 40.0, 1, 0.001);
+        // UAV 2, 60 m away, is out of range when UAV 0 sends at step 0.
+        let at0 = r.listeners(three());
+        r.send(0, 0, &plan(1, 0.0), &at0);
+        r.hand_over(0, &at0, false);
+        assert_eq!(r.take(100, 1).len(), 1);
+        assert!(r.take(100, 2).is_empty());
+        // At step 100 it is 35 m away: handed the plan, stamped 0.1 s and where UAV 0 is then.
+        let near =
+            vec![Some(DVec3::new(5.0, 0.0, 0.0)), Some(DVec3::new(30.0, 0.0, 0.0)), Some(DVec3::new(40.0, 0.0, 0.0))];
+        r.hand_over(100, &r.listeners(near.clone()), false);
+        let heard = r.take(200, 2);
+        let [b] = heard.as_slice() else { panic!("{heard:?}") };
+        let Broadcast::Plan(m) = b.broadcast() else { panic!("{b:?}") };
+        assert!((m.t - 0.1).abs() < 1e-12 && m.position == [5.0, 0.0, 0.0], "{m:?}");
+        assert!(r.take(200, 1).is_empty(), "UAV 1 stayed in range: it has the plan");
+        // Nothing more while it stays in range; handed again once out of it and back.
+        r.hand_over(200, &r.listeners(near.clone()), false);
+        assert!(r.take(300, 2).is_empty());
+        r.hand_over(300, &r.listeners(three()), false);
+        r.hand_over(400, &r.listeners(near), false);
+        assert_eq!(r.take(500, 2).len(), 1);
+        let c = r.counts();
+        assert_eq!((c.handed_over, c.delivered), (2, 3));
+    }
+
+    #[test]
+    fn every_uav_hears_that_an_agent_is_gone_and_nobody_is_handed_its_plan() {
+        let mut r = Radio::new(Comm { delay: 0.5, ..Comm::default() }, 40.0, 1, 0.001);
+        let at0 = r.listeners(three());
+        r.send(0, 0, &plan(1, 0.0), &at0);
+        r.hand_over(0, &at0, false);
+        // Gone at step 100, before its plan (500 ms on the way) arrives: the plan comes late.
+        r.gone(100, 0, Broadcast::Gone { id: 1, t: 0.1 }, 3);
+        assert!(r.take(100, 2).is_empty(), "told at the next instant");
+        for to in [1, 2] {
+            let heard = r.take(200, to);
+            assert!(
+                matches!(heard.as_slice(), [b] if *b.broadcast() == Broadcast::Gone { id: 1, t: 0.1 }),
+                "{heard:?}"
+            );
+        }
+        assert!(r.take(600, 1).is_empty(), "older than the notice");
+        r.hand_over(
+            600,
+            &r.listeners(vec![Some(DVec3::ZERO), Some(DVec3::new(30.0, 0.0, 0.0)), Some(DVec3::X)]),
+            false,
+        );
+        assert!(r.take(700, 2).is_empty(), "a gone sender's plan is handed to nobody");
+        let c = r.counts();
+        assert_eq!((c.gone_notices, c.delivered, c.late), (2, 0, 1));
     }
 
     #[test]

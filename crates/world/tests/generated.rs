@@ -1,6 +1,6 @@
 //! Missions nobody tuned on: every kind `launcher generate` makes, at a few sizes and seeds,
-//! flown in process on the ideal radio and on a bad one: no collision, the PAZ kept, every
-//! arrival exact.
+//! flown in process on the ideal radio, on a slow lossless one and on a bad one: no collision,
+//! the PAZ kept, every arrival exact.
 
 use brain::NoClock;
 use planner::PlannerKind;
@@ -25,6 +25,11 @@ fn fly(kind: Kind, n: usize, seed: u64, comm: Comm) {
     assert!(x.min_obstacle_distance_m.is_none_or(|d| d >= m.config.params.r_safe), "{at}: {:?}", x.min_obstacle_at);
     assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
     assert_eq!(x.arrivals.len(), 1, "{at}: one simultaneous arrival");
+    if comm.loss == 0.0 {
+        // A lossless radio carries each plan once, when it is made (`Rebroadcast::OnChange`).
+        let replans: u64 = x.per_uav.iter().map(|u| u.replans).sum();
+        assert_eq!(x.messages.sent, replans, "{at}");
+    }
 }
 
 const KINDS: [Kind; 5] =
@@ -44,5 +49,14 @@ fn generated_missions_fly_safely_and_exactly_over_a_bad_radio() {
     let bad = Comm { loss: 0.3, delay: 0.2, jitter: 0.05, burst: Some(2.0), range: None };
     for kind in KINDS {
         fly(kind, 10, 13, bad);
+    }
+}
+
+#[test]
+fn generated_missions_fly_safely_and_exactly_over_a_slow_lossless_radio() {
+    // Each plan goes out once and arrives late; a UAV coming into range is handed the latest.
+    let slow = Comm { loss: 0.0, delay: 0.2, jitter: 0.05, burst: None, range: None };
+    for kind in KINDS {
+        fly(kind, 10, 14, slow);
     }
 }

@@ -104,6 +104,7 @@ fn a_uav_whose_agent_died_is_avoided_by_its_body() {
         assert_eq!(x.collisions.total(), 0, "{at}: {:?}", x.collisions);
         assert!(x.min_separation_m.is_some_and(|d| d >= m.config.params.r_safe), "{at}: {:?}", x.min_separation_at);
         assert!(x.replans_for_bodies > 0, "{at}: U1 never saw U2's body in its way");
+        assert_eq!(x.radio.gone_notices, 1, "{at}: U1 is told that U2's agent is gone");
         // U1 arrives exactly; U2's miss says its agent is gone.
         assert_eq!(x.missed_arrivals.len(), 1, "{at}: {:?}", x.missed_arrivals);
         assert_eq!((x.missed_arrivals[0].uav, x.missed_arrivals[0].reason), (2, MissReason::AgentFailed), "{at}");

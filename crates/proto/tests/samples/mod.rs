@@ -40,7 +40,12 @@ pub fn samples() -> Vec<Body> {
                 points: vec![DVec3::new(5.0, 5.0, -20.0); 3],
                 bodies: vec![planner::BodySeen { p: DVec3::splat(2.0), v: DVec3::X, radius: 0.5 }],
             },
-            heard: vec![Broadcast::Plan(plan.clone()), Broadcast::Prediction(prediction.clone())],
+            heard: vec![
+                Broadcast::Plan(plan.clone()),
+                Broadcast::Prediction(prediction.clone()),
+                Broadcast::Gone { id: 4, t: 0.6 },
+            ],
+            rebroadcast: planner::Rebroadcast::OnChange,
             last: false,
         }),
         Body::Done(Done {
