@@ -250,6 +250,10 @@ struct Known {
     position: DVec3,
     /// When it was sent, s.
     heard: f64,
+    /// Whether its sender was within R_c when last looked at (when heard, then every sampling
+    /// instant): only those are planned around, as the paper's neighbour set. A plan beyond it
+    /// is still held (`hold_within`) but may be stale: the radio no longer carries its changes.
+    near: bool,
     version: u32,
     /// How old it was when the first tick after it saw it, s (None until then).
     latency: Option<f64>,
@@ -466,7 +470,9 @@ impl Core {
         }
         // A rebroadcast keeps what was certified of its plan.
         let clear = old.filter(|(was, _, _)| Arc::ptr_eq(was, &plan)).and_then(|(_, _, clear)| clear);
-        let known = Known { plan, speed, position: sender, heard: msg.t, version: msg.version, latency: None, clear };
+        let near = self.state.is_none_or(|me| me.p.distance(sender) <= self.cfg.settings.r_comm);
+        let known =
+            Known { plan, speed, position: sender, heard: msg.t, near, version: msg.version, latency: None, clear };
         self.neighbours.insert(msg.id, known);
         Ok(Heard::Accepted)
     }
@@ -559,11 +565,11 @@ impl Core {
         }
     }
 
-    /// Whether a held plan still stands at `t` as far as hearing goes.
+    /// Whether a held plan is planned around at `t`.
     fn still_heard(&self, t: f64, k: &Known) -> bool {
         match self.cfg.rebroadcast {
             Rebroadcast::EverySample => t - k.heard <= self.cfg.neighbour_timeout,
-            Rebroadcast::OnChange => true,
+            Rebroadcast::OnChange => k.near,
         }
     }
 
@@ -575,8 +581,12 @@ impl Core {
             Rebroadcast::EverySample => self.neighbours.retain(|_, k| t - k.heard <= self.cfg.neighbour_timeout),
             // Checked once a sampling period: the radio hands the plan over again on the way back.
             Rebroadcast::OnChange if t >= self.next_sample - 1e-9 => {
-                let hold = self.cfg.hold_within;
-                self.neighbours.retain(|_, k| k.plan.state(t).p.distance(p) <= hold);
+                let (hold, r_comm) = (self.cfg.hold_within, self.cfg.settings.r_comm);
+                self.neighbours.retain(|_, k| {
+                    let d = k.plan.state(t).p.distance(p);
+                    k.near = d <= r_comm;
+                    d <= hold
+                });
             }
             Rebroadcast::OnChange => {}
         }
