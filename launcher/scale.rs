@@ -31,9 +31,16 @@ pub struct ScaleArgs {
     /// Where the configs, the runs, scale.json and scale.png/.svg go.
     #[arg(long, value_name = "DIR", default_value = "runs/scale")]
     pub out: PathBuf,
+    /// Fly nothing: draw the figure and print the table again from the scale.json in --out.
+    #[arg(long)]
+    pub replot: bool,
 }
 
 pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
+    if a.replot {
+        let points = store::read_scale(&a.out.join("scale.json"))?;
+        return report(a, &points);
+    }
     std::fs::create_dir_all(&a.out)
         .map_err(|e| Failure::Other(anyhow::anyhow!("creating {}: {e}", a.out.display())))?;
     let name = format!("{:?}", a.kind).to_lowercase();
@@ -77,13 +84,18 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
         points.push(ScalePoint::new(&flown.metrics));
     }
     store::write_json(&a.out.join("scale.json"), &points)?;
-    let figure = plots::scale(&points).map_err(|e| Failure::Other(e.into()))?;
+    report(a, &points)
+}
+
+/// The figure in --out, and the table on the standard output.
+fn report(a: &ScaleArgs, points: &[ScalePoint]) -> Result<(), Failure> {
+    let figure = plots::scale(points).map_err(|e| Failure::Other(e.into()))?;
     store::write_figures(&a.out, &[figure])?;
     let mut text = String::from(
         "| UAVs | mode | simulated | wall | x real time | solve median / p99 | heard per agent | startup | peak memory | largest agent | collisions | worst arrival |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let or_blank = |x: Option<f64>, unit: &str| x.map_or(String::new(), |v| format!("{v:.1} {unit}"));
-    for p in &points {
+    for p in points {
         text.push_str(&format!(
             "| {} | {} | {:.0} s | {:.1} s | {:.1}x | {:.2} / {:.1} ms | {:.0} | {} | {} | {} | {} | {:.1} mm, {:.1} mm/s |\n",
             p.uavs,

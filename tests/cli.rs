@@ -291,5 +291,25 @@ fn scale_flies_generated_missions_and_writes_its_points_and_figure() {
     assert!(m.agents.iter().all(|a| a.peak_rss_mb.is_some_and(|mb| mb > 1.0)), "{:?}", m.agents);
     assert!(std::fs::read(dir.join("scale.png")).unwrap().starts_with(b"\x89PNG"));
     assert!(dir.join("grid4.toml").exists());
+    // Drawn again from scale.json alone; a folder without one is an error naming the file.
+    std::fs::remove_file(dir.join("scale.png")).unwrap();
+    let again = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["scale", "--replot", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(String::from_utf8_lossy(&again.stdout).contains("| 3 | multi-process |"));
+    assert!(std::fs::read(dir.join("scale.png")).unwrap().starts_with(b"\x89PNG"));
+    let none = dir.join("grid4-none");
+    let missing = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["scale", "--replot", "--out", none.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!missing.status.success());
+    assert!(
+        String::from_utf8_lossy(&missing.stderr).contains("scale.json"),
+        "{}",
+        String::from_utf8_lossy(&missing.stderr)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -129,6 +129,12 @@ pub fn read_metrics(path: &Path) -> Result<Metrics, StoreError> {
     serde_json::from_str(&text).map_err(json)
 }
 
+/// Reads a `scale.json` that `launcher scale` wrote back into its points.
+pub fn read_scale(path: &Path) -> Result<Vec<results::scale::ScalePoint>, StoreError> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    serde_json::from_str(&text).map_err(|e| StoreError::Json { path: path.to_path_buf(), message: e.to_string() })
+}
+
 /// Reads `track.csv`: one row per UAV per sample, the UAVs of a sample in `ids` order.
 pub fn read_track(path: &Path, ids: &[u32]) -> Result<Vec<Sample>, StoreError> {
     let text = std::fs::read_to_string(path).map_err(io(path))?;

@@ -824,7 +824,9 @@ pub(crate) fn scale<DB: DrawingBackend>(root: &Area<DB>, points: &[results::scal
     let targets = [(1.0, "1x"), (5.0, "5x")];
     scale_panel(&panels[0], "Real-time factor", "simulated s per wall s", n_max, &rtf, &targets)?;
     scale_panel(&panels[1], "Local solve time", "ms", n_max, &solve, &[])?;
-    scale_panel(&panels[2], "Broadcasts per agent", "messages over the run", n_max, &heard, &[])?;
+    // Issue 13's target: under a tenth of the 8 557 received per agent at 100 UAVs before.
+    let messages = [(855.7, "at 100 UAVs")];
+    scale_panel(&panels[2], "Broadcasts per agent", "messages over the run", n_max, &heard, &messages)?;
     scale_panel(&panels[3], "Peak memory", "MB resident", n_max, &memory, &[(15.0, "15 MB")])
 }
 

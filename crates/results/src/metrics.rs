@@ -7,7 +7,8 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 9 added the
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 12 added the
+/// radio's hand-overs and gone notices (`radio.handed_over`, `radio.gone_notices`). Version 9 added the
 /// radio's counts (`radio`). Version 5 added the
 /// planners' time on every tick (`planner_cpu`). Version 4 added the
 /// intruders (`collisions.uav_intruder`, `min_intruder_*`, `replans_for_bodies`) and the agents
@@ -16,7 +17,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 11;
+pub const SCHEMA_VERSION: u32 = 12;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -349,10 +350,8 @@ pub struct RadioCounts {
     /// receiver would drop it.
     pub late: u64,
     /// Of the delivered and the lost: a sender's latest plan handed to a UAV coming into range.
-    #[serde(default)]
     pub handed_over: u64,
     /// Told a UAV that another's agent is gone (not in `delivered`).
-    #[serde(default)]
     pub gone_notices: u64,
 }
 
