@@ -68,6 +68,12 @@ impl Seen {
     }
 }
 
+/// A certified lower bound on the smallest value over the interval from `a` to `b` (time, value)
+/// of a function whose Lipschitz constant is `w`.
+fn interval_bound(w: f64, a: (f64, f64), b: (f64, f64)) -> f64 {
+    (0.5 * (a.1 + b.1 - w * (b.0 - a.0))).min(a.1).min(b.1)
+}
+
 /// A certified lower bound on the smallest value of `d` over the interval from `a` to `b`
 /// (time, distance), given `d`'s Lipschitz constant `w`, refined by bisection while it is below
 /// `r`. An interval is not refined when its bound is already above a distance sampled elsewhere
@@ -79,7 +85,7 @@ fn lower_bound(d: &dyn Fn(f64) -> f64, w: f64, a: (f64, f64), b: (f64, f64), r: 
                 *seen = Seen { d: v, t };
             }
         }
-        let bound = (0.5 * (a.1 + b.1 - w * (b.0 - a.0))).min(a.1).min(b.1);
+        let bound = interval_bound(w, a, b);
         if bound >= r || bound >= seen.d || depth == 0 {
             return bound;
         }
@@ -216,37 +222,42 @@ fn relevant_at(
             let nb = &neighbours[n];
             let w = own_speed + nb.speed + nb.inflation.growth;
             let d = |i: usize| (i, nb.separation((nb.plan.state(times[i]).p - own(i)).length(), times[i]));
-            // Whether the interval between samples a and b (index, distance) may hold a fine
-            // interval whose bound is below r.
-            fn near(
-                d: &dyn Fn(usize) -> (usize, f64),
-                times: &[f64],
-                w: f64,
-                r: f64,
-                refine: Refine,
-                a: (usize, f64),
-                b: (usize, f64),
-            ) -> bool {
-                let bound = (0.5 * (a.1 + b.1 - w * (times[b.0] - times[a.0]))).min(a.1).min(b.1);
-                if bound >= r {
-                    return false;
-                }
-                if refine == Refine::No || b.0 - a.0 <= 1 {
-                    return true;
-                }
-                let m = d((a.0 + b.0) / 2);
-                near(d, times, w, r, refine, a, m) || near(d, times, w, r, refine, m, b)
-            }
+            let pass = Pass { d: &d, times, w, r, refine };
             let mut before = d(idx[0]);
             before.1 < r
                 || (1..idx.len()).any(|k| {
                     let now = d(idx[k]);
-                    let found = near(&d, times, w, r, refine, before, now);
+                    let found = pass.near(before, now);
                     before = now;
                     found
                 })
         })
         .collect()
+}
+
+/// One neighbour's pass in `relevant_at`: its distance at the i-th fine sample (`d(i)` is
+/// `(i, distance)`), the samples' times, the pair's Lipschitz constant and the threshold.
+struct Pass<'a> {
+    d: &'a dyn Fn(usize) -> (usize, f64),
+    times: &'a [f64],
+    w: f64,
+    r: f64,
+    refine: Refine,
+}
+
+impl Pass<'_> {
+    /// Whether the interval between samples a and b (index, distance) may hold a fine interval
+    /// whose bound is below r.
+    fn near(&self, a: (usize, f64), b: (usize, f64)) -> bool {
+        if interval_bound(self.w, (self.times[a.0], a.1), (self.times[b.0], b.1)) >= self.r {
+            return false;
+        }
+        if self.refine == Refine::No || b.0 - a.0 <= 1 {
+            return true;
+        }
+        let m = (self.d)((a.0 + b.0) / 2);
+        self.near(a, m) || self.near(m, b)
+    }
 }
 
 /// How long a neighbour is certified clear of a plan (`clear_until`).
@@ -281,7 +292,8 @@ pub fn clear_until(plan: &Plan, own_speed: f64, nb: &Neighbour, t0: f64, span: f
     for k in 1..=n {
         let t = t0 + k as f64 * step;
         let now = d(t);
-        if (0.5 * (before + now - w * step)).min(now) < far {
+        // Only the interval's length matters; `before` is at least `far` already.
+        if interval_bound(w, (0.0, before), (step, now)) < far {
             return Certified { until, retry: t };
         }
         (before, until) = (now, t);

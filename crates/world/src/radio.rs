@@ -70,6 +70,8 @@ pub struct Radio {
     /// Per sender, its latest broadcast and the physics step it went out at (none once gone).
     latest: Vec<Option<(u64, Arc<Shared>)>>,
     counts: RadioCounts,
+    /// Scratch for a broadcast's cell query, kept between broadcasts.
+    near: Vec<usize>,
 }
 
 impl Radio {
@@ -84,6 +86,7 @@ impl Radio {
             bursting: BTreeMap::new(),
             latest: Vec::new(),
             counts: RadioCounts::default(),
+            near: Vec::new(),
         }
     }
 
@@ -107,11 +110,11 @@ impl Radio {
             self.latest.resize(listeners.len(), None);
         }
         self.latest[from] = Some((step, Arc::clone(msg)));
-        let mut near = Vec::new();
+        let mut near = std::mem::take(&mut self.near);
         listeners.cells.within(here, self.range, &mut near);
         // Every live listener but the sender is in range or counted out of it.
         let mut in_range = 0;
-        for to in near {
+        for &to in &near {
             let Some(there) = listeners.at[to] else { continue };
             if to == from || here.distance(there) > self.range {
                 continue;
@@ -120,6 +123,7 @@ impl Radio {
             self.offer(Channel::Radio, step, from, to, msg, listeners.len());
         }
         self.counts.out_of_range += (listeners.live - 1 - in_range) as u64;
+        self.near = near;
     }
 
     /// Puts `msg` on link (from, to) at `step` through the channel: drawn lost, or queued with its

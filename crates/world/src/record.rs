@@ -8,7 +8,7 @@ use scenario::{Mission, TaskKind};
 
 use rayon::prelude::*;
 
-use crate::near::{Cells, Sweep};
+use crate::near::Cells;
 use crate::world::{Flown, Kin, PARALLEL_VEHICLES, World};
 
 /// The error of one UAV at one of its arrival times.
@@ -48,7 +48,7 @@ pub struct Recorder {
     intruder_in_collision: Vec<bool>,
     /// The pairs (i < j) closer than r_collision at the last step, sorted.
     pairs_in_collision: Vec<(usize, usize)>,
-    /// Scratch for the pairs a sweep finds.
+    /// Scratch for the candidates a cell query finds.
     near: Vec<usize>,
     obstacle_in_collision: Vec<bool>,
     pub arrivals: Vec<Arrival>,
@@ -90,11 +90,11 @@ struct Measured {
 
 impl Measured {
     fn of(m: &Mission, step: u64, kin: &[Kin], reach: f64) -> Measured {
-        let sweep = Sweep::new(kin.iter().map(|k| k.p));
+        let cells = Cells::new(kin.iter().map(|k| Some(k.p)), reach);
         let mut near = Vec::new();
         let mut pairs = Vec::new();
         for (i, ki) in kin.iter().enumerate() {
-            sweep.within(i, reach, &mut near);
+            cells.within(ki.p, reach, &mut near);
             for &j in near.iter().filter(|&&j| j > i) {
                 let d = ki.p.distance(kin[j].p);
                 if d < reach {
@@ -337,7 +337,7 @@ impl Recorder {
         let m = world.mission();
         let v_max = m.config.params.v_max;
         let mut uavs = Vec::with_capacity(n);
-        let sweep = Sweep::new((0..n).map(|i| world.vehicle(i).state().p));
+        let cells = Cells::new((0..n).map(|i| Some(world.vehicle(i).state().p)), self.r_safe);
         let mut near = std::mem::take(&mut self.near);
         for i in 0..n {
             let s = world.vehicle(i).state();
@@ -356,8 +356,8 @@ impl Recorder {
             let speed = over * over * dt;
             self.speed_excess[i] += speed;
             let mut conflict = 0.0;
-            sweep.within(i, self.r_safe, &mut near);
-            for &j in &near {
+            cells.within(s.p, self.r_safe, &mut near);
+            for &j in near.iter().filter(|&&j| j != i) {
                 let d = s.p.distance(world.vehicle(j).state().p);
                 if d < self.r_safe {
                     conflict += (self.r_safe - d).powi(2) * dt;
