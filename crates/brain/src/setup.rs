@@ -73,7 +73,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
 /// where the plan puts its sender and where the radio finds it never differ by that much.
 pub fn hold_within(m: &Mission) -> f64 {
     let c = &m.config;
-    let range = c.comm.range.unwrap_or(c.params.r_comm);
+    let range = c.comm.range_or(c.params.r_comm);
     range + (0.25 * range).max(4.0 * c.planner.tracking_error_bound)
 }
 

@@ -270,6 +270,11 @@ pub struct CommError {
 }
 
 impl Comm {
+    /// The radio's range, m: `range` if given, else the mission's `r_comm`.
+    pub fn range_or(&self, r_comm: f64) -> f64 {
+        self.range.unwrap_or(r_comm)
+    }
+
     /// Whether this is the ideal channel (no loss, no delay).
     pub fn is_ideal(&self) -> bool {
         self.loss == 0.0 && self.delay == 0.0 && self.jitter == 0.0

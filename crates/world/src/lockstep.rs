@@ -137,7 +137,7 @@ impl Lockstep {
 
     fn radio_range(&self) -> f64 {
         let m = &self.world.mission().config;
-        m.comm.range.unwrap_or(m.params.r_comm)
+        m.comm.range_or(m.params.r_comm)
     }
 
     /// This instant as a viewer sees it, with what happened since the last frame (after `watch`;

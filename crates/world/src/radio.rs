@@ -42,6 +42,13 @@ impl Listeners {
     fn len(&self) -> usize {
         self.at.len()
     }
+
+    /// Into `out`, ascending: every live listener but `i` within `range` of `here` (`i`'s place);
+    /// a distance that is not a number (a vehicle gone non-finite) counts as within.
+    fn in_range(&self, i: usize, here: DVec3, range: f64, out: &mut Vec<usize>) {
+        self.cells.within(here, range, out);
+        out.retain(|&j| j != i && self.at[j].is_some_and(|p| !here.distance(p).gt(&range)));
+    }
 }
 
 /// A broadcast on its way to one listener.
@@ -78,7 +85,7 @@ impl Radio {
     /// `r_comm` is the range unless `comm.range` names one; `dt` is the physics step.
     pub fn new(comm: Comm, r_comm: f64, seed: u64, dt: f64) -> Radio {
         Radio {
-            range: comm.range.unwrap_or(r_comm),
+            range: comm.range_or(r_comm),
             comm,
             seed,
             dt,
@@ -111,18 +118,12 @@ impl Radio {
         }
         self.latest[from] = Some((step, Arc::clone(msg)));
         let mut near = std::mem::take(&mut self.near);
-        listeners.cells.within(here, self.range, &mut near);
-        // Every live listener but the sender is in range or counted out of it.
-        let mut in_range = 0;
+        listeners.in_range(from, here, self.range, &mut near);
         for &to in &near {
-            let Some(there) = listeners.at[to] else { continue };
-            if to == from || here.distance(there) > self.range {
-                continue;
-            }
-            in_range += 1;
             self.offer(Channel::Radio, step, from, to, msg, listeners.len());
         }
-        self.counts.out_of_range += (listeners.live - 1 - in_range) as u64;
+        // Every live listener but the sender is in range or counted out of it.
+        self.counts.out_of_range += (listeners.live - 1 - near.len()) as u64;
         self.near = near;
     }
 
@@ -161,9 +162,7 @@ impl Radio {
                 return Vec::new();
             };
             let mut now = Vec::new();
-            listeners.cells.within(here, range, &mut now);
-            now.retain(|&from| from != to && listeners.at[from].is_some_and(|p| p.distance(here) <= range));
-            now.sort_unstable();
+            listeners.in_range(to, here, range, &mut now);
             let entered = now.iter().copied().filter(|from| inbox.near.binary_search(from).is_err()).collect();
             inbox.near = now;
             entered
