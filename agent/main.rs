@@ -2,9 +2,13 @@
 //!
 //! It links the planner, the protocol and the programs' boundary, not the simulator: this is
 //! the program that would run on a UAV's own computer. world-sim is its sensors and its radio:
-//! each `Sense` carries what the UAV senses and the broadcasts it heard, so an instant never
-//! waits for a neighbour.
+//! each `Sense` carries what the UAV senses and names the broadcasts it heard, so an instant
+//! never waits for a neighbour. The broadcasts themselves travel on cell keys
+//! (`plan/<x>/<y>/<z>/<uav>`): the agent puts its own on its cell's key and subscribes to the
+//! columns of cells a sender within range can be in, so what it receives grows with its
+//! neighbours; one its subscriptions did not bring, it fetches from world-sim.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -14,9 +18,11 @@ use app::choices::Planning;
 use app::clock::WallClock;
 use app::door::{Door, Refused};
 use app::{cli, net};
-use brain::Brain;
+use brain::{Brain, Broadcast};
 use clap::{Args as ClapArgs, Parser};
-use proto::{Body, Channel, Control, Done, Keys, Ready, Sender, Sense, Stamp};
+use proto::{
+    Body, Cell, CellKeys, Channel, Column, Control, Done, Fetch, Heard, Kept, Keys, Ready, Said, Sender, Sense, Stamp,
+};
 use tokio::sync::mpsc;
 use tracing::{error, info};
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -41,6 +47,10 @@ struct Args {
     planning: Planning,
     #[command(flatten)]
     timeouts: Timeouts,
+    /// Subscribe to no cell: fetch every broadcast heard from world-sim (a check of the fetch
+    /// path; the flight is the same, the traffic is not).
+    #[arg(long)]
+    fetch_only: bool,
     #[command(flatten)]
     zenoh: net::ZenohArgs,
     #[command(flatten)]
@@ -79,6 +89,8 @@ impl Timeouts {
 
 enum Event {
     Sense(Vec<u8>),
+    /// A put on a cell key: the key and the payload.
+    Said(String, Vec<u8>),
     Control(Vec<u8>),
     WorldAlive(bool),
     Interrupted,
@@ -118,9 +130,16 @@ async fn run(args: Args) -> Result<ExitCode> {
     let session =
         args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY, u64::from(id)).await?;
     let (net, rx) = Net::open(session, &keys, id).await?;
+    let range = mission.config.comm.range_or(mission.config.params.r_comm);
+    let margin = (0.25 * range).max(2.0 * mission.config.params.v_max / mission.config.physics.sense_rate);
+    let mut cells = Cells::new(range, margin, !args.fetch_only);
+    // Listening before saying it is ready: the first instant's plans find the subscriptions.
+    cells.follow(&net, &keys, mission.uavs[index].start.to_array()).await?;
     let mut agent = Agent {
         id,
         brain,
+        cells,
+        fetching: None,
         malformed: 0,
         rejected: brain::Rejected::default(),
         net,
@@ -156,6 +175,8 @@ struct Net {
     _subscribers: Vec<Subscriber<()>>,
     _token: zenoh::liveliness::LivelinessToken,
     done: Publisher<'static>,
+    /// Feeds the event loop; the cell subscriptions declared later send into it too.
+    tx: mpsc::UnboundedSender<Event>,
 }
 
 impl Net {
@@ -170,14 +191,15 @@ impl Net {
             })
             .await?,
         ];
+        let interrupted = tx.clone();
         tokio::spawn(async move {
             if tokio::signal::ctrl_c().await.is_ok() {
-                let _ = tx.send(Event::Interrupted);
+                let _ = interrupted.send(Event::Interrupted);
             }
         });
         let done = net::publisher(&session, keys.done(id)).await?;
         let token = net::token(&session, keys.alive(id)).await?;
-        Ok((Net { session, _subscribers: subscribers, _token: token, done }, rx))
+        Ok((Net { session, _subscribers: subscribers, _token: token, done, tx }, rx))
     }
 }
 
@@ -189,10 +211,95 @@ enum End {
     WorldSilent { started: bool },
 }
 
+/// The agent's side of the cell keys: the columns of cells it listens to, what it took off them
+/// (and fetched), and its counts for the next `Done`.
+struct Cells {
+    /// A cell's side: the radio's range, m.
+    size: f64,
+    /// Beyond the range, how far a sender may be and still be listened to, m: it covers a UAV's
+    /// move in an instant and the sensors' error, on both sides.
+    margin: f64,
+    /// False: subscribe to nothing, fetch everything (`--fetch-only`).
+    subscribe: bool,
+    subscribed: BTreeMap<Column, Subscriber<()>>,
+    /// The broadcasts to hand in when a `Sense` names them, by sender and date.
+    said: BTreeMap<(u32, u64), Broadcast>,
+    counts: CellKeys,
+}
+
+impl Cells {
+    fn new(size: f64, margin: f64, subscribe: bool) -> Cells {
+        Cells {
+            size,
+            margin,
+            subscribe,
+            subscribed: BTreeMap::new(),
+            said: BTreeMap::new(),
+            counts: CellKeys::default(),
+        }
+    }
+
+    /// Listens to every column of cells a sender within range plus the margin of `p` can be in,
+    /// and lets go of the columns beyond twice the margin (so a UAV on a cell's edge does not
+    /// redeclare every instant). New ones are declared before old ones go: a move loses nothing.
+    async fn follow(&mut self, net: &Net, keys: &Keys, p: [f64; 3]) -> Result<()> {
+        if !self.subscribe {
+            return Ok(());
+        }
+        for column in Column::around(p, self.size + self.margin, self.size) {
+            if self.subscribed.contains_key(&column) {
+                continue;
+            }
+            let sub = net::forward(&net.session, keys.plans_in(column), &net.tx, |s| {
+                Event::Said(s.key_expr().to_string(), s.payload().to_bytes().into_owned())
+            })
+            .await?;
+            self.subscribed.insert(column, sub);
+            self.counts.declared += 1;
+        }
+        let (size, keep) = (self.size, self.size + 2.0 * self.margin);
+        // A position that is not a number meets no cell: keep listening where it was.
+        if p.iter().all(|v| v.is_finite()) {
+            self.subscribed.retain(|column, _| column.meets(p, keep, size));
+        }
+        Ok(())
+    }
+
+    /// What `heard` names, in its order, or the named ones not at hand.
+    fn resolve(&self, heard: &[Heard]) -> Result<Vec<Broadcast>, Vec<Said>> {
+        let mut out = Vec::with_capacity(heard.len());
+        let mut missing = Vec::new();
+        for h in heard {
+            match h {
+                Heard::Carried(b) => out.push(b.clone()),
+                Heard::Said(said) => match self.said.get(&said.key()) {
+                    Some(b) => out.push(b.clone()),
+                    None => missing.push(*said),
+                },
+            }
+        }
+        if missing.is_empty() { Ok(out) } else { Err(missing) }
+    }
+
+    fn keep(&mut self, b: Broadcast) {
+        self.said.insert(Said::of(&b).key(), b);
+    }
+}
+
+/// A fetch on its way: for which instant, and whether world-sim answered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Fetching {
+    step: u64,
+    answered: bool,
+}
+
 /// One UAV's planner on the network.
 struct Agent {
     id: u32,
     brain: Brain,
+    cells: Cells,
+    /// The fetch for the pending `Sense`, if one went out.
+    fetching: Option<Fetching>,
     /// Undecodable payloads since the last `Done` (reported in it).
     malformed: u64,
     /// Well-formed messages refused since the last `Done` (reported in it).
@@ -220,8 +327,13 @@ impl Agent {
             if rx.is_empty()
                 && let Some(s) = pending.take()
             {
-                self.step(s).await?;
-                heard_world = Instant::now();
+                match self.cells.resolve(&s.heard) {
+                    Ok(heard) => {
+                        self.step(s, heard).await?;
+                        heard_world = Instant::now();
+                    }
+                    Err(missing) => pending = Some(self.fetch(s, missing).await?),
+                }
             }
             // Sleep until the next thing that can happen without an event.
             let mut wake = heard_world + limits.world();
@@ -233,7 +345,10 @@ impl Agent {
                 Ok(Some(Event::Sense(bytes))) => {
                     let key = self.keys.sense(self.id);
                     // world-sim keeps the time: its instants are never "in the future".
-                    if let Some(Body::Sense(mut s)) = self.admit(Channel::Sense, &key, &bytes, f64::INFINITY) {
+                    let body = self.admit(Channel::Sense, &key, &bytes, f64::INFINITY);
+                    if let Some(Body::Kept(kept)) = body {
+                        self.kept(kept);
+                    } else if let Some(Body::Sense(mut s)) = body {
                         started = true;
                         heard_world = Instant::now();
                         if let Some(old) = pending.take() {
@@ -241,6 +356,17 @@ impl Agent {
                             s.heard = old.heard.into_iter().chain(s.heard).collect();
                         }
                         pending = Some(s);
+                    }
+                }
+                Ok(Some(Event::Said(key, bytes))) => {
+                    // Its own puts come back from its own cell: nobody names them to it.
+                    if self.keys.uav_of(&key) == Some(self.id) {
+                        continue;
+                    }
+                    // Believed only once a Sense names it: its date is not checked here.
+                    if let Some(Body::Say(b)) = self.admit(Channel::Plan, &key, &bytes, f64::INFINITY) {
+                        self.cells.counts.received += 1;
+                        self.cells.keep(b);
                     }
                 }
                 Ok(Some(Event::Control(bytes))) => {
@@ -285,11 +411,54 @@ impl Agent {
         }
     }
 
-    /// One instant: step the planner on what it senses and heard, report the outcome (its
-    /// broadcast goes out on world-sim's radio).
-    async fn step(&mut self, sense: Sense) -> Result<()> {
+    /// Asks world-sim for the broadcasts `sense` names that are not at hand, once per instant;
+    /// once it answered, those it no longer keeps are given up (they cannot be heard). Returns
+    /// the `Sense` still to step.
+    async fn fetch(&mut self, mut sense: Sense, missing: Vec<Said>) -> Result<Sense> {
+        match self.fetching {
+            Some(f) if f.step == sense.step && f.answered => {
+                tracing::warn!(
+                    uav = self.id,
+                    t = sense.sensed.t,
+                    lost = missing.len(),
+                    "world-sim no longer keeps {} broadcast(s) this instant names: not heard",
+                    missing.len()
+                );
+                let gone: Vec<(u32, u64)> = missing.iter().map(Said::key).collect();
+                sense.heard.retain(|h| !matches!(h, Heard::Said(s) if gone.contains(&s.key())));
+            }
+            Some(f) if f.step == sense.step => {}
+            _ => {
+                self.fetching = Some(Fetching { step: sense.step, answered: false });
+                let body = Body::Fetch(Fetch { id: self.id, step: sense.step, wanted: missing });
+                net::put(&self.net.done, self.stamp.seal(sense.sensed.t, body)).await?;
+            }
+        }
+        Ok(sense)
+    }
+
+    /// World-sim's answer to a fetch: its broadcasts are at hand from now on.
+    fn kept(&mut self, kept: Kept) {
+        if let Some(f) = &mut self.fetching
+            && f.step == kept.step
+        {
+            f.answered = true;
+        }
+        self.cells.counts.fetched += kept.broadcasts.len() as u64;
+        for b in kept.broadcasts {
+            self.cells.keep(b);
+        }
+    }
+
+    /// One instant: listen to the cells around, step the planner on what it senses and heard,
+    /// put its broadcast on its cell's key, report the outcome to world-sim (which flies it and
+    /// puts it on its radio).
+    async fn step(&mut self, sense: Sense, heard: Vec<Broadcast>) -> Result<()> {
+        let p = sense.sensed.p.to_array();
+        self.cells.follow(&self.net, &self.keys, p).await?;
+        self.cells.counts.named += sense.heard.iter().filter(|h| matches!(h, Heard::Said(_))).count() as u64;
         self.brain.set_rebroadcast(sense.rebroadcast);
-        let mut outcome = self.brain.step(&sense.sensed, &sense.heard, &WallClock::new());
+        let mut outcome = self.brain.step(&sense.sensed, &heard, &WallClock::new());
         tracing::debug!(
             uav = self.id,
             t = sense.sensed.t,
@@ -300,7 +469,18 @@ impl Agent {
         );
         outcome.messages.malformed += std::mem::take(&mut self.malformed);
         outcome.messages.rejected += std::mem::take(&mut self.rejected);
-        let done = Done { id: self.id, step: sense.step, outcome };
+        // What no later Sense names can go.
+        let since = sense.named_since;
+        self.cells.said.retain(|&(_, bits), _| f64::from_bits(bits) >= since);
+        self.fetching = None;
+        if let (Some(b), Some(cell)) = (outcome.broadcast(), Cell::of(p, self.cells.size)) {
+            // Before the Done: world-sim names it only after the Done, and the router keeps order.
+            let bytes = self.stamp.seal(sense.sensed.t, Body::Say(b));
+            net::put_on(&self.net.session, self.keys.plan(cell, self.id), bytes).await?;
+            self.cells.counts.put += 1;
+        }
+        let keys = std::mem::take(&mut self.cells.counts);
+        let done = Done { id: self.id, step: sense.step, outcome, keys };
         net::put(&self.net.done, self.stamp.seal(sense.sensed.t, Body::Done(done))).await
     }
 }

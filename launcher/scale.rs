@@ -92,12 +92,12 @@ fn report(a: &ScaleArgs, points: &[ScalePoint]) -> Result<(), Failure> {
     let figure = plots::scale(points).map_err(|e| Failure::Other(e.into()))?;
     store::write_figures(&a.out, &[figure])?;
     let mut text = String::from(
-        "| UAVs | mode | simulated | wall | x real time | solve median / p99 | heard per agent | startup | peak memory | largest agent | collisions | worst arrival |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| UAVs | mode | simulated | wall | x real time | solve median / p99 | heard per agent | on cell keys | startup | peak memory | largest agent | collisions | worst arrival |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let or_blank = |x: Option<f64>, unit: &str| x.map_or(String::new(), |v| format!("{v:.1} {unit}"));
     for p in points {
         text.push_str(&format!(
-            "| {} | {} | {:.0} s | {:.1} s | {:.1}x | {:.2} / {:.1} ms | {:.0} | {} | {} | {} | {} | {:.1} mm, {:.1} mm/s |\n",
+            "| {} | {} | {:.0} s | {:.1} s | {:.1}x | {:.2} / {:.1} ms | {:.0} | {} | {} | {} | {} | {} | {:.1} mm, {:.1} mm/s |\n",
             p.uavs,
             p.mode.as_str(),
             p.sim_time_s,
@@ -106,6 +106,7 @@ fn report(a: &ScaleArgs, points: &[ScalePoint]) -> Result<(), Failure> {
             p.solve_median_ms,
             p.solve_p99_ms,
             p.heard_per_agent,
+            p.on_cell_keys_per_agent.map_or(String::new(), |v| format!("{v:.0}")),
             or_blank(p.startup_s, "s"),
             or_blank(p.world_peak_rss_mb, "MB"),
             or_blank(p.agent_peak_rss_mb, "MB"),

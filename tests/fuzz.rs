@@ -105,7 +105,7 @@ fn fuzz_decode(seed: u64, inputs: u64) -> Tally {
     let mut rng = Rng(seed);
     let mut tally = Tally::default();
     let mut gate = Gate::new("urban-7");
-    let channels = [Channel::Sense, Channel::Done, Channel::Control];
+    let channels = [Channel::Sense, Channel::Done, Channel::Control, Channel::Plan];
     for _ in 0..inputs {
         let pick = rng.below(samples.len());
         let input = mutate(&mut rng, &samples[pick]);

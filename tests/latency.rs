@@ -35,7 +35,7 @@ fn plan_to_neighbour_latency() {
         // A plan as an agent sends it to world-sim's radio: in its outcome.
         let outcome = Outcome { fly: Some(Fly::Plan(plan)), ..Outcome::default() };
         let payload =
-            Stamp::new("urban", Sender::Uav(1), 1).seal(0.0, Body::Done(Done { id: 1, step: 0, outcome }));
+            Stamp::new("urban", Sender::Uav(1), 1).seal(0.0, Body::Done(Done { id: 1, step: 0, outcome, keys: Default::default() }));
         // b echoes a's plans back.
         let pub_b = b.declare_publisher("lat/back").await.unwrap();
         let sub_b = b.declare_subscriber("lat/plan").await.unwrap();

@@ -67,6 +67,15 @@ fn urban_multi_process_is_safe_exact_and_identical_to_in_process() {
     assert!(agg["max_velocity_error_mps"].as_f64().unwrap() < 0.005, "{agg}");
     assert!(m["min_separation_m"].as_f64().unwrap() >= 1.5, "{}", m["min_separation_m"]);
     assert_eq!(m["unresolved_conflicts"], 0);
+    // Each agent put its plans on its cell's key and heard through its cell subscriptions what
+    // its radio heard: anything they had not brought was fetched.
+    let typed = app::store::read_metrics(&mp.join("metrics.json")).unwrap();
+    for a in &typed.agents {
+        let k = a.keys;
+        assert!(k.put > 0 && k.named > 0 && k.declared >= 9, "UAV {}: {k:?}", a.uav);
+        assert!(k.received + k.fetched >= k.named, "UAV {}: {k:?}", a.uav);
+    }
+    assert_eq!(typed.agents.iter().map(|a| a.keys.put).sum::<u64>(), typed.messages.sent);
     // The transport does not change behaviour.
     let o = launcher(
         &["--uavs", "5", "configs/urban.toml", "--out", ip.to_str().unwrap(), "--in-process"],
@@ -246,4 +255,68 @@ fn the_launchers_verbosity_reaches_its_children() {
     assert!(log(&loud, "world-sim.log").contains("world-sim: completed at t = 22.0 s"));
     assert!(!log(&quiet, "agent-1.log").contains("debug:"));
     assert!(!log(&quiet, "world-sim.log").contains("completed at"), "-q keeps only warnings and errors");
+}
+
+#[test]
+fn agents_that_subscribe_to_no_cell_fetch_what_they_hear_and_fly_the_same() {
+    // Every broadcast a Sense names comes from world-sim then, none from a cell key: the flight
+    // is the in-process one all the same.
+    let dir = scratch("fetch-only");
+    let (port, out, ip) = (free_port(), dir.join("mp"), dir.join("ip"));
+    let id = format!("fetch{port}");
+    let mut world = urban_world(&id, &out, &dir, &["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"]);
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let _agents = urban_agents(&id, &dir, &["-e", &endpoint, "--no-multicast-scouting", "--fetch-only"]);
+    let reader = wait_for_time(&mut world, 0.0);
+    let status = finish(&mut world, reader, Duration::from_secs(240));
+    assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(dir.join("world-sim.log")).unwrap());
+    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert_eq!(m.agents.len(), 5);
+    for a in &m.agents {
+        let k = a.keys;
+        assert!(k.named > 0 && k.fetched == k.named && k.received == 0 && k.declared == 0, "UAV {}: {k:?}", a.uav);
+    }
+    let o = launcher(
+        &["--uavs", "5", "configs/urban.toml", "--in-process", "--no-record", "--out", ip.to_str().unwrap()],
+        Duration::from_secs(300),
+    );
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(comparable(metrics(&out)), comparable(metrics(&ip)));
+    assert_eq!(std::fs::read(out.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+}
+
+#[test]
+fn an_agent_receives_what_is_said_near_it_not_across_the_swarm() {
+    // The crossing twice, a kilometre apart: each agent's cell subscriptions bring the plans of
+    // its own three, none of the other three's, and the flight is the in-process one.
+    let dir = scratch("cells-apart");
+    let mut text = SHORT.replace("Two UAVs head-on and a third crossing, 20 s.", "Two crossings 1 km apart.");
+    for (id, x, x_goal, y, y_goal) in
+        [(4, 1000.0, 1060.0, 0.0, 0.0), (5, 1060.0, 1000.0, 0.0, 0.0), (6, 1030.0, 1030.0, -30.0, 30.0)]
+    {
+        text.push_str(&format!(
+            "\n[[uav]]\nid = {id}\nstart = [{x}, {y}, -20.0]\n[[uav.task]]\nkind = \"waypoint\"\nposition = [{x_goal}, {y_goal}, -20.0]\nvelocity = [0.0, 0.0, 0.0]\ntime = 20.0\n"
+        ));
+    }
+    let cfg = dir.join("apart.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let (mp, ip) = (dir.join("mp"), dir.join("ip"));
+    for (out, extra) in [(&mp, None), (&ip, Some("--in-process"))] {
+        let mut args = vec![cfg.to_str().unwrap(), "--no-record", "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = launcher(&args, Duration::from_secs(120));
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let m = app::store::read_metrics(&mp.join("metrics.json")).unwrap();
+    assert_eq!(m.agents.len(), 6);
+    let put = |group: &[u32], but: u32| -> u64 {
+        m.agents.iter().filter(|a| group.contains(&a.uav) && a.uav != but).map(|a| a.keys.put).sum()
+    };
+    for a in &m.agents {
+        let group: &[u32] = if a.uav <= 3 { &[1, 2, 3] } else { &[4, 5, 6] };
+        let k = a.keys;
+        assert!(k.received > 0 && k.received <= put(group, a.uav), "UAV {}: {k:?}", a.uav);
+    }
+    assert_eq!(comparable(metrics(&mp)), comparable(metrics(&ip)));
+    assert_eq!(std::fs::read(mp.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
 }

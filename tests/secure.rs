@@ -97,18 +97,18 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
         plain.insert_json5("transport/unicast/open_timeout", "2000").unwrap();
         assert!(zenoh::open(plain).await.is_err(), "a plain TCP session connected to the TLS router");
     });
-    // UAV 2's credentials hear UAV 2's own sense key, which carries what its radio heard (UAV 3's
-    // plans among it), but not UAV 3's, and cannot speak for UAV 3.
-    let heard = std::sync::Arc::new(std::sync::Mutex::new(None::<(u64, Broadcast)>));
+    // UAV 2's credentials hear UAV 2's own sense key and the cell keys (where UAV 3's plans go
+    // out, as a radio's to any receiver), but not UAV 3's sense key, and cannot speak for UAV 3.
+    let heard = std::sync::Arc::new(std::sync::Mutex::new(None::<(f64, Broadcast)>));
     let overheard = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
     let _subs = rt.block_on(async {
         let keep = heard.clone();
-        let own = spy
-            .declare_subscriber(format!("tauswarm/{id}/sense/2"))
+        let cells = spy
+            .declare_subscriber(format!("tauswarm/{id}/plan/*/*/*/*"))
             .callback(move |s| {
-                let Ok(Envelope { body: Body::Sense(sense), .. }) = decode(&s.payload().to_bytes()) else { return };
-                if let Some(b) = sense.heard.iter().find(|b| b.sender() == 3) {
-                    *keep.lock().unwrap() = Some((sense.step, b.clone()));
+                let Ok(Envelope { body: Body::Say(b), .. }) = decode(&s.payload().to_bytes()) else { return };
+                if b.sender() == 3 {
+                    *keep.lock().unwrap() = Some((b.t(), b));
                 }
             })
             .await
@@ -121,14 +121,16 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
             })
             .await
             .unwrap();
-        (own, other)
+        (cells, other)
     });
     let config = certs.join("agent-{u}.json5").display().to_string();
     let _agents = urban_agents(&id, &dir, &["-c", &config]);
     let reader = wait_for_time(&mut world, 40.0);
-    let (step, plan3) = heard.lock().unwrap().clone().expect("UAV 2's certificate hears its own radio");
+    let (t3, plan3) = heard.lock().unwrap().clone().expect("UAV 2's certificate hears the cell keys");
+    let step = (t3 * 10.0).round() as u64;
     assert_eq!(overheard.load(std::sync::atomic::Ordering::SeqCst), 0, "UAV 2's certificate heard UAV 3's sense key");
     let Broadcast::Plan(plan3) = plan3 else { panic!("tau-G broadcasts plans") };
+    let at3 = plan3.position;
     rt.block_on(async {
         // Well-formed, newest-numbered, plausibly dated: believed if it got through. Each goes
         // twice, so that a delivered one shows as a duplicate at least.
@@ -138,10 +140,16 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
             sender: Sender::Uav(3),
             seq: u64::MAX - 1,
             t: 40.0,
-            body: Body::Done(proto::Done { id: 3, step: step + 1, outcome }),
+            body: Body::Done(proto::Done { id: 3, step: step + 1, outcome, keys: proto::CellKeys::default() }),
         };
         for key in ["done/3", "sense/1", "control", "done/3", "sense/1", "control"] {
             spy.put(format!("tauswarm/{id}/{key}"), proto::encode(&forged)).await.unwrap();
+        }
+        // Garbage on UAV 3's cell keys around it: counted as malformed by whoever got it.
+        let range = 40.0;
+        for cell in proto::Cell::around(at3, range, range) {
+            let key = proto::Keys::new(&id).unwrap().plan(cell, 3);
+            spy.put(key, b"forged".to_vec()).await.unwrap();
         }
         let _ = spy.close().await;
     });

@@ -5,6 +5,7 @@ use std::fmt;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -13,8 +14,9 @@ use app::door::{Door, Refused};
 use app::log::Repeats;
 use app::show::Show;
 use app::{cli, net, store};
+use brain::{Broadcast, Shared};
 use clap::{Parser, ValueEnum};
-use proto::{Body, Channel, Control, Keys, Sender, Sense, Stamp};
+use proto::{Body, CellKeys, Channel, Control, Fetch, Heard, Kept, Keys, Said, Sender, Sense, Stamp};
 use results::{AgentEntry, RunMode};
 use tokio::sync::mpsc;
 use tracing::{error, info, warn};
@@ -218,7 +220,14 @@ async fn run(args: Args) -> Result<ExitCode> {
     net.shutdown(ls.time(), reason).await;
     let mission = ls.world().mission().clone();
     let mut result = ls.finish(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
-    result.metrics.agents = fleet.pids.iter().map(|(&uav, &pid)| AgentEntry { uav, pid, peak_rss_mb: None }).collect();
+    result.metrics.agents = fleet
+        .pids
+        .iter()
+        .map(|(&uav, &pid)| {
+            let keys = fleet.index.get(&uav).map(|&i| fleet.keys[i]).unwrap_or_default();
+            AgentEntry { uav, pid, peak_rss_mb: None, keys }
+        })
+        .collect();
     result.metrics.startup_s = Some(startup);
     result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
     let m = &result.metrics;
@@ -252,6 +261,8 @@ struct Net {
     stamp: Stamp,
     /// Refuses malformed, replayed, duplicated, mismatched and future messages on `done/*`.
     door: Door,
+    /// The broadcasts the `Sense`s named lately, for the agents that fetch one.
+    named: BTreeMap<(u32, u64), Arc<Shared>>,
 }
 
 impl Net {
@@ -301,7 +312,16 @@ impl Net {
             rx,
             stamp: Stamp::new(&args.mission_id, Sender::World, app::clock::first_sequence()),
             door: Door::new(keys, &args.mission_id),
+            named: BTreeMap::new(),
         })
+    }
+
+    /// Answers agent `i`'s fetch with what the `Sense`s named of it, in the order asked.
+    async fn answer(&mut self, i: usize, fetch: Fetch, t: f64) -> Result<()> {
+        let broadcasts =
+            fetch.wanted.iter().filter_map(|said| self.named.get(&said.key())).map(|b| b.broadcast().clone()).collect();
+        let bytes = self.stamp.seal(t, Body::Kept(Kept { step: fetch.step, broadcasts }));
+        net::put(&self.sense[i], bytes).await
     }
 
     /// Tells every agent the mission is over (best effort: a gone agent cannot hear it).
@@ -338,13 +358,16 @@ struct Fleet {
     failures: Vec<u32>,
     /// Each UAV's agent process (the latest, after a rejoin).
     pids: BTreeMap<u32, u32>,
+    /// What each agent did on the cell keys, summed over its `Done`s.
+    keys: Vec<CellKeys>,
 }
 
 impl Fleet {
     fn new(ids: Vec<u32>) -> Fleet {
         let index = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
         let alive = (0..ids.len()).collect();
-        Fleet { ids, index, alive, failures: Vec::new(), pids: BTreeMap::new() }
+        let keys = vec![CellKeys::default(); ids.len()];
+        Fleet { ids, index, alive, failures: Vec::new(), pids: BTreeMap::new(), keys }
     }
 
     /// Its vehicle holds its position from now on.
@@ -401,14 +424,32 @@ async fn wait_ready(
     Ok((pids, None))
 }
 
-/// Sends each live agent what its UAV senses now and what its radio heard.
+/// How long world-sim keeps a named broadcast for a fetch after no `Sense` can name it any more,
+/// s: in real time an agent may fetch for an instant it skipped to.
+const KEEP_NAMED: f64 = 2.0;
+
+/// Sends each live agent what its UAV senses now and what its radio heard: by name what the
+/// senders put on their cell keys, whole what the radio made (hand-overs, gone notices).
 async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet) -> Result<()> {
     let (step, last) = (ls.instant(), ls.is_last_instant());
     let mut sensed = ls.sense_all();
-    for &i in &fleet.alive {
+    let heard_all: Vec<(usize, Vec<Arc<Shared>>)> = fleet.alive.iter().map(|&i| (i, ls.heard(i))).collect();
+    let named_since = ls.heard_since();
+    net.named.retain(|&(_, bits), _| f64::from_bits(bits) >= named_since - KEEP_NAMED);
+    for (i, heard) in heard_all {
         let own = sensed.get_mut(i).and_then(Option::take).unwrap_or_else(|| ls.sense(i));
-        let heard = ls.heard(i).iter().map(|b| b.broadcast().clone()).collect();
-        let msg = Sense { step, sensed: own, heard, rebroadcast: ls.rebroadcast(), last };
+        let heard = heard
+            .into_iter()
+            .map(|b| {
+                if b.handed_over() || matches!(b.broadcast(), Broadcast::Gone { .. }) {
+                    return Heard::Carried(b.broadcast().clone());
+                }
+                let said = Said::of(b.broadcast());
+                net.named.entry(said.key()).or_insert(b);
+                Heard::Said(said)
+            })
+            .collect();
+        let msg = Sense { step, sensed: own, heard, named_since, rebroadcast: ls.rebroadcast(), last };
         let bytes = net.stamp.seal(ls.time(), Body::Sense(msg));
         net::put(&net.sense[i], bytes).await?;
     }
@@ -441,7 +482,16 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
                     if let Some(&i) = fleet.index.get(&d.id)
                         && waiting.remove(&i)
                     {
+                        fleet.keys[i] += d.keys;
                         answers.on_time.insert(i, d);
+                    }
+                }
+                Some(Body::Fetch(f)) => {
+                    if let Some(&i) = fleet.index.get(&f.id)
+                        && fleet.alive.contains(&i)
+                        && let Err(e) = net.answer(i, f, t).await
+                    {
+                        warn!(uav = fleet.ids[i], t, "could not answer agent {}'s fetch: {e}", fleet.ids[i]);
                     }
                 }
                 Some(Body::Ready(r)) => {
@@ -462,6 +512,7 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
                     if let Some(&i) = fleet.index.get(&d.id)
                         && fleet.alive.contains(&i)
                     {
+                        fleet.keys[i] += d.keys;
                         answers.late.push((i, d));
                     }
                 }

@@ -187,6 +187,17 @@ pub async fn put(publisher: &zenoh::pubsub::Publisher<'_>, payload: Vec<u8>) -> 
     publisher.put(payload).await.or_anyhow().with_context(|| format!("putting on {}", publisher.key_expr()))
 }
 
+/// Puts `payload` on `key` without a publisher (a key used for a while only, as a UAV's cell's),
+/// blocking rather than dropping as `publisher`'s do.
+pub async fn put_on(session: &zenoh::Session, key: String, payload: Vec<u8>) -> Result<()> {
+    session
+        .put(key.clone(), payload)
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .await
+        .or_anyhow()
+        .with_context(|| format!("putting on {key}"))
+}
+
 /// A liveliness token on `key`: the others see this program as alive while it is held.
 pub async fn token(session: &zenoh::Session, key: String) -> Result<zenoh::liveliness::LivelinessToken> {
     session.liveliness().declare_token(key.clone()).await.or_anyhow().with_context(|| format!("declaring {key}"))

@@ -138,8 +138,9 @@ struct ZenohConfig {
 }
 
 /// The rules under which UAV `id`'s agent may talk to the router: put on its own `done` and
-/// `alive` keys, hear what it needs (its `sense`, which carries what its radio heard, `control`,
-/// world-sim's liveliness), and nothing else.
+/// `alive` keys and on its own id in any cell (`plan/<x>/<y>/<z>/<id>`), hear what it needs
+/// (its `sense`, which names what its radio heard, every cell, as a radio's broadcast reaches
+/// any receiver, `control`, world-sim's liveliness), and nothing else.
 fn uav_rules(id: u32) -> Vec<Rule> {
     let rule = |what: &str, messages: Vec<&'static str>, flow: &'static str, keys: Vec<String>| Rule {
         id: format!("uav-{id}-{what}"),
@@ -148,10 +149,11 @@ fn uav_rules(id: u32) -> Vec<Rule> {
         permission: "allow",
         key_exprs: keys,
     };
-    let own = vec![key(&format!("done/{id}"))];
-    let hears = vec![key(&format!("sense/{id}")), key("control")];
+    let own = vec![key(&format!("done/{id}")), key(&format!("plan/*/*/*/{id}"))];
+    let cells = key("plan/*/*/*/*");
+    let hears = vec![key(&format!("sense/{id}")), key("control"), cells.clone()];
     vec![
-        rule("says", vec!["put"], "ingress", own.clone()),
+        rule("says", vec!["put"], "ingress", own),
         rule("lives", vec!["liveliness_token"], "ingress", vec![key(&format!("alive/{id}"))]),
         rule("listens", vec!["declare_subscriber"], "ingress", hears.clone()),
         rule("watches", vec!["declare_liveliness_subscriber", "liveliness_query"], "ingress", vec![key("alive/world")]),
@@ -159,7 +161,7 @@ fn uav_rules(id: u32) -> Vec<Rule> {
         rule("sees", vec!["liveliness_token", "reply"], "egress", vec![key("alive/world")]),
         // The router tells the agent who listens to its keys, so that its publisher sends: the
         // subscription is world-sim's `done/*`, wider than its own key.
-        rule("is-heard", vec!["declare_subscriber"], "egress", vec![key("done/*")]),
+        rule("is-heard", vec!["declare_subscriber"], "egress", vec![key("done/*"), cells]),
     ]
 }
 

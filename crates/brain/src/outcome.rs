@@ -17,15 +17,23 @@ use serde::{Deserialize, Serialize};
 pub struct Shared {
     broadcast: Broadcast,
     rebuilt: Arc<Rebuilt>,
+    /// Sent again by the radio ([`Shared::restamped`]), not as its sender put it.
+    handed_over: bool,
 }
 
 impl Shared {
     pub fn new(broadcast: Broadcast) -> Shared {
-        Shared { broadcast, rebuilt: Arc::default() }
+        Shared { broadcast, rebuilt: Arc::default(), handed_over: false }
     }
 
     pub fn broadcast(&self) -> &Broadcast {
         &self.broadcast
+    }
+
+    /// Whether the radio made this one ([`Shared::restamped`]) rather than its sender: across
+    /// processes it travels whole, as no sender put it on a key.
+    pub fn handed_over(&self) -> bool {
+        self.handed_over
     }
 
     /// The same plan as the sender would send it again at `t` from `position` (what a radio hands
@@ -34,7 +42,7 @@ impl Shared {
     pub fn restamped(&self, t: f64, position: [f64; 3]) -> Option<Shared> {
         let Broadcast::Plan(msg) = &self.broadcast else { return None };
         let broadcast = Broadcast::Plan(PlanMessage { t, position, ..msg.clone() });
-        Some(Shared { broadcast, rebuilt: Arc::clone(&self.rebuilt) })
+        Some(Shared { broadcast, rebuilt: Arc::clone(&self.rebuilt), handed_over: true })
     }
 }
 

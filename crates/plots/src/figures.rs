@@ -815,6 +815,7 @@ pub(crate) fn scale<DB: DrawingBackend>(root: &Area<DB>, points: &[results::scal
     let heard: Vec<Curve> = vec![
         ("heard, in process".into(), ip, by_mode(RunMode::InProcess, |p| Some(p.heard_per_agent))),
         ("sent, in process".into(), color(2), by_mode(RunMode::InProcess, |p| Some(p.sent_per_agent))),
+        ("on cell keys, processes".into(), mp, by_mode(RunMode::MultiProcess, |p| p.on_cell_keys_per_agent)),
     ];
     let memory: Vec<Curve> = vec![
         ("world, in process".into(), ip, by_mode(RunMode::InProcess, |p| p.world_peak_rss_mb)),

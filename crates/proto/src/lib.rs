@@ -13,14 +13,16 @@ use std::collections::BTreeMap;
 
 use brain::{Broadcast, Outcome, Rejected, Sensed};
 use planner::Rebroadcast;
+pub use results::CellKeys;
 use serde::{Deserialize, Serialize};
 
 /// Bumped whenever a message changes shape (2: `Sense` carries `Sensed`, `Done` an `Outcome`;
 /// 3: `Sensed` carries the bodies seen, outcomes the unresolved and unmet reports; 4: outcomes
 /// carry the tick's time; 5: the DMPC's miss reasons; 6: every body travels in an `Envelope`;
 /// 7: world-sim is the radio: a `Sense` carries the broadcasts heard, no agent puts on `plan/*`;
-/// 8: a `Sense` says how to rebroadcast, the radio hands plans over and says who is gone).
-pub const PROTOCOL_VERSION: u16 = 8;
+/// 8: a `Sense` says how to rebroadcast, the radio hands plans over and says who is gone;
+/// 9: broadcasts go on cell keys, a `Sense` names them (`Heard`), `Fetch` and `Kept`).
+pub const PROTOCOL_VERSION: u16 = 9;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,13 +32,47 @@ pub struct Sense {
     /// The planner's input, as the in-process runner passes it.
     pub sensed: Sensed,
     /// The broadcasts this UAV's radio heard since the previous instant (the channel model
-    /// decides which, and when: see `world::Radio`), in sender order.
-    pub heard: Vec<Broadcast>,
+    /// decides which, and when: see `world::Radio`), in sender order: named where the sender put
+    /// them on its cell key, carried whole otherwise.
+    pub heard: Vec<Heard>,
+    /// No later `Sense` names a broadcast sent before this time, s: older puts can be let go.
+    pub named_since: f64,
     /// How the planner broadcasts its plan again on world-sim's radio (a lossy one needs the
     /// plan in force every sampling instant): the same as the in-process runner tells it.
     pub rebroadcast: Rebroadcast,
     /// The instant's plans are the last: the mission ends after this instant.
     pub last: bool,
+}
+
+/// One broadcast a UAV put on its cell key: the sender and the instant it is dated.
+///
+/// A sender broadcasts at most once an instant, so this names it; the receiver matches the
+/// time bit for bit (both sides have it from the same `Sensed`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Said {
+    pub from: u32,
+    pub t: f64,
+}
+
+impl Said {
+    pub fn of(broadcast: &Broadcast) -> Said {
+        Said { from: broadcast.sender(), t: broadcast.t() }
+    }
+
+    /// An exact key for maps: the time's bits.
+    pub fn key(&self) -> (u32, u64) {
+        (self.from, self.t.to_bits())
+    }
+}
+
+/// One broadcast a `Sense` says the UAV heard.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Heard {
+    /// What the sender put on its cell key: the agent has it from its subscriptions, or fetches
+    /// it from world-sim (`Fetch`).
+    Said(Said),
+    /// Carried whole: a plan the radio hands over (sent again, restamped), a `Gone` notice.
+    Carried(Broadcast),
 }
 
 /// An agent's outcome of one instant, to world-sim.
@@ -46,6 +82,24 @@ pub struct Done {
     pub step: u64,
     /// Exactly what the in-process runner would apply; its broadcast goes on world-sim's radio.
     pub outcome: Outcome,
+    /// What the agent did on the cell keys since its previous `Done`.
+    pub keys: CellKeys,
+}
+
+/// An agent asks world-sim for broadcasts its `Sense` of instant `step` named that its
+/// subscriptions did not bring (a cell it had not subscribed yet, a reordering).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fetch {
+    pub id: u32,
+    pub step: u64,
+    pub wanted: Vec<Said>,
+}
+
+/// World-sim's answer to a `Fetch`: those of the wanted broadcasts it still keeps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Kept {
+    pub step: u64,
+    pub broadcasts: Vec<Broadcast>,
 }
 
 /// An agent is up and subscribed.
@@ -71,6 +125,10 @@ pub enum Body {
     Done(Done),
     Ready(Ready),
     Control(Control),
+    /// A plan or a DMPC prediction, on the sender's cell key.
+    Say(Broadcast),
+    Fetch(Fetch),
+    Kept(Kept),
 }
 
 /// Why a payload was dropped.
@@ -166,6 +224,8 @@ pub enum Channel {
     Done,
     /// `control`: world-sim to everyone.
     Control,
+    /// `plan/<x>/<y>/<z>/<uav>`: one UAV to those subscribed to its cell.
+    Plan,
 }
 
 impl Channel {
@@ -173,16 +233,19 @@ impl Channel {
     fn owner(self, key_uav: Option<u32>) -> Option<Sender> {
         match self {
             Channel::Sense | Channel::Control => Some(Sender::World),
-            Channel::Done => key_uav.map(Sender::Uav),
+            Channel::Done | Channel::Plan => key_uav.map(Sender::Uav),
         }
     }
 
     /// The bodies that belong on this channel, and the UAV id a body names (if any).
     fn carries(self, body: &Body) -> Option<Option<u32>> {
         match (self, body) {
-            (Channel::Sense, Body::Sense(_)) | (Channel::Control, Body::Control(_)) => Some(None),
+            (Channel::Sense, Body::Sense(_) | Body::Kept(_)) | (Channel::Control, Body::Control(_)) => Some(None),
             (Channel::Done, Body::Done(d)) => Some(Some(d.id)),
             (Channel::Done, Body::Ready(r)) => Some(Some(r.id)),
+            (Channel::Done, Body::Fetch(f)) => Some(Some(f.id)),
+            // Nobody says another is gone: that is the network's liveliness, through world-sim.
+            (Channel::Plan, Body::Say(b @ (Broadcast::Plan(_) | Broadcast::Prediction(_)))) => Some(Some(b.sender())),
             _ => None,
         }
     }
@@ -248,6 +311,11 @@ impl Gate {
         // NaN is no time at all: refused with the future.
         if envelope.t.is_nan() || envelope.t > latest {
             return Err(Reject::Future);
+        }
+        // A put on a cell key counts only once world-sim names it, and its sender moves across
+        // keys whose order Zenoh does not keep: a replay there names nothing new.
+        if channel == Channel::Plan {
+            return Ok(());
         }
         match self.last.get(&(owner, channel)) {
             Some(&last) if envelope.seq < last => return Err(Reject::Stale),
@@ -318,15 +386,130 @@ impl Keys {
         format!("{}/alive/*", self.root)
     }
 
+    /// Where UAV `id` says what it says while in `cell`.
+    pub fn plan(&self, cell: Cell, id: u32) -> String {
+        format!("{}/plan/{}/{}/{}/{id}", self.root, cell.x, cell.y, cell.z)
+    }
+
+    /// Everything said in `column`'s cells, at any height.
+    pub fn plans_in(&self, column: Column) -> String {
+        format!("{}/plan/{}/{}/*/*", self.root, column.x, column.y)
+    }
+
     /// The UAV id at the end of a key of this mission, e.g. `.../done/3` → 3.
     pub fn uav_of(&self, key: &str) -> Option<u32> {
         key.strip_prefix(&self.root)?.rsplit('/').next()?.parse().ok()
     }
 }
 
+/// A cube of space, the radio's range on a side (`plan/<x>/<y>/<z>/<uav>`): a UAV says what it
+/// says on its cell's key and listens to the cells a sender within range can be in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Cell {
+    pub x: i32,
+    pub y: i32,
+    pub z: i32,
+}
+
+impl Cell {
+    /// The cell holding `p` (NED, m) for cells of `size` m; None where `p` is not finite or lies
+    /// beyond the cells' numbering (2^31 cells out), or `size` is not a positive length.
+    pub fn of(p: [f64; 3], size: f64) -> Option<Cell> {
+        if !(size > 0.0 && size.is_finite()) {
+            return None;
+        }
+        let index = |v: f64| {
+            let c = (v / size).floor();
+            (c.is_finite() && c >= f64::from(i32::MIN) && c <= f64::from(i32::MAX)).then_some(c as i32)
+        };
+        Some(Cell { x: index(p[0])?, y: index(p[1])?, z: index(p[2])? })
+    }
+
+    /// Every cell meeting the cube of half-side `reach` around `p`, in order; empty where `p` has
+    /// no cell.
+    pub fn around(p: [f64; 3], reach: f64, size: f64) -> Vec<Cell> {
+        let (Some(lo), Some(hi)) = (Cell::of(p.map(|v| v - reach), size), Cell::of(p.map(|v| v + reach), size)) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for x in lo.x..=hi.x {
+            for y in lo.y..=hi.y {
+                for z in lo.z..=hi.z {
+                    out.push(Cell { x, y, z });
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether this cell meets the cube of half-side `reach` around `p`.
+    pub fn meets(&self, p: [f64; 3], reach: f64, size: f64) -> bool {
+        meets(self.x, p[0], reach, size) && meets(self.y, p[1], reach, size) && meets(self.z, p[2], reach, size)
+    }
+}
+
+/// Whether cell index `c` of side `size` meets [v - reach, v + reach] on one axis.
+fn meets(c: i32, v: f64, reach: f64, size: f64) -> bool {
+    let lo = f64::from(c) * size;
+    v + reach >= lo && v - reach < lo + size
+}
+
+/// The cells above one another at (x, y): what an agent subscribes to (`plan/<x>/<y>/*/*`).
+///
+/// UAVs fly within a few hundred metres of the ground, a few cells high at most: a column per
+/// subscription declares a third as often as a cell would, and hears little more.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Column {
+    pub x: i32,
+    pub y: i32,
+}
+
+impl Column {
+    /// Every column meeting the square of half-side `reach` around `p` (its x and y), in order;
+    /// empty where `p` has no cell.
+    pub fn around(p: [f64; 3], reach: f64, size: f64) -> Vec<Column> {
+        let mut out: Vec<Column> =
+            Cell::around([p[0], p[1], 0.0], reach, size).into_iter().map(|c| Column { x: c.x, y: c.y }).collect();
+        out.dedup();
+        out
+    }
+
+    /// Whether this column meets the square of half-side `reach` around `p`.
+    pub fn meets(&self, p: [f64; 3], reach: f64, size: f64) -> bool {
+        meets(self.x, p[0], reach, size) && meets(self.y, p[1], reach, size)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cell_holds_its_points_and_its_neighbourhood_is_the_cells_a_cube_meets() {
+        assert_eq!(Cell::of([0.0, -0.1, 59.9], 30.0), Some(Cell { x: 0, y: -1, z: 1 }));
+        assert_eq!(Cell::of([f64::NAN, 0.0, 0.0], 30.0), None);
+        assert_eq!(Cell::of([1e300, 0.0, 0.0], 30.0), None);
+        assert_eq!(Cell::of([0.0; 3], 0.0), None);
+        let around = Cell::around([15.0, 15.0, 15.0], 30.0, 30.0);
+        assert_eq!(around.len(), 27);
+        assert!(around.iter().all(|c| c.meets([15.0, 15.0, 15.0], 30.0, 30.0)));
+        assert!(!Cell { x: 2, y: 0, z: 0 }.meets([15.0, 15.0, 15.0], 30.0, 30.0));
+        // Every point within the reach lies in a cell of the neighbourhood.
+        for (i, d) in [[29.0, 0.0, 0.0], [-20.0, 20.0, -20.0], [0.0, -29.9, 5.0]].iter().enumerate() {
+            let q = [15.0 + d[0], 15.0 + d[1], 15.0 + d[2]];
+            assert!(around.contains(&Cell::of(q, 30.0).unwrap()), "point {i}");
+        }
+        let columns = Column::around([15.0, 15.0, 15.0], 30.0, 30.0);
+        assert_eq!(columns.len(), 9);
+        assert!(around.iter().all(|c| columns.contains(&Column { x: c.x, y: c.y })));
+        assert!(columns.iter().all(|c| c.meets([15.0, 15.0, 1e4], 30.0, 30.0)));
+        assert!(!Column { x: 0, y: 2 }.meets([15.0, 15.0, 15.0], 30.0, 30.0));
+        let k = Keys::new("m").unwrap();
+        let c = Cell { x: -1, y: 2, z: 0 };
+        assert_eq!(k.plan(c, 7), "tauswarm/m/plan/-1/2/0/7");
+        assert_eq!(k.plans_in(Column { x: -1, y: 2 }), "tauswarm/m/plan/-1/2/*/*");
+        assert_eq!(k.uav_of(&k.plan(c, 7)), Some(7));
+    }
 
     #[test]
     fn keys_are_namespaced_and_ids_parse() {

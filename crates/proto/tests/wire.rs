@@ -3,7 +3,7 @@
 
 mod samples;
 
-use brain::{Outcome, Rejected, Sensed};
+use brain::{Broadcast, Outcome, Rejected, Sensed};
 use glam::DVec3;
 use proto::{
     Body, Channel, Control, DecodeError, Done, Envelope, Gate, PROTOCOL_VERSION, Ready, Reject, Sender, Sense, Stamp,
@@ -48,8 +48,18 @@ fn garbage_is_an_error_not_a_panic() {
     }
 }
 
+fn say(id: u32) -> Body {
+    Body::Say(Broadcast::Plan(planner::PlanMessage {
+        id,
+        version: 1,
+        t: 0.1,
+        position: [0.0; 3],
+        segments: Vec::new(),
+    }))
+}
+
 fn done_of(id: u32, step: u64) -> Body {
-    Body::Done(Done { id, step, outcome: Outcome::default() })
+    Body::Done(Done { id, step, outcome: Outcome::default(), keys: Default::default() })
 }
 
 #[test]
@@ -95,6 +105,11 @@ fn the_gate_refuses_what_does_not_belong() {
         (Channel::Done, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Ready(Ready { id: 2, pid: 1 }))),
         (Channel::Control, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Control(Control::Start))),
         (Channel::Sense, Some(1), msg("urban-7", Sender::Uav(1), 0.1, Body::Control(Control::Start))),
+        // On a cell key: another's plan, a gone notice (only world-sim says who is gone), a Done.
+        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(2), 0.1, say(3))),
+        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(2), 0.1, Body::Say(Broadcast::Gone { id: 2, t: 0.1 }))),
+        (Channel::Plan, Some(2), msg("urban-7", Sender::Uav(2), 0.1, done_of(2, 1))),
+        (Channel::Sense, None, msg("urban-7", Sender::Uav(2), 0.1, say(2))),
     ] {
         assert_eq!(gate.admit(channel, key, &e, 1.0), Err(Reject::Mismatched), "{e:?}");
     }
@@ -103,6 +118,10 @@ fn the_gate_refuses_what_does_not_belong() {
         let e = msg("urban-7", Sender::Uav(2), t, done_of(2, 1));
         assert_eq!(gate.admit(Channel::Done, Some(2), &e, 1.0), Err(Reject::Future), "{t}");
     }
+    // A plan on its sender's cell key is taken, a replay too: only world-sim's naming counts.
+    let e = msg("urban-7", Sender::Uav(2), 0.1, say(2));
+    assert_eq!(gate.admit(Channel::Plan, Some(2), &e, 1.0), Ok(()));
+    assert_eq!(gate.admit(Channel::Plan, Some(2), &e, 1.0), Ok(()));
     // None of the refusals moved the sequence: the real message is still taken.
     let e = msg("urban-7", Sender::World, 0.1, Body::Control(Control::Start));
     assert_eq!(gate.admit(Channel::Control, None, &e, 1.0), Ok(()));
@@ -117,5 +136,12 @@ fn the_gate_refuses_what_does_not_belong() {
 fn sense_body() -> Body {
     let sensed =
         Sensed { t: 0.1, p: DVec3::ZERO, v: DVec3::ZERO, target: None, points: Vec::new(), bodies: Vec::new() };
-    Body::Sense(Sense { step: 1, sensed, heard: Vec::new(), rebroadcast: planner::Rebroadcast::OnChange, last: false })
+    Body::Sense(Sense {
+        step: 1,
+        sensed,
+        heard: Vec::new(),
+        named_since: 0.0,
+        rebroadcast: planner::Rebroadcast::OnChange,
+        last: false,
+    })
 }

@@ -7,7 +7,8 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 12 added the
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 13 added what
+/// each agent did on the cell keys (`agents[].keys`). Version 12 added the
 /// radio's hand-overs and gone notices (`radio.handed_over`, `radio.gone_notices`). Version 9 added the
 /// radio's counts (`radio`). Version 5 added the
 /// planners' time on every tick (`planner_cpu`). Version 4 added the
@@ -17,7 +18,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 12;
+pub const SCHEMA_VERSION: u32 = 13;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -355,6 +356,32 @@ pub struct RadioCounts {
     pub gone_notices: u64,
 }
 
+/// What one agent did on the cell keys (`plan/<x>/<y>/<z>/<uav>`), as processes only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellKeys {
+    /// Broadcasts it put on its cell's key.
+    pub put: u64,
+    /// Broadcasts taken off the cells it subscribed to (its own radio decides which it hears).
+    pub received: u64,
+    /// Broadcasts its `Sense`s named (what its radio heard of the puts).
+    pub named: u64,
+    /// Of the named: fetched from world-sim, as its subscriptions had not brought them.
+    pub fetched: u64,
+    /// Cell subscriptions declared, the first ones and those on moving.
+    pub declared: u64,
+}
+
+impl std::ops::AddAssign for CellKeys {
+    fn add_assign(&mut self, o: CellKeys) {
+        self.put += o.put;
+        self.received += o.received;
+        self.named += o.named;
+        self.fetched += o.fetched;
+        self.declared += o.declared;
+    }
+}
+
 /// One UAV's agent process.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AgentEntry {
@@ -364,6 +391,9 @@ pub struct AgentEntry {
     /// /proc); None where world-sim ran without the launcher or the system does not say.
     #[serde(default)]
     pub peak_rss_mb: Option<f64>,
+    /// What it did on the cell keys, as its `Done`s reported it.
+    #[serde(default)]
+    pub keys: CellKeys,
 }
 
 /// Everything the project reports about one run (the `metrics.json` file).

@@ -18,6 +18,10 @@ pub struct ScalePoint {
     /// Broadcasts taken per agent over the run.
     pub heard_per_agent: f64,
     pub sent_per_agent: f64,
+    /// As processes: broadcasts taken off the cell keys per agent (what the subscriptions brought,
+    /// of which the radio let through `heard_per_agent`).
+    #[serde(default)]
+    pub on_cell_keys_per_agent: Option<f64>,
     /// As processes: world-sim's start to every agent ready, s.
     #[serde(default)]
     pub startup_s: Option<f64>,
@@ -49,6 +53,8 @@ impl ScalePoint {
             solve_p99_ms: m.local_solve_ms.p99,
             heard_per_agent: m.messages.received as f64 / n,
             sent_per_agent: m.messages.sent as f64 / n,
+            on_cell_keys_per_agent: (!m.agents.is_empty())
+                .then(|| m.agents.iter().map(|a| a.keys.received).sum::<u64>() as f64 / m.agents.len() as f64),
             startup_s: m.startup_s,
             world_peak_rss_mb: m.world_peak_rss_mb,
             agent_peak_rss_mb: m.agent_memory().map(|a| a.largest_mb),

@@ -123,6 +123,12 @@ impl Lockstep {
         self.radio.take_all(self.world.steps(), n, n >= PARALLEL_VEHICLES)
     }
 
+    /// No later instant hears a broadcast sent before this time, s (take it after this
+    /// instant's [`Lockstep::heard`]): a network's receivers can let older ones go.
+    pub fn heard_since(&self) -> f64 {
+        self.radio.oldest_in_flight().map_or(self.time(), |step| step as f64 * self.world.dt())
+    }
+
     /// From now on the lockstep keeps what a viewer needs between frames (`frame`).
     pub fn watch(&mut self) {
         if self.scene.is_none() {

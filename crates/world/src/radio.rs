@@ -255,6 +255,12 @@ impl Radio {
         taken.heard
     }
 
+    /// The sending step of the oldest broadcast still on its way to anyone: no later instant
+    /// hears one sent before it. None when nothing is on its way.
+    pub fn oldest_in_flight(&self) -> Option<u64> {
+        self.inboxes.iter().flat_map(|inbox| inbox.queue.iter().map(|f| f.sent)).min()
+    }
+
     /// UAV `to` stops listening (its agent is gone): what is on its way to it is dropped, and a
     /// restarted agent starts afresh.
     pub fn forget(&mut self, to: usize) {

@@ -7,7 +7,7 @@ use planner::{
     Conflict, DmpcSolve, DmpcTrack, Party, PlanMessage, PredictionMessage, Reason, Shape, SolveReport, TargetSeen,
     Unmet, UnmetReason, Unresolved, Violation,
 };
-use proto::{Body, Control, Done, Envelope, Ready, Sender, Sense};
+use proto::{Body, CellKeys, Control, Done, Envelope, Fetch, Heard, Kept, Ready, Said, Sender, Sense};
 use taug::TrajectoryParams;
 
 pub fn samples() -> Vec<Body> {
@@ -41,10 +41,11 @@ pub fn samples() -> Vec<Body> {
                 bodies: vec![planner::BodySeen { p: DVec3::splat(2.0), v: DVec3::X, radius: 0.5 }],
             },
             heard: vec![
-                Broadcast::Plan(plan.clone()),
-                Broadcast::Prediction(prediction.clone()),
-                Broadcast::Gone { id: 4, t: 0.6 },
+                Heard::Said(Said { from: 2, t: 0.6 }),
+                Heard::Carried(Broadcast::Plan(plan.clone())),
+                Heard::Carried(Broadcast::Gone { id: 4, t: 0.6 }),
             ],
+            named_since: 0.5,
             rebroadcast: planner::Rebroadcast::OnChange,
             last: false,
         }),
@@ -52,7 +53,7 @@ pub fn samples() -> Vec<Body> {
             id: 2,
             step: 7,
             outcome: Outcome {
-                fly: Some(Fly::Plan(plan)),
+                fly: Some(Fly::Plan(plan.clone())),
                 solves: vec![SolveSample {
                     uav: 2,
                     solve: Solve::Drho(SolveReport {
@@ -76,6 +77,7 @@ pub fn samples() -> Vec<Body> {
                 tick_ms: 0.6,
                 problems: Vec::new(),
             },
+            keys: CellKeys { put: 1, received: 2, named: 3, fetched: 4, declared: 5 },
         }),
         Body::Done(Done {
             id: 3,
@@ -90,7 +92,7 @@ pub fn samples() -> Vec<Body> {
                         inputs: vec![[0.5, 0.0, 0.0]; 3],
                         steps: 5,
                     },
-                    prediction,
+                    prediction: prediction.clone(),
                 }),
                 solves: vec![SolveSample {
                     uav: 3,
@@ -103,8 +105,13 @@ pub fn samples() -> Vec<Body> {
                 tick_ms: 0.2,
                 problems: Vec::new(),
             },
+            keys: CellKeys::default(),
         }),
-        Body::Done(Done { id: 4, step: 9, outcome: Outcome::default() }),
+        Body::Done(Done { id: 4, step: 9, outcome: Outcome::default(), keys: CellKeys::default() }),
+        Body::Say(Broadcast::Plan(plan.clone())),
+        Body::Say(Broadcast::Prediction(prediction.clone())),
+        Body::Fetch(Fetch { id: 2, step: 7, wanted: vec![Said { from: 3, t: 0.6 }] }),
+        Body::Kept(Kept { step: 7, broadcasts: vec![Broadcast::Plan(plan)] }),
         Body::Ready(Ready { id: 5, pid: 1234 }),
         Body::Control(Control::Start),
         Body::Control(Control::Shutdown { reason: "done".into() }),
@@ -116,7 +123,9 @@ pub fn sealed(body: Body) -> Envelope {
     let sender = match &body {
         Body::Done(d) => Sender::Uav(d.id),
         Body::Ready(r) => Sender::Uav(r.id),
-        Body::Sense(_) | Body::Control(_) => Sender::World,
+        Body::Fetch(f) => Sender::Uav(f.id),
+        Body::Say(b) => Sender::Uav(b.sender()),
+        Body::Sense(_) | Body::Control(_) | Body::Kept(_) => Sender::World,
     };
     Envelope { mission: "urban-7".into(), sender, seq: 1_765_000_000_000_000, t: 0.7, body }
 }
