@@ -47,10 +47,10 @@ struct Args {
     planning: Planning,
     #[command(flatten)]
     timeouts: Timeouts,
-    /// Subscribe to no cell: fetch every broadcast heard from world-sim (a check of the fetch
-    /// path; the flight is the same, the traffic is not).
+    /// Subscribe to no cell key: take what world-sim carries (`world-sim --plans-in-sense`) and
+    /// fetch the rest from it (a check of the fetch path: the flight is the same).
     #[arg(long)]
-    fetch_only: bool,
+    no_subscribe: bool,
     #[command(flatten)]
     zenoh: net::ZenohArgs,
     #[command(flatten)]
@@ -132,7 +132,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     let (net, rx) = Net::open(session, &keys, id).await?;
     let range = mission.config.comm.range_or(mission.config.params.r_comm);
     let margin = (0.25 * range).max(2.0 * mission.config.params.v_max / mission.config.physics.sense_rate);
-    let mut cells = Cells::new(range, margin, !args.fetch_only);
+    let mut cells = Cells::new(range, margin, !args.no_subscribe);
     // Listening before saying it is ready: the first instant's plans find the subscriptions.
     cells.follow(&net, &keys, mission.uavs[index].start.to_array()).await?;
     let mut agent = Agent {
@@ -219,7 +219,7 @@ struct Cells {
     /// Beyond the range, how far a sender may be and still be listened to, m: it covers a UAV's
     /// move in an instant and the sensors' error, on both sides.
     margin: f64,
-    /// False: subscribe to nothing, fetch everything (`--fetch-only`).
+    /// False: subscribe to nothing, fetch what is not carried (`--no-subscribe`).
     subscribe: bool,
     subscribed: BTreeMap<Column, Subscriber<()>>,
     /// The broadcasts to hand in when a `Sense` names them, by sender and date.

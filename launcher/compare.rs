@@ -380,6 +380,7 @@ fn fly_planners(
                 speed: None,
                 in_process: false,
                 secure: false,
+                plans_in_sense: false,
                 planning: Planning { planner, solver: None, seed },
                 comm: CommArgs::default(),
                 threads: None,

@@ -41,6 +41,10 @@ pub struct MissionArgs {
     /// configs are made in OUT/certs (see `launcher certs`).
     #[arg(long, conflicts_with = "in_process")]
     pub secure: bool,
+    /// As processes on one host: world-sim carries every plan a UAV heard in its Sense and the
+    /// agents subscribe to no cell key (fewer, larger messages; the same flight).
+    #[arg(long, conflicts_with = "in_process")]
+    pub plans_in_sense: bool,
     #[command(flatten)]
     pub planning: Planning,
     /// The radio between the UAVs, over the config's [comm] (in process and as processes alike).
@@ -272,6 +276,9 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     ];
     wargs.extend(zenoh_config("world-sim.json5"));
     wargs.extend(a.comm.to_args());
+    if a.plans_in_sense {
+        wargs.push("--plans-in-sense".into());
+    }
     wargs.extend(a.show.to_args());
     if let Some(n) = a.threads {
         wargs.extend(["--threads".into(), n.to_string()]);
@@ -303,6 +310,9 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         let mut args: Vec<String> =
             vec!["--id".into(), id.to_string(), config.display().to_string(), "-e".into(), endpoint.clone()];
         args.extend(common.iter().cloned());
+        if a.plans_in_sense {
+            args.push("--no-subscribe".into());
+        }
         args.extend(zenoh_config(&format!("agent-{id}.json5")));
         let child = Command::new(&agent_bin)
             .args(&args)

@@ -31,6 +31,10 @@ pub struct ScaleArgs {
     /// Where the configs, the runs, scale.json and scale.png/.svg go.
     #[arg(long, value_name = "DIR", default_value = "runs/scale")]
     pub out: PathBuf,
+    /// The process runs with world-sim carrying the plans in each Sense, no cell subscriptions
+    /// (`launcher --plans-in-sense`).
+    #[arg(long)]
+    pub plans_in_sense: bool,
     /// Fly nothing: draw the figure and print the table again from the scale.json in --out.
     #[arg(long)]
     pub replot: bool,
@@ -72,6 +76,7 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
             speed: None,
             in_process: false,
             secure: false,
+            plans_in_sense: a.plans_in_sense,
             planning: Planning { planner: app::choices::PlannerArg::Taug, solver: None, seed: None },
             comm: CommArgs::default(),
             threads: None,

@@ -266,7 +266,7 @@ fn agents_that_subscribe_to_no_cell_fetch_what_they_hear_and_fly_the_same() {
     let id = format!("fetch{port}");
     let mut world = urban_world(&id, &out, &dir, &["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"]);
     let endpoint = format!("tcp/127.0.0.1:{port}");
-    let _agents = urban_agents(&id, &dir, &["-e", &endpoint, "--no-multicast-scouting", "--fetch-only"]);
+    let _agents = urban_agents(&id, &dir, &["-e", &endpoint, "--no-multicast-scouting", "--no-subscribe"]);
     let reader = wait_for_time(&mut world, 0.0);
     let status = finish(&mut world, reader, Duration::from_secs(240));
     assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(dir.join("world-sim.log")).unwrap());
@@ -319,4 +319,33 @@ fn an_agent_receives_what_is_said_near_it_not_across_the_swarm() {
     }
     assert_eq!(comparable(metrics(&mp)), comparable(metrics(&ip)));
     assert_eq!(std::fs::read(mp.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+}
+
+#[test]
+fn plans_carried_in_the_sense_fly_the_same_with_no_cell_key_heard() {
+    // One host's shortcut: world-sim carries what each UAV heard, agents subscribe to nothing.
+    let dir = scratch("plans-in-sense");
+    let cfg = short_config(&dir);
+    let (mp, ip) = (dir.join("mp"), dir.join("ip"));
+    for (out, extra) in [(&mp, "--plans-in-sense"), (&ip, "--in-process")] {
+        let o = launcher(
+            &[cfg.to_str().unwrap(), "--no-record", "--out", out.to_str().unwrap(), extra],
+            Duration::from_secs(120),
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let m = app::store::read_metrics(&mp.join("metrics.json")).unwrap();
+    assert_eq!(m.agents.len(), 3);
+    for a in &m.agents {
+        let k = a.keys;
+        assert!(
+            k.put > 0 && k.received == 0 && k.named == 0 && k.fetched == 0 && k.declared == 0,
+            "UAV {}: {k:?}",
+            a.uav
+        );
+    }
+    assert_eq!(comparable(metrics(&mp)), comparable(metrics(&ip)));
+    assert_eq!(std::fs::read(mp.join("track.csv")).unwrap(), std::fs::read(ip.join("track.csv")).unwrap());
+    let o = launcher(&[cfg.to_str().unwrap(), "--plans-in-sense", "--in-process"], Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
 }

@@ -57,6 +57,11 @@ struct Args {
     /// The radio between the UAVs (world-sim is their radio), over the config's [comm].
     #[command(flatten)]
     comm: CommArgs,
+    /// Carry every broadcast a UAV heard whole in its Sense, rather than name those the senders
+    /// put on their cell keys (for agents run with `--no-subscribe` on one host: fewer, larger
+    /// messages; the same flight).
+    #[arg(long)]
+    plans_in_sense: bool,
     /// Threads for the vehicles of a physics step; default one per core (results do not depend on it).
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -180,7 +185,7 @@ async fn run(args: Args) -> Result<ExitCode> {
     while stop.is_none() {
         let t = ls.time();
         tracing::trace!(t, agents = fleet.alive.len(), "instant");
-        send_senses(&mut net, &mut ls, &fleet).await?;
+        send_senses(&mut net, &mut ls, &fleet, args.plans_in_sense).await?;
         let answers = gather(&mut net, &mut ls, &mut fleet, &args, &mut stop).await;
         apply(&mut ls, answers, &mut unbuildable);
         if let Some(frame) = ls.frame() {
@@ -430,7 +435,7 @@ const KEEP_NAMED: f64 = 2.0;
 
 /// Sends each live agent what its UAV senses now and what its radio heard: by name what the
 /// senders put on their cell keys, whole what the radio made (hand-overs, gone notices).
-async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet) -> Result<()> {
+async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet, carry: bool) -> Result<()> {
     let (step, last) = (ls.instant(), ls.is_last_instant());
     let mut sensed = ls.sense_all();
     let heard_all: Vec<(usize, Vec<Arc<Shared>>)> = fleet.alive.iter().map(|&i| (i, ls.heard(i))).collect();
@@ -441,7 +446,7 @@ async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet) -> Result<
         let heard = heard
             .into_iter()
             .map(|b| {
-                if b.handed_over() || matches!(b.broadcast(), Broadcast::Gone { .. }) {
+                if carry || b.handed_over() || matches!(b.broadcast(), Broadcast::Gone { .. }) {
                     return Heard::Carried(b.broadcast().clone());
                 }
                 let said = Said::of(b.broadcast());
