@@ -332,7 +332,8 @@ impl Gate {
 #[error("mission id {0:?}: use 1 to 64 of A-Z a-z 0-9 - _")]
 pub struct BadMissionId(pub String);
 
-/// The key expressions of one mission: `tauswarm/<mission>/<kind>/<uav>`.
+/// The key expressions of one mission: `tauswarm/<mission>/<kind>/<uav>`, and the cell keys
+/// `tauswarm/<mission>/plan/<x>/<y>/<z>/<uav>`.
 ///
 /// Namespaced so several missions (and parallel tests) share a Zenoh network without crosstalk.
 #[derive(Debug, Clone, PartialEq, Eq)]
