@@ -27,6 +27,13 @@ use crate::scene::SceneLog;
 use crate::world::{PARALLEL_VEHICLES, World, WorldError};
 
 /// A mission being flown in lockstep.
+/// When listeners were taken: the physics step and the count of agents lost and back by then.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Roster {
+    step: u64,
+    changes: u64,
+}
+
 #[derive(Debug)]
 pub struct Lockstep {
     world: World,
@@ -38,8 +45,10 @@ pub struct Lockstep {
     opts: RunOptions,
     failed: Vec<Option<f64>>,
     radio: Radio,
-    /// Where the UAVs listen at this instant, taken at its first broadcast.
-    listeners: Option<Listeners>,
+    /// Where the UAVs listen, taken at an instant's first broadcast, with when it was taken.
+    listeners: Option<(Roster, Listeners)>,
+    /// Counts the agents lost and back: who listens changes with them, not only with the step.
+    roster_changes: u64,
     /// What a viewer needs since its last frame, once someone watches.
     scene: Option<SceneLog>,
 }
@@ -66,6 +75,7 @@ impl Lockstep {
             failed: vec![None; n],
             radio,
             listeners: None,
+            roster_changes: 0,
             scene: None,
         })
     }
@@ -155,6 +165,24 @@ impl Lockstep {
     }
 
     /// Every UAV's true position, None for one whose agent is gone (it does not listen).
+    fn roster(&self) -> Roster {
+        Roster { step: self.world.steps(), changes: self.roster_changes }
+    }
+
+    /// Where the UAVs listen now: the kept ones if nothing moved and nobody was lost or came
+    /// back since they were taken, else taken afresh. Give them back with `keep_listeners`.
+    fn take_listeners(&mut self) -> Listeners {
+        let now = self.roster();
+        match self.listeners.take() {
+            Some((at, l)) if at == now => l,
+            _ => self.radio.listeners(self.positions()),
+        }
+    }
+
+    fn keep_listeners(&mut self, listeners: Listeners) {
+        self.listeners = Some((self.roster(), listeners));
+    }
+
     fn positions(&self) -> Vec<Option<DVec3>> {
         (0..self.world.len()).map(|j| self.failed[j].is_none().then(|| self.world.vehicle(j).state().p)).collect()
     }
@@ -182,12 +210,9 @@ impl Lockstep {
             }
             // What flies is what the others hear; a plan that does not rebuild does neither.
             if let (Some(b), Ok(())) = (outcome.broadcast(), &rebuilt) {
-                if self.listeners.is_none() {
-                    self.listeners = Some(self.radio.listeners(self.positions()));
-                }
-                if let Some(listeners) = &self.listeners {
-                    self.radio.send(self.world.steps(), i, &Arc::new(Shared::new(b)), listeners);
-                }
+                let listeners = self.take_listeners();
+                self.radio.send(self.world.steps(), i, &Arc::new(Shared::new(b)), &listeners);
+                self.keep_listeners(listeners);
             }
         }
         if rebuilt.is_err() {
@@ -210,7 +235,7 @@ impl Lockstep {
         }
         let t = self.world.time();
         self.failed[i] = Some(t);
-        self.listeners = None;
+        self.roster_changes += 1;
         self.radio.forget(i);
         let gone = Broadcast::Gone { id: self.world.mission().uavs[i].id, t };
         self.radio.gone(self.world.steps(), i, gone, self.world.len());
@@ -232,7 +257,7 @@ impl Lockstep {
     /// flies it instead of holding; until then it holds where it is.
     pub fn rejoin(&mut self, i: usize) {
         if self.failed[i].take().is_some() {
-            self.listeners = None;
+            self.roster_changes += 1;
             let (uav, t) = (self.world.mission().uavs[i].id, self.world.time());
             if let Some(f) = self.tally.failed.iter_mut().rev().find(|f| f.uav == uav) {
                 f.rejoined_s = Some(t);
@@ -275,17 +300,13 @@ impl Lockstep {
             return false;
         }
         // The UAVs that came into range of a sender hear its latest plan at the next instant.
-        let listeners = match self.listeners.take() {
-            Some(l) => l,
-            None => self.radio.listeners(self.positions()),
-        };
+        let listeners = self.take_listeners();
         let n = self.world.len();
         self.radio.hand_over(self.world.steps(), &listeners, n >= PARALLEL_VEHICLES);
         // To the next sensing instant, or the end if that comes first.
         let now = self.world.steps();
         let next = (now / self.sense_every + 1) * self.sense_every;
         let flown = self.world.fly(next.min(self.end_step) - now);
-        self.listeners = None;
         self.recorder.after_steps(self.world.mission(), &flown, self.world.dt());
         next <= self.end_step
     }
