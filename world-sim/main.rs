@@ -182,6 +182,8 @@ async fn run(args: Args) -> Result<ExitCode> {
     let mut next_progress = 0.0;
     let mut unbuildable = Repeats::default();
     let mut next_save = SAVE_EVERY;
+    // The partial track grows by what is new at each save.
+    let mut partial_track: Option<store::TrackWriter> = None;
     while stop.is_none() {
         let t = ls.time();
         tracing::trace!(t, agents = fleet.alive.len(), "instant");
@@ -211,9 +213,16 @@ async fn run(args: Args) -> Result<ExitCode> {
             // Partial results every 10 simulated seconds: a crash loses at most that much.
             next_save = t + SAVE_EVERY;
             let m = ls.metrics_so_far(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
-            let saved = store::write_metrics(&args.out.join("metrics.json"), &m)
-                .and_then(|()| store::write_track(&args.out.join("track.csv"), &m.ids(), ls.samples()));
+            let saved = store::write_metrics(&args.out.join("metrics.json"), &m).and_then(|()| {
+                let track = match &mut partial_track {
+                    Some(t) => t,
+                    None => partial_track.insert(store::TrackWriter::create(&args.out.join("track.csv"), &m.ids())?),
+                };
+                track.append(ls.samples())
+            });
             if let Err(e) = saved {
+                // Written again whole next time: a failed append may have left part of a row.
+                partial_track = None;
                 warn!(t, "partial results not written: {e}");
             }
         }
@@ -221,6 +230,7 @@ async fn run(args: Args) -> Result<ExitCode> {
             break;
         }
     }
+    drop(partial_track);
     let reason = stop.unwrap_or(Stop::Completed);
     net.shutdown(ls.time(), reason).await;
     let mission = ls.world().mission().clone();

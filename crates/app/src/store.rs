@@ -73,25 +73,53 @@ pub fn write_metrics(path: &Path, metrics: &Metrics) -> Result<(), StoreError> {
 
 /// Writes the track: one row per UAV per sample, the UAVs of a sample in `ids` order.
 pub fn write_track(path: &Path, ids: &[u32], samples: &[Sample]) -> Result<(), StoreError> {
-    let file = File::create(path).map_err(io(path))?;
-    let mut out = BufWriter::new(file);
-    let mut row = String::new();
-    let mut write = || -> std::io::Result<()> {
-        writeln!(out, "{TRACK_HEADER}")?;
-        for s in samples {
-            for (id, u) in ids.iter().zip(&s.uavs) {
-                row.clear();
-                row.push_str(&format!("{},{id}", s.t));
-                for x in u.p.iter().chain(&u.v).chain(&u.p_ref).chain(&u.v_ref) {
-                    row.push(',');
-                    row.push_str(&x.to_string());
+    let mut track = TrackWriter::create(path, ids)?;
+    track.append(samples)
+}
+
+/// A `track.csv` written as the run goes: each `append` adds the samples not written yet, so
+/// partial results cost what is new, not the whole run again.
+#[derive(Debug)]
+pub struct TrackWriter {
+    path: PathBuf,
+    ids: Vec<u32>,
+    out: BufWriter<File>,
+    written: usize,
+    row: String,
+}
+
+impl TrackWriter {
+    /// Creates (or empties) `path` and writes the header.
+    pub fn create(path: &Path, ids: &[u32]) -> Result<TrackWriter, StoreError> {
+        let file = File::create(path).map_err(io(path))?;
+        let mut out = BufWriter::new(file);
+        writeln!(out, "{TRACK_HEADER}").map_err(io(path))?;
+        Ok(TrackWriter { path: path.to_path_buf(), ids: ids.to_vec(), out, written: 0, row: String::new() })
+    }
+
+    /// Writes `samples` past those already written (the run's samples so far, oldest first),
+    /// then flushes: what is on disk is every sample given so far.
+    pub fn append(&mut self, samples: &[Sample]) -> Result<(), StoreError> {
+        use std::fmt::Write as _;
+        let new = samples.get(self.written..).unwrap_or_default();
+        let mut write = || -> std::io::Result<()> {
+            for s in new {
+                for (id, u) in self.ids.iter().zip(&s.uavs) {
+                    self.row.clear();
+                    // Writing into a String cannot fail.
+                    let _ = write!(self.row, "{},{id}", s.t);
+                    for x in u.p.iter().chain(&u.v).chain(&u.p_ref).chain(&u.v_ref) {
+                        let _ = write!(self.row, ",{x}");
+                    }
+                    writeln!(self.out, "{}", self.row)?;
                 }
-                writeln!(out, "{row}")?;
             }
-        }
-        out.flush()
-    };
-    write().map_err(io(path))
+            self.out.flush()
+        };
+        write().map_err(io(&self.path))?;
+        self.written += new.len();
+        Ok(())
+    }
 }
 
 /// Writes each figure as `<name>.svg` and `<name>.png` into `dir`.

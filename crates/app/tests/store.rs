@@ -41,6 +41,27 @@ fn a_written_run_reads_back_exactly() {
 }
 
 #[test]
+fn a_track_written_as_the_run_goes_is_the_track_written_at_once() {
+    let (_, r) = crossing(PlannerKind::TauG);
+    let samples = &r.recorder.samples;
+    let ids = r.metrics.ids();
+    let dir = scratch("appended");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (whole, grown) = (dir.join("whole.csv"), dir.join("grown.csv"));
+    store::write_track(&whole, &ids, samples).unwrap();
+    let mut track = store::TrackWriter::create(&grown, &ids).unwrap();
+    // Saves at uneven points, one with nothing new, as a run's partial results come.
+    for cut in [0, 1, samples.len() / 3, samples.len() / 3, samples.len() - 1, samples.len()] {
+        track.append(&samples[..cut]).unwrap();
+        let on_disk = std::fs::read_to_string(&grown).unwrap();
+        assert_eq!(on_disk.lines().count(), 1 + cut * ids.len(), "every sample so far, once");
+    }
+    drop(track);
+    assert_eq!(std::fs::read(&grown).unwrap(), std::fs::read(&whole).unwrap());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn a_damaged_track_is_an_error_naming_the_file_and_line() {
     let (m, r) = crossing(PlannerKind::TauG);
     let dir = scratch("damaged");
