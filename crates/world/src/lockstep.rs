@@ -26,7 +26,6 @@ use crate::run::{RunOptions, RunResult};
 use crate::scene::SceneLog;
 use crate::world::{PARALLEL_VEHICLES, World, WorldError};
 
-/// A mission being flown in lockstep.
 /// When listeners were taken: the physics step and the count of agents lost and back by then.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Roster {
@@ -34,6 +33,7 @@ struct Roster {
     changes: u64,
 }
 
+/// A mission being flown in lockstep.
 #[derive(Debug)]
 pub struct Lockstep {
     world: World,
@@ -164,7 +164,6 @@ impl Lockstep {
         Some(scene.frame(&self.world, &self.recorder, &self.failed, r_comm))
     }
 
-    /// Every UAV's true position, None for one whose agent is gone (it does not listen).
     fn roster(&self) -> Roster {
         Roster { step: self.world.steps(), changes: self.roster_changes }
     }
@@ -183,6 +182,7 @@ impl Lockstep {
         self.listeners = Some((self.roster(), listeners));
     }
 
+    /// Every UAV's true position, None for one whose agent is gone (it does not listen).
     fn positions(&self) -> Vec<Option<DVec3>> {
         (0..self.world.len()).map(|j| self.failed[j].is_none().then(|| self.world.vehicle(j).state().p)).collect()
     }
