@@ -12,15 +12,38 @@ use scenario::{ConfigError, Mission};
 /// The exit code of a usage or input error.
 pub const USAGE: u8 = 2;
 
-/// Starts the logs for `prog` (`crate::log`), then runs `body` on a multi-thread runtime; an
-/// error is logged as `prog: error: ...` with exit 1.
-pub fn run_main<F: Future<Output = anyhow::Result<ExitCode>>>(
-    prog: &str,
-    verbosity: crate::log::Verbosity,
-    threads: usize,
-    body: F,
-) -> ExitCode {
+/// Where a program's body runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Body {
+    /// On a runtime of its own with this many worker threads.
+    Own { threads: usize },
+    /// On Zenoh's own runtime, beside the tasks that read and write its links: a message that
+    /// arrives wakes no other thread (a lockstep agent, which only answers what it hears).
+    Zenoh,
+}
+
+/// Zenoh's runtimes when the user sets none (`ZENOH_RUNTIME`): every one handed over to `app`
+/// with one worker, so a message read wakes no second thread of Zenoh's, and one written none
+/// either. A lockstep instant costs each process about half the thread switches (BENCHMARKS.md).
+pub const ZENOH_RUNTIME: &str =
+    "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app), app: (worker_threads: 1))";
+
+/// Starts the logs for `prog` (`crate::log`), then runs `body` where `on` says, on multi-thread
+/// runtimes (zenoh needs them); an error is logged as `prog: error: ...` with exit 1.
+pub fn run_main<F>(prog: &str, verbosity: crate::log::Verbosity, on: Body, body: F) -> ExitCode
+where
+    F: Future<Output = anyhow::Result<ExitCode>> + Send + 'static,
+{
+    if std::env::var_os(zenoh_runtime::ZENOH_RUNTIME_ENV).is_none() {
+        // SAFETY: the first thing the program does, before any thread exists to read the
+        // environment; Zenoh reads it when its runtimes first start, later.
+        unsafe { std::env::set_var(zenoh_runtime::ZENOH_RUNTIME_ENV, ZENOH_RUNTIME) };
+    }
     crate::log::init(prog, verbosity);
+    let threads = match on {
+        Body::Own { threads } => threads,
+        Body::Zenoh => 1,
+    };
     let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(threads).enable_all().build() {
         Ok(r) => r,
         Err(e) => {
@@ -28,7 +51,13 @@ pub fn run_main<F: Future<Output = anyhow::Result<ExitCode>>>(
             return ExitCode::FAILURE;
         }
     };
-    match runtime.block_on(body) {
+    let result = match on {
+        Body::Own { .. } => runtime.block_on(body),
+        Body::Zenoh => runtime.block_on(async {
+            zenoh_runtime::ZRuntime::Application.spawn(body).await.unwrap_or_else(|e| Err(anyhow::anyhow!("{e}")))
+        }),
+    };
+    match result {
         Ok(code) => code,
         Err(e) => {
             tracing::error!("{e:#}");
