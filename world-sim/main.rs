@@ -120,7 +120,7 @@ impl fmt::Display for Stop {
 
 fn main() -> ExitCode {
     match cli::parse::<Args>() {
-        Ok(args) => cli::run_main("world-sim", args.verbosity, cli::Body::Own { threads: 2 }, run(args)),
+        Ok(args) => cli::run_main("world-sim", args.verbosity, cli::Body::Zenoh, run(args)),
         Err(code) => code,
     }
 }
@@ -213,12 +213,17 @@ async fn run(args: Args) -> Result<ExitCode> {
             // Partial results every 10 simulated seconds: a crash loses at most that much.
             next_save = t + SAVE_EVERY;
             let m = ls.metrics_so_far(RunMode::MultiProcess, wall0.elapsed().as_secs_f64());
-            let saved = store::write_metrics(&args.out.join("metrics.json"), &m).and_then(|()| {
-                let track = match &mut partial_track {
-                    Some(t) => t,
-                    None => partial_track.insert(store::TrackWriter::create(&args.out.join("track.csv"), &m.ids())?),
-                };
-                track.append(ls.samples())
+            // Files on another thread, so Zenoh's one worker (this loop's) keeps its links alive.
+            let saved = tokio::task::block_in_place(|| {
+                store::write_metrics(&args.out.join("metrics.json"), &m).and_then(|()| {
+                    let track = match &mut partial_track {
+                        Some(t) => t,
+                        None => {
+                            partial_track.insert(store::TrackWriter::create(&args.out.join("track.csv"), &m.ids())?)
+                        }
+                    };
+                    track.append(ls.samples())
+                })
             });
             if let Err(e) = saved {
                 // Written again whole next time: a failed append may have left part of a row.
@@ -246,8 +251,11 @@ async fn run(args: Args) -> Result<ExitCode> {
     result.metrics.startup_s = Some(startup);
     result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
     let m = &result.metrics;
-    store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;
-    show.finish().context("finishing the recording")?;
+    // The figures take a while: on another thread, so the shutdown above goes out meanwhile.
+    tokio::task::block_in_place(|| {
+        store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;
+        show.finish().context("finishing the recording")
+    })?;
     info!(
         "{reason} at t = {:.1} s; collisions {} UAV-UAV, {} UAV-building; min separation {:.3} m; results in {}",
         m.sim_time_s,

@@ -17,8 +17,9 @@ pub const USAGE: u8 = 2;
 pub enum Body {
     /// On a runtime of its own with this many worker threads.
     Own { threads: usize },
-    /// On Zenoh's own runtime, beside the tasks that read and write its links: a message that
-    /// arrives wakes no other thread (a lockstep agent, which only answers what it hears).
+    /// As a task on Zenoh's own runtime, beside the tasks that read and write its links: a
+    /// message that arrives wakes no other thread. The body holds Zenoh's worker while it
+    /// computes, so anything long (files, figures) goes through `tokio::task::block_in_place`.
     Zenoh,
 }
 
