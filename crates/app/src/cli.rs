@@ -25,7 +25,8 @@ pub enum Body {
 
 /// Zenoh's runtimes when the user sets none (`ZENOH_RUNTIME`): every one handed over to `app`
 /// with one worker, so a message read wakes no second thread of Zenoh's, and one written none
-/// either. A lockstep instant costs each process about half the thread switches (BENCHMARKS.md).
+/// either. With the loops on it (`Body::Zenoh`), a grid100 run as processes switches threads a
+/// sixth as often (BENCHMARKS.md, "One thread per message").
 pub const ZENOH_RUNTIME: &str =
     "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app), app: (worker_threads: 1))";
 
