@@ -235,6 +235,8 @@ fn sibling(name: &str) -> anyhow::Result<PathBuf> {
 
 /// Flies the mission as world-sim and one agent per UAV over Zenoh on 127.0.0.1; results land in `out`.
 pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) -> Result<Flown, Failure> {
+    // world-sim and the agents would each refuse it; say so once, before starting any.
+    app::cli::check_zenoh_runtime_env().map_err(Failure::Usage)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display())).map_err(Failure::Other)?;
     let port = free_port().map_err(Failure::Other)?;
     let endpoint = format!("{}/127.0.0.1:{port}", if a.secure { "tls" } else { "tcp" });

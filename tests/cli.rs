@@ -313,3 +313,21 @@ fn scale_flies_generated_missions_and_writes_its_points_and_figure() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_zenoh_runtime_setting_zenoh_cannot_read_is_refused_by_name() {
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/crossing.toml");
+    let dir = std::env::temp_dir().join(format!("tauswarm-zrt-{}", std::process::id()));
+    let cases: [(&str, Vec<&str>); 3] = [
+        (env!("CARGO_BIN_EXE_launcher"), vec![config, "--out", dir.to_str().unwrap(), "-q"]),
+        (env!("CARGO_BIN_EXE_world-sim"), vec![config, "--uavs", "3", "--out", dir.to_str().unwrap()]),
+        (env!("CARGO_BIN_EXE_agent"), vec!["--id", "1", config]),
+    ];
+    for (bin, args) in cases {
+        let out = Command::new(bin).args(&args).env("ZENOH_RUNTIME", "(app: (workers: 2))").output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bin}: {err}");
+        assert!(err.contains("ZENOH_RUNTIME") && err.contains("workers") && !err.contains("panicked"), "{bin}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

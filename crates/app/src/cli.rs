@@ -40,6 +40,11 @@ where
         // SAFETY: the first thing the program does, before any thread exists to read the
         // environment; Zenoh reads it when its runtimes first start, later.
         unsafe { std::env::set_var(zenoh_runtime::ZENOH_RUNTIME_ENV, ZENOH_RUNTIME) };
+    } else if let Err(e) = check_zenoh_runtime_env() {
+        // Zenoh would panic on a value it cannot parse; say what is wrong instead.
+        crate::log::init(prog, verbosity);
+        tracing::error!("{e}");
+        return ExitCode::from(USAGE);
     }
     crate::log::init(prog, verbosity);
     let threads = match on {
@@ -65,6 +70,53 @@ where
             tracing::error!("{e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// What Zenoh 1.10 reads from `ZENOH_RUNTIME` (RON, `zenoh_runtime`'s `AbstractRuntimeParam`),
+/// mirrored so that a value it would panic on is refused with a message.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(dead_code)] // Only parsed and checked; Zenoh reads the value itself.
+struct AbstractRuntimeParam {
+    #[serde(default)]
+    app: Option<zenoh_runtime::RuntimeParam>,
+    #[serde(default)]
+    acc: Option<zenoh_runtime::RuntimeParam>,
+    #[serde(default)]
+    tx: Option<zenoh_runtime::RuntimeParam>,
+    #[serde(default)]
+    rx: Option<zenoh_runtime::RuntimeParam>,
+    #[serde(default)]
+    net: Option<zenoh_runtime::RuntimeParam>,
+}
+
+/// Whether Zenoh can start its runtimes from `value`, a `ZENOH_RUNTIME` setting: it parses as
+/// Zenoh parses it, and every worker count is at least one.
+pub fn check_zenoh_runtime(value: &str) -> Result<(), String> {
+    let parsed = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str::<AbstractRuntimeParam>(value)
+        .map_err(|e| format!("{value:?} is not Zenoh's runtime setting: {e} (e.g. '(app: (worker_threads: 2))')"))?;
+    let named = [("app", parsed.app), ("acc", parsed.acc), ("tx", parsed.tx), ("rx", parsed.rx), ("net", parsed.net)];
+    for (name, p) in named {
+        if let Some(p) = p
+            && (p.worker_threads == 0 || p.max_blocking_threads == 0)
+        {
+            return Err(format!("{value:?}: {name} needs at least one worker and one blocking thread"));
+        }
+    }
+    Ok(())
+}
+
+/// The user's `ZENOH_RUNTIME`, if set, checked as [`check_zenoh_runtime`] does; the error names it.
+pub fn check_zenoh_runtime_env() -> Result<(), String> {
+    match std::env::var(zenoh_runtime::ZENOH_RUNTIME_ENV) {
+        Err(std::env::VarError::NotPresent) => Ok(()),
+        theirs => theirs
+            .map_err(|e| e.to_string())
+            .and_then(|v| check_zenoh_runtime(&v))
+            .map_err(|e| format!("{}: {e}", zenoh_runtime::ZENOH_RUNTIME_ENV)),
     }
 }
 
@@ -143,6 +195,22 @@ pub fn use_threads(threads: Option<usize>) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn zenoh_runtime_settings_are_checked_as_zenoh_parses_them() {
+        assert_eq!(check_zenoh_runtime(ZENOH_RUNTIME), Ok(()));
+        assert_eq!(check_zenoh_runtime("()"), Ok(()));
+        assert_eq!(check_zenoh_runtime("(app: (worker_threads: 2))"), Ok(()));
+        assert_eq!(check_zenoh_runtime("AbstractRuntimeParam(rx: (handover: app))"), Ok(()));
+        for bad in
+            ["garbage", "(app: (workers: 2))", "(gpu: ())", "(rx: (handover: disk))", "(app: (worker_threads: -1))"]
+        {
+            let e = check_zenoh_runtime(bad).unwrap_err();
+            assert!(e.contains("is not Zenoh's runtime setting") && e.contains(bad), "{bad}: {e}");
+        }
+        let e = check_zenoh_runtime("(tx: (worker_threads: 0))").unwrap_err();
+        assert!(e.contains("tx needs at least one worker"), "{e}");
+    }
 
     #[test]
     fn folding() {
