@@ -102,7 +102,7 @@ fn main() -> ExitCode {
         Err(code) => return code,
     };
     let prog = format!("agent {}", args.id);
-    cli::run_main(&prog, args.verbosity, cli::Body::Zenoh, run(args))
+    cli::run_main(&prog, args.verbosity, run(args))
 }
 
 async fn run(args: Args) -> Result<ExitCode> {

@@ -12,27 +12,18 @@ use scenario::{ConfigError, Mission};
 /// The exit code of a usage or input error.
 pub const USAGE: u8 = 2;
 
-/// Where a program's body runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Body {
-    /// On a runtime of its own with this many worker threads.
-    Own { threads: usize },
-    /// As a task on Zenoh's own runtime, beside the tasks that read and write its links: a
-    /// message that arrives wakes no other thread. The body holds Zenoh's worker while it
-    /// computes, so anything long (files, figures) goes through `tokio::task::block_in_place`.
-    Zenoh,
-}
-
 /// Zenoh's runtimes when the user sets none (`ZENOH_RUNTIME`): every one handed over to `app`
 /// with one worker, so a message read wakes no second thread of Zenoh's, and one written none
-/// either. With the loops on it (`Body::Zenoh`), a grid100 run as processes switches threads a
+/// either. With the loops on it (`run_main`), a grid100 run as processes switches threads a
 /// sixth as often (BENCHMARKS.md, "One thread per message").
 pub const ZENOH_RUNTIME: &str =
     "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app), app: (worker_threads: 1))";
 
-/// Starts the logs for `prog` (`crate::log`), then runs `body` where `on` says, on multi-thread
-/// runtimes (zenoh needs them); an error is logged as `prog: error: ...` with exit 1.
-pub fn run_main<F>(prog: &str, verbosity: crate::log::Verbosity, on: Body, body: F) -> ExitCode
+/// Starts the logs for `prog` (`crate::log`), then runs `body` as a task on Zenoh's runtime,
+/// beside the tasks that read and write its links, so a message that arrives wakes no other
+/// thread. The body holds Zenoh's worker while it computes: anything long (files, figures) goes
+/// through `tokio::task::block_in_place`. An error is logged as `prog: error: ...` with exit 1.
+pub fn run_main<F>(prog: &str, verbosity: crate::log::Verbosity, body: F) -> ExitCode
 where
     F: Future<Output = anyhow::Result<ExitCode>> + Send + 'static,
 {
@@ -47,23 +38,17 @@ where
         return ExitCode::from(USAGE);
     }
     crate::log::init(prog, verbosity);
-    let threads = match on {
-        Body::Own { threads } => threads,
-        Body::Zenoh => 1,
-    };
-    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(threads).enable_all().build() {
+    // Only waits for the body; Zenoh needs a multi-thread runtime around its calls.
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build() {
         Ok(r) => r,
         Err(e) => {
             tracing::error!("starting the runtime: {e}");
             return ExitCode::FAILURE;
         }
     };
-    let result = match on {
-        Body::Own { .. } => runtime.block_on(body),
-        Body::Zenoh => runtime.block_on(async {
-            zenoh_runtime::ZRuntime::Application.spawn(body).await.unwrap_or_else(|e| Err(anyhow::anyhow!("{e}")))
-        }),
-    };
+    let result = runtime.block_on(async {
+        zenoh_runtime::ZRuntime::Application.spawn(body).await.unwrap_or_else(|e| Err(anyhow::anyhow!("{e}")))
+    });
     match result {
         Ok(code) => code,
         Err(e) => {
@@ -77,7 +62,6 @@ where
 /// mirrored so that a value it would panic on is refused with a message.
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-#[allow(dead_code)] // Only parsed and checked; Zenoh reads the value itself.
 struct AbstractRuntimeParam {
     #[serde(default)]
     app: Option<zenoh_runtime::RuntimeParam>,
