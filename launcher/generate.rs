@@ -1,5 +1,5 @@
 //! `launcher generate KIND --uavs N`: a commented mission config made to order (swap, grid,
-//! forest, corridor), valid and feasible by construction, on stdout or into a file.
+//! forest, corridor, city, maze), valid and feasible by construction, on stdout or into a file.
 
 use std::path::PathBuf;
 
@@ -18,6 +18,10 @@ pub enum KindArg {
     Forest,
     /// Two-way traffic in a street canyon, one lane each way.
     Corridor,
+    /// A Manhattan grid of blocks of random size and height, street point to street point.
+    City,
+    /// A maze of walls under a ceiling, cell to cell.
+    Maze,
 }
 
 #[derive(Debug, Args)]
@@ -45,6 +49,8 @@ impl KindArg {
             KindArg::Grid => Kind::Grid,
             KindArg::Forest => Kind::Forest,
             KindArg::Corridor => Kind::Corridor,
+            KindArg::City => Kind::City,
+            KindArg::Maze => Kind::Maze,
         }
     }
 }

@@ -64,6 +64,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         hold_within: hold_within(m),
         memory: if c.planner.use_map { 0 } else { c.planner.memory },
         bodies: body_model(m),
+        ceiling: c.params.ceiling,
         seed,
     }
 }

@@ -80,6 +80,7 @@ fn bench(b: Bencher, solver: SolverKind, nbs: Vec<Neighbour>) {
         via_range: DVec3::new(10.0, 10.0, 3.0),
         window: 8.0,
         via_fraction: 0.5,
+        tail: &[],
     };
     let mut seed = 0;
     b.bench_local(|| {

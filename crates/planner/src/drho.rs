@@ -53,13 +53,14 @@ use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
 use crate::body::{Bodies, BodyModel, BodySeen};
+use crate::chain::{ChainError, chain};
 use crate::conflict::{
     Certified, Conflict, Window, clear_until, clearance, first_conflict, ground_clearance, relevant,
 };
 use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::memory::Memory;
 use crate::neighbour::{Inflation, Neighbour, Party, edge_weight};
-use crate::obstacle::Solid;
+use crate::obstacle::{Obstacles, Solid};
 use crate::plan::{Plan, PlanError};
 use crate::problem::{Evaluation, Prepared, Problem, Settings, Shape, Violation, k_range};
 use crate::recorded::RecordedProblem;
@@ -89,6 +90,8 @@ pub struct CoreConfig {
     pub memory: usize,
     /// How sensed bodies that are no heard neighbour are predicted.
     pub bodies: BodyModel,
+    /// Routes stay below this altitude, m, if set.
+    pub ceiling: Option<f64>,
     pub seed: u64,
 }
 
@@ -285,7 +288,35 @@ struct Candidate {
     shape: Shape,
     /// Whether it meets the goal being planned for.
     reaches_goal: bool,
+    /// Where it came from: what it keeps of a route depends on it.
+    source: Source,
 }
+
+/// Where a candidate plan came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Source {
+    /// The local problem of this replan's leg (with its route's tail, if any).
+    Solved,
+    /// The plan in force.
+    InForce,
+    /// Anything else: a later goal, braking.
+    Other,
+}
+
+/// What one replan's local problem plans to: the goal, or a route's first node with the route's
+/// fixed tail from there to the goal.
+#[derive(Debug, Clone)]
+struct Leg {
+    goal: GoalState,
+    tail: Vec<Trajectory>,
+    /// Whether it meets the task's goal on time (a route too long for the time left is flown at
+    /// its fastest and arrives late).
+    on_time: bool,
+}
+
+/// A replan keeps the plan in force's route from its first node at least this far ahead, s (a
+/// nearer node is flown through as planned).
+const ROUTE_LEAD: f64 = 1.0;
 
 /// One UAV's DRHO planner.
 #[derive(Debug, Clone)]
@@ -306,6 +337,11 @@ pub struct Core {
     /// Report every local problem as posed (`Action::Problem`).
     record: bool,
     solids: Vec<Solid>,
+    /// The buildings of `solids` for the route layer.
+    map: route::Map,
+    /// When the plan in force passes its route's nodes (its tail's segment starts), s; empty when
+    /// it follows no route.
+    route_nodes: Vec<f64>,
     plan: Option<Plan>,
     /// The plan's highest speed.
     plan_speed: f64,
@@ -349,7 +385,10 @@ const ON_PLAN: f64 = 0.2;
 impl Core {
     /// A core for these goals, knowing the map `solids` (empty: sensing only, as the paper).
     pub fn new(cfg: CoreConfig, goals: Vec<Goal>, solids: Vec<Solid>) -> Self {
+        let map = route_map(&solids, &cfg);
         Core {
+            map,
+            route_nodes: Vec::new(),
             cfg,
             goals,
             task: 0,
@@ -786,14 +825,16 @@ impl Core {
         // Only the solids the plan can reach matter.
         let reach = s.v_max * (goal.time - t).min(s.plan_window()) + chord + s.r_safe;
         let solids: Vec<Solid> = self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect();
-        let lateral = (0.5 * chord).clamp(5.0, 25.0);
+        // Straight to the goal, or along a route round the buildings in the way.
+        let leg = self.leg(t, p0, v0, goal, &solids);
+        let lateral = (0.5 * (leg.goal.p - p0).length()).clamp(5.0, 25.0);
         let problem = Problem {
             t0: t,
             p0,
             v0,
-            t_goal: goal.time,
-            p_goal: goal.p,
-            v_goal: goal.v,
+            t_goal: leg.goal.time,
+            p_goal: leg.goal.p,
+            v_goal: leg.goal.v,
             neighbours,
             obstacles: &self.obstacles,
             solids: &solids,
@@ -802,6 +843,7 @@ impl Core {
             via_range: DVec3::new(lateral, lateral, 3.0),
             window: self.horizon(t, goal),
             via_fraction,
+            tail: &leg.tail,
         };
         let checker = Checker {
             settings: s,
@@ -822,7 +864,7 @@ impl Core {
         let take = |sol: Solution, shape: Shape, effort: &mut (u32, u32)| {
             effort.0 += sol.evaluations;
             effort.1 += sol.iterations;
-            checker.candidate(sol.plan, shape, true, &prepared)
+            checker.candidate(sol.plan, shape, leg.on_time, Source::Solved, &prepared)
         };
         if self.record {
             actions.push(Action::Problem(Box::new(RecordedProblem::of(self.cfg.id, &problem, &warm, seed))));
@@ -883,13 +925,15 @@ impl Core {
             && keeps_goal
             && let Some(current) = &self.plan
         {
-            let c = checker.candidate(current.clone(), Shape::Single, true, &prepared);
+            let c = checker.candidate(current.clone(), Shape::Single, true, Source::InForce, &prepared);
             if c.evaluation.feasible(&s) {
                 chosen = Some(c);
             }
         }
-        // Why a plan that misses the goal flies, if one does.
+        // Why a plan that misses the goal flies, if one does (a route too long for the time left
+        // is flown at its fastest: the limits).
         let mut unmet = match violation {
+            None if !leg.on_time => UnmetReason::Limits,
             Some(Violation::Neighbours) => UnmetReason::InTheWay(
                 best.and_then(|c| checker.closest(&c.plan, c.speed)).unwrap_or(Party::Neighbour(0)),
             ),
@@ -898,20 +942,28 @@ impl Core {
             Some(Violation::NoPlan) | None => UnmetReason::NoPlan,
         };
         // Only the limits stood in the way: the same goal, later.
+        let mut late_nodes: Vec<f64> = Vec::new();
         if chosen.is_none() && matches!(violation, Some(Violation::Speed | Violation::Acceleration)) {
             'later: for factor in [1.5, 2.0, 3.0] {
                 let time = t + (goal.time - t) * factor;
                 let Some(later) = self.goals.get(self.task).and_then(|g| g.met_at(self.task, self.target, time)) else {
                     break;
                 };
-                let late = Problem { t_goal: later.time, p_goal: later.p, v_goal: later.v, ..problem.clone() };
+                // Along the route again, timed to the later goal, when there is one.
+                let late_leg = if leg.tail.is_empty() { None } else { Some(self.leg(t, p0, v0, later, &solids)) };
+                let (to, tail) = match &late_leg {
+                    Some(l) => (l.goal, l.tail.as_slice()),
+                    None => (later, &[][..]),
+                };
+                let late = Problem { t_goal: to.time, p_goal: to.p, v_goal: to.v, tail, ..problem.clone() };
                 for shape in [Shape::Single, Shape::Via] {
                     let x0 = if shape == Shape::Single { warm.clone() } else { via_start(&warm, self.cfg.id) };
                     let late = Problem { shape, ..late.clone() };
                     if let Some(sol) = solve_prepared(&prepared.for_problem(&late), &x0, seed ^ 2) {
                         let c = take(sol, shape, &mut effort);
                         if c.evaluation.feasible(&s) {
-                            chosen = Some(Candidate { reaches_goal: false, ..c });
+                            late_nodes = tail.iter().map(|x| x.t_start()).collect();
+                            chosen = Some(Candidate { reaches_goal: false, source: Source::Other, ..c });
                             unmet = UnmetReason::Limits;
                             break 'later;
                         }
@@ -924,7 +976,7 @@ impl Core {
         if chosen.is_none()
             && let Some(current) = &self.plan
         {
-            let c = checker.candidate(current.clone(), Shape::Single, false, &prepared);
+            let c = checker.candidate(current.clone(), Shape::Single, false, Source::InForce, &prepared);
             if c.evaluation.feasible(&s) {
                 chosen = Some(c);
             }
@@ -934,7 +986,7 @@ impl Core {
         if chosen.is_none() {
             last_resort = braking_plans(t, p0, v0, &s)
                 .into_iter()
-                .map(|pl| checker.candidate(pl, Shape::Single, false, &prepared))
+                .map(|pl| checker.candidate(pl, Shape::Single, false, Source::Other, &prepared))
                 .collect();
             chosen = last_resort
                 .iter()
@@ -971,6 +1023,7 @@ impl Core {
                         current.clone(),
                         Shape::Single,
                         self.planned_goal == Some(goal),
+                        Source::InForce,
                         &prepared,
                     ));
                 }
@@ -1011,6 +1064,12 @@ impl Core {
         }
         self.unmet = missing;
         self.planned_goal = chosen.reaches_goal.then_some(goal);
+        match chosen.source {
+            Source::Solved => self.route_nodes = leg.tail.iter().map(|x| x.t_start()).collect(),
+            Source::InForce => {}
+            // A later goal's route, or none (braking).
+            Source::Other => self.route_nodes = late_nodes,
+        }
         self.deferred_since = None;
         if self.plan.as_ref() != Some(&chosen.plan) {
             self.version += 1;
@@ -1026,16 +1085,73 @@ impl Core {
     /// (a conflict replan usually moves a via plan only a little); otherwise the nudged default.
     fn via_warm_start(&self, via: &Problem, warm: &[f64]) -> Vec<f64> {
         let mut x0 = via_start(warm, self.cfg.id);
+        // The segments the plan in force's local problem decided (before its route's tail).
         if let Some(plan) = &self.plan
-            && plan.segments().len() > 1
+            && let decided = self.decided(plan)
+            && decided.len() == 2
         {
             let (base, _, tm) = via.via(DVec3::ZERO);
             let offset = plan.state(tm).p - base;
-            let first = plan.segment_at(via.t0).params().k;
-            let last = plan.segments()[plan.segments().len() - 1].params().k;
+            let first = decided[0].params().k;
+            let last = decided[1].params().k;
             x0 = [first.as_slice(), last.as_slice(), &offset.to_array()].concat();
         }
         x0
+    }
+
+    /// The segments of `plan` (the plan in force) that its local problem decided: those before its
+    /// route's tail.
+    fn decided<'p>(&self, plan: &'p Plan) -> &'p [Trajectory] {
+        let n =
+            plan.segments().iter().take_while(|x| self.route_nodes.first().is_none_or(|r| x.t_start() < *r)).count();
+        &plan.segments()[..n.max(1)]
+    }
+
+    /// What the local problem plans to from (`p0`, `v0`) at `t` for `goal`: the goal itself when
+    /// the straight line keeps clear of the known buildings; else the first node of a route
+    /// round them, with the route's tail timed to the goal. A replan keeps the route of the plan
+    /// in force (from its first node at least `ROUTE_LEAD` s ahead) while that plan meets the
+    /// goal, so the times of the route's corners stand; a new route is searched otherwise.
+    fn leg(&self, t: f64, p0: DVec3, v0: DVec3, goal: GoalState, solids: &[Solid]) -> Leg {
+        let direct = Leg { goal, tail: Vec::new(), on_time: true };
+        if self.map.is_empty() {
+            return direct;
+        }
+        if self.planned_goal == Some(goal)
+            && let Some(plan) = &self.plan
+            && !self.route_nodes.is_empty()
+        {
+            let ahead = self.route_nodes.iter().copied().find(|n| *n >= t + ROUTE_LEAD);
+            let Some(node) = ahead else { return direct };
+            if let Some(i) = plan.segments().iter().position(|x| x.t_start() == node) {
+                let st = plan.segments()[i].state(node);
+                let tail = plan.segments()[i..].to_vec();
+                return Leg { goal: GoalState { time: node, p: st.p, v: st.v }, tail, on_time: true };
+            }
+        }
+        let Ok(route) = self.map.route(p0, goal.p) else { return direct };
+        if route.is_direct() || 2 * route.corners().len() + 3 > Plan::MAX_SEGMENTS {
+            return direct;
+        }
+        let s = &self.cfg.settings;
+        let field = Obstacles::new(&[], solids);
+        let clear = s.plan_clearance();
+        let keeps_clear = |x: &Trajectory| {
+            (0..=16)
+                .all(|i| field.distance(x.state(x.t_start() + x.duration() * i as f64 / 16.0).p, clear + 1.0) >= clear)
+        };
+        match chain(&route.points, t, v0, goal, s, keeps_clear) {
+            Ok(c) => Leg { goal: c.node, tail: c.tail, on_time: true },
+            Err(ChainError::TooLate { least, .. }) => {
+                // At its fastest: late, but along the route rather than into the first wall.
+                let late = GoalState { time: t + least * 1.05 + 0.5, ..goal };
+                match chain(&route.points, t, v0, late, s, keeps_clear) {
+                    Ok(c) => Leg { goal: c.node, tail: c.tail, on_time: false },
+                    Err(_) => direct,
+                }
+            }
+            Err(ChainError::NoFit) => direct,
+        }
     }
 
     /// The current plan's couplings, or the middle of the box.
@@ -1045,6 +1161,26 @@ impl Core {
             None => vec![0.5 * (self.cfg.settings.k_min + self.cfg.settings.k_max); 3],
         }
     }
+}
+
+/// The buildings among `solids` as the route layer's prisms (a cone as its base's cylinder), grown
+/// by the plans' clearance; the ground is every route's floor anyway.
+fn route_map(solids: &[Solid], cfg: &CoreConfig) -> route::Map {
+    let prisms: Vec<route::Prism> = solids
+        .iter()
+        .filter_map(|x| match *x {
+            Solid::Box { center, half, height, yaw } => {
+                Some(route::Prism { footprint: route::Footprint::Rect { center, half, yaw }, top: height })
+            }
+            Solid::Cylinder { center, radius, height } | Solid::Cone { center, radius, height } => {
+                Some(route::Prism { footprint: route::Footprint::Circle { center, radius }, top: height })
+            }
+            Solid::Ground => None,
+        })
+        .collect();
+    let clearance =
+        route::Clearance { clearance: cfg.settings.plan_clearance(), pad: route::PAD, ceiling: cfg.ceiling };
+    route::Map::new(&prisms, clearance)
 }
 
 /// The via-point problem's start: both segments with the single segment's couplings, the via point
@@ -1077,7 +1213,14 @@ impl Checker<'_> {
 
     /// A plan rated by the local problem, with its exact limits and certified clearance: from
     /// everything over the window, and from the ground to the plan's end.
-    fn candidate(&self, plan: Plan, shape: Shape, reaches_goal: bool, prepared: &Prepared) -> Candidate {
+    fn candidate(
+        &self,
+        plan: Plan,
+        shape: Shape,
+        reaches_goal: bool,
+        source: Source,
+        prepared: &Prepared,
+    ) -> Candidate {
         let evaluation = exact_limits(prepared.evaluate_plan(&plan), &plan, &self.settings);
         let speed = evaluation.max_speed;
         let r = self.settings.plan_clearance();
@@ -1092,7 +1235,7 @@ impl Checker<'_> {
             min_obstacle_distance: c.obstacle.min(later),
             ..evaluation
         };
-        Candidate { plan, speed, evaluation, shape, reaches_goal }
+        Candidate { plan, speed, evaluation, shape, reaches_goal, source }
     }
 
     /// The neighbour or body a plan comes closest to.

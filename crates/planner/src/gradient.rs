@@ -12,6 +12,8 @@ pub const DIM: usize = 9;
 /// Where each segment's axis finds its coupling and its via-point shift in the decision vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Layout {
+    /// How many of the plan's first segments the decision shapes (the rest is a fixed tail).
+    segments: usize,
     /// Per segment (at most two), per axis: the coordinate of its k.
     k: [[usize; 3]; 2],
     /// Per segment, per axis: the coordinate of the via offset that moves its goal (the first
@@ -28,7 +30,7 @@ enum Shift {
 impl Layout {
     /// One segment, x = (kx, ky, kz).
     pub fn single() -> Layout {
-        Layout { k: [[0, 1, 2], [0, 1, 2]], shift: [[None; 3]; 2] }
+        Layout { segments: 1, k: [[0, 1, 2], [0, 1, 2]], shift: [[None; 3]; 2] }
     }
 
     /// Two segments through a via point, x = (k1, k2, δ): δ moves the first segment's goal and
@@ -36,7 +38,7 @@ impl Layout {
     pub fn via() -> Layout {
         let goal = [Some(Shift::Goal(6)), Some(Shift::Goal(7)), Some(Shift::Goal(8))];
         let start = [Some(Shift::Start(6)), Some(Shift::Start(7)), Some(Shift::Start(8))];
-        Layout { k: [[0, 1, 2], [3, 4, 5]], shift: [goal, start] }
+        Layout { segments: 2, k: [[0, 1, 2], [3, 4, 5]], shift: [goal, start] }
     }
 }
 
@@ -55,7 +57,7 @@ pub struct Jet {
 /// The plan's jet at absolute time `t`.
 pub fn jet(plan: &Plan, layout: &Layout, t: f64) -> Jet {
     let segments = plan.segments();
-    let index = segments.iter().position(|s| t < s.t_end()).unwrap_or(segments.len() - 1).min(1);
+    let index = segments.iter().position(|s| t < s.t_end()).unwrap_or(segments.len() - 1);
     let seg = &segments[index];
     let axes = seg.jet(t);
     let mut out = Jet {
@@ -70,6 +72,10 @@ pub fn jet(plan: &Plan, layout: &Layout, t: f64) -> Jet {
         out.p[axis] = j.state.x;
         out.v[axis] = j.state.v;
         out.a[axis] = j.state.a;
+        if index >= layout.segments {
+            // A fixed tail: nothing in the decision moves it.
+            continue;
+        }
         let k = layout.k[index][axis];
         out.dp[k][axis] += j.dk.x;
         out.dv[k][axis] += j.dk.v;

@@ -25,8 +25,9 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// The most segments a plan may have (a via point, plus the next task announced).
-    pub const MAX_SEGMENTS: usize = 3;
+    /// The most segments a plan may have: a via point, and a route's turns and legs to the goal
+    /// (two a corner, so routes of up to 30 corners).
+    pub const MAX_SEGMENTS: usize = 64;
 
     pub fn single(t: Trajectory) -> Self {
         Plan { segments: vec![t] }

@@ -163,6 +163,9 @@ pub struct Problem<'a> {
     pub window: f64,
     /// When the via point is, as a fraction of the duration (0.5: the midpoint).
     pub via_fraction: f64,
+    /// Fixed segments the plan goes on with from the goal (a route's, to the goal beyond): part
+    /// of every plan and checked with it, never decided. Empty: the goal is the task's.
+    pub tail: &'a [Trajectory],
 }
 
 /// The value of every term at one decision vector.
@@ -328,17 +331,20 @@ impl Problem<'_> {
             })
             .ok()
         };
-        match self.shape {
-            Shape::Single => {
-                seg(self.t0, self.t_goal, self.p0, self.v0, self.p_goal, self.v_goal, &x[..3]).map(Plan::single)
-            }
+        let mut segments = match self.shape {
+            Shape::Single => vec![seg(self.t0, self.t_goal, self.p0, self.v0, self.p_goal, self.v_goal, &x[..3])?],
             Shape::Via => {
                 let (pm, vm, tm) = self.via(DVec3::new(x[6], x[7], x[8]));
                 let a = seg(self.t0, tm, self.p0, self.v0, pm, vm, &x[..3])?;
                 let b = seg(tm, self.t_goal, pm, vm, self.p_goal, self.v_goal, &x[3..6])?;
-                Plan::from_segments(vec![a, b]).ok()
+                vec![a, b]
             }
+        };
+        if segments.len() == 1 && self.tail.is_empty() {
+            return segments.pop().map(Plan::single);
         }
+        segments.extend_from_slice(self.tail);
+        Plan::from_segments(segments).ok()
     }
 
     /// Every term of the cost and the constraint inputs at `x`.
@@ -485,7 +491,9 @@ impl<'a> Prepared<'a> {
                 }
             }
         };
-        let t_end = plan.t_end();
+        // Only up to the goal: a route's fixed tail is the same for every candidate (its exact
+        // peaks are the plan's, `solve::exact_limits`).
+        let t_end = plan.t_end().min(this.t_goal);
         let duration = (t_end - this.t0).max(1e-9);
         // Path length over the whole plan: trapezoid of |v| on 48 intervals. The same samples give
         // the peak speed and acceleration, a parabola through the highest sample and its two
@@ -524,7 +532,7 @@ impl<'a> Prepared<'a> {
         }
         let mut max_speed = refined_peak::<GRAD>(&speeds);
         let mut max_a = refined_peak::<GRAD>(&accels);
-        for seg in plan.segments() {
+        for seg in plan.segments().iter().take_while(|seg| seg.t_start() < t_end) {
             let (sp, ac) = norms(&at(seg.t_start()));
             if sp.0 > max_speed.0 {
                 max_speed = sp;

@@ -26,6 +26,7 @@ pub struct RecordedProblem {
     pub via_range: DVec3,
     pub window: f64,
     pub via_fraction: f64,
+    pub tail: Vec<taug::Trajectory>,
     pub x0: Vec<f64>,
     pub seed: u64,
 }
@@ -48,6 +49,7 @@ impl RecordedProblem {
             via_range: p.via_range,
             window: p.window,
             via_fraction: p.via_fraction,
+            tail: p.tail.to_vec(),
             x0: x0.to_vec(),
             seed,
         }
@@ -71,6 +73,7 @@ impl RecordedProblem {
             via_range: self.via_range,
             window: self.window,
             via_fraction: self.via_fraction,
+            tail: &self.tail,
         };
         solve(&problem, &self.x0, self.seed)
     }

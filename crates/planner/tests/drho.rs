@@ -18,6 +18,7 @@ fn config(id: u32, solver: SolverKind) -> CoreConfig {
         hold_within: 50.0,
         memory: 0,
         bodies: planner::BodyModel::default(),
+        ceiling: None,
         seed: 1,
     }
 }

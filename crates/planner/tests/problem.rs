@@ -49,6 +49,7 @@ fn problem<'a>(
         via_range: DVec3::new(15.0, 15.0, 3.0),
         window: 20.0,
         via_fraction: 0.5,
+        tail: &[],
     }
 }
 
@@ -125,6 +126,7 @@ fn the_speed_limit_bites_through_an_interior_extremum() {
         via_range: DVec3::ZERO,
         window: 10.0,
         via_fraction: 0.5,
+        tail: &[],
     };
     let e = p.evaluate(&[0.3, 0.3, 0.3]);
     assert!((e.max_speed - 6.30).abs() < 5e-3, "{e:?}");

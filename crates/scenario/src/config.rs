@@ -76,11 +76,22 @@ pub struct Params {
     pub a_max: f64,
     /// DRHO sampling time, s.
     pub ts: f64,
+    /// Routes stay below this altitude, m (airspace above it is closed); none by default.
+    pub ceiling: Option<f64>,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { r_safe: 1.5, r_collision: 1.0, r_comm: 40.0, r_view: 15.0, v_max: 6.0, a_max: 3.0, ts: 0.5 }
+        Params {
+            r_safe: 1.5,
+            r_collision: 1.0,
+            r_comm: 40.0,
+            r_view: 15.0,
+            v_max: 6.0,
+            a_max: 3.0,
+            ts: 0.5,
+            ceiling: None,
+        }
     }
 }
 

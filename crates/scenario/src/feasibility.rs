@@ -61,6 +61,23 @@ pub fn least_time(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, lim: &Limits) -> f
     turn.max(least_time_1d(dist, s0, s1, v_max, lim.accel_along(e), lim.accel_along(-e)))
 }
 
+/// A lower bound on the time a point mass within `lim` needs along a route of `length` m from
+/// `p0` at `v0` (the route's first leg heading `first`, a unit vector) to `p1` at `v1` (its last
+/// leg heading `last`): the straight line's bound, and a 1D flight over the route's length with
+/// the end speeds along its first and last legs (turns only add to it).
+pub fn least_time_along(
+    length: f64,
+    (p0, v0, first): (DVec3, DVec3, DVec3),
+    (p1, v1, last): (DVec3, DVec3, DVec3),
+    lim: &Limits,
+) -> f64 {
+    let straight = least_time(p0, v0, p1, v1, lim);
+    let v = lim.v_max;
+    let (s0, s1) = (v0.dot(first).clamp(-v, v), v1.dot(last).clamp(-v, v));
+    // Level legs: a_max either way.
+    straight.max(least_time_1d(length, s0, s1, v, lim.a_max, lim.a_max))
+}
+
 /// The minimum time of a 1D flight over `d` ≥ 0 from speed `s0` to `s1` with |v| ≤ `v` and the
 /// acceleration within [-`down`, `up`].
 fn least_time_1d(d: f64, s0: f64, s1: f64, v: f64, up: f64, down: f64) -> f64 {

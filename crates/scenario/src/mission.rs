@@ -2,10 +2,10 @@
 
 use glam::DVec3;
 
-use crate::building::Building;
+use crate::building::{Building, BuildingSpec};
 use crate::config::MissionConfig;
 use crate::error::{ConfigError, FieldPath, invalid, line_col, span_of};
-use crate::feasibility::{Limits, least_time};
+use crate::feasibility::{Limits, least_time, least_time_along};
 use crate::formation::Formations;
 use crate::intruder::Intruder;
 use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
@@ -19,15 +19,22 @@ pub struct TargetState {
 }
 
 /// One task of one UAV as a leg in time.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LegTime {
     /// The task's index.
     pub task: usize,
     /// When the leg starts (the previous task's end, or 0) and when its goal is due, s.
     pub from: f64,
     pub due: f64,
-    /// The least time v_max and a_max allow for it ([`least_time`]), s.
+    /// The least time v_max and a_max allow for it along its route ([`least_time_along`]), s.
     pub least: f64,
+    /// The shortest route round the buildings, if the straight line is not clear ([`route`]).
+    pub route: Option<route::Route>,
+    /// Why no route reaches the goal, if none does.
+    pub unreachable: Option<route::RouteError>,
+    /// Where the leg starts and ends, and with which velocities.
+    pub start: TargetState,
+    pub goal: TargetState,
 }
 
 impl LegTime {
@@ -136,22 +143,51 @@ impl Mission {
     }
 
     /// Every task of UAV `uav` (index) as a leg from the previous task's end state (the start, at
-    /// rest, for the first) to its arrival state, with the least time the limits allow for it.
+    /// rest, for the first) to its arrival state, with its route round the buildings and the least
+    /// time the limits allow along it.
     pub fn legs(&self, uav: usize) -> Vec<LegTime> {
         let Some(u) = self.uavs.get(uav) else { return Vec::new() };
         let lim = self.limits();
+        let map = self.route_map();
         let (mut from, mut from_v, mut from_t) = (u.start, DVec3::ZERO, 0.0);
         let mut out = Vec::new();
         for (j, task) in u.tasks.iter().enumerate() {
             let due = task.arrival_time();
             let Some(goal) = self.target_state(uav, j, due) else { break };
-            let least = least_time(from, from_v, goal.p, goal.v, &lim);
-            out.push(LegTime { task: j, from: from_t, due, least });
+            let (route, unreachable, least) = match map.route(from, goal.p) {
+                Ok(r) if r.is_direct() => (None, None, least_time(from, from_v, goal.p, goal.v, &lim)),
+                Ok(r) => {
+                    let n = r.points.len();
+                    let first = (r.points[1] - r.points[0]).normalize_or_zero();
+                    let last = (r.points[n - 1] - r.points[n - 2]).normalize_or_zero();
+                    let least = least_time_along(r.length(), (from, from_v, first), (goal.p, goal.v, last), &lim);
+                    (Some(r), None, least)
+                }
+                Err(e) => (None, Some(e), least_time(from, from_v, goal.p, goal.v, &lim)),
+            };
+            let start = TargetState { p: from, v: from_v };
+            out.push(LegTime { task: j, from: from_t, due, least, route, unreachable, start, goal });
             let end = task.end_time();
             let Some(last) = self.target_state(uav, j, end) else { break };
             (from, from_v, from_t) = (last.p, last.v, end);
         }
         out
+    }
+
+    /// The buildings as the route layer sees them: grown by the plans' clearance (r_safe and the
+    /// separation margin), turned round [`route::PAD`] farther out, under the ceiling if any. The
+    /// planner routes over the same map (`planner::Core`).
+    pub fn route_map(&self) -> route::Map {
+        let prisms: Vec<route::Prism> = self.buildings.iter().map(|b| prism(b.spec())).collect();
+        let c = &self.config;
+        route::Map::new(
+            &prisms,
+            route::Clearance {
+                clearance: c.params.r_safe + c.planner.separation_margin,
+                pad: route::PAD,
+                ceiling: c.params.ceiling,
+            },
+        )
     }
 
     /// The limits every plan keeps to: the params' speed and acceleration, and the vehicle's climb.
@@ -227,14 +263,70 @@ impl Mission {
         };
         for (i, u) in self.uavs.iter().enumerate() {
             for leg in self.legs(i) {
+                let waypoint = matches!(u.tasks[leg.task], Task::Waypoint { .. });
+                let task = FieldPath::root().key("uav").index(i).key("task").index(leg.task);
+                let clearance = p.r_safe + self.config.planner.separation_margin;
+                if let Some(ceiling) = p.ceiling
+                    && -leg.goal.p.z > ceiling
+                {
+                    let key = if waypoint { "position" } else { "arrive" };
+                    return Err(invalid(
+                        task.key(key),
+                        format!(
+                            "{:?}: UAV {}'s goal is at {:.2} m, above the ceiling of {ceiling} m (params.ceiling)",
+                            leg.goal.p.to_array(),
+                            u.id,
+                            -leg.goal.p.z
+                        ),
+                    ));
+                }
+                match leg.unreachable {
+                    Some(route::RouteError::GoalBlocked { prism }) => {
+                        let key = if waypoint { "position" } else { "arrive" };
+                        return Err(invalid(
+                            task.key(key),
+                            format!(
+                                "{:?}: UAV {}'s goal is within the plans' clearance ({clearance:.2} m: r_safe + \
+                                 planner.separation_margin) of building {}, where no plan may go",
+                                leg.goal.p.to_array(),
+                                u.id,
+                                self.buildings[prism].id()
+                            ),
+                        ));
+                    }
+                    Some(route::RouteError::Unreachable) => {
+                        let key = if waypoint { "position" } else { "arrive" };
+                        let under = p.ceiling.map_or(String::new(), |c| format!(" under the ceiling of {c} m"));
+                        return Err(invalid(
+                            task.key(key),
+                            format!(
+                                "{:?}: no route reaches UAV {}'s goal from {:?}{under} keeping {clearance:.2} m from \
+                                 every building: it is enclosed",
+                                leg.goal.p.to_array(),
+                                u.id,
+                                leg.start.p.to_array()
+                            ),
+                        ));
+                    }
+                    None => {}
+                }
                 if leg.available() < leg.least - 1e-6 {
-                    let key = if matches!(u.tasks[leg.task], Task::Waypoint { .. }) { "time" } else { "arrive" };
-                    let at = FieldPath::root().key("uav").index(i).key("task").index(leg.task).key(key);
+                    let key = if waypoint { "time" } else { "arrive" };
+                    let at = task.key(key);
+                    let along = leg.route.as_ref().map_or(String::new(), |r| {
+                        format!(
+                            " along the shortest route round the buildings ({:.1} m, {} corners; the straight line is \
+                             {:.1} m)",
+                            r.length(),
+                            r.corners().len(),
+                            leg.start.p.distance(leg.goal.p)
+                        )
+                    });
                     return Err(invalid(
                         at,
                         format!(
-                            "{}: UAV {} has {:.3} s for this leg (from t = {} s) but needs at least {:.3} s within \
-                             v_max = {} m/s and a_max = {} m/s²{climb}; the earliest feasible {key} is {:.3} s",
+                            "{}: UAV {} has {:.3} s for this leg (from t = {} s) but needs at least {:.3} s{along} \
+                             within v_max = {} m/s and a_max = {} m/s²{climb}; the earliest feasible {key} is {:.3} s",
                             leg.due,
                             u.id,
                             leg.available(),
@@ -249,6 +341,23 @@ impl Mission {
             }
         }
         Ok(())
+    }
+}
+
+/// A building as the route layer's prism: a cone as its base's cylinder.
+fn prism(spec: &BuildingSpec) -> route::Prism {
+    match *spec {
+        BuildingSpec::Cuboid { center, size, height, yaw_deg, .. } => route::Prism {
+            footprint: route::Footprint::Rect {
+                center,
+                half: [size[0] / 2.0, size[1] / 2.0],
+                yaw: yaw_deg.to_radians(),
+            },
+            top: height,
+        },
+        BuildingSpec::Cone { center, radius, height, .. } | BuildingSpec::Cylinder { center, radius, height, .. } => {
+            route::Prism { footprint: route::Footprint::Circle { center, radius }, top: height }
+        }
     }
 }
 

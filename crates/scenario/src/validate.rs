@@ -49,6 +49,9 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
     if p.r_view <= p.r_safe {
         return Err(invalid(at.key("r_view"), format!("{}: must exceed r_safe = {}", p.r_view, p.r_safe)));
     }
+    if let Some(ceiling) = p.ceiling {
+        positive(at.key("ceiling"), ceiling)?;
+    }
     let pl = &c.planner;
     let at = root.key("planner");
     positive(at.key("tolerance"), pl.tolerance)?;

@@ -1,0 +1,228 @@
+//! The route layer: the shortest collision-free route among prisms standing on the ground, from a
+//! visibility graph over their inflated footprints searched with A*. No I/O.
+//!
+//! Method (ARCHITECTURE.md says why): every prism's footprint is grown by the clearance into a
+//! convex polygon that no route may enter below the grown roof, and by the clearance and a pad
+//! into a polygon whose corners are the graph's nodes. An edge is a straight 3D segment tested
+//! exactly against every grown prism (`geometry::Inflated::blocks`). A route is searched at each of a
+//! few *cruise altitudes*: the start's and the goal's (corners in between by distance), and the
+//! roofs a climb would clear, each with a climb over the start and a descent over the goal; the
+//! shortest wins. Ties and orders are fixed, so the same inputs give the same route.
+
+mod geometry;
+
+use glam::DVec3;
+use pathfinding::directed::astar::astar;
+use serde::{Deserialize, Serialize};
+
+pub use geometry::{Footprint, Inflated, Polygon, Prism};
+
+/// How much farther out than the clearance routes turn by default, m: room for a turn flown as a
+/// curve (it cuts its corner by about a third of the distance it is begun before it) and for a
+/// dodge off the route.
+pub const PAD: f64 = 2.0;
+
+/// How the map is grown.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Clearance {
+    /// No route comes nearer than this to a prism, m (the plans' clearance).
+    pub clearance: f64,
+    /// Routes turn this much farther out, m: room for a turn flown as a curve, and for the
+    /// planner to dodge off the route.
+    pub pad: f64,
+    /// Routes stay below this altitude, m, if set.
+    pub ceiling: Option<f64>,
+}
+
+/// A route: its points from the start to the goal (NED), every turn a corner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Route {
+    pub points: Vec<DVec3>,
+}
+
+impl Route {
+    pub fn length(&self) -> f64 {
+        self.points.windows(2).map(|w| w[0].distance(w[1])).sum()
+    }
+
+    /// The corners between the start and the goal.
+    pub fn corners(&self) -> &[DVec3] {
+        let n = self.points.len();
+        if n <= 2 { &[] } else { &self.points[1..n - 1] }
+    }
+
+    /// Whether it is the straight line.
+    pub fn is_direct(&self) -> bool {
+        self.points.len() <= 2
+    }
+}
+
+/// Why there is no route.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum RouteError {
+    /// The goal lies within the clearance of prism `prism` (index).
+    #[error("the goal is within the clearance of building {prism}")]
+    GoalBlocked { prism: usize },
+    /// Nothing connects the start to the goal (the goal is enclosed, or the start is).
+    #[error("no route reaches the goal: it is enclosed by buildings, or the start is")]
+    Unreachable,
+}
+
+/// The buildings a route keeps clear of, prepared.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Map {
+    prisms: Vec<Inflated>,
+    clearance: Clearance,
+}
+
+/// Costs in micrometres: A* wants an ordered cost, and integers keep the search exact.
+fn cost(d: f64) -> u64 {
+    (d * 1e6).round() as u64
+}
+
+/// Climb to clear a roof by this much besides the clearance, m.
+const OVER_ROOF: f64 = 1.0;
+
+/// At most this many roofs are tried as cruise altitudes, the lowest first.
+const MAX_CRUISES: usize = 4;
+
+impl Map {
+    pub fn new(prisms: &[Prism], clearance: Clearance) -> Map {
+        let prisms = prisms.iter().map(|p| Inflated::new(p, clearance.clearance, clearance.pad)).collect();
+        Map { prisms, clearance }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.prisms.is_empty()
+    }
+
+    pub fn clearance(&self) -> Clearance {
+        self.clearance
+    }
+
+    /// Whether the straight segment from `a` to `b` keeps the clearance of every prism, leaving
+    /// out those that hold `a` (a UAV already within one flies out of it).
+    pub fn clear(&self, a: DVec3, b: DVec3) -> bool {
+        self.prisms.iter().all(|x| x.contains(a) || !x.blocks(a, b))
+    }
+
+    /// The prism (index) whose clearance holds `p`, if any.
+    pub fn inside(&self, p: DVec3) -> Option<usize> {
+        self.prisms.iter().position(|x| x.contains(p))
+    }
+
+    /// The shortest route from `from` to `to` (NED) that keeps the clearance, through the corners
+    /// of the grown footprints, at the best of a few cruise altitudes.
+    pub fn route(&self, from: DVec3, to: DVec3) -> Result<Route, RouteError> {
+        if let Some(prism) = self.inside(to) {
+            return Err(RouteError::GoalBlocked { prism });
+        }
+        if self.clear(from, to) {
+            return Ok(Route { points: vec![from, to] });
+        }
+        let mut best = self.search(from, to, Cruise::Between);
+        let (h0, h1) = (-from.z, -to.z);
+        // Roofs to climb over, the lowest first, each only while it can still be shorter.
+        let mut roofs: Vec<f64> = self
+            .prisms
+            .iter()
+            .map(|x| x.top + OVER_ROOF)
+            .filter(|h| *h > h0.min(h1) && self.clearance.ceiling.is_none_or(|c| *h <= c))
+            .collect();
+        roofs.sort_by(f64::total_cmp);
+        roofs.dedup();
+        let straight = from.distance(to);
+        let mut tried = 0;
+        for h in roofs {
+            if tried >= MAX_CRUISES {
+                break;
+            }
+            let climb = (h - h0).max(0.0) + (h - h1).max(0.0) - (h0 - h1).abs();
+            if best.as_ref().is_some_and(|b| straight + climb >= b.length()) {
+                continue;
+            }
+            tried += 1;
+            if let Some(r) = self.search(from, to, Cruise::At(h))
+                && best.as_ref().is_none_or(|b| r.length() < b.length() - 1e-9)
+            {
+                best = Some(r);
+            }
+        }
+        best.ok_or(RouteError::Unreachable)
+    }
+
+    /// A* over the visibility graph at one cruise altitude.
+    fn search(&self, from: DVec3, to: DVec3, cruise: Cruise) -> Option<Route> {
+        let (h0, h1) = (-from.z, -to.z);
+        // The prisms that can stand in the way at this cruise: their corners are the nodes.
+        let mut nodes: Vec<DVec3> = vec![from, to];
+        if let Cruise::At(c) = cruise {
+            nodes.push(DVec3::new(from.x, from.y, -c));
+            nodes.push(DVec3::new(to.x, to.y, -c));
+        }
+        // At a cruise altitude the prisms below it are climbed over, so only the taller ones turn it.
+        let low = match cruise {
+            Cruise::Between => h0.min(h1),
+            Cruise::At(c) => c,
+        };
+        for x in self.prisms.iter().filter(|x| x.top > low) {
+            for v in &x.corners.vertices {
+                let h = match cruise {
+                    Cruise::Between => {
+                        let (a, b) = (v.distance(from.truncate()), v.distance(to.truncate()));
+                        if a + b > 0.0 { h0 + (h1 - h0) * a / (a + b) } else { h0 }
+                    }
+                    Cruise::At(c) => c,
+                };
+                let p = DVec3::new(v.x, v.y, -h);
+                if self.inside(p).is_none() && self.clearance.ceiling.is_none_or(|c| h <= c + 1e-9) {
+                    nodes.push(p);
+                }
+            }
+        }
+        let goal = 1usize;
+        let visible = |i: usize, j: usize| -> bool {
+            let (a, b) = (nodes[i], nodes[j]);
+            self.prisms.iter().all(|x| (i == 0 && x.contains(a)) || !x.blocks(a, b))
+        };
+        let (path, _) = astar(
+            &0usize,
+            |&i| {
+                let here = nodes[i];
+                (1..nodes.len())
+                    .filter(|&j| j != i && visible(i, j))
+                    .map(|j| (j, cost(here.distance(nodes[j]))))
+                    .collect::<Vec<_>>()
+            },
+            |&i| (nodes[i].distance(to) * 1e6).floor() as u64,
+            |&i| i == goal,
+        )?;
+        let mut points: Vec<DVec3> = path.iter().map(|&i| nodes[i]).collect();
+        simplify(&mut points);
+        Some(Route { points })
+    }
+}
+
+/// Where a search puts its corners.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cruise {
+    /// Between the start's and the goal's altitudes, by distance.
+    Between,
+    /// At this altitude, m, climbed to over the start and left over the goal.
+    At(f64),
+}
+
+/// Drops corners that do not turn (within a millimetre of the line through their neighbours).
+fn simplify(points: &mut Vec<DVec3>) {
+    let mut i = 1;
+    while i + 1 < points.len() {
+        let (a, b, c) = (points[i - 1], points[i], points[i + 1]);
+        let ac = c - a;
+        let off = if ac.length_squared() > 0.0 { (b - a).cross(ac).length() / ac.length() } else { 0.0 };
+        if off < 1e-3 || b.distance(a) < 1e-6 {
+            points.remove(i);
+        } else {
+            i += 1;
+        }
+    }
+}
