@@ -53,7 +53,6 @@ use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
 use crate::body::{Bodies, BodyModel, BodySeen};
-use crate::chain::{ChainError, chain};
 use crate::conflict::{
     Certified, Conflict, Window, clear_until, clearance, first_conflict, ground_clearance, relevant,
 };
@@ -907,6 +906,28 @@ impl Core {
                 tried.push(x0);
             }
         }
+        // The leg's own plans, one coupling on every axis: from rest (or moving along the chord)
+        // that is the chord itself, which the route layer found clear of the buildings, so it is
+        // there when the solvers end in a poor optimum between walls.
+        if !candidates.iter().any(|c| c.evaluation.feasible(&s))
+            && !self.map.is_empty()
+            && let Some(bounds) = problem.bounds()
+        {
+            let (lo, hi) = bounds.iter().fold((s.k_min, s.k_max), |(lo, hi), b| (lo.max(b.0), hi.min(b.1)));
+            for share in [0.5, 0.25, 0.75] {
+                let k = lo + (hi - lo) * share;
+                if hi >= lo
+                    && let Some(plan) = problem.plan(&[k; 3])
+                {
+                    let c = checker.candidate(plan, Shape::Single, leg.on_time, Source::Solved, &prepared);
+                    let feasible = c.evaluation.feasible(&s);
+                    candidates.push(c);
+                    if feasible {
+                        break;
+                    }
+                }
+            }
+        }
         // The solvers' best, by the penalised cost with the certified separations.
         let best = candidates
             .iter()
@@ -1134,23 +1155,26 @@ impl Core {
             return direct;
         }
         let s = &self.cfg.settings;
+        let lim = route::Limits { v_max: s.v_max, a_max: s.a_max, a_climb: s.a_climb, k_min: s.k_min, k_max: s.k_max };
         let field = Obstacles::new(&[], solids);
         let clear = s.plan_clearance();
         let keeps_clear = |x: &Trajectory| {
             (0..=16)
                 .all(|i| field.distance(x.state(x.t_start() + x.duration() * i as f64 / 16.0).p, clear + 1.0) >= clear)
         };
-        match chain(&route.points, t, v0, goal, s, keeps_clear) {
-            Ok(c) => Leg { goal: c.node, tail: c.tail, on_time: true },
-            Err(ChainError::TooLate { least, .. }) => {
+        let arrival = |g: GoalState| route::Arrival { time: g.time, p: g.p, v: g.v };
+        let node = |a: route::Arrival| GoalState { time: a.time, p: a.p, v: a.v };
+        match route::chain(&route.points, t, v0, arrival(goal), &lim, keeps_clear) {
+            Ok(c) => Leg { goal: node(c.node), tail: c.tail, on_time: true },
+            Err(route::ChainError::TooLate { least, .. }) => {
                 // At its fastest: late, but along the route rather than into the first wall.
                 let late = GoalState { time: t + least * 1.05 + 0.5, ..goal };
-                match chain(&route.points, t, v0, late, s, keeps_clear) {
-                    Ok(c) => Leg { goal: c.node, tail: c.tail, on_time: false },
+                match route::chain(&route.points, t, v0, arrival(late), &lim, keeps_clear) {
+                    Ok(c) => Leg { goal: node(c.node), tail: c.tail, on_time: false },
                     Err(_) => direct,
                 }
             }
-            Err(ChainError::NoFit) => direct,
+            Err(route::ChainError::NoFit) => direct,
         }
     }
 
@@ -1178,8 +1202,8 @@ fn route_map(solids: &[Solid], cfg: &CoreConfig) -> route::Map {
             Solid::Ground => None,
         })
         .collect();
-    let clearance =
-        route::Clearance { clearance: cfg.settings.plan_clearance(), pad: route::PAD, ceiling: cfg.ceiling };
+    let clear = cfg.settings.plan_clearance();
+    let clearance = route::Clearance { clearance: clear, pad: route::PAD, ceiling: cfg.ceiling, lane: 2.0 * clear };
     route::Map::new(&prisms, clearance)
 }
 

@@ -1,7 +1,6 @@
 //! The decentralized planners: the local problem, SQP and PSO, conflict detection, the DRHO core, the DMPC baseline. No I/O.
 
 mod body;
-mod chain;
 mod conflict;
 mod dmpc;
 mod dmpc_core;
@@ -19,7 +18,6 @@ mod rng;
 mod solve;
 
 pub use body::{Bodies, BodyModel, BodySeen};
-pub use chain::{Chain, ChainError, chain, least_time as least_route_time};
 pub use conflict::{
     Certified, Clearance, Conflict, Window, clear_until, clearance, conflict_among, first_conflict, ground_clearance,
     relevant,

@@ -1,5 +1,6 @@
 //! The route layer: the shortest collision-free route among prisms standing on the ground, from a
-//! visibility graph over their inflated footprints searched with A*. No I/O.
+//! visibility graph over their inflated footprints searched with A*, and its timing to a goal as
+//! a chain of tau-G segments (`timing`). No I/O.
 //!
 //! Method (ARCHITECTURE.md says why): every prism's footprint is grown by the clearance into a
 //! convex polygon that no route may enter below the grown roof, and by the clearance and a pad
@@ -10,12 +11,14 @@
 //! shortest wins. Ties and orders are fixed, so the same inputs give the same route.
 
 mod geometry;
+mod timing;
 
 use glam::DVec3;
 use pathfinding::directed::astar::astar;
 use serde::{Deserialize, Serialize};
 
 pub use geometry::{Footprint, Inflated, Polygon, Prism};
+pub use timing::{Arrival, Chain, ChainError, Limits, chain, least_time};
 
 /// How much farther out than the clearance routes turn by default, m: room for a turn flown as a
 /// curve (it cuts its corner by about a third of the distance it is begun before it) and for a
@@ -32,6 +35,10 @@ pub struct Clearance {
     pub pad: f64,
     /// Routes stay below this altitude, m, if set.
     pub ceiling: Option<f64>,
+    /// Routes keep right, m: each is offset half this to the right of the shortest line through
+    /// its corners, so that two UAVs flying a street opposite ways fly it this far apart rather
+    /// than head-on (0: the shortest route).
+    pub lane: f64,
 }
 
 /// A route: its points from the start to the goal (NED), every turn a corner.
@@ -88,7 +95,9 @@ const MAX_CRUISES: usize = 4;
 
 impl Map {
     pub fn new(prisms: &[Prism], clearance: Clearance) -> Map {
-        let prisms = prisms.iter().map(|p| Inflated::new(p, clearance.clearance, clearance.pad)).collect();
+        // Corners half a lane beyond the pad: the offset to the right brings right turns back.
+        let pad = clearance.pad + 0.5 * clearance.lane.max(0.0);
+        let prisms = prisms.iter().map(|p| Inflated::new(p, clearance.clearance, pad)).collect();
         Map { prisms, clearance }
     }
 
@@ -199,7 +208,42 @@ impl Map {
         )?;
         let mut points: Vec<DVec3> = path.iter().map(|&i| nodes[i]).collect();
         simplify(&mut points);
+        self.keep_right(&mut points);
         Some(Route { points })
+    }
+
+    /// Offsets the route to its right by half the lane (a miter at each corner), where that
+    /// keeps the corner and both its legs clear: a leg flown one way and the same leg flown the
+    /// other way are then a lane apart. The corners were found half a lane farther out, so a
+    /// right turn comes back to the pad and a left turn goes out by a lane. NED: seen from above,
+    /// x north and y east, the right of a heading (x, y) is (-y, x).
+    fn keep_right(&self, points: &mut [DVec3]) {
+        let half = 0.5 * self.clearance.lane;
+        if half <= 0.0 {
+            return;
+        }
+        let right = |a: DVec3, b: DVec3| {
+            let u = (b - a).truncate().normalize_or_zero();
+            glam::DVec2::new(-u.y, u.x)
+        };
+        let original: Vec<DVec3> = points.to_vec();
+        for i in 1..points.len().saturating_sub(1) {
+            let (a, c, b) = (points[i - 1], original[i], original[i + 1]);
+            let (n_in, n_out) = (right(original[i - 1], c), right(c, b));
+            let bend = 1.0 + n_in.dot(n_out);
+            if n_in == glam::DVec2::ZERO || n_out == glam::DVec2::ZERO || bend < 0.2 {
+                continue;
+            }
+            // The miter, at most two half lanes long.
+            let mut miter = (n_in + n_out) * (half / bend);
+            if miter.length() > 2.0 * half {
+                miter = miter.normalize() * 2.0 * half;
+            }
+            let q = c + miter.extend(0.0);
+            if self.inside(q).is_none() && self.clear(a, q) && self.clear(q, b) {
+                points[i] = q;
+            }
+        }
     }
 }
 

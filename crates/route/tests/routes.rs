@@ -7,7 +7,7 @@ use parry3d_f64::shape::{Cuboid, Cylinder, Segment};
 use proptest::prelude::*;
 use route::{Clearance, Footprint, Map, Prism, Route, RouteError};
 
-const CLEAR: Clearance = Clearance { clearance: 1.6, pad: 2.0, ceiling: None };
+const CLEAR: Clearance = Clearance { clearance: 1.6, pad: 2.0, ceiling: None, lane: 0.0 };
 
 fn block(x: f64, y: f64, sx: f64, sy: f64, top: f64) -> Prism {
     Prism { footprint: Footprint::Rect { center: [x, y], half: [sx / 2.0, sy / 2.0], yaw: 0.0 }, top }

@@ -197,7 +197,8 @@ fn routed(kind: Kind, n: usize, seed: u64, rng: &mut SplitMix) -> Result<String,
     let _ = writeln!(
         head,
         "# Every UAV arrives at rest at its own time: {SLACK} times its leg's least feasible time along its\n\
-         # shortest route round the buildings (within v_max = {} m/s and a_max = {} m/s²) plus {ROUTED_MARGIN} s, rounded up.",
+         # shortest route round the buildings (the planner's chain through its corners within v_max = {} m/s\n\
+         # and a_max = {} m/s²) plus {ROUTED_MARGIN} s, rounded up.",
         p.v_max, p.a_max
     );
     let mut body = String::new();
@@ -226,6 +227,7 @@ fn routed(kind: Kind, n: usize, seed: u64, rng: &mut SplitMix) -> Result<String,
     );
     let probe = Mission::from_toml(&format!("{name}.toml"), &probe).map_err(|e| GenerateError::Invalid(Box::new(e)))?;
     let lim = probe.limits();
+    let chain_limits = probe.route_limits();
     let map = probe.route_map();
     let mut last = 0.0f64;
     let mut uavs = String::new();
@@ -235,7 +237,9 @@ fn routed(kind: Kind, n: usize, seed: u64, rng: &mut SplitMix) -> Result<String,
                 let m = r.points.len();
                 let first = (r.points[1] - r.points[0]).normalize_or_zero();
                 let end = (r.points[m - 1] - r.points[m - 2]).normalize_or_zero();
-                least_time_along(r.length(), (l.start, DVec3::ZERO, first), (l.goal, DVec3::ZERO, end), &lim)
+                let bound =
+                    least_time_along(r.length(), (l.start, DVec3::ZERO, first), (l.goal, DVec3::ZERO, end), &lim);
+                route::least_time(&r.points, DVec3::ZERO, DVec3::ZERO, &chain_limits).map_or(bound, |c| c.max(bound))
             }
             _ => least_time(l.start, DVec3::ZERO, l.goal, DVec3::ZERO, &lim),
         };

@@ -26,7 +26,9 @@ pub struct LegTime {
     /// When the leg starts (the previous task's end, or 0) and when its goal is due, s.
     pub from: f64,
     pub due: f64,
-    /// The least time v_max and a_max allow for it along its route ([`least_time_along`]), s.
+    /// The least time v_max and a_max allow for it: on the straight line ([`least_time`]) or, round
+    /// buildings, along its route (the point mass's [`least_time_along`], or the planner's tau-G
+    /// chain through the route's corners, `route::least_time`, whichever is slower), s.
     pub least: f64,
     /// The shortest route round the buildings, if the straight line is not clear ([`route`]).
     pub route: Option<route::Route>,
@@ -160,8 +162,10 @@ impl Mission {
                     let n = r.points.len();
                     let first = (r.points[1] - r.points[0]).normalize_or_zero();
                     let last = (r.points[n - 1] - r.points[n - 2]).normalize_or_zero();
-                    let least = least_time_along(r.length(), (from, from_v, first), (goal.p, goal.v, last), &lim);
-                    (Some(r), None, least)
+                    // The point mass's bound, or the planner's chain along the route, if slower.
+                    let bound = least_time_along(r.length(), (from, from_v, first), (goal.p, goal.v, last), &lim);
+                    let chain = route::least_time(&r.points, from_v, goal.v, &self.route_limits());
+                    (Some(r), None, chain.map_or(bound, |c| c.max(bound)))
                 }
                 Err(e) => (None, Some(e), least_time(from, from_v, goal.p, goal.v, &lim)),
             };
@@ -175,19 +179,21 @@ impl Mission {
     }
 
     /// The buildings as the route layer sees them: grown by the plans' clearance (r_safe and the
-    /// separation margin), turned round [`route::PAD`] farther out, under the ceiling if any. The
-    /// planner routes over the same map (`planner::Core`).
+    /// separation margin), turned round [`route::PAD`] farther out, under the ceiling if any,
+    /// keeping right by twice the clearance. The planner routes over the same map (`planner::Core`).
     pub fn route_map(&self) -> route::Map {
         let prisms: Vec<route::Prism> = self.buildings.iter().map(|b| prism(b.spec())).collect();
         let c = &self.config;
-        route::Map::new(
-            &prisms,
-            route::Clearance {
-                clearance: c.params.r_safe + c.planner.separation_margin,
-                pad: route::PAD,
-                ceiling: c.params.ceiling,
-            },
-        )
+        let clearance = c.params.r_safe + c.planner.separation_margin;
+        let lane = 2.0 * clearance;
+        route::Map::new(&prisms, route::Clearance { clearance, pad: route::PAD, ceiling: c.params.ceiling, lane })
+    }
+
+    /// The limits a route's timing keeps to: the plans' (`limits`) and the planner's couplings.
+    pub fn route_limits(&self) -> route::Limits {
+        let lim = self.limits();
+        let pl = &self.config.planner;
+        route::Limits { v_max: lim.v_max, a_max: lim.a_max, a_climb: lim.a_climb, k_min: pl.k_min, k_max: pl.k_max }
     }
 
     /// The limits every plan keeps to: the params' speed and acceleration, and the vehicle's climb.

@@ -10,17 +10,43 @@
 //! limits) and λ is chosen so that the whole chain takes exactly the time left.
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
 
-use crate::goal::GoalState;
-use crate::plan::Plan;
-use crate::problem::Settings;
+/// What a chain may ask of the vehicle: |v| ≤ v_max, the acceleration's demand ≤ a_max (upward
+/// parts counted a_max / a_climb times, as the planner counts them), couplings in [k_min, k_max].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    pub v_max: f64,
+    pub a_max: f64,
+    pub a_climb: f64,
+    pub k_min: f64,
+    pub k_max: f64,
+}
+
+impl Limits {
+    /// How much of a_max the acceleration `a` asks: its upward part (NED: a.z < 0) scaled by
+    /// a_max / a_climb.
+    pub fn demand(&self, a: DVec3) -> f64 {
+        let up =
+            if a.z < 0.0 && self.a_climb < self.a_max && self.a_climb > 0.0 { self.a_max / self.a_climb } else { 1.0 };
+        DVec3::new(a.x, a.y, a.z * up).length()
+    }
+}
+
+/// A state to be in at a time: position, velocity, NED.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Arrival {
+    pub time: f64,
+    pub p: DVec3,
+    pub v: DVec3,
+}
 
 /// A route timed to its goal.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
     /// The first node after the start: what the local problem plans to.
-    pub node: GoalState,
+    pub node: Arrival,
     /// The fixed segments from that node to the goal.
     pub tail: Vec<Trajectory>,
 }
@@ -66,8 +92,8 @@ pub fn chain(
     points: &[DVec3],
     t: f64,
     v0: DVec3,
-    goal: GoalState,
-    s: &Settings,
+    goal: Arrival,
+    s: &Limits,
     keeps_clear: impl Fn(&Trajectory) -> bool,
 ) -> Result<Chain, ChainError> {
     let timed = Timed::new(points, v0, goal.v, s, keeps_clear)?;
@@ -81,7 +107,7 @@ pub fn chain(
 }
 
 /// The least time the chain along `points` needs from `v0` to `v_goal`, s; None when no chain fits.
-pub fn least_time(points: &[DVec3], v0: DVec3, v_goal: DVec3, s: &Settings) -> Option<f64> {
+pub fn least_time(points: &[DVec3], v0: DVec3, v_goal: DVec3, s: &Limits) -> Option<f64> {
     Timed::new(points, v0, v_goal, s, |_| true).ok().map(|x| x.total(1.0))
 }
 
@@ -106,7 +132,7 @@ struct Timed {
     /// Stretch factors found for the first and the last piece.
     first: f64,
     last: f64,
-    settings: Settings,
+    settings: Limits,
     v0: DVec3,
     v_goal: DVec3,
 }
@@ -116,14 +142,14 @@ impl Timed {
         points: &[DVec3],
         v0: DVec3,
         v_goal: DVec3,
-        s: &Settings,
+        s: &Limits,
         keeps_clear: impl Fn(&Trajectory) -> bool,
     ) -> Result<Timed, ChainError> {
         let n = points.len();
         if n < 3 {
             return Err(ChainError::NoFit);
         }
-        let lim = Settings { v_max: s.v_max * SPEED_SHARE, a_max: s.a_max * ACCEL_SHARE, ..*s };
+        let lim = Limits { v_max: s.v_max * SPEED_SHARE, a_max: s.a_max * ACCEL_SHARE, ..*s };
         let turns: Vec<Turn> = (1..n - 1).map(|i| turn(points, i, &lim, &keeps_clear)).collect();
         // The legs between the turns: each accelerates to a cruise, cruises and slows to the next
         // turn's speed, as far as its length allows; the first from the start's speed along it,
@@ -242,11 +268,11 @@ impl Timed {
         hi
     }
 
-    fn build(&self, t: f64, goal: GoalState, lambda: f64) -> Result<Chain, ChainError> {
+    fn build(&self, t: f64, goal: Arrival, lambda: f64) -> Result<Chain, ChainError> {
         let first = self.end_duration(End::First, lambda);
         let last = self.end_duration(End::Last, lambda);
         let n0 = self.knots[0];
-        let node = GoalState { time: t + first, p: n0.p, v: n0.v * lambda };
+        let node = Arrival { time: t + first, p: n0.p, v: n0.v * lambda };
         let mut tail = Vec::with_capacity(self.pieces.len() + 1);
         let mut at = node.time;
         for (i, piece) in self.pieces.iter().enumerate() {
@@ -270,18 +296,20 @@ impl Timed {
 
 /// A piece's duration at the mean of its end speeds along its chord, and at least what changing
 /// the velocity takes at 0.6 a_max.
-fn mean_rule(a: Knot, b: Knot, s: &Settings) -> f64 {
+fn mean_rule(a: Knot, b: Knot, s: &Limits) -> f64 {
     let chord = b.p - a.p;
     let l = chord.length();
     let u = chord / l.max(1e-12);
     let mean = 0.5 * (a.v.dot(u).max(0.0) + b.v.dot(u).max(0.0));
     let turn = (b.v - a.v).length() / (0.6 * s.a_max);
-    (l / mean.max(1e-9)).max(turn).max(0.2)
+    // A piece with no speed along it at either end still takes a moment.
+    let floor = if mean > 1e-6 { 0.0 } else { 0.2 };
+    (l / mean.max(1e-9)).max(turn).max(floor)
 }
 
 /// A piece from `a` to `b`, at the mean rule's duration or, stretched 10 % at a time, the first
 /// that some coupling fits within the limits.
-fn fitted(a: Knot, b: Knot, s: &Settings) -> Option<Piece> {
+fn fitted(a: Knot, b: Knot, s: &Limits) -> Option<Piece> {
     let mut duration = mean_rule(a, b, s);
     for _ in 0..40 {
         if let Some(k) = best_k(a.p, a.v, b.p, b.v, duration, s) {
@@ -295,7 +323,7 @@ fn fitted(a: Knot, b: Knot, s: &Settings) -> Option<Piece> {
 /// The knots inside a leg from `a` to `b`: where it reaches its cruise (at an acceleration it can
 /// hold) and where it leaves it, both at the cruise speed along the leg; none for a leg too
 /// short to speed up between its ends.
-fn leg_knots(a: Knot, b: Knot, s: &Settings) -> Vec<Knot> {
+fn leg_knots(a: Knot, b: Knot, s: &Limits) -> Vec<Knot> {
     let chord = b.p - a.p;
     let l = chord.length();
     if l < 1e-6 {
@@ -321,7 +349,7 @@ fn leg_knots(a: Knot, b: Knot, s: &Settings) -> Vec<Knot> {
 const CRUISE_ACCEL: f64 = 0.4;
 
 /// How corner `i` of `points` is turned.
-fn turn(points: &[DVec3], i: usize, lim: &Settings, keeps_clear: &impl Fn(&Trajectory) -> bool) -> Turn {
+fn turn(points: &[DVec3], i: usize, lim: &Limits, keeps_clear: &impl Fn(&Trajectory) -> bool) -> Turn {
     let n = points.len();
     let (prev, c, next) = (points[i - 1], points[i], points[i + 1]);
     let (l_in, l_out) = (c.distance(prev), next.distance(c));
@@ -381,7 +409,7 @@ fn segment(t0: f64, duration: f64, p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, k
 
 /// The coupling among a few in [k_min, k_max] that keeps the segment within the limits with the
 /// most room, if any does.
-fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Settings) -> Option<f64> {
+fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Limits) -> Option<f64> {
     let mut best: Option<(f64, f64)> = None;
     for i in 0..=8 {
         let k = s.k_min + (s.k_max - s.k_min) * i as f64 / 8.0;
@@ -396,8 +424,7 @@ fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Setting
         }) else {
             continue;
         };
-        let plan = Plan::single(x);
-        let load = (plan.max_speed() / s.v_max).max(plan.max_demand(s) / s.a_max);
+        let load = (x.max_speed().speed / s.v_max).max(x.max_acceleration_by(|a| s.demand(a)).value / s.a_max);
         if load <= 1.0 + 1e-9 && best.is_none_or(|(_, b)| load < b) {
             best = Some((k, load));
         }
@@ -406,7 +433,7 @@ fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Setting
 }
 
 /// The least duration (on a grid 8 % apart) and its coupling for one piece within the limits.
-fn fit(a: Knot, b: Knot, s: &Settings) -> Option<Piece> {
+fn fit(a: Knot, b: Knot, s: &Limits) -> Option<Piece> {
     let l = a.p.distance(b.p);
     let lower = (l / s.v_max).max((b.v - a.v).length() / s.a_max).max(1e-3);
     let mut duration = lower;
