@@ -64,6 +64,9 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
         p.a_max,
         p.ts
     );
+    if let Some(ceiling) = p.ceiling {
+        say!(o, "  ceiling {} m: routes round the buildings stay below it", fmt(ceiling));
+    }
     let climb = m.limits().a_climb;
     if climb < p.a_max {
         say!(
@@ -195,7 +198,37 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
                 ),
             };
             say!(o, "     {}. {what}", i + 1);
-            if let Some(leg) = legs.iter().find(|l| l.task == i) {
+            if let Some(leg) = legs.iter().find(|l| l.task == i)
+                && let Some(route) = &leg.route
+            {
+                // Round the buildings: the config is checked against the point mass along the
+                // route; the planner's chain through its corners needs more, worth knowing first.
+                let chain = route::least_time(&route.points, leg.start.v, leg.goal.v, &m.route_limits());
+                say!(
+                    o,
+                    "        leg {} s from t = {} s; route {} m round the buildings ({} corners; the straight line \
+                     is {} m through them); least along it {} s{}",
+                    fmt(leg.available()),
+                    fmt(leg.from),
+                    fmt(route.length()),
+                    route.corners().len(),
+                    fmt(leg.start.p.distance(leg.goal.p)),
+                    fmt(leg.least),
+                    chain.map_or(String::new(), |c| format!(", the planner's chain along it about {} s", fmt(c)))
+                );
+                if chain.is_some_and(|c| c > leg.available()) {
+                    warnings.push(format!(
+                        "warning: U{} task {}: {} s is feasible along the route but shorter than the planner's \
+                         chain through its corners needs (about {} s); the planner will try the straight line \
+                         with a via point and, failing that, fly the route at its fastest and report the \
+                         arrival as missed",
+                        u.id,
+                        i + 1,
+                        fmt(leg.available()),
+                        fmt(chain.unwrap_or(0.0))
+                    ));
+                }
+            } else if let Some(leg) = legs.iter().find(|l| l.task == i) {
                 // The point-mass bound is what the config is checked against; one tau-G segment
                 // usually needs more, which is worth knowing before flying.
                 let segment = leg_segment_time(&m, ui, leg, &settings);

@@ -189,7 +189,7 @@ fn generate_writes_a_config_check_accepts_and_refuses_what_it_cannot_make() {
     let dir = std::env::temp_dir().join(format!("tauswarm-generate-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let launcher = env!("CARGO_BIN_EXE_launcher");
-    for kind in ["swap", "grid", "forest", "corridor"] {
+    for kind in ["swap", "grid", "forest", "corridor", "city", "maze"] {
         let file = dir.join(format!("{kind}.toml"));
         let out = Command::new(launcher)
             .args(["generate", kind, "--uavs", "7", "--seed", "3", "--out", file.to_str().unwrap()])

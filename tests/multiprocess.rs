@@ -349,3 +349,31 @@ fn plans_carried_in_the_sense_fly_the_same_with_no_cell_key_heard() {
     let o = launcher(&[cfg.to_str().unwrap(), "--plans-in-sense", "--in-process"], Duration::from_secs(30));
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn a_city_and_a_maze_fly_the_same_as_processes_as_in_process() {
+    // Routes round the buildings are searched by each agent on its own: the same routes, the
+    // same corner times, the same flight as the in-process runner's, with both solvers.
+    let dir = scratch("routed");
+    for (kind, n, seed, solver) in [("city", "8", "31", "sqp"), ("maze", "6", "32", "pso")] {
+        let cfg = dir.join(format!("{kind}.toml"));
+        let o = launcher(
+            &["generate", kind, "--uavs", n, "--seed", seed, "--out", cfg.to_str().unwrap()],
+            Duration::from_secs(30),
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let (mp, ip) = (dir.join(format!("{kind}-mp")), dir.join(format!("{kind}-ip")));
+        for (out, extra) in [(&mp, None), (&ip, Some("--in-process"))] {
+            let mut args = vec![cfg.to_str().unwrap(), "--solver", solver, "--out", out.to_str().unwrap()];
+            args.extend(extra);
+            let o = launcher(&args, Duration::from_secs(600));
+            assert_eq!(o.status.code(), Some(0), "{kind} {extra:?}: {}", String::from_utf8_lossy(&o.stderr));
+        }
+        let (a, b) = (metrics(&mp), metrics(&ip));
+        assert_eq!(a["collisions"]["uav_obstacle"], 0, "{kind}");
+        assert_eq!(a["missed_arrivals"].as_array().map(Vec::len), Some(0), "{kind}: {}", a["missed_arrivals"]);
+        assert_eq!(comparable(a), comparable(b), "{kind}");
+        let track = |d: &std::path::Path| std::fs::read_to_string(d.join("track.csv")).unwrap();
+        assert_eq!(track(&mp), track(&ip), "{kind}: the same flight, step for step");
+    }
+}

@@ -311,11 +311,17 @@ struct Leg {
     /// Whether it meets the task's goal on time (a route too long for the time left is flown at
     /// its fastest and arrives late).
     on_time: bool,
+    /// When the route is too long for the time left: the route at its fastest, late, flown if
+    /// the straight line (this leg) finds no plan.
+    late: Option<Box<Leg>>,
 }
 
 /// A replan keeps the plan in force's route from its first node at least this far ahead, s (a
 /// nearer node is flown through as planned).
 const ROUTE_LEAD: f64 = 1.0;
+
+/// A hold past the last task is renewed this far ahead at a time, s.
+const HOLD_RENEW: f64 = 60.0;
 
 /// One UAV's DRHO planner.
 #[derive(Debug, Clone)]
@@ -338,6 +344,8 @@ pub struct Core {
     solids: Vec<Solid>,
     /// The buildings of `solids` for the route layer.
     map: route::Map,
+    /// Past the last task: where and until when the UAV holds (`renew_hold`).
+    hold: Option<GoalState>,
     /// When the plan in force passes its route's nodes (its tail's segment starts), s; empty when
     /// it follows no route.
     route_nodes: Vec<f64>,
@@ -387,6 +395,7 @@ impl Core {
         let map = route_map(&solids, &cfg);
         Core {
             map,
+            hold: None,
             route_nodes: Vec::new(),
             cfg,
             goals,
@@ -563,6 +572,35 @@ impl Core {
         self.state.is_some_and(|me| self.solids.iter().any(|x| *x != Solid::Ground && x.signed_distance(me.p) <= reach))
     }
 
+    /// Sets or renews the hold past the last task: where the plan in force comes to rest (or, if
+    /// it does not, where braking from its end stops), due when braking there can be done and
+    /// renewed a minute at a time before the checks' window reaches it. Returns whether the plan in
+    /// force meets it already (it ends at rest there), so that nothing needs replanning.
+    fn renew_hold(&mut self, t: f64) -> bool {
+        let Some(plan) = &self.plan else { return false };
+        let s = &self.cfg.settings;
+        let end = plan.state(plan.t_end());
+        let at_rest = end.v.length() < 1e-6;
+        let hold = match self.hold {
+            Some(h) if t < h.time - s.plan_window() - self.cfg.ts => return self.planned_goal == Some(h),
+            Some(h) => GoalState { time: t + HOLD_RENEW, ..h },
+            None => {
+                let speed = end.v.length();
+                let braking = 2.0 * ((2.0 * speed / s.a_max).max(1.5));
+                let p = end.p + end.v * (0.5 * braking);
+                GoalState { time: plan.t_end().max(t) + braking.max(HOLD_RENEW), p, v: DVec3::ZERO }
+            }
+        };
+        self.hold = Some(hold);
+        // A plan at rest at the hold meets it at any later time.
+        let meets = at_rest && end.p.distance(hold.p) < 1e-6;
+        if meets {
+            self.planned_goal = Some(hold);
+            self.unmet = None;
+        }
+        meets
+    }
+
     /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's
     /// time, within the plan window. Past its goal a segment goes straight on, which is not what
     /// will be flown: a waypoint's next task takes over, and a tracking UAV replans towards its
@@ -642,7 +680,14 @@ impl Core {
             self.unmet = None;
             reason = Some(Reason::TaskChanged);
         }
-        let Some(goal) = self.goal(t) else {
+        // Past its last task a UAV holds where its plan stops, and keeps checking and yielding
+        // like any other: it must not fly on unchecked.
+        let holding = self.task >= self.goals.len() && self.plan.is_some();
+        if holding && self.renew_hold(t) && reason == Some(Reason::TaskChanged) {
+            reason = None;
+        }
+        let goal = if holding { self.hold } else { self.goal(t) };
+        let Some(goal) = goal else {
             if t >= self.next_sample - 1e-9 {
                 self.next_sample = t + self.cfg.ts;
                 if self.cfg.rebroadcast == Rebroadcast::EverySample {
@@ -661,8 +706,10 @@ impl Core {
         if sampling {
             self.next_sample = t + self.cfg.ts;
         }
-        let fixed_arrival = matches!(self.goals[self.task], Goal::Fixed { .. })
-            || matches!(self.goals[self.task], Goal::Moving { arrive, .. } if t < arrive);
+        let fixed_arrival = match self.goals.get(self.task) {
+            Some(Goal::Fixed { .. }) | None => true,
+            Some(Goal::Moving { arrive, .. }) => t < *arrive,
+        };
         let frozen = fixed_arrival && goal.time - t < self.cfg.freeze;
         // Conflict alarm, at every tick, certified between samples.
         let window = Window { t0: t, length: s.look_ahead.min(self.horizon(t, goal)), dt: s.sample_dt };
@@ -951,10 +998,35 @@ impl Core {
                 chosen = Some(c);
             }
         }
+        // The route at its fastest, late, when the straight line found nothing.
+        let mut late_route: Vec<f64> = Vec::new();
+        if chosen.is_none()
+            && let Some(late) = &leg.late
+        {
+            let lp = Problem {
+                t_goal: late.goal.time,
+                p_goal: late.goal.p,
+                v_goal: late.goal.v,
+                tail: &late.tail,
+                ..problem.clone()
+            };
+            for shape in [Shape::Single, Shape::Via] {
+                let x0 = if shape == Shape::Single { warm.clone() } else { via_start(&warm, self.cfg.id) };
+                let lp = Problem { shape, ..lp.clone() };
+                if let Some(sol) = solve_prepared(&prepared.for_problem(&lp), &x0, seed ^ 3) {
+                    let c = take(sol, shape, &mut effort);
+                    if c.evaluation.feasible(&s) {
+                        late_route = late.tail.iter().map(|x| x.t_start()).collect();
+                        chosen = Some(Candidate { reaches_goal: false, source: Source::Other, ..c });
+                        break;
+                    }
+                }
+            }
+        }
         // Why a plan that misses the goal flies, if one does (a route too long for the time left
         // is flown at its fastest: the limits).
         let mut unmet = match violation {
-            None if !leg.on_time => UnmetReason::Limits,
+            None if !leg.on_time || !late_route.is_empty() => UnmetReason::Limits,
             Some(Violation::Neighbours) => UnmetReason::InTheWay(
                 best.and_then(|c| checker.closest(&c.plan, c.speed)).unwrap_or(Party::Neighbour(0)),
             ),
@@ -963,7 +1035,7 @@ impl Core {
             Some(Violation::NoPlan) | None => UnmetReason::NoPlan,
         };
         // Only the limits stood in the way: the same goal, later.
-        let mut late_nodes: Vec<f64> = Vec::new();
+        let mut late_nodes: Vec<f64> = late_route;
         if chosen.is_none() && matches!(violation, Some(Violation::Speed | Violation::Acceleration)) {
             'later: for factor in [1.5, 2.0, 3.0] {
                 let time = t + (goal.time - t) * factor;
@@ -1134,7 +1206,7 @@ impl Core {
     /// in force (from its first node at least `ROUTE_LEAD` s ahead) while that plan meets the
     /// goal, so the times of the route's corners stand; a new route is searched otherwise.
     fn leg(&self, t: f64, p0: DVec3, v0: DVec3, goal: GoalState, solids: &[Solid]) -> Leg {
-        let direct = Leg { goal, tail: Vec::new(), on_time: true };
+        let direct = Leg { goal, tail: Vec::new(), on_time: true, late: None };
         if self.map.is_empty() {
             return direct;
         }
@@ -1147,7 +1219,7 @@ impl Core {
             if let Some(i) = plan.segments().iter().position(|x| x.t_start() == node) {
                 let st = plan.segments()[i].state(node);
                 let tail = plan.segments()[i..].to_vec();
-                return Leg { goal: GoalState { time: node, p: st.p, v: st.v }, tail, on_time: true };
+                return Leg { goal: GoalState { time: node, p: st.p, v: st.v }, tail, on_time: true, late: None };
             }
         }
         let Ok(route) = self.map.route(p0, goal.p) else { return direct };
@@ -1165,14 +1237,16 @@ impl Core {
         let arrival = |g: GoalState| route::Arrival { time: g.time, p: g.p, v: g.v };
         let node = |a: route::Arrival| GoalState { time: a.time, p: a.p, v: a.v };
         match route::chain(&route.points, t, v0, arrival(goal), &lim, keeps_clear) {
-            Ok(c) => Leg { goal: node(c.node), tail: c.tail, on_time: true },
+            Ok(c) => Leg { goal: node(c.node), tail: c.tail, on_time: true, late: None },
             Err(route::ChainError::TooLate { least, .. }) => {
-                // At its fastest: late, but along the route rather than into the first wall.
+                // The straight line first (a via point may bend round what the chain's slow turns
+                // cannot make in time); failing that, the route at its fastest: late, but along
+                // the route rather than held in front of the first wall.
                 let late = GoalState { time: t + least * 1.05 + 0.5, ..goal };
-                match route::chain(&route.points, t, v0, arrival(late), &lim, keeps_clear) {
-                    Ok(c) => Leg { goal: node(c.node), tail: c.tail, on_time: false },
-                    Err(_) => direct,
-                }
+                let late = route::chain(&route.points, t, v0, arrival(late), &lim, keeps_clear)
+                    .ok()
+                    .map(|c| Box::new(Leg { goal: node(c.node), tail: c.tail, on_time: false, late: None }));
+                Leg { late, ..direct }
             }
             Err(route::ChainError::NoFit) => direct,
         }

@@ -134,7 +134,7 @@ fn messages_from_beyond_the_communication_range_are_ignored() {
     assert!(core.observe_neighbour(&bad).is_err());
     assert_eq!(
         core.observe_neighbour(&PlanMessage { segments: vec![], ..near }).map_err(|e| e.to_string()),
-        Err("a plan needs 1 to 3 segments, got 0".to_string())
+        Err(format!("a plan needs 1 to {} segments, got 0", planner::Plan::MAX_SEGMENTS))
     );
 }
 

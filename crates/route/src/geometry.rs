@@ -77,6 +77,15 @@ impl Polygon {
         }
     }
 
+    /// The lower and upper corners of its bounding box.
+    pub fn lo(&self) -> DVec2 {
+        self.lo
+    }
+
+    pub fn hi(&self) -> DVec2 {
+        self.hi
+    }
+
     /// Whether `p` is strictly inside (by more than `eps`).
     pub fn contains(&self, p: DVec2, eps: f64) -> bool {
         self.vertices.iter().zip(&self.normals).all(|(q, n)| n.dot(p - *q) < -eps)

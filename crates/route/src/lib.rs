@@ -11,6 +11,7 @@
 //! shortest wins. Ties and orders are fixed, so the same inputs give the same route.
 
 mod geometry;
+mod grid;
 mod timing;
 
 use glam::DVec3;
@@ -73,6 +74,17 @@ pub enum RouteError {
     /// Nothing connects the start to the goal (the goal is enclosed, or the start is).
     #[error("no route reaches the goal: it is enclosed by buildings, or the start is")]
     Unreachable,
+    /// The start or the goal is not finite or farther than [`BOUND`] from the origin.
+    #[error("the start or the goal is beyond {BOUND} m: no route is searched")]
+    Far,
+}
+
+/// Routes are searched within this distance of the origin on each axis, m (integer costs in
+/// micrometres stay far from overflowing).
+pub const BOUND: f64 = 1e6;
+
+fn within(p: DVec3) -> bool {
+    p.abs().max_element() <= BOUND
 }
 
 /// The buildings a route keeps clear of, prepared.
@@ -80,6 +92,9 @@ pub enum RouteError {
 pub struct Map {
     prisms: Vec<Inflated>,
     clearance: Clearance,
+    /// Which prisms each cell of the ground overlaps, and those too large to list.
+    grid: grid::Grid,
+    unlisted: Vec<usize>,
 }
 
 /// Costs in micrometres: A* wants an ordered cost, and integers keep the search exact.
@@ -97,8 +112,10 @@ impl Map {
     pub fn new(prisms: &[Prism], clearance: Clearance) -> Map {
         // Corners half a lane beyond the pad: the offset to the right brings right turns back.
         let pad = clearance.pad + 0.5 * clearance.lane.max(0.0);
-        let prisms = prisms.iter().map(|p| Inflated::new(p, clearance.clearance, pad)).collect();
-        Map { prisms, clearance }
+        let prisms: Vec<Inflated> = prisms.iter().map(|p| Inflated::new(p, clearance.clearance, pad)).collect();
+        let grid = grid::Grid::new(&prisms);
+        let unlisted = grid.unlisted(prisms.len());
+        Map { prisms, clearance, grid, unlisted }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -112,17 +129,44 @@ impl Map {
     /// Whether the straight segment from `a` to `b` keeps the clearance of every prism, leaving
     /// out those that hold `a` (a UAV already within one flies out of it).
     pub fn clear(&self, a: DVec3, b: DVec3) -> bool {
-        self.prisms.iter().all(|x| x.contains(a) || !x.blocks(a, b))
+        self.keeps_clear(a, b, true)
+    }
+
+    /// Whether no prism but, with `leave`, those holding `a` comes within the clearance of the
+    /// segment: the prisms of the cells it crosses, and the unlisted ones.
+    fn keeps_clear(&self, a: DVec3, b: DVec3, leave: bool) -> bool {
+        let ok = |k: usize| {
+            let x = &self.prisms[k];
+            (leave && x.contains(a)) || !x.blocks(a, b)
+        };
+        self.unlisted.iter().all(|&k| ok(k)) && self.grid.all(a.truncate(), b.truncate(), ok)
     }
 
     /// The prism (index) whose clearance holds `p`, if any.
     pub fn inside(&self, p: DVec3) -> Option<usize> {
-        self.prisms.iter().position(|x| x.contains(p))
+        let q = p.truncate();
+        let mut found: Option<usize> = None;
+        let hit = |k: usize| {
+            if self.prisms[k].contains(p) {
+                found = Some(found.map_or(k, |f: usize| f.min(k)));
+            }
+            true
+        };
+        let _ = self.grid.all(q, q, hit);
+        for &k in &self.unlisted {
+            if self.prisms[k].contains(p) {
+                found = Some(found.map_or(k, |f| f.min(k)));
+            }
+        }
+        found
     }
 
     /// The shortest route from `from` to `to` (NED) that keeps the clearance, through the corners
     /// of the grown footprints, at the best of a few cruise altitudes.
     pub fn route(&self, from: DVec3, to: DVec3) -> Result<Route, RouteError> {
+        if !(within(from) && within(to)) {
+            return Err(RouteError::Far);
+        }
         if let Some(prism) = self.inside(to) {
             return Err(RouteError::GoalBlocked { prism });
         }
@@ -165,9 +209,12 @@ impl Map {
         let (h0, h1) = (-from.z, -to.z);
         // The prisms that can stand in the way at this cruise: their corners are the nodes.
         let mut nodes: Vec<DVec3> = vec![from, to];
+        // Each corner node's neighbours on its polygon, for the tangent test.
+        let mut sides: Vec<Option<(glam::DVec2, glam::DVec2)>> = vec![None, None];
         if let Cruise::At(c) = cruise {
             nodes.push(DVec3::new(from.x, from.y, -c));
             nodes.push(DVec3::new(to.x, to.y, -c));
+            sides.extend([None, None]);
         }
         // At a cruise altitude the prisms below it are climbed over, so only the taller ones turn it.
         let low = match cruise {
@@ -175,7 +222,8 @@ impl Map {
             Cruise::At(c) => c,
         };
         for x in self.prisms.iter().filter(|x| x.top > low) {
-            for v in &x.corners.vertices {
+            let vs = &x.corners.vertices;
+            for (k, v) in vs.iter().enumerate() {
                 let h = match cruise {
                     Cruise::Between => {
                         let (a, b) = (v.distance(from.truncate()), v.distance(to.truncate()));
@@ -184,15 +232,23 @@ impl Map {
                     Cruise::At(c) => c,
                 };
                 let p = DVec3::new(v.x, v.y, -h);
-                if self.inside(p).is_none() && self.clearance.ceiling.is_none_or(|c| h <= c + 1e-9) {
+                if within(p) && self.inside(p).is_none() && self.clearance.ceiling.is_none_or(|c| h <= c + 1e-9) {
                     nodes.push(p);
+                    sides.push(Some((vs[(k + vs.len() - 1) % vs.len()], vs[(k + 1) % vs.len()])));
                 }
             }
         }
         let goal = 1usize;
+        // A shortest path leaves a corner only along a line that does not cut into the corner's
+        // own polygon there (a tangent): both of its neighbours lie on one side of the line.
+        let tangent = |i: usize, j: usize| -> bool {
+            let Some((prev, next)) = sides[i] else { return true };
+            let (a, d) = (nodes[i].truncate(), (nodes[j] - nodes[i]).truncate());
+            let (s0, s1) = (d.perp_dot(prev - a), d.perp_dot(next - a));
+            !(s0 * s1 < 0.0)
+        };
         let visible = |i: usize, j: usize| -> bool {
-            let (a, b) = (nodes[i], nodes[j]);
-            self.prisms.iter().all(|x| (i == 0 && x.contains(a)) || !x.blocks(a, b))
+            tangent(i, j) && tangent(j, i) && self.keeps_clear(nodes[i], nodes[j], i == 0)
         };
         let (path, _) = astar(
             &0usize,

@@ -550,7 +550,9 @@ mod tests {
             Kind::City,
             Kind::Maze,
         ] {
-            for n in [2, 5, 50, 200] {
+            // Routed kinds search a route per UAV twice (its deadline, then the check): smaller.
+            let sizes: &[usize] = if matches!(kind, Kind::City | Kind::Maze) { &[2, 5, 30] } else { &[2, 5, 50, 200] };
+            for &n in sizes {
                 let text = generate(kind, n, 7).unwrap_or_else(|e| panic!("{kind:?} {n}: {e}"));
                 let m = Mission::from_toml("g.toml", &text).unwrap();
                 assert_eq!(m.uavs.len(), n, "{kind:?}");

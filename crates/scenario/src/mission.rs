@@ -27,8 +27,9 @@ pub struct LegTime {
     pub from: f64,
     pub due: f64,
     /// The least time v_max and a_max allow for it: on the straight line ([`least_time`]) or, round
-    /// buildings, along its route (the point mass's [`least_time_along`], or the planner's tau-G
-    /// chain through the route's corners, `route::least_time`, whichever is slower), s.
+    /// buildings, along its route ([`least_time_along`]): a point mass's bound, which no planner
+    /// can beat, s. The planner's own chain along the route (`route::least_time`) needs more;
+    /// `launcher check` says how much.
     pub least: f64,
     /// The shortest route round the buildings, if the straight line is not clear ([`route`]).
     pub route: Option<route::Route>,
@@ -162,11 +163,11 @@ impl Mission {
                     let n = r.points.len();
                     let first = (r.points[1] - r.points[0]).normalize_or_zero();
                     let last = (r.points[n - 1] - r.points[n - 2]).normalize_or_zero();
-                    // The point mass's bound, or the planner's chain along the route, if slower.
-                    let bound = least_time_along(r.length(), (from, from_v, first), (goal.p, goal.v, last), &lim);
-                    let chain = route::least_time(&r.points, from_v, goal.v, &self.route_limits());
-                    (Some(r), None, chain.map_or(bound, |c| c.max(bound)))
+                    let least = least_time_along(r.length(), (from, from_v, first), (goal.p, goal.v, last), &lim);
+                    (Some(r), None, least)
                 }
+                // Beyond the route layer's bounds: judged on the straight line alone.
+                Err(route::RouteError::Far) => (None, None, least_time(from, from_v, goal.p, goal.v, &lim)),
                 Err(e) => (None, Some(e), least_time(from, from_v, goal.p, goal.v, &lim)),
             };
             let start = TargetState { p: from, v: from_v };
@@ -314,7 +315,7 @@ impl Mission {
                             ),
                         ));
                     }
-                    None => {}
+                    Some(route::RouteError::Far) | None => {}
                 }
                 if leg.available() < leg.least - 1e-6 {
                     let key = if waypoint { "time" } else { "arrive" };

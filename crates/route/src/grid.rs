@@ -1,0 +1,101 @@
+//! A uniform grid of square cells over the ground, each listing the prisms whose grown footprint overlaps it: a segment is tested only against the prisms of the cells it crosses.
+
+use std::collections::HashMap;
+
+use glam::DVec2;
+
+use crate::geometry::Inflated;
+
+/// Cells of `size` m, keyed by their integer coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    size: f64,
+    cells: HashMap<(i64, i64), Vec<u32>>,
+}
+
+impl Grid {
+    /// About four cells to a typical footprint (the median grown one's larger side).
+    pub fn new(prisms: &[Inflated]) -> Grid {
+        let mut sides: Vec<f64> =
+            prisms.iter().map(|x| (x.block.hi() - x.block.lo()).max_element()).filter(|s| s.is_finite()).collect();
+        sides.sort_by(f64::total_cmp);
+        let size = sides.get(sides.len() / 2).copied().unwrap_or(20.0).clamp(2.0, 1e4);
+        let mut cells: HashMap<(i64, i64), Vec<u32>> = HashMap::new();
+        for (k, x) in prisms.iter().enumerate() {
+            let (lo, hi) = (Grid::cell_of(x.block.lo(), size), Grid::cell_of(x.block.hi(), size));
+            // A footprint larger than a few thousand cells (a 10 km wall) is listed in every cell
+            // it spans; beyond that a prism stands in no grid and is always tested.
+            if (hi.0 - lo.0 + 1).saturating_mul(hi.1 - lo.1 + 1) > 1_000_000 {
+                continue;
+            }
+            for i in lo.0..=hi.0 {
+                for j in lo.1..=hi.1 {
+                    cells.entry((i, j)).or_default().push(k as u32);
+                }
+            }
+        }
+        Grid { size, cells }
+    }
+
+    fn cell_of(p: DVec2, size: f64) -> (i64, i64) {
+        ((p.x / size).floor() as i64, (p.y / size).floor() as i64)
+    }
+
+    /// Calls `f` with each prism listed in a cell the segment from `a` to `b` crosses (a prism
+    /// may come more than once), stopping at the first `false`; returns whether none did. Cells
+    /// are walked along the segment (Amanatides and Woo), with the neighbours across any cell
+    /// corner it passes within a hair of.
+    pub fn all(&self, a: DVec2, b: DVec2, mut f: impl FnMut(usize) -> bool) -> bool {
+        let size = self.size;
+        let mut visit = |c: (i64, i64)| -> bool {
+            match self.cells.get(&c) {
+                Some(list) => list.iter().all(|&k| f(k as usize)),
+                None => true,
+            }
+        };
+        let (mut c, end) = (Grid::cell_of(a, size), Grid::cell_of(b, size));
+        let d = b - a;
+        let step = (if d.x > 0.0 { 1 } else { -1 }, if d.y > 0.0 { 1 } else { -1 });
+        let next = |c: i64, s: i64| (c + i64::from(s > 0)) as f64 * size;
+        let mut t_max = (
+            if d.x != 0.0 { (next(c.0, step.0) - a.x) / d.x } else { f64::INFINITY },
+            if d.y != 0.0 { (next(c.1, step.1) - a.y) / d.y } else { f64::INFINITY },
+        );
+        let t_delta = (
+            if d.x != 0.0 { size / d.x.abs() } else { f64::INFINITY },
+            if d.y != 0.0 { size / d.y.abs() } else { f64::INFINITY },
+        );
+        let cells = (end.0 - c.0).abs() + (end.1 - c.1).abs() + 1;
+        for _ in 0..=cells {
+            if !visit(c) {
+                return false;
+            }
+            if c == end {
+                return true;
+            }
+            // Through a corner, within a hair: both neighbours too.
+            if (t_max.0 - t_max.1).abs() < 1e-9 && !(visit((c.0 + step.0, c.1)) && visit((c.0, c.1 + step.1))) {
+                return false;
+            }
+            if t_max.0 < t_max.1 {
+                c.0 += step.0;
+                t_max.0 += t_delta.0;
+            } else {
+                c.1 += step.1;
+                t_max.1 += t_delta.1;
+            }
+        }
+        true
+    }
+
+    /// The prisms listed in no cell (footprints too large for the grid).
+    pub fn unlisted(&self, prisms: usize) -> Vec<usize> {
+        let mut listed = vec![false; prisms];
+        for list in self.cells.values() {
+            for &k in list {
+                listed[k as usize] = true;
+            }
+        }
+        (0..prisms).filter(|&k| !listed[k]).collect()
+    }
+}

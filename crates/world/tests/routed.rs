@@ -1,0 +1,39 @@
+//! Missions that need routes, nobody tuned on: generated cities and mazes at a few sizes and
+//! seeds, flown in process with both solvers: no collision, the PAZ and the buildings' clearance
+//! kept, every arrival exact.
+
+use brain::NoClock;
+use planner::{PlannerKind, SolverKind};
+use scenario::Mission;
+use scenario::generate::{Kind, generate};
+use world::{RunOptions, run};
+
+fn fly(kind: Kind, n: usize, seed: u64, solver: SolverKind) {
+    let text = generate(kind, n, seed).unwrap();
+    let m = Mission::from_toml("generated.toml", &text).unwrap();
+    let opts = RunOptions { solver: Some(solver), ..RunOptions::new(PlannerKind::TauG, n) };
+    let x = run(m.clone(), opts, &NoClock, &mut |_| {}).unwrap().metrics;
+    let at = format!("{kind:?}, {n} UAVs, seed {seed}, {solver:?}");
+    println!("{at}: separation {:?}, buildings {:?}", x.min_separation_m, x.min_obstacle_distance_m);
+    assert_eq!(x.collisions.total(), 0, "{at}: {:?}", x.collisions);
+    let r_safe = m.config.params.r_safe;
+    assert!(x.min_separation_m.is_none_or(|d| d >= r_safe), "{at}: {:?}", x.min_separation_at);
+    assert!(x.min_obstacle_distance_m.is_none_or(|d| d >= r_safe), "{at}: {:?}", x.min_obstacle_at);
+    assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
+    assert_eq!(x.arrivals.iter().map(|a| a.uavs.len()).sum::<usize>(), n, "{at}: every UAV arrives");
+    assert!(x.arrivals.iter().all(|a| a.max_position_error_m < 0.01 && a.max_velocity_error_mps < 0.01), "{at}");
+}
+
+#[test]
+fn generated_cities_are_flown_round_their_blocks_exactly() {
+    for (n, seed, solver) in [(12, 41, SolverKind::Sqp), (16, 42, SolverKind::Pso), (16, 43, SolverKind::Sqp)] {
+        fly(Kind::City, n, seed, solver);
+    }
+}
+
+#[test]
+fn generated_mazes_are_flown_through_their_gaps_exactly() {
+    for (n, seed, solver) in [(10, 44, SolverKind::Pso), (16, 45, SolverKind::Sqp), (16, 46, SolverKind::Pso)] {
+        fly(Kind::Maze, n, seed, solver);
+    }
+}
