@@ -25,7 +25,8 @@ impl Grid {
             let (lo, hi) = (Grid::cell_of(x.block.lo(), size), Grid::cell_of(x.block.hi(), size));
             // A footprint larger than a few thousand cells (a 10 km wall) is listed in every cell
             // it spans; beyond that a prism stands in no grid and is always tested.
-            if (hi.0 - lo.0 + 1).saturating_mul(hi.1 - lo.1 + 1) > 1_000_000 {
+            let span = |a: i64, b: i64| b.saturating_sub(a).saturating_add(1);
+            if span(lo.0, hi.0).saturating_mul(span(lo.1, hi.1)) > 1_000_000 {
                 continue;
             }
             for i in lo.0..=hi.0 {
@@ -65,7 +66,12 @@ impl Grid {
             if d.x != 0.0 { size / d.x.abs() } else { f64::INFINITY },
             if d.y != 0.0 { size / d.y.abs() } else { f64::INFINITY },
         );
-        let cells = (end.0 - c.0).abs() + (end.1 - c.1).abs() + 1;
+        // Far beyond any listed cell (the route layer searches within its bound): nothing there.
+        let cells =
+            end.0.saturating_sub(c.0).saturating_abs().saturating_add(end.1.saturating_sub(c.1).saturating_abs());
+        if cells > 4_000_000 {
+            return true;
+        }
         for _ in 0..=cells {
             if !visit(c) {
                 return false;
