@@ -245,7 +245,7 @@ impl Map {
             let Some((prev, next)) = sides[i] else { return true };
             let (a, d) = (nodes[i].truncate(), (nodes[j] - nodes[i]).truncate());
             let (s0, s1) = (d.perp_dot(prev - a), d.perp_dot(next - a));
-            !(s0 * s1 < 0.0)
+            s0 * s1 >= 0.0 || (s0 * s1).is_nan()
         };
         let visible = |i: usize, j: usize| -> bool {
             tangent(i, j) && tangent(j, i) && self.keeps_clear(nodes[i], nodes[j], i == 0)

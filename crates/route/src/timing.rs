@@ -99,7 +99,8 @@ pub fn chain(
     let timed = Timed::new(points, v0, goal.v, s, keeps_clear)?;
     let left = goal.time - t;
     let least = timed.total(1.0);
-    if !(least <= left + 1e-9) {
+    // NaN (no time at all) counts as too late.
+    if least.is_nan() || least > left + 1e-9 {
         return Err(ChainError::TooLate { least, left });
     }
     let lambda = timed.solve(left);
@@ -285,7 +286,7 @@ impl Timed {
         // The last piece ends exactly at the goal's time, whatever the rounding of the sums.
         let (a, b) = self.end_states(End::Last, lambda);
         let duration = goal.time - at;
-        if !(duration > 0.5 * last) {
+        if duration.is_nan() || duration <= 0.5 * last {
             return Err(ChainError::NoFit);
         }
         let k = best_k(a.p, a.v, b.p, b.v, duration, &self.settings).ok_or(ChainError::NoFit)?;
