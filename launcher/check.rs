@@ -203,7 +203,7 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
             {
                 // Round the buildings: the config is checked against the point mass along the
                 // route; the planner's chain through its corners needs more, worth knowing first.
-                let chain = route::least_time(&route.points, leg.start.v, leg.goal.v, &m.route_limits());
+                let chain = m.chain_time(route, leg.start.v, leg.goal.v);
                 say!(
                     o,
                     "        leg {} s from t = {} s; route {} m round the buildings ({} corners; the straight line \

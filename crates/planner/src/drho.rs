@@ -320,6 +320,10 @@ struct Leg {
 /// nearer node is flown through as planned).
 const ROUTE_LEAD: f64 = 1.0;
 
+/// A route at most this much longer than the straight line is a slight detour: when it cannot be
+/// flown in time the straight line is tried first (a via point round one obstacle).
+const SLIGHT_DETOUR: f64 = 1.15;
+
 /// A hold past the last task is renewed this far ahead at a time, s.
 const HOLD_RENEW: f64 = 60.0;
 
@@ -1239,14 +1243,18 @@ impl Core {
         match route::chain(&route.points, t, v0, arrival(goal), &lim, keeps_clear) {
             Ok(c) => Leg { goal: node(c.node), tail: c.tail, on_time: true, late: None },
             Err(route::ChainError::TooLate { least, .. }) => {
-                // The straight line first (a via point may bend round what the chain's slow turns
-                // cannot make in time); failing that, the route at its fastest: late, but along
-                // the route rather than held in front of the first wall.
+                // The route at its fastest: late, but along the route rather than held in front
+                // of the first wall. Where the route is only a slight detour (a trunk in a
+                // forest), the straight line first: a via point may bend round what the chain's
+                // slow turns cannot make in time.
                 let late = GoalState { time: t + least * 1.05 + 0.5, ..goal };
                 let late = route::chain(&route.points, t, v0, arrival(late), &lim, keeps_clear)
                     .ok()
                     .map(|c| Box::new(Leg { goal: node(c.node), tail: c.tail, on_time: false, late: None }));
-                Leg { late, ..direct }
+                match late {
+                    Some(late) if route.length() > SLIGHT_DETOUR * p0.distance(goal.p) => *late,
+                    late => Leg { late, ..direct },
+                }
             }
             Err(route::ChainError::NoFit) => direct,
         }

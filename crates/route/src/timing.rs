@@ -64,8 +64,10 @@ pub enum ChainError {
 
 /// Turns are begun this far before a corner at the most, m.
 const ROUND: f64 = 4.0;
-/// A turn of less than this (rad) is flown straight through its corner.
-const STRAIGHT: f64 = 0.09;
+/// A turn of less than this (rad) is flown straight through its corner (the route layer drops
+/// corners that do not turn; any other is rounded: a corner crossed at the bisector's velocity
+/// leaves an axis with no distance to go but speed to lose, which no tau-G segment flies).
+const STRAIGHT: f64 = 1e-9;
 /// The chain is made within these shares of v_max and a_max, so that the local problem's first
 /// piece and a neighbour's dodge have room.
 const SPEED_SHARE: f64 = 0.9;
@@ -96,20 +98,41 @@ pub fn chain(
     s: &Limits,
     keeps_clear: impl Fn(&Trajectory) -> bool,
 ) -> Result<Chain, ChainError> {
-    let timed = Timed::new(points, v0, goal.v, s, keeps_clear)?;
+    let mut timed = Timed::new(points, v0, goal.v, s, keeps_clear)?;
     let left = goal.time - t;
-    let least = timed.total(1.0);
-    // NaN (no time at all) counts as too late.
-    if least.is_nan() || least > left + 1e-9 {
-        return Err(ChainError::TooLate { least, left });
+    // At the λ the time left asks, the end pieces may fit no coupling where they did at full
+    // speed: stretched a little more, and λ found again, a few times.
+    for _ in 0..8 {
+        let least = timed.total(1.0);
+        // NaN (no time at all) counts as too late.
+        if least.is_nan() || least > left + 1e-9 {
+            return Err(ChainError::TooLate { least, left });
+        }
+        let lambda = timed.solve(left);
+        if let Ok(c) = timed.build(t, goal, lambda) {
+            return Ok(c);
+        }
+        timed.first *= 1.1;
+        timed.last *= 1.2;
     }
-    let lambda = timed.solve(left);
-    timed.build(t, goal, lambda)
+    Err(ChainError::NoFit)
 }
 
-/// The least time the chain along `points` needs from `v0` to `v_goal`, s; None when no chain fits.
+/// The least time the chain along `points` needs from `v0` to `v_goal`, s, every turn at its
+/// widest; None when no chain fits.
 pub fn least_time(points: &[DVec3], v0: DVec3, v_goal: DVec3, s: &Limits) -> Option<f64> {
-    Timed::new(points, v0, v_goal, s, |_| true).ok().map(|x| x.total(1.0))
+    least_time_checked(points, v0, v_goal, s, |_| true)
+}
+
+/// [`least_time`] with the turns held to `keeps_clear`, as [`chain`] holds them.
+pub fn least_time_checked(
+    points: &[DVec3],
+    v0: DVec3,
+    v_goal: DVec3,
+    s: &Limits,
+    keeps_clear: impl Fn(&Trajectory) -> bool,
+) -> Option<f64> {
+    Timed::new(points, v0, v_goal, s, keeps_clear).ok().map(|x| x.total(1.0))
 }
 
 /// Where a turn leaves the route and rejoins it, at what speed along the legs.

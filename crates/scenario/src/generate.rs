@@ -227,7 +227,6 @@ fn routed(kind: Kind, n: usize, seed: u64, rng: &mut SplitMix) -> Result<String,
     );
     let probe = Mission::from_toml(&format!("{name}.toml"), &probe).map_err(|e| GenerateError::Invalid(Box::new(e)))?;
     let lim = probe.limits();
-    let chain_limits = probe.route_limits();
     let map = probe.route_map();
     let mut last = 0.0f64;
     let mut uavs = String::new();
@@ -239,7 +238,7 @@ fn routed(kind: Kind, n: usize, seed: u64, rng: &mut SplitMix) -> Result<String,
                 let end = (r.points[m - 1] - r.points[m - 2]).normalize_or_zero();
                 let bound =
                     least_time_along(r.length(), (l.start, DVec3::ZERO, first), (l.goal, DVec3::ZERO, end), &lim);
-                route::least_time(&r.points, DVec3::ZERO, DVec3::ZERO, &chain_limits).map_or(bound, |c| c.max(bound))
+                probe.chain_time(&r, DVec3::ZERO, DVec3::ZERO).map_or(bound, |c| c.max(bound))
             }
             _ => least_time(l.start, DVec3::ZERO, l.goal, DVec3::ZERO, &lim),
         };

@@ -190,6 +190,20 @@ impl Mission {
         route::Map::new(&prisms, route::Clearance { clearance, pad: route::PAD, ceiling: c.params.ceiling, lane })
     }
 
+    /// The planner's chain along `route` from `v0` to `v1`, its least time (s), with turns kept
+    /// clear of the buildings as the planner keeps them (`route::chain`'s `keeps_clear`): what a
+    /// deadline should leave room for.
+    pub fn chain_time(&self, route: &route::Route, v0: DVec3, v1: DVec3) -> Option<f64> {
+        let clearance = self.config.params.r_safe + self.config.planner.separation_margin;
+        let keeps_clear = |x: &taug::Trajectory| {
+            (0..=16).all(|i| {
+                let p = x.state(x.t_start() + x.duration() * i as f64 / 16.0).p;
+                self.buildings.iter().all(|b| b.distance(p) >= clearance)
+            })
+        };
+        route::least_time_checked(&route.points, v0, v1, &self.route_limits(), keeps_clear)
+    }
+
     /// The limits a route's timing keeps to: the plans' (`limits`) and the planner's couplings.
     pub fn route_limits(&self) -> route::Limits {
         let lim = self.limits();
