@@ -437,17 +437,7 @@ fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Limits)
     let mut best: Option<(f64, f64)> = None;
     for i in 0..=8 {
         let k = s.k_min + (s.k_max - s.k_min) * i as f64 / 8.0;
-        let Ok(x) = Trajectory::new(TrajectoryParams {
-            t_start: 0.0,
-            duration,
-            p0: p0.to_array(),
-            v0: v0.to_array(),
-            p_goal: p1.to_array(),
-            v_goal: v1.to_array(),
-            k: [k; 3],
-        }) else {
-            continue;
-        };
+        let Some(x) = segment(0.0, duration, p0, v0, p1, v1, k) else { continue };
         let load = (x.max_speed().speed / s.v_max).max(x.max_acceleration_by(|a| s.demand(a)).value / s.a_max);
         if load <= 1.0 + 1e-9 && best.is_none_or(|(_, b)| load < b) {
             best = Some((k, load));
