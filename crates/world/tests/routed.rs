@@ -37,3 +37,43 @@ fn generated_mazes_are_flown_through_their_gaps_exactly() {
         fly(Kind::Maze, n, seed, solver);
     }
 }
+
+#[test]
+fn a_uav_past_its_last_task_holds_short_of_the_wall_ahead() {
+    // Its last waypoint is flown through at 3 m/s with a wall 40 m further on and the mission
+    // going on 20 s: it brakes to a hold and keeps checking instead of flying on into the wall.
+    let text = r#"[mission]
+name = "past"
+end_time = 40.0
+
+[[building]]
+id = "W"
+shape = "cuboid"
+center = [105.0, 0.0]
+size = [10.0, 80.0]
+height = 60.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [60.0, 0.0, -20.0]
+velocity = [3.0, 0.0, 0.0]
+time = 20.0
+
+[[uav]]
+id = 2
+start = [0.0, 10.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [60.0, 10.0, -20.0]
+velocity = [3.0, 0.0, 0.0]
+time = 20.0
+"#;
+    let m = Mission::from_toml("past.toml", text).unwrap();
+    let x = run(m.clone(), RunOptions::new(PlannerKind::TauG, 2), &NoClock, &mut |_| {}).unwrap().metrics;
+    assert_eq!(x.collisions.total(), 0, "{:?}", x.collisions);
+    assert!(x.missed_arrivals.is_empty(), "{:?}", x.missed_arrivals);
+    assert!(x.min_obstacle_distance_m.is_some_and(|d| d > 20.0), "{:?}", x.min_obstacle_distance_m);
+}
