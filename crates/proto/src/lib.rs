@@ -21,8 +21,10 @@ use serde::{Deserialize, Serialize};
 /// carry the tick's time; 5: the DMPC's miss reasons; 6: every body travels in an `Envelope`;
 /// 7: world-sim is the radio: a `Sense` carries the broadcasts heard, no agent puts on `plan/*`;
 /// 8: a `Sense` says how to rebroadcast, the radio hands plans over and says who is gone;
-/// 9: broadcasts go on cell keys, a `Sense` names them (`Heard`), `Fetch` and `Kept`).
-pub const PROTOCOL_VERSION: u16 = 9;
+/// 9: broadcasts go on cell keys, a `Sense` names them (`Heard`), `Fetch` and `Kept`;
+/// 10: a plan may carry a route's chain, up to `planner::Plan::MAX_SEGMENTS` = 64 segments, which
+/// a build of 9 refuses: the two must not fly together).
+pub const PROTOCOL_VERSION: u16 = 10;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
