@@ -63,6 +63,7 @@ use crate::obstacle::{Obstacles, Solid};
 use crate::plan::{Plan, PlanError};
 use crate::problem::{Evaluation, Prepared, Problem, Settings, Shape, Violation, k_range};
 use crate::recorded::RecordedProblem;
+use crate::sensed;
 use crate::solve::{Solution, exact_limits, penalised, solve_prepared};
 
 /// The core's parameters besides the local problem's.
@@ -346,8 +347,22 @@ pub struct Core {
     /// Report every local problem as posed (`Action::Problem`).
     record: bool,
     solids: Vec<Solid>,
-    /// The buildings of `solids` for the route layer.
+    /// The buildings of `solids` as the route layer's prisms.
+    known: Vec<route::Prism>,
+    known_map: route::Map,
+    /// What routes are searched in: the known buildings and what the sensor saw besides
+    /// (`sensed::prisms`), rebuilt when that changes.
     map: route::Map,
+    /// The buildings the UAV was given (the map, or only the ground); `solids` adds the walls.
+    known_solids: Vec<Solid>,
+    /// The walls the sensor saw beyond the known buildings (`sensed::walls`), in `map` and
+    /// `solids`.
+    walls: Vec<sensed::Wall>,
+    /// The memory's revision `sensed` was last built from.
+    sensed_from: Option<u64>,
+    /// Counts the changes of `map`; the route in force was searched in `route_map_revision`.
+    map_revision: u64,
+    route_map_revision: u64,
     /// Past the last task: where and until when the UAV holds (`renew_hold`).
     hold: Option<GoalState>,
     /// When the plan in force passes its route's nodes (its tail's segment starts), s; empty when
@@ -396,9 +411,17 @@ const ON_PLAN: f64 = 0.2;
 impl Core {
     /// A core for these goals, knowing the map `solids` (empty: sensing only, as the paper).
     pub fn new(cfg: CoreConfig, goals: Vec<Goal>, solids: Vec<Solid>) -> Self {
-        let map = route_map(&solids, &cfg);
+        let known = crate::obstacle::route_prisms(&solids);
+        let map = route_map(&known, &cfg);
         Core {
+            known,
+            known_map: map.clone(),
             map,
+            known_solids: solids.clone(),
+            walls: Vec::new(),
+            sensed_from: None,
+            map_revision: 0,
+            route_map_revision: 0,
             hold: None,
             route_nodes: Vec::new(),
             cfg,
@@ -709,6 +732,7 @@ impl Core {
         let sampling = t >= self.next_sample - 1e-9;
         if sampling {
             self.next_sample = t + self.cfg.ts;
+            self.update_sensed_map();
         }
         let fixed_arrival = match self.goals.get(self.task) {
             Some(Goal::Fixed { .. }) | None => true,
@@ -1162,7 +1186,10 @@ impl Core {
         self.unmet = missing;
         self.planned_goal = chosen.reaches_goal.then_some(goal);
         match chosen.source {
-            Source::Solved => self.route_nodes = leg.tail.iter().map(|x| x.t_start()).collect(),
+            Source::Solved => {
+                self.route_nodes = leg.tail.iter().map(|x| x.t_start()).collect();
+                self.route_map_revision = self.map_revision;
+            }
             Source::InForce => {}
             // A later goal's route, or none (braking).
             Source::Other => self.route_nodes = late_nodes,
@@ -1217,6 +1244,7 @@ impl Core {
         if self.planned_goal == Some(goal)
             && let Some(plan) = &self.plan
             && !self.route_nodes.is_empty()
+            && self.route_map_revision == self.map_revision
         {
             let ahead = self.route_nodes.iter().copied().find(|n| *n >= t + ROUTE_LEAD);
             let Some(node) = ahead else { return direct };
@@ -1231,8 +1259,8 @@ impl Core {
             return direct;
         }
         let s = &self.cfg.settings;
-        let lim = route::Limits { v_max: s.v_max, a_max: s.a_max, a_climb: s.a_climb, k_min: s.k_min, k_max: s.k_max };
-        let field = Obstacles::new(&[], solids);
+        let lim = s.route_limits();
+        let field = Obstacles::new(&self.obstacles, solids);
         let clear = s.plan_clearance();
         let keeps_clear = |x: &Trajectory| {
             (0..=16)
@@ -1260,6 +1288,28 @@ impl Core {
         }
     }
 
+    /// Rebuilds the walls, and with them the route map and the solids planned with, when what the
+    /// sensor saw beyond the known buildings changed: the remembered points (or, with the memory
+    /// off, the latest scan).
+    fn update_sensed_map(&mut self) {
+        let walls = if self.cfg.memory > 0 {
+            if self.sensed_from == Some(self.memory.revision()) {
+                return;
+            }
+            self.sensed_from = Some(self.memory.revision());
+            sensed::walls(self.memory.points(), &self.known_map)
+        } else {
+            sensed::walls(self.scan.iter().copied(), &self.known_map)
+        };
+        if walls != self.walls {
+            let all: Vec<route::Prism> = self.known.iter().copied().chain(walls.iter().map(|w| w.prism())).collect();
+            self.map = route_map(&all, &self.cfg);
+            self.solids = self.known_solids.iter().copied().chain(walls.iter().map(|w| w.solid())).collect();
+            self.walls = walls;
+            self.map_revision += 1;
+        }
+    }
+
     /// The current plan's couplings, or the middle of the box.
     fn warm_start(&self) -> Vec<f64> {
         match &self.plan {
@@ -1269,24 +1319,11 @@ impl Core {
     }
 }
 
-/// The buildings among `solids` as the route layer's prisms (a cone as its base's cylinder), grown
-/// by the plans' clearance; the ground is every route's floor anyway.
-fn route_map(solids: &[Solid], cfg: &CoreConfig) -> route::Map {
-    let prisms: Vec<route::Prism> = solids
-        .iter()
-        .filter_map(|x| match *x {
-            Solid::Box { center, half, height, yaw } => {
-                Some(route::Prism { footprint: route::Footprint::Rect { center, half, yaw }, top: height })
-            }
-            Solid::Cylinder { center, radius, height } | Solid::Cone { center, radius, height } => {
-                Some(route::Prism { footprint: route::Footprint::Circle { center, radius }, top: height })
-            }
-            Solid::Ground => None,
-        })
-        .collect();
+/// `prisms` grown by the plans' clearance, for the route layer.
+fn route_map(prisms: &[route::Prism], cfg: &CoreConfig) -> route::Map {
     let clear = cfg.settings.plan_clearance();
     let clearance = route::Clearance { clearance: clear, pad: route::PAD, ceiling: cfg.ceiling, lane: 2.0 * clear };
-    route::Map::new(&prisms, clearance)
+    route::Map::new(prisms, clearance)
 }
 
 /// The via-point problem's start: both segments with the single segment's couplings, the via point

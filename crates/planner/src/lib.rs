@@ -15,6 +15,7 @@ mod plan;
 mod problem;
 mod recorded;
 mod rng;
+mod sensed;
 mod solve;
 
 pub use body::{Bodies, BodyModel, BodySeen};

@@ -14,12 +14,14 @@ pub struct Memory {
     /// Voxel → (point, when last seen).
     points: BTreeMap<(i64, i64, i64), (DVec3, f64)>,
     capacity: usize,
+    /// Counts the voxels gained or forgotten: what is remembered changed when it did.
+    revision: u64,
 }
 
 impl Memory {
     /// A memory of at most `capacity` points (0: remember nothing beyond the current scan).
     pub fn new(capacity: usize) -> Memory {
-        Memory { points: BTreeMap::new(), capacity }
+        Memory { points: BTreeMap::new(), capacity, revision: 0 }
     }
 
     pub fn len(&self) -> usize {
@@ -34,7 +36,9 @@ impl Memory {
     pub fn insert(&mut self, points: &[DVec3], t: f64) {
         for p in points {
             let key = ((p.x / VOXEL).floor() as i64, (p.y / VOXEL).floor() as i64, (p.z / VOXEL).floor() as i64);
-            self.points.insert(key, (*p, t));
+            if self.points.insert(key, (*p, t)).is_none() {
+                self.revision += 1;
+            }
         }
         if self.points.len() > self.capacity {
             let mut seen: Vec<((i64, i64, i64), f64)> = self.points.iter().map(|(k, (_, t))| (*k, *t)).collect();
@@ -44,7 +48,18 @@ impl Memory {
             for (k, _) in seen.into_iter().take(excess) {
                 self.points.remove(&k);
             }
+            self.revision += 1;
         }
+    }
+
+    /// Changes whenever a voxel is gained or forgotten.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Every remembered point, in voxel order.
+    pub fn points(&self) -> impl Iterator<Item = DVec3> + '_ {
+        self.points.values().map(|(q, _)| *q)
     }
 
     /// The remembered points within `radius` of `p`, in voxel order.

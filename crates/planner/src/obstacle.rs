@@ -73,6 +73,23 @@ impl Solid {
     }
 }
 
+/// The buildings among `solids` as the route layer's prisms (a cone as its base's cylinder); the
+/// ground is every route's floor anyway.
+pub(crate) fn route_prisms(solids: &[Solid]) -> Vec<route::Prism> {
+    solids
+        .iter()
+        .filter_map(|x| match *x {
+            Solid::Box { center, half, height, yaw } => {
+                Some(route::Prism { footprint: route::Footprint::Rect { center, half, yaw }, top: height })
+            }
+            Solid::Cylinder { center, radius, height } | Solid::Cone { center, radius, height } => {
+                Some(route::Prism { footprint: route::Footprint::Circle { center, radius }, top: height })
+            }
+            Solid::Ground => None,
+        })
+        .collect()
+}
+
 /// A solid prepared for many distance queries: its rotation and a bounding cylinder computed once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Bounded {

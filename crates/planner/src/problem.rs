@@ -55,6 +55,17 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// These limits as the route layer times its chains with them.
+    pub fn route_limits(&self) -> route::Limits {
+        route::Limits {
+            v_max: self.v_max,
+            a_max: self.a_max,
+            a_climb: self.a_climb,
+            k_min: self.k_min,
+            k_max: self.k_max,
+        }
+    }
+
     /// The separation a plan is made to keep, m.
     pub fn plan_clearance(&self) -> f64 {
         self.r_safe + self.margin

@@ -77,3 +77,27 @@ time = 20.0
     assert!(x.missed_arrivals.is_empty(), "{:?}", x.missed_arrivals);
     assert!(x.min_obstacle_distance_m.is_some_and(|d| d > 20.0), "{:?}", x.min_obstacle_distance_m);
 }
+
+#[test]
+fn cities_on_sensing_alone_are_flown_round_the_walls_seen_without_a_collision() {
+    // No map: routes and checks only against the walls the sensor found. Deadlines made for a
+    // UAV that knows the map may be missed (each for a stated reason); nothing may be hit.
+    for (n, seed, solver) in [(16, 47, SolverKind::Sqp), (12, 48, SolverKind::Pso)] {
+        let text = generate(Kind::City, n, seed).unwrap();
+        let mut m = Mission::from_toml("generated.toml", &text).unwrap();
+        m.config.planner.use_map = false;
+        let opts = RunOptions { solver: Some(solver), ..RunOptions::new(PlannerKind::TauG, n) };
+        let x = run(m.clone(), opts, &NoClock, &mut |_| {}).unwrap().metrics;
+        let at = format!("sensing only, {n} UAVs, seed {seed}, {solver:?}");
+        println!(
+            "{at}: separation {:?}, buildings {:?}, {} late",
+            x.min_separation_m,
+            x.min_obstacle_distance_m,
+            x.missed_arrivals.len()
+        );
+        assert_eq!(x.collisions.total(), 0, "{at}: {:?}", x.collisions);
+        let r_safe = m.config.params.r_safe;
+        assert!(x.min_separation_m.is_none_or(|d| d >= r_safe), "{at}: {:?}", x.min_separation_at);
+        assert!(x.min_obstacle_distance_m.is_none_or(|d| d >= r_safe), "{at}: {:?}", x.min_obstacle_at);
+    }
+}
