@@ -33,7 +33,15 @@ impl Brain {
                     setup::solids(m),
                     setup::body_model(m),
                 );
-                Brain::Dmpc(Box::new(if kind == PlannerKind::DmpcTimed { core.timed() } else { core }))
+                let core = if kind == PlannerKind::DmpcTimed {
+                    // The timed reference along the same routes, timed within the same limits,
+                    // as the tau-G planner flies.
+                    let s = setup::settings(m, solver);
+                    core.timed().routed(s.route_limits(), s.plan_clearance(), m.config.params.ceiling)
+                } else {
+                    core
+                };
+                Brain::Dmpc(Box::new(core))
             }
         }
     }

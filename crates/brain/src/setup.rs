@@ -115,13 +115,14 @@ pub fn body_model(m: &Mission) -> BodyModel {
 }
 
 /// The DMPC baseline's tuning from the mission: MATH.md 7's horizons and weights, the mission's limits.
-/// Per-axis boxes: acceleration a_max, velocity v_max / √2 (level flight keeps |v| ≤ v_max); the
-/// re-start bound is DRHO's `tracking_error_bound`.
+/// The limits are the tau-G planner's: |u| ≤ a_max, |v| ≤ v_max at every step, upward
+/// acceleration ≤ the climb limit; the re-start bound is DRHO's `tracking_error_bound`.
 pub fn dmpc_config(m: &Mission) -> DmpcConfig {
     let p = &m.config.params;
     DmpcConfig {
         a_max: p.a_max,
-        v_max: p.v_max / std::f64::consts::SQRT_2,
+        v_max: p.v_max,
+        a_climb: m.limits().a_climb,
         r_min: p.r_safe,
         tracking_bound: m.config.planner.tracking_error_bound,
         ..DmpcConfig::default()

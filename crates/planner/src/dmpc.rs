@@ -25,7 +25,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus, SupportedConeT,
+};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -38,9 +40,12 @@ pub struct DmpcConfig {
     pub h: f64,
     pub np: usize,
     pub nc: usize,
-    /// Per-axis acceleration and velocity limits.
+    /// Limits on the norms of every input (acceleration) and of the velocity at every step, as
+    /// the tau-G plans are held to them (second-order cones, not per-axis boxes), and on the
+    /// upward acceleration (NED: -z), m/s² and m/s.
     pub a_max: f64,
     pub v_max: f64,
+    pub a_climb: f64,
     /// Separation the constraints keep, m.
     pub r_min: f64,
     pub q: f64,
@@ -79,6 +84,7 @@ impl Default for DmpcConfig {
             nc: 3,
             a_max: 3.0,
             v_max: 6.0,
+            a_climb: 3.0,
             r_min: 1.5,
             q: 1000.0,
             q_near: 10000.0,
@@ -378,17 +384,8 @@ impl DmpcProblem<'_> {
         // Inequalities A x ≤ b.
         let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
         for m in 0..nc {
-            for a in 0..3 {
-                rows.push((vec![(idx(m, a), 1.0)], cfg.a_max));
-                rows.push((vec![(idx(m, a), -1.0)], cfg.a_max));
-            }
-        }
-        for row in &mu {
-            for a in 0..3 {
-                let coeffs: Vec<(usize, f64)> = (0..nc).map(|m| (idx(m, a), row[m])).collect();
-                rows.push((coeffs.clone(), cfg.v_max - self.v0[a]));
-                rows.push((coeffs.iter().map(|(i, c)| (*i, -c)).collect(), cfg.v_max + self.v0[a]));
-            }
+            // Upward (NED -z) at most a_climb: -u_z ≤ a_climb.
+            rows.push((vec![(idx(m, 2), -1.0)], cfg.a_climb));
         }
         for s in &seps {
             // nᵀ (base_k + Λ_k U) ≥ c + ε   ⇔   -nᵀ Λ_k U + ε ≤ nᵀ base_k - c.
@@ -408,6 +405,21 @@ impl DmpcProblem<'_> {
                 rows.push((vec![(nu + e, -1.0)], -cfg.slack_min));
             }
         }
+        let linear = rows.len();
+        // Second-order cones, A x + s = b with s = (limit, w) and ‖w‖ ≤ limit: each input
+        // (w = u_m), and the velocity at each step (w = v0 + Σ μ_km u_m).
+        for m in 0..nc {
+            rows.push((Vec::new(), cfg.a_max));
+            for a in 0..3 {
+                rows.push((vec![(idx(m, a), -1.0)], 0.0));
+            }
+        }
+        for row in &mu {
+            rows.push((Vec::new(), cfg.v_max));
+            for a in 0..3 {
+                rows.push(((0..nc).map(|m| (idx(m, a), -row[m])).collect(), self.v0[a]));
+            }
+        }
         let a = csc(&rows, n);
         let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
         let p_csc = csc_dense(&p).to_triu();
@@ -416,7 +428,8 @@ impl DmpcProblem<'_> {
             .max_iter(100)
             .build()
             .map_err(|e| DmpcError::Solver(format!("{e:?}")))?;
-        let cones = [NonnegativeConeT(b.len())];
+        let mut cones: Vec<SupportedConeT<f64>> = vec![NonnegativeConeT(linear)];
+        cones.extend((0..nc + mu.len()).map(|_| SecondOrderConeT(4)));
         let mut solver = DefaultSolver::new(&p_csc, &q, &a, &b, &cones, settings)
             .map_err(|e| DmpcError::Solver(format!("{e:?}")))?;
         solver.solve();

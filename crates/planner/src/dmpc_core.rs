@@ -17,13 +17,14 @@ use std::collections::BTreeMap;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
+use taug::Trajectory;
 
 use crate::body::{Bodies, BodyModel, BodySeen, constant_velocity};
 use crate::dmpc::{Blocker, DmpcConfig, DmpcProblem, DmpcSolution, RefPoint};
 use crate::drho::{Unmet, UnmetReason};
 use crate::goal::{Goal, GoalState, TargetSeen};
 use crate::neighbour::{Neighbour, Party};
-use crate::obstacle::Solid;
+use crate::obstacle::{Obstacles, Solid};
 
 /// A DMPC broadcast: the sender's predicted positions at `t + (k + 1) h`, k = 0..Np.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -121,6 +122,27 @@ pub struct DmpcCore {
     unmet: Option<(usize, UnmetReason)>,
     /// Track the timed reference (MATH.md 10) instead of the goal position.
     timed: bool,
+    /// Where the timed reference finds routes round the buildings (`routed`).
+    guide: Option<Guide>,
+    /// The route timed to the current task's goal, once searched.
+    route_ref: Option<RouteRef>,
+}
+
+/// What the timed reference needs to follow a route: the map and the tau-G planner's limits.
+#[derive(Debug, Clone)]
+struct Guide {
+    map: route::Map,
+    limits: route::Limits,
+}
+
+/// A task's route timed to its goal: the knots (the route's nodes as timed, the goal last) and
+/// the tau-G segments between them; empty when the straight line is clear.
+#[derive(Debug, Clone)]
+struct RouteRef {
+    task: usize,
+    goal: GoalState,
+    knots: Vec<GoalState>,
+    segments: Vec<Trajectory>,
 }
 
 impl DmpcCore {
@@ -144,7 +166,63 @@ impl DmpcCore {
             flying: None,
             unmet: None,
             timed: false,
+            guide: None,
+            route_ref: None,
         }
+    }
+
+    /// The timed reference follows a route round the known buildings (grown by `clearance`,
+    /// under `ceiling`), timed along it within `limits` as the tau-G planner times its own:
+    /// the straight quintic would run through them (the comparison would not be fair).
+    pub fn routed(mut self, limits: route::Limits, clearance: f64, ceiling: Option<f64>) -> Self {
+        let prisms = crate::obstacle::route_prisms(&self.solids);
+        if !prisms.is_empty() {
+            let c = route::Clearance { clearance, pad: route::PAD, ceiling, lane: 2.0 * clearance };
+            self.guide = Some(Guide { map: route::Map::new(&prisms, c), limits });
+        }
+        self
+    }
+
+    /// The route timed to `g` from (`p`, `v`) at `t` for the current task, searched once per task
+    /// and goal; None when there is no map or no route.
+    fn route_ref(&mut self, t: f64, p: DVec3, v: DVec3, g: GoalState) -> Option<&RouteRef> {
+        let guide = self.guide.as_ref()?;
+        let fresh = self.route_ref.as_ref().is_none_or(|r| r.task != self.task || r.goal != g);
+        if fresh {
+            let arrival = |g: GoalState| route::Arrival { time: g.time, p: g.p, v: g.v };
+            let state = |a: route::Arrival| GoalState { time: a.time, p: a.p, v: a.v };
+            let field = Obstacles::new(&[], &self.solids);
+            let keeps_clear = |x: &Trajectory| {
+                (0..=16).all(|i| field.distance(x.state(x.t_start() + x.duration() * i as f64 / 16.0).p, 1.0) > 0.0)
+            };
+            let (knots, segments) = match guide.map.route(p, g.p) {
+                Ok(r) if !r.is_direct() => {
+                    let chain = match route::chain(&r.points, t, v, arrival(g), &guide.limits, keeps_clear) {
+                        Err(route::ChainError::TooLate { least, .. }) => {
+                            // At its fastest, late: along the route rather than through a block.
+                            let late = GoalState { time: t + least * 1.05 + 0.5, ..g };
+                            route::chain(&r.points, t, v, arrival(late), &guide.limits, keeps_clear)
+                        }
+                        c => c,
+                    };
+                    match chain {
+                        Ok(c) => {
+                            let mut knots = vec![state(c.node)];
+                            for x in &c.tail {
+                                let end = x.t_start() + x.duration();
+                                let st = x.state(end);
+                                knots.push(GoalState { time: end, p: st.p, v: st.v });
+                            }
+                            (knots, c.tail)
+                        }
+                        Err(_) => (Vec::new(), Vec::new()),
+                    }
+                }
+                _ => (Vec::new(), Vec::new()),
+            };
+            self.route_ref = Some(RouteRef { task: self.task, goal: g, knots, segments });
+        }
+        self.route_ref.as_ref().filter(|r| !r.knots.is_empty())
     }
 
     /// The timed variant (MATH.md 10): arrival times and velocities tracked.
@@ -164,27 +242,59 @@ impl DmpcCore {
         (ahead && g.time - t > 1e-6).then_some(g)
     }
 
-    /// Whether a solution rides its boxes (within 1 %): an input at a_max or a velocity at v_max.
+    /// Whether a solution rides its limits (within 1 %): an input at a_max (or climbing at
+    /// a_climb) or a velocity at v_max.
     fn at_limits(&self, inputs: &[DVec3], velocities: &[DVec3]) -> bool {
-        let near = |x: f64, limit: f64| x.abs() >= 0.99 * limit;
-        inputs.iter().any(|u| u.to_array().iter().any(|&c| near(c, self.cfg.a_max)))
-            || velocities.iter().any(|v| v.to_array().iter().any(|&c| near(c, self.cfg.v_max)))
+        let near = |x: f64, limit: f64| x >= 0.99 * limit;
+        inputs.iter().any(|u| near(u.length(), self.cfg.a_max) || near(-u.z, self.cfg.a_climb))
+            || velocities.iter().any(|v| near(v.length(), self.cfg.v_max))
     }
 
     /// The timed reference at this period's steps, from (`p`, `v`) at `t`; None until the goal
     /// is known.
-    fn reference(&self, t: f64, p: DVec3, v: DVec3) -> Option<Vec<RefPoint>> {
+    fn reference(&mut self, t: f64, p: DVec3, v: DVec3) -> Option<Vec<RefPoint>> {
         let (h, np) = (self.cfg.h, self.cfg.np);
-        let goal = self.goals.get(self.task)?;
+        let goal = *self.goals.get(self.task)?;
         let g = goal.state_at(self.task, self.target, t, np as f64 * h)?;
-        let span = g.time - t;
         let arriving = self.arrival(t).is_some();
+        let u_prev = self.u_prev;
+        // Along a route: a quintic from now to the next knot ahead (so the reference corrects
+        // towards where the route is), then the route's own segments.
+        let routed = match goal {
+            Goal::Fixed { .. } if arriving => self.route_ref(t, p, v, g).cloned(),
+            _ => None,
+        };
+        if let Some(r) = routed {
+            let next = r.knots.iter().position(|k| k.time > t + 1e-6)?;
+            let knot = r.knots[next];
+            let end = r.knots.last().copied().unwrap_or(g);
+            return Some(
+                (1..=np)
+                    .map(|k| {
+                        let s = t + k as f64 * h;
+                        let (rp, rv) = if s <= knot.time {
+                            quintic(p, v, u_prev, knot.p, knot.v, knot.time - t, s - t)
+                        } else if s <= end.time {
+                            let seg = r.segments.iter().find(|x| s <= x.t_start() + x.duration() + 1e-9);
+                            seg.map_or((end.p, end.v), |x| {
+                                let st = x.state(s);
+                                (st.p, st.v)
+                            })
+                        } else {
+                            (end.p + end.v * (s - end.time), end.v)
+                        };
+                        RefPoint { p: rp, v: rv, pin: (s - end.time).abs() < 1e-6 }
+                    })
+                    .collect(),
+            );
+        }
+        let span = g.time - t;
         Some(
             (1..=np)
                 .map(|k| {
                     let s = t + k as f64 * h;
                     if arriving && s <= g.time + 1e-9 {
-                        let (rp, rv) = quintic(p, v, self.u_prev, g.p, g.v, span, s - t);
+                        let (rp, rv) = quintic(p, v, u_prev, g.p, g.v, span, s - t);
                         RefPoint { p: rp, v: rv, pin: (s - g.time).abs() < 1e-6 }
                     } else if arriving {
                         RefPoint { p: g.p + g.v * (s - g.time), v: g.v, pin: false }

@@ -50,16 +50,24 @@ fn every_intruder_mission_is_flown_safely_and_exactly_by_both_solvers() {
 }
 
 #[test]
-fn dmpc_sees_the_same_bodies_and_hits_none() {
+fn dmpc_sees_the_same_bodies_and_hits_no_neighbour_or_building() {
+    // Held to tau-G's limits (|v| ≤ v_max, |a| ≤ a_max), the baseline flies the canyon at 6 m/s
+    // where its old per-axis box held it to 4.24, and the intruder closing at 11 m/s, seen 15 m
+    // ahead, is then too fast for it: it touches it (BENCHMARKS.md). Elsewhere it hits nothing.
     for name in MISSIONS {
         let m = load(name);
         let x = fly(&m, RunOptions::new(PlannerKind::Dmpc, m.uavs.len()));
-        assert_eq!(x.collisions.total(), 0, "{name}: {:?}", x.collisions);
-        assert!(
-            x.min_intruder_distance_m.is_some_and(|d| d >= m.config.params.r_safe),
-            "{name}: {:?}",
-            x.min_intruder_at
-        );
+        let c = x.collisions;
+        assert_eq!((c.uav_uav, c.uav_obstacle, c.uav_ground), (0, 0, 0), "{name}: {c:?}");
+        if name != "stress/intruder_corridor.toml" {
+            assert_eq!(c.total(), 0, "{name}: {c:?}");
+            assert!(
+                x.min_intruder_distance_m.is_some_and(|d| d >= m.config.params.r_safe),
+                "{name}: {:?}",
+                x.min_intruder_at
+            );
+        }
+        assert!(x.per_uav.iter().all(|u| u.max_speed_mps <= 1.1 * m.config.params.v_max), "{name}: {:?}", x.per_uav);
     }
 }
 
