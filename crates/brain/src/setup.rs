@@ -65,6 +65,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         memory: if c.planner.use_map { 0 } else { c.planner.memory },
         bodies: body_model(m),
         ceiling: c.params.ceiling,
+        stuck_after: c.planner.stuck_after,
         seed,
     }
 }

@@ -492,7 +492,7 @@ impl DmpcCore {
                 };
                 if self.unmet != Some((self.task, reason)) {
                     self.unmet = Some((self.task, reason));
-                    out.push(DmpcAction::Unmet(Unmet { task: self.task, t, reason }));
+                    out.push(DmpcAction::Unmet(Unmet { task: self.task, t, reason, at: p.to_array() }));
                 }
             } else {
                 self.unmet = None;

@@ -92,6 +92,9 @@ pub struct CoreConfig {
     pub bodies: BodyModel,
     /// Routes stay below this altitude, m, if set.
     pub ceiling: Option<f64>,
+    /// A UAV whose plan misses its goal and that comes no nearer it by `PROGRESS` for this long
+    /// says it is stuck, s.
+    pub stuck_after: f64,
     pub seed: u64,
 }
 
@@ -168,12 +171,13 @@ pub struct Unresolved {
     pub conflict: Conflict,
 }
 
-/// From `t` the UAV flies a plan that misses task `task`'s 4D goal, for `reason`.
+/// From `t` the UAV, at `at` (NED, m), flies a plan that misses task `task`'s 4D goal, for `reason`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Unmet {
     pub task: usize,
     pub t: f64,
     pub reason: UnmetReason,
+    pub at: [f64; 3],
 }
 
 /// Why a UAV flies a plan that misses its 4D goal.
@@ -192,6 +196,9 @@ pub enum UnmetReason {
     /// The goal is a cost term, not a constraint (the timed DMPC), and the optimum traded it off
     /// against the others, within the limits and with nothing in the way.
     Soft,
+    /// Its plans have missed the goal, and it has come no nearer it, for `stuck_after` s: held
+    /// `by` what was in the way (None: no plan within the limits reached the goal).
+    Stuck { by: Option<Party> },
 }
 
 /// What the core asks its owner to do.
@@ -328,6 +335,19 @@ const SLIGHT_DETOUR: f64 = 1.15;
 /// A hold past the last task is renewed this far ahead at a time, s.
 const HOLD_RENEW: f64 = 60.0;
 
+/// Coming this much nearer the goal is progress, m.
+const PROGRESS: f64 = 1.0;
+
+/// The nearest a UAV came to its current task's goal, and since when it has come no nearer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Progress {
+    task: usize,
+    nearest: f64,
+    since: f64,
+    /// Whether it said it is stuck since.
+    said: bool,
+}
+
 /// One UAV's DRHO planner.
 #[derive(Debug, Clone)]
 pub struct Core {
@@ -360,6 +380,8 @@ pub struct Core {
     walls: Vec<sensed::Wall>,
     /// The memory's revision `sensed` was last built from.
     sensed_from: Option<u64>,
+    /// Since when the UAV has come no nearer its goal (`watch_progress`).
+    progress: Option<Progress>,
     /// Counts the changes of `map`; the route in force was searched in `route_map_revision`.
     map_revision: u64,
     route_map_revision: u64,
@@ -422,6 +444,7 @@ impl Core {
             sensed_from: None,
             map_revision: 0,
             route_map_revision: 0,
+            progress: None,
             hold: None,
             route_nodes: Vec::new(),
             cfg,
@@ -733,6 +756,9 @@ impl Core {
         if sampling {
             self.next_sample = t + self.cfg.ts;
             self.update_sensed_map();
+            if !holding {
+                self.watch_progress(t, p, goal, &mut actions);
+            }
         }
         let fixed_arrival = match self.goals.get(self.task) {
             Some(Goal::Fixed { .. }) | None => true,
@@ -1181,7 +1207,7 @@ impl Core {
             && missing != self.unmet
             && let Some(task) = self.task()
         {
-            actions.push(Action::Unmet(Unmet { task, t, reason: unmet }));
+            actions.push(Action::Unmet(Unmet { task, t, reason: unmet, at: p0.to_array() }));
         }
         self.unmet = missing;
         self.planned_goal = chosen.reaches_goal.then_some(goal);
@@ -1285,6 +1311,32 @@ impl Core {
                 }
             }
             Err(route::ChainError::NoFit) => direct,
+        }
+    }
+
+    /// Liveness: a UAV whose plan misses its goal and that has come no nearer it for
+    /// `stuck_after` s says it is stuck, where, and held by what (once, until it makes progress).
+    fn watch_progress(&mut self, t: f64, p: DVec3, goal: GoalState, actions: &mut Vec<Action>) {
+        let Some(task) = self.task() else { return };
+        let d = p.distance(goal.p);
+        let g = match &mut self.progress {
+            Some(g) if g.task == task && d > g.nearest - PROGRESS => g,
+            _ => {
+                self.progress = Some(Progress { task, nearest: d, since: t, said: false });
+                return;
+            }
+        };
+        g.nearest = g.nearest.min(d);
+        if g.said || t - g.since < self.cfg.stuck_after {
+            return;
+        }
+        if let Some(why) = self.unmet {
+            let by = match why {
+                UnmetReason::InTheWay(party) | UnmetReason::Stuck { by: Some(party) } => Some(party),
+                _ => None,
+            };
+            g.said = true;
+            actions.push(Action::Unmet(Unmet { task, t, reason: UnmetReason::Stuck { by }, at: p.to_array() }));
         }
     }
 

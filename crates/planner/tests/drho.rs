@@ -19,6 +19,7 @@ fn config(id: u32, solver: SolverKind) -> CoreConfig {
         memory: 0,
         bodies: planner::BodyModel::default(),
         ceiling: None,
+        stuck_after: 20.0,
         seed: 1,
     }
 }
@@ -118,6 +119,33 @@ fn a_goal_that_cannot_be_met_safely_is_missed_with_its_reason_and_the_uav_holds_
         let d = plan.state(t).p.distance(DVec3::new(20.0, 0.0, -20.0));
         assert!(d >= 1.5, "{d} m at t = {t}");
     }
+}
+
+#[test]
+fn a_uav_held_short_of_its_goal_says_it_is_stuck_where_and_by_whom() {
+    // The squatter stays on UAV 2's goal for 60 s; the goal is due at 40 s. UAV 2 brakes short
+    // of it, then comes no nearer: after `stuck_after` (10 s here) it says so, once.
+    let squatter = neighbour_1([20.0, 0.0, -20.0], [20.0, 0.0, -20.0], 60.0);
+    let cfg = CoreConfig { stuck_after: 10.0, ..config(2, SolverKind::Sqp) };
+    let mut core = Core::new(cfg, goal([20.0, 0.0, -20.0], 40.0), vec![]);
+    let actions = drive(&mut core, 0.0, 35.0, std::slice::from_ref(&squatter));
+    let stuck: Vec<(f64, &Unmet)> = actions
+        .iter()
+        .filter_map(|(t, a)| match a {
+            Action::Unmet(u) if matches!(u.reason, UnmetReason::Stuck { .. }) => Some((*t, u)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(stuck.len(), 1, "said once: {stuck:?}");
+    let (t, u) = stuck[0];
+    assert_eq!(u.reason, UnmetReason::Stuck { by: Some(Party::Neighbour(1)) });
+    assert!(t >= 10.0 && t < 35.0, "{t}");
+    let at = DVec3::from_array(u.at);
+    assert!(at.distance(DVec3::new(20.0, 0.0, -20.0)) > 1.5, "short of the squatter: {at}");
+    // Alone, the same UAV arrives and never says it.
+    let mut alone = Core::new(cfg, goal([20.0, 0.0, -20.0], 40.0), vec![]);
+    let quiet = drive(&mut alone, 0.0, 35.0, &[]);
+    assert!(!quiet.iter().any(|(_, a)| matches!(a, Action::Unmet(_))), "{quiet:?}");
 }
 
 #[test]

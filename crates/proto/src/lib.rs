@@ -23,8 +23,9 @@ use serde::{Deserialize, Serialize};
 /// 8: a `Sense` says how to rebroadcast, the radio hands plans over and says who is gone;
 /// 9: broadcasts go on cell keys, a `Sense` names them (`Heard`), `Fetch` and `Kept`;
 /// 10: a plan may carry a route's chain, up to `planner::Plan::MAX_SEGMENTS` = 64 segments, which
-/// a build of 9 refuses: the two must not fly together).
-pub const PROTOCOL_VERSION: u16 = 10;
+/// a build of 9 refuses: the two must not fly together; 11: an unmet report says where, and
+/// may say `stuck`).
+pub const PROTOCOL_VERSION: u16 = 11;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

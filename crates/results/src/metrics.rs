@@ -7,7 +7,8 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 13 added what
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 14 added the
+/// reason `stuck` and where each miss was said (`missed_arrivals[].said_at`). Version 13 added what
 /// each agent did on the cell keys (`agents[].keys`). Version 12 added the
 /// radio's hand-overs and gone notices (`radio.handed_over`, `radio.gone_notices`). Version 9 added the
 /// radio's counts (`radio`). Version 5 added the
@@ -18,7 +19,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 13;
+pub const SCHEMA_VERSION: u32 = 14;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -170,6 +171,9 @@ pub enum MissReason {
     Tracking,
     /// Its agent was gone at the arrival (and had not rejoined): the vehicle held where it was.
     AgentFailed,
+    /// It came no nearer its goal for `planner.stuck_after` s while its plans missed it, held
+    /// `by` what was in the way (None: no plan within the limits reached the goal).
+    Stuck { by: Option<Party> },
 }
 
 impl From<UnmetReason> for MissReason {
@@ -180,6 +184,7 @@ impl From<UnmetReason> for MissReason {
             UnmetReason::NoPlan => MissReason::NoPlan,
             UnmetReason::Untimed => MissReason::Untimed,
             UnmetReason::Soft => MissReason::Soft,
+            UnmetReason::Stuck { by } => MissReason::Stuck { by },
         }
     }
 }
@@ -196,6 +201,10 @@ impl fmt::Display for MissReason {
             MissReason::Soft => f.write_str("the planner traded the goal off against its other costs"),
             MissReason::Tracking => f.write_str("the vehicle did not follow its plan"),
             MissReason::AgentFailed => f.write_str("its agent was gone"),
+            MissReason::Stuck { by: Some(Party::Neighbour(id)) } => write!(f, "stuck, U{id} in the way"),
+            MissReason::Stuck { by: Some(Party::Obstacle) } => f.write_str("stuck, an obstacle in the way"),
+            MissReason::Stuck { by: Some(Party::Body) } => f.write_str("stuck, a body in the way"),
+            MissReason::Stuck { by: None } => f.write_str("stuck, no plan reached the goal"),
         }
     }
 }
@@ -210,6 +219,9 @@ pub struct MissedArrival {
     pub position_error_m: f64,
     pub velocity_error_mps: f64,
     pub reason: MissReason,
+    /// Where the UAV was when the planner said it would miss (NED, m; none for `tracking` and
+    /// `agent_failed`): for `stuck`, where it got no nearer.
+    pub said_at: Option<[f64; 3]>,
 }
 
 /// A conflict no plan within the limits avoided.

@@ -147,6 +147,9 @@ pub struct PlannerConfig {
     /// the oldest forgotten first); 0 plans with the latest scan alone. With the map it plans with
     /// the latest scan.
     pub memory: usize,
+    /// A UAV whose plan misses its goal and that comes no nearer it (by a metre) for this long
+    /// is reported stuck, s (`missed_arrivals`' reason `stuck`).
+    pub stuck_after: f64,
     pub weights: Weights,
 }
 
@@ -167,6 +170,7 @@ impl Default for PlannerConfig {
             target_horizon: 2.0,
             use_map: true,
             memory: 4000,
+            stuck_after: 20.0,
             body_growth: 0.5,
             body_horizon: 3.0,
             body_memory: 2.0,

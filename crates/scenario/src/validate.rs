@@ -77,6 +77,7 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
         ("sample_dt", pl.sample_dt),
         ("tracking_error_bound", pl.tracking_error_bound),
         ("target_horizon", pl.target_horizon),
+        ("stuck_after", pl.stuck_after),
     ] {
         positive(at.key(name), v)?;
     }

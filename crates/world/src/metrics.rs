@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use brain::{Messages, Outcome, SolveSample};
-use planner::{PlannerKind, Unmet, Violation};
+use planner::{PlannerKind, Unmet, UnmetReason, Violation};
 use results::{
     ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, ArrivalMetric, Collisions, Cost, FailedAgent, FormationMetric,
     Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, PlannerCpu, RunMode,
@@ -158,18 +158,24 @@ pub(crate) fn build(
         .filter(|a| a.position_error > ARRIVAL_TOLERANCE_M || a.velocity_error > ARRIVAL_TOLERANCE_MPS)
         .map(|a| {
             let i = m.uavs.iter().position(|u| u.id == a.uav).unwrap_or(0);
-            let said = tally.unmet.get(i).and_then(|u| u.iter().rev().find(|x| x.task == a.task && x.t <= a.time));
+            // A UAV that was stuck on the task is reported so, whatever it said after.
+            let said = tally.unmet.get(i).and_then(|u| {
+                let before = || u.iter().rev().filter(|x| x.task == a.task && x.t <= a.time);
+                before().find(|x| matches!(x.reason, UnmetReason::Stuck { .. })).or_else(|| before().next())
+            });
+            let failed = tally.failed.iter().any(|f| f.absent(a.uav, a.time));
             MissedArrival {
                 uav: a.uav,
                 task: a.task + 1,
                 time_s: a.time,
                 position_error_m: a.position_error,
                 velocity_error_mps: a.velocity_error,
-                reason: if tally.failed.iter().any(|f| f.absent(a.uav, a.time)) {
+                reason: if failed {
                     MissReason::AgentFailed
                 } else {
                     said.map_or(MissReason::Tracking, |x| x.reason.into())
                 },
+                said_at: said.filter(|_| !failed).map(|x| x.at),
             }
         })
         .collect();

@@ -72,7 +72,12 @@ pub fn samples() -> Vec<Body> {
                     t: 0.7,
                     conflict: Conflict { with: Party::Neighbour(3), t: 2.5, distance: 1.2 },
                 }],
-                unmet: vec![Unmet { task: 0, t: 0.7, reason: UnmetReason::InTheWay(Party::Obstacle) }],
+                unmet: vec![Unmet {
+                    task: 0,
+                    t: 0.7,
+                    reason: UnmetReason::InTheWay(Party::Obstacle),
+                    at: [1.0, 2.0, -20.0],
+                }],
                 messages: counts,
                 tick_ms: 0.6,
                 problems: Vec::new(),
