@@ -447,15 +447,32 @@ fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Limits)
 }
 
 /// The least duration (on a grid 8 % apart) and its coupling for one piece within the limits.
+/// Steps doubling along the grid find a duration that fits, then halving back between it and
+/// the last that did not finds the least: a piece's needs fall as it is given longer, so what
+/// fits is the grid's tail, and about 12 tries replace up to 60.
 fn fit(a: Knot, b: Knot, s: &Limits) -> Option<Piece> {
     let l = a.p.distance(b.p);
     let lower = (l / s.v_max).max((b.v - a.v).length() / s.a_max).max(1e-3);
-    let mut duration = lower;
-    for _ in 0..60 {
-        if let Some(k) = best_k(a.p, a.v, b.p, b.v, duration, s) {
-            return Some(Piece { duration, k });
-        }
-        duration *= 1.08;
+    let at = |j: i32| lower * 1.08f64.powi(j);
+    let fits = |j: i32| best_k(a.p, a.v, b.p, b.v, at(j), s).map(|k| Piece { duration: at(j), k });
+    if let Some(p) = fits(0) {
+        return Some(p);
     }
-    None
+    let (mut bad, mut found) = (0, None);
+    for j in [1, 2, 4, 8, 16, 32, 59] {
+        if let Some(p) = fits(j) {
+            found = Some((j, p));
+            break;
+        }
+        bad = j;
+    }
+    let (mut good, mut piece) = found?;
+    while good - bad > 1 {
+        let mid = (bad + good) / 2;
+        match fits(mid) {
+            Some(p) => (good, piece) = (mid, p),
+            None => bad = mid,
+        }
+    }
+    Some(piece)
 }

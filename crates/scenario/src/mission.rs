@@ -11,6 +11,9 @@ use crate::intruder::Intruder;
 use crate::path::{Path, PathError, PathState, rotate_offset, rotate_offset_rate};
 use crate::task::{Target, Task, Uav};
 
+/// The longest mission flown, s: a longer one is a typo (`end_time = 1e300` ran for ever).
+pub const MAX_END_TIME: f64 = 1.0e6;
+
 /// Position and velocity a UAV is asked to have.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TargetState {
@@ -130,6 +133,12 @@ impl Mission {
             Some(t) if !(t > 0.0 && t.is_finite()) => {
                 return Err(invalid(root.key("mission").key("end_time"), format!("{t}: must be positive")));
             }
+            Some(t) if t > MAX_END_TIME => {
+                return Err(invalid(
+                    root.key("mission").key("end_time"),
+                    format!("{t:?}: at most {MAX_END_TIME} s (11.6 days) is flown"),
+                ));
+            }
             Some(t) if t < last_task_end => {
                 return Err(invalid(
                     root.key("mission").key("end_time"),
@@ -137,6 +146,14 @@ impl Mission {
                 ));
             }
             Some(t) => t,
+            None if last_task_end + 5.0 > MAX_END_TIME => {
+                return Err(invalid(
+                    root.key("mission").key("end_time"),
+                    format!(
+                        "unset: the last task ends at {last_task_end} s, beyond the {MAX_END_TIME} s that is flown"
+                    ),
+                ));
+            }
             None => last_task_end + 5.0,
         };
         let intruders = crate::validate::intruders(&config, end_time)?;

@@ -119,6 +119,17 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
         ));
     }
     positive(at.key("sense_rate"), c.physics.sense_rate)?;
+    // The conflict alarm runs at every sensing instant: the period it promises needs the rate.
+    if c.physics.sense_rate * pl.conflict_period < 1.0 - 1e-9 {
+        return Err(invalid(
+            at.key("sense_rate"),
+            format!(
+                "{} Hz: the conflict detector runs at each sensing instant, so it must be at least 1 / planner.conflict_period = {} Hz",
+                c.physics.sense_rate,
+                1.0 / pl.conflict_period
+            ),
+        ));
+    }
     disturbance(c)?;
     comm(c)?;
     c.vehicle.validate().map_err(|e| invalid(root.key("vehicle").key(e.field), format!("{}: {}", e.value, e.why)))?;

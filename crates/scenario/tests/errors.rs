@@ -275,3 +275,17 @@ fn a_climb_faster_than_the_rotors_allow_is_rejected() {
     assert!(Mission::from_toml("down.toml", &down).is_err());
     Mission::from_toml("up.toml", &one(4.5)).expect("4.5 s is enough");
 }
+
+#[test]
+fn a_sensing_rate_slower_than_the_conflict_detector_is_rejected() {
+    let t = edit(&urban(), "sense_rate = 10.0", "sense_rate = 1.0");
+    expect(&error(&t), line_of(&t, "sense_rate = 1.0"), "physics.sense_rate", &["1 Hz", "conflict_period", "10 Hz"]);
+}
+
+#[test]
+fn an_end_time_beyond_what_is_flown_is_rejected() {
+    let t = urban();
+    let line = t.lines().find(|l| l.starts_with("end_time")).expect("urban sets end_time").to_string();
+    let t = edit(&t, &line, "end_time = 1e300");
+    expect(&error(&t), line_of(&t, "end_time = 1e300"), "mission.end_time", &["1e300", "at most 1000000 s"]);
+}
