@@ -273,7 +273,9 @@ fn a_restarted_agent_rejoins_urban_in_lockstep_and_meets_its_slot() {
     let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
     assert_eq!(m.collisions.total(), 0, "{:?}", m.collisions);
     assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "{:?}", m.min_separation_m);
-    assert!(m.failed_agents.iter().all(|f| f.uav == 3 && f.rejoined_s.is_some()), "{:?}", m.failed_agents);
+    // Exactly the one failure, and it rejoined (an `all` over no failure would pass unrejoined).
+    let f = &m.failed_agents;
+    assert!(f.len() == 1 && f[0].uav == 3 && f[0].rejoined_s.is_some_and(|r| r >= f[0].t_s), "{f:?}");
     // Its slot in the triangle at 91 s, and everything after.
     meets_later_goals(&m, 91.0);
     let slot = m.arrivals.iter().find(|a| a.time_s == 91.0).unwrap();
