@@ -288,7 +288,7 @@ impl World {
     }
 
     /// The bodies UAV `i`'s sensor sees from `p` at `t`: every other vehicle and every intruder
-    /// whose surface is within R_view, with its true position and velocity ([`World::sense`]
+    /// whose surface is within R_view and that no building hides, with its true position and velocity ([`World::sense`]
     /// adds the noise).
     pub fn bodies(&self, i: usize, p: DVec3, t: f64) -> Vec<BodySeen> {
         let range = self.mission.config.params.r_view;
@@ -302,29 +302,49 @@ impl World {
             let s = x.state(t);
             BodySeen { p: s.p, v: s.v, radius: x.radius }
         });
-        vehicles.chain(intruders).filter(|b| b.p.distance(p) - b.radius <= range).collect()
+        // Behind a building a body is not seen (judged by its centre).
+        let walls = self.buildings_near(p, range);
+        vehicles
+            .chain(intruders)
+            .filter(|b| b.p.distance(p) - b.radius <= range)
+            .filter(|b| !walls.iter().any(|(w, _)| w.segment_hits(p, b.p)))
+            .collect()
     }
 
-    /// The distance sensor: for each building within R_view, its nearest point and the hits of a
-    /// horizontal ring of rays at the vehicle's height.
+    /// The distance sensor, which cannot see through walls: a horizontal ring of rays at the
+    /// vehicle's height, each returning the first surface it meets within R_view, and the
+    /// nearest point of each building within R_view that no other building hides.
     pub fn scan(&self, p: DVec3) -> Vec<DVec3> {
         let range = self.mission.config.params.r_view;
+        let near = self.buildings_near(p, range);
         let mut points = Vec::new();
-        for b in &self.mission.buildings {
-            let n = b.nearest(p);
-            if n.distance > range {
-                continue;
+        for (k, (_, nearest)) in near.iter().enumerate() {
+            let hidden = near.iter().enumerate().any(|(j, (c, _))| j != k && c.segment_hits(p, *nearest));
+            if !hidden {
+                points.push(*nearest);
             }
-            points.push(n.point);
-            for k in 0..SCAN_RAYS {
-                let a = k as f64 / SCAN_RAYS as f64 * std::f64::consts::TAU;
-                let dir = DVec3::new(a.cos(), a.sin(), 0.0);
-                if let Some(d) = b.ray_distance(p, dir, range) {
-                    points.push(p + dir * d);
-                }
+        }
+        for k in 0..SCAN_RAYS {
+            let a = k as f64 / SCAN_RAYS as f64 * std::f64::consts::TAU;
+            let dir = DVec3::new(a.cos(), a.sin(), 0.0);
+            let first = near.iter().filter_map(|(b, _)| b.ray_distance(p, dir, range)).min_by(f64::total_cmp);
+            if let Some(d) = first {
+                points.push(p + dir * d);
             }
         }
         points
+    }
+
+    /// The buildings within `range` of `p`, each with its nearest point, in the mission's order.
+    fn buildings_near(&self, p: DVec3, range: f64) -> Vec<(&scenario::Building, DVec3)> {
+        self.mission
+            .buildings
+            .iter()
+            .filter_map(|b| {
+                let n = b.nearest(p);
+                (n.distance <= range).then_some((b, n.point))
+            })
+            .collect()
     }
 
     /// The arrival times of UAV `i`'s tasks (the instants its 4D goals must be met).
