@@ -335,6 +335,10 @@ const SLIGHT_DETOUR: f64 = 1.15;
 /// A hold past the last task is renewed this far ahead at a time, s.
 const HOLD_RENEW: f64 = 60.0;
 
+/// A parked neighbour is routed round as a post this wide (its radius, m), besides the
+/// clearance; one that moves less than this over the look-ahead is parked.
+const PARKED_RADIUS: f64 = 0.5;
+
 /// Coming this much nearer the goal is progress, m.
 const PROGRESS: f64 = 1.0;
 
@@ -825,6 +829,13 @@ impl Core {
                 self.replan(t, p, v, goal, reason, via_at, &neighbours, &mut actions);
                 true
             }
+            // Too near the arrival to replan (under 0.2 s): a conflict there is said, not hidden.
+            Some(Reason::Conflict | Reason::Body) => {
+                if let Some(c) = conflict {
+                    actions.push(Action::Unresolved(Unresolved { t, conflict: c }));
+                }
+                false
+            }
             _ => false,
         };
         // On a lossy radio the plan in force is broadcast again every sampling instant, replanned
@@ -1280,7 +1291,27 @@ impl Core {
                 return Leg { goal: GoalState { time: node, p: st.p, v: st.v }, tail, on_time: true, late: None };
             }
         }
-        let Ok(route) = self.map.route(p0, goal.p) else { return direct };
+        // A neighbour parked on the way (holding past its last task, or hovering) stands in a
+        // street like a post: routes go round it, or the fixed tail would run into it for good.
+        let parked = self.parked(t);
+        let with_parked;
+        let map = if parked.is_empty() {
+            &self.map
+        } else {
+            let all: Vec<route::Prism> = self
+                .known
+                .iter()
+                .copied()
+                .chain(self.walls.iter().map(|w| w.prism()))
+                .chain(parked.iter().map(|q| route::Prism {
+                    footprint: route::Footprint::Circle { center: [q.x, q.y], radius: PARKED_RADIUS },
+                    top: -q.z + PARKED_RADIUS,
+                }))
+                .collect();
+            with_parked = route_map(&all, &self.cfg);
+            &with_parked
+        };
+        let Ok(route) = map.route(p0, goal.p) else { return direct };
         if route.is_direct() || 2 * route.corners().len() + 3 > Plan::MAX_SEGMENTS {
             return direct;
         }
@@ -1360,6 +1391,19 @@ impl Core {
             self.walls = walls;
             self.map_revision += 1;
         }
+    }
+
+    /// Where the neighbours still heard that stay put over the look-ahead are (in id order).
+    fn parked(&self, t: f64) -> Vec<DVec3> {
+        let horizon = self.cfg.settings.look_ahead;
+        self.neighbours
+            .values()
+            .filter(|k| self.still_heard(t, k))
+            .filter_map(|k| {
+                let (a, b) = (k.plan.state(t), k.plan.state(t + horizon));
+                (a.p.distance(b.p) < PARKED_RADIUS && a.v.length() < 0.1 && b.v.length() < 0.1).then_some(a.p)
+            })
+            .collect()
     }
 
     /// The current plan's couplings, or the middle of the box.

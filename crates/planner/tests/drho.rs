@@ -149,6 +149,28 @@ fn a_uav_held_short_of_its_goal_says_it_is_stuck_where_and_by_whom() {
 }
 
 #[test]
+fn a_conflict_heard_too_near_the_arrival_to_replan_is_reported() {
+    // UAV 2 arrives at (20, 0) at 8 s; at 7.9 s it first hears UAV 1, hovering on that goal: no
+    // replan fits in the 0.1 s left, and the conflict is said rather than hidden.
+    let mut core = Core::new(config(2, SolverKind::Sqp), goal([20.0, 0.0, -20.0], 8.0), vec![]);
+    let mut actions = drive(&mut core, 0.0, 7.8, &[]);
+    assert!(!actions.iter().any(|(_, a)| matches!(a, Action::Unresolved(_))));
+    let squatter = PlanMessage { t: 7.9, ..neighbour_1([20.0, 0.0, -20.0], [20.0, 0.0, -20.0], 30.0) };
+    let squatter =
+        PlanMessage { segments: vec![taug::TrajectoryParams { t_start: 7.9, ..squatter.segments[0] }], ..squatter };
+    let st = core.plan().expect("a plan").state(7.9);
+    core.observe_state(st.p, st.v);
+    core.observe_neighbour(&squatter).unwrap();
+    actions.extend(core.tick(7.9).into_iter().map(|a| (7.9, a)));
+    assert!(
+        actions
+            .iter()
+            .any(|(t, a)| *t == 7.9 && matches!(a, Action::Unresolved(u) if u.conflict.with == Party::Neighbour(1))),
+        "{actions:?}"
+    );
+}
+
+#[test]
 fn messages_from_beyond_the_communication_range_are_ignored() {
     let mut core = Core::new(config(2, SolverKind::Sqp), goal([40.0, 0.0, -20.0], 20.0), vec![]);
     core.observe_state(DVec3::new(0.0, 0.0, -20.0), DVec3::ZERO);
