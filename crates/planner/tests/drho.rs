@@ -139,7 +139,7 @@ fn a_uav_held_short_of_its_goal_says_it_is_stuck_where_and_by_whom() {
     assert_eq!(stuck.len(), 1, "said once: {stuck:?}");
     let (t, u) = stuck[0];
     assert_eq!(u.reason, UnmetReason::Stuck { by: Some(Party::Neighbour(1)) });
-    assert!(t >= 10.0 && t < 35.0, "{t}");
+    assert!((10.0..35.0).contains(&t), "{t}");
     let at = DVec3::from_array(u.at);
     assert!(at.distance(DVec3::new(20.0, 0.0, -20.0)) > 1.5, "short of the squatter: {at}");
     // Alone, the same UAV arrives and never says it.
