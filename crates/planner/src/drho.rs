@@ -342,7 +342,8 @@ const PARKED_RADIUS: f64 = 0.5;
 /// Coming this much nearer the goal is progress, m.
 const PROGRESS: f64 = 1.0;
 
-/// The nearest a UAV came to its current task's goal, and since when it has come no nearer.
+/// How far a UAV was from its current task's goal when it last made progress (came
+/// `PROGRESS` nearer than before), and when.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Progress {
     task: usize,
@@ -1357,7 +1358,6 @@ impl Core {
                 return;
             }
         };
-        g.nearest = g.nearest.min(d);
         if g.said || t - g.since < self.cfg.stuck_after {
             return;
         }
