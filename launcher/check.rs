@@ -77,6 +77,35 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
             fmt(100.0 * scenario::THRUST_HEADROOM)
         );
     }
+    // On sensing alone, a building is first seen r_view away: at v_max the plan must turn or stop
+    // within what is left after the clearance.
+    let stop = p.v_max * p.v_max / (2.0 * p.a_max) + p.v_max * p.ts;
+    if !c.planner.use_map && stop > p.r_view - p.r_safe {
+        say!(
+            o,
+            "  warning: sensing only, and at v_max the UAV needs {} m to stop (v_max²/(2 a_max) + v_max ts), more than r_view - r_safe = {} m: a wall first seen at the edge of view may be reached before a plan can turn",
+            fmt(stop),
+            fmt(p.r_view - p.r_safe)
+        );
+    }
+    let sensor = c.sensor;
+    if sensor != scenario::Sensor::default() {
+        say!(
+            o,
+            "  sensor: {} rays, field of view {}° centred on the direction of flight, {} % of returns missed",
+            sensor.rays,
+            fmt(sensor.fov_deg),
+            fmt(100.0 * sensor.miss)
+        );
+    }
+    if sensor.fov_deg < 360.0 && !m.intruders.is_empty() {
+        say!(
+            o,
+            "  warning: the sensor's field of view is {}°: an intruder (the mission has {}) coming from outside it is not seen until it enters it",
+            fmt(sensor.fov_deg),
+            m.intruders.len()
+        );
+    }
     say!(o, "buildings ({}):", m.buildings.len());
     for b in &m.buildings {
         let [x, y] = b.spec().center();

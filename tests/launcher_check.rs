@@ -72,3 +72,40 @@ fn wind_and_intruders_are_summarized() {
     assert!(!calm.contains("disturbance"), "the ideal world says nothing: {calm}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn sensing_only_faster_than_the_sensor_sees_to_stop_is_warned() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-check-stop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/urban.toml")).unwrap();
+    let fast = text.replacen("v_max = 6.0 ", "v_max = 12.0 ", 1);
+    let blind = if fast.contains("\n[planner]\n") {
+        fast.replacen("\n[planner]\n", "\n[planner]\nuse_map = false\n", 1)
+    } else {
+        format!("{fast}\n[planner]\nuse_map = false\n")
+    };
+    let warned = "warning: sensing only, and at v_max the UAV needs";
+    for (name, text, warns) in [("map.toml", fast.clone(), false), ("blind.toml", blind, true)] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let (code, out, err) = check(path.to_str().unwrap());
+        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(out.contains(warned), warns, "{name}:\n{out}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_narrow_sensor_is_summarized_and_warned_about_with_intruders() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-check-fov-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/intruders.toml")).unwrap();
+    let path = dir.join("narrow.toml");
+    std::fs::write(&path, format!("{text}\n[sensor]\nfov_deg = 90.0\nmiss = 0.1\n")).unwrap();
+    let (code, out, err) = check(path.to_str().unwrap());
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("sensor: 36 rays, field of view 90°"), "{out}");
+    assert!(out.contains("10 % of returns missed"), "{out}");
+    assert!(out.contains("warning: the sensor's field of view is 90°: an intruder"), "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}

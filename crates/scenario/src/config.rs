@@ -24,6 +24,8 @@ pub struct MissionConfig {
     #[serde(default)]
     pub comm: Comm,
     #[serde(default)]
+    pub sensor: Sensor,
+    #[serde(default)]
     pub vehicle: QuadParams,
     #[serde(default)]
     pub controller: Gains,
@@ -246,6 +248,28 @@ impl Default for Disturbance {
             mass_error: 0.0,
             inertia_error: 0.0,
         }
+    }
+}
+
+/// What each UAV's sensor can see: the distance sensor's ring of rays and the body detector,
+/// both limited to R_view and to the line of sight. Seeded by the mission's seed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sensor {
+    /// Rays of the distance sensor's horizontal ring, evenly spread.
+    pub rays: u32,
+    /// Horizontal field of view, degrees, centred on the direction of flight (north while the
+    /// UAV is nearly still): a ray, a building's nearest point or a body outside it is not seen.
+    /// 360 sees all round.
+    pub fov_deg: f64,
+    /// The chance that one return (a ray's point, a building's nearest point, a body) is missed
+    /// at a sensing instant, drawn independently for each.
+    pub miss: f64,
+}
+
+impl Default for Sensor {
+    fn default() -> Self {
+        Sensor { rays: 36, fov_deg: 360.0, miss: 0.0 }
     }
 }
 

@@ -10,6 +10,21 @@ use crate::config::Params;
 /// come from differences in rotor speed, and a rotor at its limit gives none).
 pub const THRUST_HEADROOM: f64 = 0.9;
 
+/// The highest v_max a mission may set, m/s: the vehicle's tracking is tested up to it
+/// (crates/vehicle/tests/tracking.rs).
+pub const TRACKED_SPEED: f64 = 30.0;
+
+/// The largest acceleration the vehicle gives in level flight, m/s²: its thrust at
+/// [`THRUST_HEADROOM`] holds the weight and pushes sideways, g sqrt(h² - 1) with h the headroom
+/// times the thrust-to-weight ratio, and the controller tilts at most `max_tilt` (rad), g
+/// tan(tilt). Corke's quadrotor: 6.75 m/s² (thrust; the default tilt limit of 35° gives 6.87).
+/// A plan asking more lags behind it.
+pub fn level_accel_max(vehicle: &QuadParams, max_tilt: f64) -> f64 {
+    let lift = THRUST_HEADROOM * vehicle.thrust_to_weight();
+    let by_thrust = if lift > 1.0 { (lift * lift - 1.0).sqrt() } else { 0.0 };
+    vehicle.g * by_thrust.min(max_tilt.tan())
+}
+
 /// What a flight may ask of the vehicle: |v| ≤ `v_max`, |a| ≤ `a_max`, and an upward (NED -z)
 /// acceleration counted a_max / a_climb times its size (the planner's own limit).
 #[derive(Debug, Clone, Copy, PartialEq)]

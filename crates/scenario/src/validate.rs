@@ -37,6 +37,16 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
     ] {
         positive(at.key(name), v)?;
     }
+    if p.v_max > crate::feasibility::TRACKED_SPEED {
+        return Err(invalid(
+            at.key("v_max"),
+            format!(
+                "{} m/s: beyond the {} m/s the vehicle's tracking is tested at (Corke's model has no body drag, so nothing in the simulation would stop it; a real vehicle would)",
+                p.v_max,
+                crate::feasibility::TRACKED_SPEED
+            ),
+        ));
+    }
     if p.r_collision > p.r_safe {
         return Err(invalid(
             at.key("r_collision"),
@@ -132,7 +142,39 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
     }
     disturbance(c)?;
     comm(c)?;
+    sensor(c)?;
     c.vehicle.validate().map_err(|e| invalid(root.key("vehicle").key(e.field), format!("{}: {}", e.value, e.why)))?;
+    // Plans within a_max are what the controller is asked to fly: more than the vehicle gives
+    // and it lags its plan, which the separation budget does not allow for.
+    let level = crate::feasibility::level_accel_max(&c.vehicle, c.controller.max_tilt);
+    if p.a_max > level + 1e-9 {
+        return Err(invalid(
+            root.key("params").key("a_max"),
+            format!(
+                "{} m/s²: more than the vehicle gives in level flight, {:.2} m/s² (thrust-to-weight {:.2} at {} % of full thrust, tilt at most {}°, controller.max_tilt); lower a_max, or give the vehicle more thrust ([vehicle] rotor_max)",
+                p.a_max,
+                level,
+                c.vehicle.thrust_to_weight(),
+                100.0 * crate::feasibility::THRUST_HEADROOM,
+                c.controller.max_tilt.to_degrees().round()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn sensor(c: &MissionConfig) -> Result<(), Invalid> {
+    let s = &c.sensor;
+    let at = FieldPath::root().key("sensor");
+    if !(1..=3600).contains(&s.rays) {
+        return Err(invalid(at.key("rays"), format!("{}: must be 1 to 3600", s.rays)));
+    }
+    if !(s.fov_deg > 0.0 && s.fov_deg <= 360.0) {
+        return Err(invalid(at.key("fov_deg"), format!("{}: must lie in (0, 360] degrees", s.fov_deg)));
+    }
+    if !(s.miss >= 0.0 && s.miss < 1.0) {
+        return Err(invalid(at.key("miss"), format!("{}: must lie in [0, 1), a chance per return", s.miss)));
+    }
     Ok(())
 }
 

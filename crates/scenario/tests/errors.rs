@@ -289,3 +289,14 @@ fn an_end_time_beyond_what_is_flown_is_rejected() {
     let t = edit(&t, &line, "end_time = 1e300");
     expect(&error(&t), line_of(&t, "end_time = 1e300"), "mission.end_time", &["1e300", "at most 1000000 s"]);
 }
+
+#[test]
+fn limits_beyond_what_the_vehicle_can_fly_are_rejected() {
+    let t = edit(&urban(), "a_max = 3.0 ", "a_max = 9.0 ");
+    expect(&error(&t), line_of(&t, "a_max = 9.0"), "params.a_max", &["9", "6.75 m/s²", "level flight"]);
+    let t = edit(&urban(), "v_max = 6.0 ", "v_max = 1e9 ");
+    expect(&error(&t), line_of(&t, "v_max = 1e9"), "params.v_max", &["1000000000", "30 m/s", "tested"]);
+    // Just within both: accepted.
+    let t = edit(&edit(&urban(), "a_max = 3.0 ", "a_max = 6.7 "), "v_max = 6.0 ", "v_max = 30.0 ");
+    Mission::from_toml("urban-edited.toml", &t).unwrap();
+}

@@ -90,3 +90,22 @@ fn hover_hold_stays_put() {
             .unwrap();
     assert!(r.max_position_error_m < 1e-6, "{r:?}");
 }
+
+/// The top of the speeds a mission may set (`scenario::TRACKED_SPEED`): from rest at 3 m/s² to
+/// 30 m/s along x, then 10 s of cruise. The model has no body drag; blade flapping grows with
+/// speed and the integral takes it up.
+#[test]
+fn thirty_metres_per_second_is_tracked() {
+    let (v, a) = (30.0, 3.0);
+    let ta = v / a;
+    let z = -20.0;
+    let reference = move |t: f64| {
+        let (x, vx, ax) = if t < ta { (0.5 * a * t * t, a * t, a) } else { (0.5 * a * ta * ta + v * (t - ta), v, 0.0) };
+        Reference { p: DVec3::new(x, 0.0, z), v: DVec3::new(vx, 0.0, 0.0), a: DVec3::new(ax, 0.0, 0.0), yaw: 0.0 }
+    };
+    let initial = QuadState::trimmed(DVec3::new(0.0, 0.0, z), DVec3::ZERO, DVec3::new(a, 0.0, 0.0), 0.0, 9.81);
+    let r = track(QuadParams::corke(), Gains::default(), initial, reference, 0.0, ta + 10.0, 1e-3).unwrap();
+    assert!(r.max_position_error_m < 0.1, "{r:?}");
+    assert!(r.arrival_position_error_m < 0.05, "{r:?}");
+    assert!(r.arrival_velocity_error_mps < 0.05, "{r:?}");
+}

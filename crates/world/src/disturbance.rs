@@ -20,6 +20,10 @@ pub enum Channel {
     Radio = 7,
     /// A sender's latest plan handed to a UAV coming into range: as `Radio`.
     Handover = 8,
+    /// The sensor missing a building's nearest point, a ray's return, a body (`sensor.miss`).
+    MissNearest = 9,
+    MissRay = 10,
+    MissBody = 11,
 }
 
 /// Which draw: the seed, the UAV (index), the physics step, the channel and an index within it

@@ -24,4 +24,4 @@ pub use metrics::solve_times;
 pub use radio::Radio;
 pub use record::{Arrival, Recorder, TrackingTerms};
 pub use run::{AgentFailure, RunOptions, RunResult, Watch};
-pub use world::{Flown, Kin, SCAN_RAYS, World, WorldError};
+pub use world::{Flown, Kin, View, World, WorldError};

@@ -21,8 +21,25 @@ pub enum WorldError {
     UnknownFailure { uav: u32, flying: usize },
 }
 
-/// Horizontal scan rays of the distance sensor.
-pub const SCAN_RAYS: usize = 36;
+/// Below this horizontal speed (m/s) the sensor's field of view faces north (the vehicle's
+/// heading); above it, the direction of flight.
+const STILL: f64 = 0.5;
+
+/// Where a sensor looks from: its position, and the bearing its field of view is centred on (rad
+/// from north towards east).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    pub p: DVec3,
+    pub bearing: f64,
+}
+
+impl View {
+    /// From `p`, facing the direction of flight `v` (north while nearly still).
+    pub fn flying(p: DVec3, v: DVec3) -> View {
+        let bearing = if v.truncate().length() > STILL { v.y.atan2(v.x) } else { 0.0 };
+        View { p, bearing }
+    }
+}
 
 /// From this many vehicles on, they fly between sensing instants across the rayon pool's threads.
 pub(crate) const PARALLEL_VEHICLES: usize = 2;
@@ -255,11 +272,12 @@ impl World {
             TargetSeen { task, t, p: ts.p, v: ts.v }
         });
         let d = &self.mission.config.disturbance;
-        let mut points = self.scan(s.p);
+        let view = View::flying(s.p, s.v);
+        let mut points = self.scan(i, view);
         for (k, q) in points.iter_mut().enumerate() {
             *q += self.noise(i, Channel::Obstacle, k, d.obstacle_noise_std);
         }
-        let mut bodies = self.bodies(i, s.p, t);
+        let mut bodies = self.bodies(i, view, t);
         for (k, b) in bodies.iter_mut().enumerate() {
             b.p += self.noise(i, Channel::BodyPosition, k, d.position_noise_std);
             b.v += self.noise(i, Channel::BodyVelocity, k, d.velocity_noise_std);
@@ -287,10 +305,12 @@ impl World {
         self.weather.wind(i)
     }
 
-    /// The bodies UAV `i`'s sensor sees from `p` at `t`: every other vehicle and every intruder
-    /// whose surface is within R_view and that no building hides, with its true position and velocity ([`World::sense`]
+    /// The bodies UAV `i`'s sensor sees from `view` at `t`: every other vehicle and every
+    /// intruder whose surface is within R_view, in the field of view, that no building hides
+    /// and that the sensor does not miss, with its true position and velocity ([`World::sense`]
     /// adds the noise).
-    pub fn bodies(&self, i: usize, p: DVec3, t: f64) -> Vec<BodySeen> {
+    pub fn bodies(&self, i: usize, view: View, t: f64) -> Vec<BodySeen> {
+        let p = view.p;
         let range = self.mission.config.params.r_view;
         let mut near = Vec::new();
         self.seen.within(p, range, &mut near);
@@ -308,25 +328,52 @@ impl World {
             .chain(intruders)
             .filter(|b| b.p.distance(p) - b.radius <= range)
             .filter(|b| !walls.iter().any(|(w, _)| w.segment_hits(p, b.p)))
+            .filter(|b| self.in_view(view, b.p))
+            .enumerate()
+            .filter(|(k, _)| !self.missed(i, Channel::MissBody, *k))
+            .map(|(_, b)| b)
             .collect()
     }
 
-    /// The distance sensor, which cannot see through walls: a horizontal ring of rays at the
-    /// vehicle's height, each returning the first surface it meets within R_view, and the
-    /// nearest point of each building within R_view that no other building hides.
-    pub fn scan(&self, p: DVec3) -> Vec<DVec3> {
+    /// Whether `q` lies in the sensor's horizontal field of view from `view`.
+    fn in_view(&self, view: View, q: DVec3) -> bool {
+        let fov = self.mission.config.sensor.fov_deg.to_radians();
+        let d = q - view.p;
+        if fov >= std::f64::consts::TAU - 1e-9 || d.truncate().length() < 1e-9 {
+            return true;
+        }
+        let off = (d.y.atan2(d.x) - view.bearing).rem_euclid(std::f64::consts::TAU);
+        off.min(std::f64::consts::TAU - off) <= 0.5 * fov
+    }
+
+    /// Whether UAV `i`'s sensor misses return `index` of `channel` now (`sensor.miss`).
+    fn missed(&self, i: usize, channel: Channel, index: usize) -> bool {
+        let miss = self.mission.config.sensor.miss;
+        miss > 0.0 && Draw { seed: self.seed, uav: i, step: self.step, channel, index }.uniform() < miss
+    }
+
+    /// UAV `i`'s distance sensor from `view`, which cannot see through walls: a horizontal
+    /// ring of `sensor.rays` rays at the vehicle's height, each returning the first surface it
+    /// meets within R_view, and the nearest point of each building within R_view that no other
+    /// building hides; only in the field of view, and each return missed with `sensor.miss`.
+    pub fn scan(&self, i: usize, view: View) -> Vec<DVec3> {
+        let p = view.p;
         let range = self.mission.config.params.r_view;
         let near = self.buildings_near(p, range);
         let mut points = Vec::new();
         for (k, (_, nearest)) in near.iter().enumerate() {
             let hidden = near.iter().enumerate().any(|(j, (c, _))| j != k && c.segment_hits(p, *nearest));
-            if !hidden {
+            if !hidden && self.in_view(view, *nearest) && !self.missed(i, Channel::MissNearest, k) {
                 points.push(*nearest);
             }
         }
-        for k in 0..SCAN_RAYS {
-            let a = k as f64 / SCAN_RAYS as f64 * std::f64::consts::TAU;
+        let rays = self.mission.config.sensor.rays as usize;
+        for k in 0..rays {
+            let a = k as f64 / rays as f64 * std::f64::consts::TAU;
             let dir = DVec3::new(a.cos(), a.sin(), 0.0);
+            if !self.in_view(view, p + dir) || self.missed(i, Channel::MissRay, k) {
+                continue;
+            }
             let first = near.iter().filter_map(|(b, _)| b.ray_distance(p, dir, range)).min_by(f64::total_cmp);
             if let Some(d) = first {
                 points.push(p + dir * d);
