@@ -458,6 +458,7 @@ impl Agent {
         self.cells.follow(&self.net, &self.keys, p).await?;
         self.cells.counts.named += sense.heard.iter().filter(|h| matches!(h, Heard::Said(_))).count() as u64;
         self.brain.set_rebroadcast(sense.rebroadcast);
+        self.brain.set_delay_bound(sense.delay_bound);
         let mut outcome = self.brain.step(&sense.sensed, &heard, &WallClock::new());
         tracing::debug!(
             uav = self.id,

@@ -472,7 +472,15 @@ async fn send_senses(net: &mut Net, ls: &mut Lockstep, fleet: &Fleet, carry: boo
                 Heard::Said(said)
             })
             .collect();
-        let msg = Sense { step, sensed: own, heard, named_since, rebroadcast: ls.rebroadcast(), last };
+        let msg = Sense {
+            step,
+            sensed: own,
+            heard,
+            named_since,
+            rebroadcast: ls.rebroadcast(),
+            delay_bound: ls.delay_bound(),
+            last,
+        };
         let bytes = net.stamp.seal(ls.time(), Body::Sense(msg));
         net::put(&net.sense[i], bytes).await?;
     }

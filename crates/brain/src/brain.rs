@@ -61,6 +61,13 @@ impl Brain {
         }
     }
 
+    /// The radio's longest delay, s, for a tau-G brain (`CoreConfig::delay_bound`).
+    pub fn set_delay_bound(&mut self, delay_bound: f64) {
+        if let Brain::Drho(core) = self {
+            core.set_delay_bound(delay_bound);
+        }
+    }
+
     pub fn id(&self) -> u32 {
         match self {
             Brain::Drho(c) => c.id(),

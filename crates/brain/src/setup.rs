@@ -66,6 +66,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         bodies: body_model(m),
         ceiling: c.params.ceiling,
         stuck_after: c.planner.stuck_after,
+        delay_bound: c.comm.delay + c.comm.jitter,
         seed,
     }
 }

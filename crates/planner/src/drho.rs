@@ -19,7 +19,10 @@
 //!   (BENCHMARKS.md: in a 50-UAV grid this cut the solves by 80 % at the same cost).
 //! - A heard plan is as old as the radio made it: one older than the plan held from the same
 //!   sender is ignored, and a conflict left to a larger id waits at least the round trip to it
-//!   (twice the latency its newest plan arrived with) before this UAV resolves it too.
+//!   (twice the latency its newest plan arrived with) before this UAV resolves it too. Two plans
+//!   made less than the radio's longest delay apart (`CoreConfig::delay_bound`) crossed on the
+//!   radio, each made without the other: their conflict is the larger id's alone, even when it
+//!   comes before the wait ends (both acting at once crossed again at every round trip).
 //! - What the radio needs ([`Rebroadcast`]). On a lossless one a plan goes out once, when it is
 //!   made: the radio hands a sender's latest plan to a UAV coming into range and says when an
 //!   agent is gone ([`Core::observe_gone`]), and a plan is held while it keeps its sender within
@@ -95,6 +98,10 @@ pub struct CoreConfig {
     /// A UAV whose plan misses its goal and that comes no nearer it by `PROGRESS` for this long
     /// says it is stuck, s.
     pub stuck_after: f64,
+    /// The radio's longest delay, s (0 on the ideal radio): two plans made less than this apart
+    /// were each made without the other, and a conflict between them is the larger id's alone.
+    #[serde(default)]
+    pub delay_bound: f64,
     pub seed: u64,
 }
 
@@ -157,7 +164,8 @@ pub enum Reason {
     TrackingError,
     NeighbourReplanned,
     TaskChanged,
-    /// The plan in force does not reach the goal (it yielded): try the goal again.
+    /// The plan in force does not reach the goal (it yielded), or carries only the first part of
+    /// a route too long for one plan and runs out soon: plan on towards the goal.
     Resume,
     /// A conflict with a sensed body (an intruder, a silent UAV).
     Body,
@@ -322,6 +330,21 @@ struct Leg {
     /// When the route is too long for the time left: the route at its fastest, late, flown if
     /// the straight line (this leg) finds no plan.
     late: Option<Box<Leg>>,
+    /// The route's chain beyond `tail`, when it is too long for one plan (`windowed`).
+    rest: Vec<Trajectory>,
+}
+
+/// At most this many of a route's segments ride on a plan, after the local problem's one or two
+/// pieces; the rest is kept by the core and planned on towards as the plan runs out (a maze route
+/// can have more corners than a plan can carry).
+const TAIL_MAX: usize = Plan::MAX_SEGMENTS - 2;
+
+impl Leg {
+    /// A leg to `goal` along `chain`, its first `TAIL_MAX` segments carried and the rest kept.
+    fn windowed(goal: GoalState, mut tail: Vec<Trajectory>, on_time: bool) -> Leg {
+        let rest = if tail.len() > TAIL_MAX { tail.split_off(TAIL_MAX) } else { Vec::new() };
+        Leg { goal, tail, on_time, late: None, rest }
+    }
 }
 
 /// A replan keeps the plan in force's route from its first node at least this far ahead, s (a
@@ -385,6 +408,9 @@ pub struct Core {
     walls: Vec<sensed::Wall>,
     /// The memory's revision `sensed` was last built from.
     sensed_from: Option<u64>,
+    /// A plan flown late along its route is kept until its route's first node, s, unless a
+    /// new plan meets the goal (`replan`).
+    late_until: f64,
     /// Since when the UAV has come no nearer its goal (`watch_progress`).
     progress: Option<Progress>,
     /// Counts the changes of `map`; the route in force was searched in `route_map_revision`.
@@ -395,6 +421,8 @@ pub struct Core {
     /// When the plan in force passes its route's nodes (its tail's segment starts), s; empty when
     /// it follows no route.
     route_nodes: Vec<f64>,
+    /// The route's chain beyond the plan in force, when it was too long for one plan.
+    route_rest: Vec<Trajectory>,
     plan: Option<Plan>,
     /// The plan's highest speed.
     plan_speed: f64,
@@ -450,8 +478,10 @@ impl Core {
             map_revision: 0,
             route_map_revision: 0,
             progress: None,
+            late_until: f64::NEG_INFINITY,
             hold: None,
             route_nodes: Vec::new(),
+            route_rest: Vec::new(),
             cfg,
             goals,
             task: 0,
@@ -592,6 +622,11 @@ impl Core {
         self.cfg.rebroadcast = rebroadcast;
     }
 
+    /// The radio's longest delay, s, as its owner knows it (`CoreConfig::delay_bound`).
+    pub fn set_delay_bound(&mut self, delay_bound: f64) {
+        self.cfg.delay_bound = delay_bound;
+    }
+
     /// Whether a smaller id's replan (from `old` to `new`, sent at `t`, each with its top speed)
     /// can change this UAV's best plan: either plan comes within `REPLAN_REACH` of the plan in
     /// force at a sample of the plan window. Farther, the local problem's cost and constraints
@@ -657,12 +692,18 @@ impl Core {
     }
 
     /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's
-    /// time, within the plan window. Past its goal a segment goes straight on, which is not what
+    /// time, within the plan window (all of it for a plan that misses the goal). Past its goal a segment goes straight on, which is not what
     /// will be flown: a waypoint's next task takes over, and a tracking UAV replans towards its
     /// target every sampling period (its slot may be turning). Checking that straight tail would
     /// see conflicts that cannot happen and miss none that can.
     fn horizon(&self, t: f64, goal: GoalState) -> f64 {
         let s = &self.cfg.settings;
+        // A plan that misses its goal (late, or yielding) flies on past the goal's time: checked
+        // over the whole window, not to the goal's time (past it, 0.1 s: a late UAV flew into a
+        // block it had seen, checked that far ahead).
+        if self.planned_goal.is_none() || goal.time < t {
+            return s.plan_window();
+        }
         s.plan_window().min(goal.time - t + self.cfg.ts).max(s.sample_dt)
     }
 
@@ -781,10 +822,13 @@ impl Core {
                 // Theirs to resolve first; ours if it persists for a sampling period, or for the
                 // round trip to them when the radio is slower than that, or at once if it comes
                 // before that wait is over (they may be unable to: waiting would only waste it).
+                // Not at once when the two plans crossed on the radio (each made without the
+                // other): both acting at once, each against the other's abandoned plan, crossed
+                // again at every round trip and came within 1.09 m (80 UAVs, 0.2 s + 0.05 s).
                 let since = *self.deferred_since.get_or_insert(t);
                 let latency = self.neighbours.get(&j).and_then(|k| k.latency).unwrap_or(0.0);
-                let wait = self.cfg.ts.max(2.0 * latency);
-                t - since >= wait || at <= since + wait
+                let wait = self.cfg.ts.max(2.0 * latency).max(2.0 * self.cfg.delay_bound);
+                t - since >= wait || (at <= since + wait && !self.crossed(j))
             }
             Some(_) => true,
             None => {
@@ -804,7 +848,7 @@ impl Core {
             let off = self.plan.as_ref().map_or(f64::INFINITY, |pl| (pl.state(t).p - p).length());
             if off > self.cfg.tracking_error_bound {
                 reason = Some(Reason::TrackingError);
-            } else if self.planned_goal.is_none() {
+            } else if self.planned_goal.is_none() || self.route_runs_out(t) {
                 reason = Some(Reason::Resume);
             } else if self.goal_changed(goal) {
                 reason = Some(Reason::TargetChanged);
@@ -883,6 +927,14 @@ impl Core {
         out
     }
 
+    /// Whether the plan in force and neighbour `j`'s were made less than the radio's longest
+    /// delay apart, so that neither was made knowing the other. Both sides judge it alike: a
+    /// plan's first segment starts when it was made, and both hold the same two plans.
+    fn crossed(&self, j: u32) -> bool {
+        let (Some(own), Some(theirs)) = (&self.plan, self.neighbours.get(&j)) else { return false };
+        self.cfg.delay_bound > 0.0 && (own.t_start() - theirs.plan.t_start()).abs() < self.cfg.delay_bound
+    }
+
     fn publish(&self, t: f64, p: DVec3, actions: &mut Vec<Action>) {
         if let Some(plan) = &self.plan {
             actions.push(Action::Publish(PlanMessage {
@@ -936,10 +988,16 @@ impl Core {
         let chord = (goal.p - p0).length();
         // Only the solids the plan can reach matter.
         let reach = s.v_max * (goal.time - t).min(s.plan_window()) + chord + s.r_safe;
-        let solids: Vec<Solid> = self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect();
+        let route_solids: Vec<Solid> = self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect();
         // Straight to the goal, or along a route round the buildings in the way.
-        let leg = self.leg(t, p0, v0, goal, &solids);
+        let leg = self.leg(t, p0, v0, goal, &route_solids);
         let lateral = (0.5 * (leg.goal.p - p0).length()).clamp(5.0, 25.0);
+        // The local problem and its checks look one window ahead, and a plan within v_max gets no
+        // farther than this in it: the solids beyond cannot matter to a feasible plan (a city's
+        // hundred blocks cost every evaluation a hundred distance queries).
+        let window = self.horizon(t, goal);
+        let near = s.v_max * window + s.plan_clearance() + 2.0;
+        let solids: Vec<Solid> = route_solids.iter().copied().filter(|x| x.signed_distance(p0) <= near).collect();
         let problem = Problem {
             t0: t,
             p0,
@@ -953,7 +1011,7 @@ impl Core {
             settings: &s,
             shape: Shape::Single,
             via_range: DVec3::new(lateral, lateral, 3.0),
-            window: self.horizon(t, goal),
+            window,
             via_fraction,
             tail: &leg.tail,
         };
@@ -1051,6 +1109,19 @@ impl Core {
         };
         let report_cost = best.map_or(f64::NAN, |c| c.evaluation.cost);
         let mut chosen = best.filter(|c| c.evaluation.feasible(&s)).cloned();
+        // A late plan in force is flown to its route's first node while no plan meets the goal:
+        // replanned late from its own slow start at every instant, a UAV stood still (a 32-UAV
+        // maze, seed 5).
+        if chosen.as_ref().is_none_or(|c| !c.reaches_goal)
+            && self.planned_goal.is_none()
+            && t < self.late_until
+            && let Some(current) = &self.plan
+        {
+            let c = checker.candidate(current.clone(), Shape::Single, false, Source::InForce, &prepared);
+            if c.evaluation.feasible(&s) {
+                chosen = Some(c);
+            }
+        }
         // The plan in force, if it still meets this goal safely (or no plan to it exists from here,
         // as when a tracking UAV rides its target with a different velocity: it keeps riding).
         let keeps_goal =
@@ -1066,6 +1137,7 @@ impl Core {
         }
         // The route at its fastest, late, when the straight line found nothing.
         let mut late_route: Vec<f64> = Vec::new();
+        let mut late_rest: Vec<Trajectory> = Vec::new();
         if chosen.is_none()
             && let Some(late) = &leg.late
         {
@@ -1083,6 +1155,7 @@ impl Core {
                     let c = take(sol, shape, &mut effort);
                     if c.evaluation.feasible(&s) {
                         late_route = late.tail.iter().map(|x| x.t_start()).collect();
+                        late_rest = late.rest.clone();
                         chosen = Some(Candidate { reaches_goal: false, source: Source::Other, ..c });
                         break;
                     }
@@ -1109,10 +1182,10 @@ impl Core {
                     break;
                 };
                 // Along the route again, timed to the later goal, when there is one.
-                let late_leg = if leg.tail.is_empty() { None } else { Some(self.leg(t, p0, v0, later, &solids)) };
-                let (to, tail) = match &late_leg {
-                    Some(l) => (l.goal, l.tail.as_slice()),
-                    None => (later, &[][..]),
+                let late_leg = if leg.tail.is_empty() { None } else { Some(self.leg(t, p0, v0, later, &route_solids)) };
+                let (to, tail, rest) = match &late_leg {
+                    Some(l) => (l.goal, l.tail.as_slice(), l.rest.as_slice()),
+                    None => (later, &[][..], &[][..]),
                 };
                 let late = Problem { t_goal: to.time, p_goal: to.p, v_goal: to.v, tail, ..problem.clone() };
                 for shape in [Shape::Single, Shape::Via] {
@@ -1122,6 +1195,7 @@ impl Core {
                         let c = take(sol, shape, &mut effort);
                         if c.evaluation.feasible(&s) {
                             late_nodes = tail.iter().map(|x| x.t_start()).collect();
+                            late_rest = rest.to_vec();
                             chosen = Some(Candidate { reaches_goal: false, source: Source::Other, ..c });
                             unmet = UnmetReason::Limits;
                             break 'later;
@@ -1226,12 +1300,25 @@ impl Core {
         match chosen.source {
             Source::Solved => {
                 self.route_nodes = leg.tail.iter().map(|x| x.t_start()).collect();
+                self.route_rest = leg.rest;
                 self.route_map_revision = self.map_revision;
             }
             Source::InForce => {}
             // A later goal's route, or none (braking).
-            Source::Other => self.route_nodes = late_nodes,
+            Source::Other => {
+                self.route_nodes = late_nodes;
+                self.route_rest = late_rest;
+            }
         }
+        // Only a plan along a route too long for the time left (the solvers' own, `leg.on_time`
+        // false) is kept so; a fallback's late plan (round a trunk, or braking) is not: kept, it
+        // stalled in a forest where trying the goal again at the next instant got through.
+        self.late_until = match (chosen.reaches_goal, chosen.source) {
+            (true, _) => f64::NEG_INFINITY,
+            (false, Source::InForce) => self.late_until,
+            (false, Source::Solved) => self.route_nodes.first().copied().unwrap_or(f64::NEG_INFINITY),
+            (false, Source::Other) => f64::NEG_INFINITY,
+        };
         self.deferred_since = None;
         if self.plan.as_ref() != Some(&chosen.plan) {
             self.version += 1;
@@ -1275,7 +1362,7 @@ impl Core {
     /// in force (from its first node at least `ROUTE_LEAD` s ahead) while that plan meets the
     /// goal, so the times of the route's corners stand; a new route is searched otherwise.
     fn leg(&self, t: f64, p0: DVec3, v0: DVec3, goal: GoalState, solids: &[Solid]) -> Leg {
-        let direct = Leg { goal, tail: Vec::new(), on_time: true, late: None };
+        let direct = Leg { goal, tail: Vec::new(), on_time: true, late: None, rest: Vec::new() };
         if self.map.is_empty() {
             return direct;
         }
@@ -1285,11 +1372,21 @@ impl Core {
             && self.route_map_revision == self.map_revision
         {
             let ahead = self.route_nodes.iter().copied().find(|n| *n >= t + ROUTE_LEAD);
-            let Some(node) = ahead else { return direct };
-            if let Some(i) = plan.segments().iter().position(|x| x.t_start() == node) {
-                let st = plan.segments()[i].state(node);
-                let tail = plan.segments()[i..].to_vec();
-                return Leg { goal: GoalState { time: node, p: st.p, v: st.v }, tail, on_time: true, late: None };
+            let from = match ahead {
+                Some(node) => plan.segments().iter().position(|x| x.t_start() == node).map(|i| &plan.segments()[i..]),
+                // Past the plan's last node: on to the part of the route it did not carry.
+                None => (!self.route_rest.is_empty()).then_some(&[][..]),
+            };
+            match from {
+                Some(carried) => {
+                    let tail: Vec<Trajectory> = carried.iter().chain(&self.route_rest).copied().collect();
+                    let first = &tail[0];
+                    let st = first.state(first.t_start());
+                    let node = GoalState { time: first.t_start(), p: st.p, v: st.v };
+                    return Leg::windowed(node, tail, true);
+                }
+                None if ahead.is_none() => return direct,
+                None => {}
             }
         }
         // A neighbour parked on the way (holding past its last task, or hovering) stands in a
@@ -1313,7 +1410,7 @@ impl Core {
             &with_parked
         };
         let Ok(route) = map.route(p0, goal.p) else { return direct };
-        if route.is_direct() || 2 * route.corners().len() + 3 > Plan::MAX_SEGMENTS {
+        if route.is_direct() {
             return direct;
         }
         let s = &self.cfg.settings;
@@ -1327,7 +1424,7 @@ impl Core {
         let arrival = |g: GoalState| route::Arrival { time: g.time, p: g.p, v: g.v };
         let node = |a: route::Arrival| GoalState { time: a.time, p: a.p, v: a.v };
         match route::chain(&route.points, t, v0, arrival(goal), &lim, keeps_clear) {
-            Ok(c) => Leg { goal: node(c.node), tail: c.tail, on_time: true, late: None },
+            Ok(c) => Leg::windowed(node(c.node), c.tail, true),
             Err(route::ChainError::TooLate { least, .. }) => {
                 // The route at its fastest: late, but along the route rather than held in front
                 // of the first wall. Where the route is only a slight detour (a trunk in a
@@ -1336,7 +1433,7 @@ impl Core {
                 let late = GoalState { time: t + least * 1.05 + 0.5, ..goal };
                 let late = route::chain(&route.points, t, v0, arrival(late), &lim, keeps_clear)
                     .ok()
-                    .map(|c| Box::new(Leg { goal: node(c.node), tail: c.tail, on_time: false, late: None }));
+                    .map(|c| Box::new(Leg::windowed(node(c.node), c.tail, false)));
                 match late {
                     Some(late) if route.length() > SLIGHT_DETOUR * p0.distance(goal.p) => *late,
                     late => Leg { late, ..direct },
@@ -1344,6 +1441,13 @@ impl Core {
             }
             Err(route::ChainError::NoFit) => direct,
         }
+    }
+
+    /// Whether the plan in force carries only part of its route and ends within the look-ahead
+    /// (and a sampling period): time to plan on along the rest.
+    fn route_runs_out(&self, t: f64) -> bool {
+        let ahead = self.cfg.settings.look_ahead + self.cfg.ts;
+        !self.route_rest.is_empty() && self.plan.as_ref().is_some_and(|p| p.t_end() < t + ahead)
     }
 
     /// Liveness: a UAV whose plan misses its goal and that has come no nearer it for

@@ -20,6 +20,7 @@ fn config(id: u32, solver: SolverKind) -> CoreConfig {
         bodies: planner::BodyModel::default(),
         ceiling: None,
         stuck_after: 20.0,
+        delay_bound: 0.0,
         seed: 1,
     }
 }
@@ -417,4 +418,34 @@ fn on_a_lossless_radio_a_heard_plan_stands_until_its_sender_is_gone_or_far() {
     assert_eq!(core.heard_from(), vec![1], "still near");
     drive(&mut core, 2.1, 10.0, &[]);
     assert!(core.heard_from().is_empty(), "far beyond the radio's range");
+}
+
+#[test]
+fn a_late_uav_goes_round_a_hovering_neighbour_past_its_missed_deadline() {
+    // 120 m in 10 s: late, it flies at its fastest and reaches x = 90 m, where UAV 1 hovers, well
+    // after t = 10; past the deadline it still checks its plan and goes round.
+    let mut core = Core::new(config(2, SolverKind::Sqp), goal([120.0, 0.0, -20.0], 10.0), vec![]);
+    let post = [90.0, 0.0, -20.0];
+    let hover = neighbour_1(post, post, 80.0);
+    let actions = drive(&mut core, 0.0, 30.0, std::slice::from_ref(&hover));
+    let r_safe = Settings::paper(SolverKind::Sqp).r_safe;
+    // The vehicle flies its plan exactly (`drive`): every plan it flew, where it flew it.
+    let mut flown = Vec::new();
+    let mut current: Option<planner::Plan> = None;
+    let mut k = 0;
+    for i in 0..=300 {
+        let t = i as f64 / 10.0;
+        while k < actions.len() && actions[k].0 <= t + 1e-9 {
+            if let Action::Publish(m) = &actions[k].1 {
+                current = Some(planner::Plan::from_params(&m.segments).unwrap());
+            }
+            k += 1;
+        }
+        if let Some(p) = &current {
+            flown.push(p.state(t).p);
+        }
+    }
+    let closest = flown.iter().map(|q| q.distance(DVec3::from_array(post))).fold(f64::INFINITY, f64::min);
+    assert!(closest >= r_safe, "came {closest} m from the hovering UAV");
+    assert!(flown.last().unwrap().x > 90.0, "it got past: {:?}", flown.last());
 }

@@ -24,8 +24,8 @@ use serde::{Deserialize, Serialize};
 /// 9: broadcasts go on cell keys, a `Sense` names them (`Heard`), `Fetch` and `Kept`;
 /// 10: a plan may carry a route's chain, up to `planner::Plan::MAX_SEGMENTS` = 64 segments, which
 /// a build of 9 refuses: the two must not fly together; 11: an unmet report says where, and
-/// may say `stuck`).
-pub const PROTOCOL_VERSION: u16 = 11;
+/// may say `stuck`; 12: a `Sense` says the radio's longest delay).
+pub const PROTOCOL_VERSION: u16 = 12;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -43,6 +43,9 @@ pub struct Sense {
     /// How the planner broadcasts its plan again on world-sim's radio (a lossy one needs the
     /// plan in force every sampling instant): the same as the in-process runner tells it.
     pub rebroadcast: Rebroadcast,
+    /// The radio's longest delay, s (`[comm]` delay + jitter): the planner's judge of two plans
+    /// made each without the other, the same as the in-process runner tells it.
+    pub delay_bound: f64,
     /// The instant's plans are the last: the mission ends after this instant.
     pub last: bool,
 }

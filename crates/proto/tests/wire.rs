@@ -142,6 +142,7 @@ fn sense_body() -> Body {
         heard: Vec::new(),
         named_since: 0.0,
         rebroadcast: planner::Rebroadcast::OnChange,
+        delay_bound: 0.0,
         last: false,
     })
 }

@@ -49,6 +49,8 @@ pub fn run_watched(
         (0..ls.world().len()).map(|i| Brain::new(opts.planner, &m, i, opts.solver, seed)).collect();
     let rebroadcast = ls.rebroadcast();
     brains.iter_mut().for_each(|b| b.set_rebroadcast(rebroadcast));
+    let delay_bound = ls.delay_bound();
+    brains.iter_mut().for_each(|b| b.set_delay_bound(delay_bound));
     if opts.record_problems {
         brains.iter_mut().for_each(Brain::record_problems);
     }

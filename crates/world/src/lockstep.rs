@@ -121,6 +121,13 @@ impl Lockstep {
         Rebroadcast::for_loss(self.world.mission().config.comm.loss)
     }
 
+    /// The radio's longest delay, s (`[comm]` delay + jitter), which every planner is told
+    /// (`Brain::set_delay_bound`).
+    pub fn delay_bound(&self) -> f64 {
+        let c = &self.world.mission().config.comm;
+        c.delay + c.jitter
+    }
+
     /// What UAV `i`'s radio hears at this instant (take it once per instant, before any
     /// outcome of this instant is applied or after: this instant's broadcasts are not in it).
     pub fn heard(&mut self, i: usize) -> Vec<Arc<Shared>> {

@@ -33,8 +33,32 @@ fn generated_cities_are_flown_round_their_blocks_exactly() {
 
 #[test]
 fn generated_mazes_are_flown_through_their_gaps_exactly() {
-    for (n, seed, solver) in [(10, 44, SolverKind::Pso), (16, 45, SolverKind::Sqp), (16, 46, SolverKind::Pso)] {
+    // 32 UAVs at seed 5: one whose route was too long for its time stood still, replanned late
+    // from its own slow start at every instant, until the late plan was kept to its first node.
+    for (n, seed, solver) in
+        [(10, 44, SolverKind::Pso), (16, 45, SolverKind::Sqp), (16, 46, SolverKind::Pso), (32, 5, SolverKind::Pso)]
+    {
         fly(Kind::Maze, n, seed, solver);
+    }
+}
+
+#[test]
+fn a_route_with_more_corners_than_a_plan_carries_is_flown_exactly() {
+    // UAV 23 of a generated 24-UAV maze (seed 11), alone: its route to a goal 257 s away has more
+    // corners than one plan's 64 segments hold. The plan carries the first part and the rest is
+    // planned on as it runs out; before, no plan could carry it and the UAV never left its start.
+    let text = generate(Kind::Maze, 24, 11).unwrap();
+    let mut parts = text.split("\n[[uav]]\n");
+    let head = parts.next().unwrap();
+    let uav = parts.find(|p| p.starts_with("id = 23\n")).unwrap().replacen("id = 23\n", "id = 1\n", 1);
+    let m = Mission::from_toml("maze24-uav23.toml", &format!("{head}\n[[uav]]\n{uav}")).unwrap();
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let opts = RunOptions { solver: Some(solver), ..RunOptions::new(PlannerKind::TauG, 1) };
+        let x = run(m.clone(), opts, &NoClock, &mut |_| {}).unwrap().metrics;
+        assert_eq!(x.collisions.total(), 0, "{solver:?}: {:?}", x.collisions);
+        assert!(x.missed_arrivals.is_empty(), "{solver:?}: {:?}", x.missed_arrivals);
+        assert!(x.arrivals.iter().all(|a| a.max_position_error_m < 0.01 && a.max_velocity_error_mps < 0.01));
+        assert!(x.min_obstacle_distance_m.is_none_or(|d| d >= m.config.params.r_safe), "{solver:?}");
     }
 }
 
@@ -81,8 +105,9 @@ time = 20.0
 #[test]
 fn cities_on_sensing_alone_are_flown_round_the_walls_seen_without_a_collision() {
     // No map: routes and checks only against the walls the sensor found. Deadlines made for a
-    // UAV that knows the map may be missed (each for a stated reason); nothing may be hit.
-    for (n, seed, solver) in [(16, 47, SolverKind::Sqp), (12, 48, SolverKind::Pso)] {
+    // UAV that knows the map may be missed (each for a stated reason); nothing may be hit. Seed 8
+    // with SQP: a late UAV's plan, checked only to its missed deadline's time, flew into a block.
+    for (n, seed, solver) in [(16, 47, SolverKind::Sqp), (12, 48, SolverKind::Pso), (16, 8, SolverKind::Sqp)] {
         let text = generate(Kind::City, n, seed).unwrap();
         let mut m = Mission::from_toml("generated.toml", &text).unwrap();
         m.config.planner.use_map = false;

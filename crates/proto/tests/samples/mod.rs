@@ -47,6 +47,7 @@ pub fn samples() -> Vec<Body> {
             ],
             named_since: 0.5,
             rebroadcast: planner::Rebroadcast::OnChange,
+            delay_bound: 0.25,
             last: false,
         }),
         Body::Done(Done {
