@@ -692,10 +692,11 @@ impl Core {
     }
 
     /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's
-    /// time, within the plan window (all of it for a plan that misses the goal). Past its goal a segment goes straight on, which is not what
-    /// will be flown: a waypoint's next task takes over, and a tracking UAV replans towards its
-    /// target every sampling period (its slot may be turning). Checking that straight tail would
-    /// see conflicts that cannot happen and miss none that can.
+    /// time, within the plan window (all of it for a plan that misses the goal). Past its goal a
+    /// segment goes straight on, which is not what will be flown: a waypoint's next task takes
+    /// over, and a tracking UAV replans towards its target every sampling period (its slot may be
+    /// turning). Checking that straight tail would see conflicts that cannot happen and miss none
+    /// that can.
     fn horizon(&self, t: f64, goal: GoalState) -> f64 {
         let s = &self.cfg.settings;
         // A plan that misses its goal (late, or yielding) flies on past the goal's time: checked
