@@ -61,7 +61,7 @@ pub fn run(a: &GenerateArgs) -> Result<(), Failure> {
     }
     let kind = a.kind.kind(a.shell);
     let text = generate(kind, a.uavs, a.seed).map_err(|e| match e {
-        scenario::generate::GenerateError::Count(_) => Failure::Usage(e.to_string()),
+        scenario::generate::GenerateError::Count { .. } => Failure::Usage(e.to_string()),
         other => Failure::Other(other.into()),
     })?;
     match &a.out {

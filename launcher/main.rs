@@ -108,8 +108,47 @@ impl From<app::cli::LoadError> for Failure {
     }
 }
 
+/// A first argument that is neither a subcommand nor a config file but one or two letters off a
+/// subcommand's name: a typo, said as one (clap would take it for the config and then complain
+/// that a subcommand cannot follow it).
+fn mistyped_command(args: &[std::ffi::OsString]) -> Option<String> {
+    use clap::CommandFactory as _;
+    let first = args.get(1)?.to_str()?;
+    if first.starts_with('-') || first.ends_with(".toml") || std::path::Path::new(first).exists() {
+        return None;
+    }
+    let cli = Cli::command();
+    let names: Vec<&str> = cli.get_subcommands().map(|c| c.get_name()).collect();
+    if names.contains(&first) {
+        return None;
+    }
+    let near = names.into_iter().min_by_key(|n| edit_distance(first, n)).filter(|n| edit_distance(first, n) <= 2)?;
+    Some(format!("'{first}' is neither a subcommand nor a config file: did you mean `launcher {near}`?"))
+}
+
+/// Levenshtein distance between two short words.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let here = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(here + 1);
+            prev = here;
+        }
+    }
+    row[b.len()]
+}
+
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if let Some(line) = mistyped_command(&args) {
+        eprintln!("error: {line}");
+        return ExitCode::from(app::cli::USAGE);
+    }
+    let cli = match Cli::try_parse_from(&args) {
         Ok(cli) => cli,
         Err(e) => return app::cli::exit_for_clap_error(e),
     };

@@ -331,3 +331,24 @@ fn a_zenoh_runtime_setting_zenoh_cannot_read_is_refused_by_name() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn typos_and_negative_values_get_errors_that_name_them() {
+    let launcher = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (code, err) = launcher(&["chek", "configs/crossing.toml"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("'chek' is neither a subcommand nor a config file: did you mean `launcher check`?"), "{err}");
+    let (code, err) = launcher(&["configs/crossing.toml", "--in-process", "--delay", "-0.1"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--delay") && err.contains("-0.1"), "{err}");
+    let (code, err) = launcher(&["generate", "swap", "--uavs", "1"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--uavs 1: a swap mission takes 2 to"), "{err}");
+}

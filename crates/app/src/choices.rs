@@ -124,16 +124,16 @@ mod tests {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Args)]
 pub struct CommArgs {
     /// Probability that a broadcast does not reach a listener, in [0, 1) ([comm] loss).
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub loss: Option<f64>,
     /// Fixed radio delay, s ([comm] delay).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub delay: Option<f64>,
     /// Extra radio delay drawn uniformly in [0, S] per broadcast and listener ([comm] jitter).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub jitter: Option<f64>,
     /// Losses come in runs of this many broadcasts on average ([comm] burst).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub burst: Option<f64>,
 }
 

@@ -67,8 +67,8 @@ impl Kind {
 /// Why no mission was generated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GenerateError {
-    #[error("--uavs {0}: choose 1 to {MAX_UAVS} (a swap needs at least 2)")]
-    Count(usize),
+    #[error("--uavs {got}: a {kind} mission takes {least} to {MAX_UAVS} UAVs")]
+    Count { got: usize, least: usize, kind: &'static str },
     /// A generated config that does not pass its own checks is a bug of the generator.
     #[error("the generated config does not pass its checks (a bug): {0}")]
     Invalid(Box<ConfigError>),
@@ -91,7 +91,7 @@ struct Tree {
 pub fn generate(kind: Kind, uavs: usize, seed: u64) -> Result<String, GenerateError> {
     let least = if matches!(kind, Kind::Swap { .. }) { 2 } else { 1 };
     if uavs < least || uavs > MAX_UAVS {
-        return Err(GenerateError::Count(uavs));
+        return Err(GenerateError::Count { got: uavs, least, kind: kind.name() });
     }
     let mut rng = SplitMix::new(seed);
     let (legs, trees, walls, about) = match kind {
@@ -559,7 +559,9 @@ mod tests {
             }
         }
         assert_ne!(generate(Kind::Forest, 20, 1).unwrap(), generate(Kind::Forest, 20, 2).unwrap());
-        assert_eq!(generate(Kind::Swap { shell: false }, 1, 1), Err(GenerateError::Count(1)));
-        assert_eq!(generate(Kind::Grid, 0, 1), Err(GenerateError::Count(0)));
+        let swap = generate(Kind::Swap { shell: false }, 1, 1).unwrap_err();
+        assert_eq!(swap, GenerateError::Count { got: 1, least: 2, kind: "swap" });
+        assert_eq!(swap.to_string(), format!("--uavs 1: a swap mission takes 2 to {MAX_UAVS} UAVs"));
+        assert_eq!(generate(Kind::Grid, 0, 1), Err(GenerateError::Count { got: 0, least: 1, kind: "grid" }));
     }
 }
