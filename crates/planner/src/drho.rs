@@ -692,17 +692,20 @@ impl Core {
     }
 
     /// How far ahead from `t` a plan for `goal` is checked: to one sampling period past the goal's
-    /// time, within the plan window (all of it for a plan that misses the goal). Past its goal a
+    /// time, within the plan window (all of it for a plan that misses a waypoint). Past its goal a
     /// segment goes straight on, which is not what will be flown: a waypoint's next task takes
     /// over, and a tracking UAV replans towards its target every sampling period (its slot may be
     /// turning). Checking that straight tail would see conflicts that cannot happen and miss none
     /// that can.
     fn horizon(&self, t: f64, goal: GoalState) -> f64 {
         let s = &self.cfg.settings;
-        // A plan that misses its goal (late, or yielding) flies on past the goal's time: checked
-        // over the whole window, not to the goal's time (past it, 0.1 s: a late UAV flew into a
-        // block it had seen, checked that far ahead).
-        if self.planned_goal.is_none() || goal.time < t {
+        // A plan that misses a waypoint (late, or yielding) flies on past the waypoint's time:
+        // checked over the whole window, not to that time (past it, 0.1 s: a late UAV flew into
+        // a block it had seen, checked that far ahead). A moving goal's plan is replanned towards
+        // the target every sampling period, so its straight tail stays unchecked: checked, it
+        // saw conflicts that could not happen and urban's formation change lagged 1.5 m.
+        let waypoint = matches!(self.goals.get(self.task), Some(Goal::Fixed { .. }));
+        if waypoint && (self.planned_goal.is_none() || goal.time < t) {
             return s.plan_window();
         }
         s.plan_window().min(goal.time - t + self.cfg.ts).max(s.sample_dt)
