@@ -74,9 +74,12 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
         assert!((1..=5).all(|u| captured.contains_key(&format!("tauswarm/{id}/{k}/{u}"))), "{k}: {captured:?}");
     }
     rt.block_on(async {
+        // Blocking, as the programs put: under load Zenoh's default drops puts, and the forgeries
+        // below, queued behind the replays, were lost once on CI.
+        let block = zenoh::qos::CongestionControl::Block;
         for _ in 0..20 {
             for (key, payload) in &captured {
-                session.put(key, payload.clone()).await.unwrap();
+                session.put(key, payload.clone()).congestion_control(block).await.unwrap();
             }
         }
         // UAV 3's message on UAV 2's key and on UAV 4's sense key, with a sequence number above
@@ -88,7 +91,7 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
             (format!("tauswarm/{id}/done/2"), forged(&done2, |e| (e.seq, e.t) = (u64::MAX, 1e6))),
         ];
         for (key, payload) in forgeries {
-            session.put(key, payload).await.unwrap();
+            session.put(key, payload).congestion_control(block).await.unwrap();
         }
     });
     let status = finish(&mut world, reader, Duration::from_secs(240));
