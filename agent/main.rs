@@ -21,7 +21,8 @@ use app::{cli, net};
 use brain::{Brain, Broadcast};
 use clap::{Args as ClapArgs, Parser};
 use proto::{
-    Body, Cell, CellKeys, Channel, Column, Control, Done, Fetch, Heard, Kept, Keys, Ready, Said, Sender, Sense, Stamp,
+    Body, Cell, CellKeys, Channel, Column, Control, Done, Fetch, Heard, Kept, Keys, MissionDigest, Ready, Said, Sender,
+    Sense, Stamp,
 };
 use tokio::sync::mpsc;
 use tracing::{error, info};
@@ -31,9 +32,12 @@ use zenoh::sample::SampleKind;
 /// Between two attempts to reach world-sim's router while it starts.
 const CONNECT_RETRY: Duration = Duration::from_millis(100);
 
+/// How long the network may take to say whether the UAV already has a live agent.
+const LIVELINESS_WAIT: Duration = Duration::from_secs(2);
+
 /// One UAV of a tauswarm mission: plans with improved tau-G DRHO, hears only neighbours within R_c.
 #[derive(Debug, Parser)]
-#[command(name = "agent", version, about, long_about = None)]
+#[command(name = "agent", version = app::cli::version(), about, long_about = None)]
 struct Args {
     /// The UAV's id in the config.
     #[arg(long)]
@@ -127,23 +131,36 @@ async fn run(args: Args) -> Result<ExitCode> {
     let p = args.planning;
     let brain = Brain::new(p.planner(), &mission, index, p.solver(), p.seed.unwrap_or(mission.config.mission.seed));
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
+    let digest = p.digest(&args.config, &mission.config);
     let session =
         args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY, u64::from(id)).await?;
+    // Before our own token: a UAV flown by two agents would take whichever spoke last.
+    if net::is_alive(&session, &keys.alive(id), LIVELINESS_WAIT).await? {
+        error!(
+            "--id {id}: UAV {id} already has a live agent on mission id {}; refusing to fly it twice (give each agent its own --id)",
+            args.mission_id
+        );
+        let _ = session.close().await;
+        return Ok(ExitCode::from(cli::USAGE));
+    }
     let (net, rx) = Net::open(session, &keys, id).await?;
     let range = mission.config.comm.range_or(mission.config.params.r_comm);
     let margin = (0.25 * range).max(2.0 * mission.config.params.v_max / mission.config.physics.sense_rate);
     let mut cells = Cells::new(range, margin, !args.no_subscribe);
     // Listening before saying it is ready: the first instant's plans find the subscriptions.
     cells.follow(&net, &keys, mission.uavs[index].start.to_array()).await?;
+    let instance = app::clock::first_sequence();
     let mut agent = Agent {
         id,
+        instance,
+        digest,
         brain,
         cells,
         fetching: None,
         malformed: 0,
         rejected: brain::Rejected::default(),
         net,
-        stamp: Stamp::new(&args.mission_id, Sender::Uav(id), app::clock::first_sequence()),
+        stamp: Stamp::new(&args.mission_id, Sender::Uav(id), instance),
         door: Door::new(&keys, &args.mission_id),
         keys,
     };
@@ -154,11 +171,20 @@ async fn run(args: Args) -> Result<ExitCode> {
             info!(reason = %reason, "world-sim ended the mission ({reason}); leaving");
             Ok(ExitCode::SUCCESS)
         }
+        End::Refused(why) => {
+            error!("world-sim refused this agent: {why}");
+            Ok(ExitCode::from(cli::USAGE))
+        }
         End::Interrupted => {
             info!("interrupted; leaving");
             Ok(ExitCode::from(130))
         }
-        End::WorldGone => bail!("world-sim is gone (its liveliness token disappeared)"),
+        End::WorldGone { started: true } => bail!("world-sim is gone (its liveliness token disappeared)"),
+        End::WorldGone { started: false } => {
+            bail!(
+                "world-sim left before the mission started (its log says why: another mission, or a second agent for a UAV?)"
+            )
+        }
         End::WorldSilent { started } => bail!(
             "world-sim has been silent for {} s ({}); is it running with the same --mission-id {}?",
             args.timeouts.world_timeout,
@@ -206,9 +232,15 @@ impl Net {
 /// Why the agent's loop ended.
 enum End {
     Shutdown(String),
+    /// World-sim will not fly this agent: why.
+    Refused(String),
     Interrupted,
-    WorldGone,
-    WorldSilent { started: bool },
+    WorldGone {
+        started: bool,
+    },
+    WorldSilent {
+        started: bool,
+    },
 }
 
 /// The agent's side of the cell keys: the columns of cells it listens to, what it took off them
@@ -296,6 +328,10 @@ struct Fetching {
 /// One UAV's planner on the network.
 struct Agent {
     id: u32,
+    /// This process among others that may say they are `id`: its stamp's first number.
+    instance: u64,
+    /// The mission it loaded, in its `Ready`.
+    digest: MissionDigest,
     brain: Brain,
     cells: Cells,
     /// The fetch for the pending `Sense`, if one went out.
@@ -317,7 +353,12 @@ impl Agent {
     /// sends. When several wait (a slow step in real time), only the newest is stepped, with
     /// every broadcast heard in those before it.
     async fn run(&mut self, mut rx: mpsc::UnboundedReceiver<Event>, limits: Timeouts) -> Result<End> {
-        let ready = Body::Ready(Ready { id: self.id, pid: std::process::id() });
+        let ready = Body::Ready(Ready {
+            id: self.id,
+            pid: std::process::id(),
+            instance: self.instance,
+            mission: self.digest.clone(),
+        });
         net::put(&self.net.done, self.stamp.seal(0.0, ready.clone())).await?;
         let mut started = false;
         let mut next_ready = Instant::now() + limits.ready();
@@ -371,15 +412,18 @@ impl Agent {
                 }
                 Ok(Some(Event::Control(bytes))) => {
                     let key = self.keys.control();
-                    if let Some(Body::Control(Control::Shutdown { reason })) =
-                        self.admit(Channel::Control, &key, &bytes, f64::INFINITY)
-                    {
-                        return Ok(End::Shutdown(reason));
+                    match self.admit(Channel::Control, &key, &bytes, f64::INFINITY) {
+                        Some(Body::Control(Control::Shutdown { reason })) => return Ok(End::Shutdown(reason)),
+                        Some(Body::Control(Control::Refused { uav, instance, why }))
+                            if uav == self.id && instance == self.instance =>
+                        {
+                            return Ok(End::Refused(why));
+                        }
+                        _ => {}
                     }
                 }
                 Ok(Some(Event::WorldAlive(true))) => heard_world = Instant::now(),
-                Ok(Some(Event::WorldAlive(false))) if started => return Ok(End::WorldGone),
-                Ok(Some(Event::WorldAlive(false))) => {}
+                Ok(Some(Event::WorldAlive(false))) => return Ok(End::WorldGone { started }),
                 Ok(Some(Event::Interrupted)) => return Ok(End::Interrupted),
                 Ok(None) => bail!("the event channel closed"),
                 Err(_) => {}

@@ -21,9 +21,19 @@ pub struct CertsArgs {
     /// The TLS port of world-sim's router.
     #[arg(long, default_value_t = 7447)]
     pub port: u16,
+    /// Replace a CA already in DIR (every certificate it signed stops being trusted).
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn run(a: &CertsArgs) -> Result<(), Failure> {
+    let ca = a.dir.join("ca.pem");
+    if ca.exists() && !a.force {
+        return Err(Failure::Usage(format!(
+            "{} holds a CA already; replacing it would untrust every certificate it signed (pass --force to replace it)",
+            a.dir.display()
+        )));
+    }
     std::fs::create_dir_all(&a.dir).map_err(|e| Failure::Usage(format!("{}: {e}", a.dir.display())))?;
     // The configs name the files by absolute paths: they work from any working directory.
     let dir = a.dir.canonicalize().map_err(|e| Failure::Usage(format!("{}: {e}", a.dir.display())))?;

@@ -32,7 +32,7 @@ use clap::{Parser, Subcommand};
 /// `launcher --uavs 5 configs/urban.toml` flies a mission: world-sim and one agent process per UAV
 /// over Zenoh (or `--in-process`); the subcommands check configs and sample, fly and compare pieces.
 #[derive(Debug, Parser)]
-#[command(name = "launcher", version, about, long_about = None, args_conflicts_with_subcommands = true)]
+#[command(name = "launcher", version = app::cli::version(), about, long_about = None, args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -48,6 +48,11 @@ enum Command {
     Certs(certs::CertsArgs),
     /// Validate a mission config and summarize it (exit 2 with the precise error if it is invalid).
     Check(check::CheckArgs),
+    /// Print the shell completion script for SHELL (e.g. `launcher completions bash > ~/.local/share/bash-completion/completions/launcher`).
+    Completions {
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
     /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md, plots.
     Compare(compare::CompareArgs),
     /// A mission config made to order (swap, grid, forest, corridor) for N UAVs, feasible by construction.
@@ -60,6 +65,8 @@ enum Command {
     Solvers(solvers::SolversArgs),
     /// Serve a recorded run (run.mcap) in the live view's page: play, pause, seek, speed.
     Replay(replay::ReplayArgs),
+    /// Print a finished run's summary again from its metrics.json (exit 2 if RUN_DIR holds none).
+    Summary(mission::SummaryArgs),
     /// Sample one improved tau-G trajectory: position, velocity and acceleration over time.
     Trajectory(trajectory::TrajectoryArgs),
     /// Fly Corke's quadrotor along one tau-G trajectory (same arguments) and report the tracking errors.
@@ -73,6 +80,14 @@ pub fn emit(text: &str) -> Result<(), Failure> {
     out.write_all(text.as_bytes())?;
     out.flush()?;
     Ok(())
+}
+
+/// The completion script for `shell`, on stdout.
+fn completions(shell: clap_complete::Shell) -> Result<(), Failure> {
+    use clap::CommandFactory as _;
+    let mut script = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "launcher", &mut script);
+    emit(&String::from_utf8_lossy(&script))
 }
 
 /// What a command failed with: usage errors exit 2, everything else 1.
@@ -158,10 +173,12 @@ fn main() -> ExitCode {
         None => mission::run_mission(&cli.mission),
         Some(Command::Certs(a)) => certs::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Check(a)) => check::run(&a).map(|()| ExitCode::SUCCESS),
+        Some(Command::Completions { shell }) => completions(shell).map(|()| ExitCode::SUCCESS),
         Some(Command::Compare(a)) => compare::run_cmd(&a),
         Some(Command::Generate(a)) => generate::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Network(a)) => network::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Replay(a)) => replay::run(&a),
+        Some(Command::Summary(a)) => mission::reprint(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Scale(a)) => scale::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Trajectory(a)) => trajectory::run(&a).map(|()| ExitCode::SUCCESS),

@@ -466,6 +466,24 @@ impl Bar {
     }
 }
 
+/// `launcher summary RUN_DIR`.
+#[derive(Debug, Clone, Args)]
+pub struct SummaryArgs {
+    /// A run's folder (the `--out` it was flown with): its metrics.json is read back.
+    pub dir: PathBuf,
+}
+
+/// A finished run's summary again, from its `metrics.json` (read into the type that wrote it).
+pub fn reprint(a: &SummaryArgs) -> Result<(), Failure> {
+    let path = a.dir.join("metrics.json");
+    if !path.exists() {
+        let what = if a.dir.is_dir() { "holds no metrics.json" } else { "is not a folder" };
+        return Err(Failure::Usage(format!("{}: {what} (give the --out folder of a run)", a.dir.display())));
+    }
+    let m = store::read_metrics(&path).map_err(|e| Failure::Usage(e.to_string()))?;
+    crate::emit(&summary(&m, &a.dir))
+}
+
 /// The summary table printed after a mission.
 pub fn summary(m: &Metrics, out: &Path) -> String {
     let mut o = String::new();

@@ -1,6 +1,17 @@
 //! Every program explains itself: `--help` works (which also runs clap's consistency checks).
 
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// The launcher run from the repository's root with `args`, to its end.
+fn launcher(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_launcher")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap()
+}
+
+/// Its exit code and standard error.
+fn launcher_stderr(args: &[&str]) -> (Option<i32>, String) {
+    let out = launcher(args);
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
 
 #[test]
 fn every_program_has_help() {
@@ -334,21 +345,70 @@ fn a_zenoh_runtime_setting_zenoh_cannot_read_is_refused_by_name() {
 
 #[test]
 fn typos_and_negative_values_get_errors_that_name_them() {
-    let launcher = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
-            .args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap();
-        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
-    };
-    let (code, err) = launcher(&["chek", "configs/crossing.toml"]);
+    let (code, err) = launcher_stderr(&["chek", "configs/crossing.toml"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("'chek' is neither a subcommand nor a config file: did you mean `launcher check`?"), "{err}");
-    let (code, err) = launcher(&["configs/crossing.toml", "--in-process", "--delay", "-0.1"]);
+    let (code, err) = launcher_stderr(&["configs/crossing.toml", "--in-process", "--delay", "-0.1"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--delay") && err.contains("-0.1"), "{err}");
-    let (code, err) = launcher(&["generate", "swap", "--uavs", "1"]);
+    let (code, err) = launcher_stderr(&["generate", "swap", "--uavs", "1"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--uavs 1: a swap mission takes 2 to"), "{err}");
+}
+
+#[test]
+fn every_program_names_the_contracts_it_speaks_and_the_launcher_completes_itself() {
+    let contracts = format!("(protocol {}, results schema {})", proto::PROTOCOL_VERSION, results::SCHEMA_VERSION);
+    for bin in [env!("CARGO_BIN_EXE_launcher"), env!("CARGO_BIN_EXE_world-sim"), env!("CARGO_BIN_EXE_agent")] {
+        let out = Command::new(bin).arg("--version").output().unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains(env!("CARGO_PKG_VERSION")) && text.contains(&contracts), "{bin}: {text}");
+    }
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let out = launcher(&["completions", shell]);
+        assert_eq!(out.status.code(), Some(0), "{shell}");
+        let script = String::from_utf8_lossy(&out.stdout);
+        assert!(script.contains("launcher") && script.contains("summary") && script.contains("in-process"), "{shell}");
+    }
+    let (code, err) = launcher_stderr(&["completions", "tcsh"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("tcsh") && err.contains("bash"), "{err}");
+}
+
+#[test]
+fn a_run_summary_is_printed_again_from_its_folder() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-summary-{}", std::process::id()));
+    let out = launcher(&["--uavs", "3", "configs/crossing.toml", "--in-process", "--out", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let again = launcher(&["summary", dir.to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(0), "{}", String::from_utf8_lossy(&again.stderr));
+    assert_eq!(String::from_utf8_lossy(&again.stdout), String::from_utf8_lossy(&out.stdout));
+    let (code, err) = launcher_stderr(&["summary", "configs"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("configs: holds no metrics.json"), "{err}");
+    let (code, err) = launcher_stderr(&["summary", "no/such/run"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("no/such/run: is not a folder"), "{err}");
+    std::fs::write(dir.join("metrics.json"), "{\"schema_version\": 1}").unwrap();
+    let (code, err) = launcher_stderr(&["summary", dir.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("metrics.json") && err.contains("schema"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn certs_refuses_to_replace_a_ca_without_force() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-certs-again-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    assert_eq!(launcher(&["certs", d, "--uavs", "2"]).status.code(), Some(0));
+    let ca = std::fs::read(dir.join("ca.pem")).unwrap();
+    let (code, err) = launcher_stderr(&["certs", d, "--uavs", "2"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("holds a CA already") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(dir.join("ca.pem")).unwrap(), ca, "the CA is untouched");
+    assert_eq!(launcher(&["certs", d, "--uavs", "2", "--force"]).status.code(), Some(0));
+    assert_ne!(std::fs::read(dir.join("ca.pem")).unwrap(), ca, "replaced when asked");
+    std::fs::remove_dir_all(&dir).ok();
 }

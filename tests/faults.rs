@@ -281,3 +281,59 @@ fn a_restarted_agent_rejoins_urban_in_lockstep_and_meets_its_slot() {
     let slot = m.arrivals.iter().find(|a| a.time_s == 91.0).unwrap();
     assert!(slot.max_position_error_m < 0.05, "{slot:?}");
 }
+
+#[test]
+fn an_agent_that_loaded_another_mission_is_refused_before_anything_flies() {
+    let dir = scratch("othermission");
+    let cfg = short_config(&dir);
+    let cfg = cfg.to_str().unwrap();
+    // The easy mistake on separate machines: an older copy of the file, one value changed.
+    let older = dir.join("older.toml");
+    let text = std::fs::read_to_string(cfg).unwrap();
+    std::fs::write(&older, text.replace("end_time = 22.0", "end_time = 22.0\n\n[params]\nv_max = 5.0")).unwrap();
+    let (port, id, out) = (free_port(), format!("othermission{}", free_port()), dir.join("run"));
+    let mut world = world_sim(cfg, &out, port, &id, &[]);
+    let log_of = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
+    let mut agents: Vec<Guard> =
+        (1..=2).map(|u| agent_with(cfg, u, port, &id, &[], Stdio::from(log_of(&format!("agent-{u}.log"))))).collect();
+    let mut wrong = agent_with(older.to_str().unwrap(), 3, port, &id, &[], Stdio::from(log_of("agent-3.log")));
+    assert_eq!(world.wait(Duration::from_secs(60)).code(), Some(2), "refused: a usage error");
+    assert_eq!(wrong.wait(Duration::from_secs(30)).code(), Some(2), "the refused agent says so too");
+    let world_log = std::fs::read_to_string(out.with_extension("log")).unwrap();
+    let agent_log = std::fs::read_to_string(dir.join("agent-3.log")).unwrap();
+    for log in [&world_log, &agent_log] {
+        assert!(log.contains("agent 3") && log.contains("flies another mission"), "{log}");
+        assert!(log.contains("older.toml") && log.contains("the first setting that differs: params.v_max"), "{log}");
+        // Both digests, sixteen hex digits each.
+        let digests = log.split_whitespace().filter(|w| {
+            let w = w.trim_end_matches([';', ',']);
+            w.len() == 16 && w.chars().all(|c| c.is_ascii_hexdigit())
+        });
+        assert_eq!(digests.count(), 2, "{log}");
+    }
+    assert!(world_log.contains("nothing flew"), "{world_log}");
+    assert!(!out.join("metrics.json").exists(), "no results of a mission that did not fly");
+    for a in &mut agents {
+        // Told the mission is off, or left when world-sim did: either way not flying.
+        assert!(a.wait(Duration::from_secs(30)).code().is_some());
+    }
+}
+
+#[test]
+fn a_second_agent_for_a_live_uav_is_refused_and_the_mission_flies_on() {
+    let Flight { out, cfg, port, id, mut world, mut agents } = fly("twice");
+    let reader = wait_for_time(&mut world, 2.0);
+    let log = out.with_file_name("agent-2-again.log");
+    let mut again = agent_with(&cfg, 2, port, &id, &[], Stdio::from(std::fs::File::create(&log).unwrap()));
+    assert_eq!(again.wait(Duration::from_secs(30)).code(), Some(2));
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.contains("--id 2") && text.contains("already has a live agent"), "{text}");
+    let status = finish(&mut world, reader, Duration::from_secs(60));
+    assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(out.with_extension("log")).unwrap());
+    let m = metrics(&out);
+    assert_eq!(m["failed_agents"].as_array().map(Vec::len), Some(0), "the first agent 2 flew on: {m}");
+    assert_eq!(m["missed_arrivals"].as_array().map(Vec::len), Some(0), "{m}");
+    for a in &mut agents {
+        assert_eq!(a.wait(Duration::from_secs(20)).code(), Some(0));
+    }
+}

@@ -153,6 +153,18 @@ fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
         }
         let _ = spy.close().await;
     });
+    // A second agent for UAV 4, on UAV 4's certificate, learns that UAV 4 has one (the access
+    // control lets an agent ask after its own UAV) and leaves before it says anything.
+    let log = dir.join("agent-4-again.log");
+    let mut again = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_agent"))
+            .args(["--id", "4", "configs/urban.toml", "--mission-id", &id, "-c", &config.replace("{u}", "4")])
+            .current_dir(root())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::fs::File::create(&log).unwrap()),
+    );
+    assert_eq!(again.wait(Duration::from_secs(30)).code(), Some(2), "{}", std::fs::read_to_string(&log).unwrap());
+    assert!(std::fs::read_to_string(&log).unwrap().contains("already has a live agent"));
     let status = finish(&mut world, reader, Duration::from_secs(240));
     assert_eq!(status.code(), Some(0), "{}", std::fs::read_to_string(dir.join("world-sim.log")).unwrap());
     let ip = dir.join("ip");

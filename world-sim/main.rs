@@ -16,7 +16,9 @@ use app::show::Show;
 use app::{cli, net, store};
 use brain::{Broadcast, Shared};
 use clap::{Parser, ValueEnum};
-use proto::{Body, CellKeys, Channel, Control, Fetch, Heard, Kept, Keys, Said, Sender, Sense, Stamp};
+use proto::{
+    Body, CellKeys, Channel, Control, Fetch, Heard, Kept, Keys, MissionDigest, Ready, Said, Sender, Sense, Stamp,
+};
 use results::{AgentEntry, RunMode};
 use tokio::sync::mpsc;
 use tracing::{error, info, warn};
@@ -38,7 +40,7 @@ enum ClockKind {
 
 /// The simulated world of a tauswarm mission: vehicles, leader, buildings, sensing, ground truth.
 #[derive(Debug, Parser)]
-#[command(name = "world-sim", version, about, long_about = None)]
+#[command(name = "world-sim", version = app::cli::version(), about, long_about = None)]
 struct Args {
     /// The mission config (TOML).
     config: PathBuf,
@@ -131,6 +133,8 @@ async fn run(args: Args) -> Result<ExitCode> {
         Ok(m) => m,
         Err(code) => return Ok(code),
     };
+    // The file as loaded, before world-sim's own radio flags: the agents load the same file.
+    let digest = args.planning.digest(&args.config, &mission.config);
     if let Err(e) = args.comm.apply(&mut mission.config.comm).and_then(|()| cli::use_threads(args.threads)) {
         error!("{e}");
         return Ok(ExitCode::from(cli::USAGE));
@@ -173,9 +177,16 @@ async fn run(args: Args) -> Result<ExitCode> {
     }
     let ids: Vec<u32> = ls.world().mission().uavs[..args.uavs].iter().map(|u| u.id).collect();
     let mut net = Net::open(&args, &keys, &ids).await?;
-    let mut fleet = Fleet::new(ids);
-    let (pids, mut stop) = wait_ready(&mut net, &mut ls, &fleet, &args).await?;
-    fleet.pids = pids;
+    let mut fleet = Fleet::new(ids, digest);
+    let mut stop = match wait_ready(&mut net, &mut ls, &mut fleet, &args).await? {
+        Waited::Ready(stop) => stop,
+        Waited::Refused(why) => {
+            error!("{why}; nothing flew");
+            net.shutdown(ls.time(), format!("world-sim refused an agent: {why}")).await;
+            let _ = net.session.close().await;
+            return Ok(ExitCode::from(cli::USAGE));
+        }
+    };
     let startup = started.elapsed().as_secs_f64();
     info!("{} agents ready {startup:.2} s after world-sim started", fleet.ids.len());
     let wall0 = Instant::now();
@@ -348,6 +359,13 @@ impl Net {
     }
 
     /// Tells every agent the mission is over (best effort: a gone agent cannot hear it).
+    /// Tells the agent that sent `r` that it is not flown, and why.
+    async fn refuse(&mut self, t: f64, r: &Ready, why: &str) {
+        let body = Body::Control(Control::Refused { uav: r.id, instance: r.instance, why: why.to_string() });
+        let bytes = self.stamp.seal(t, body);
+        let _ = self.control.put(bytes).await;
+    }
+
     async fn shutdown(&mut self, t: f64, reason: impl fmt::Display) {
         let bytes = self.stamp.seal(t, Body::Control(Control::Shutdown { reason: reason.to_string() }));
         let _ = self.control.put(bytes).await;
@@ -381,16 +399,59 @@ struct Fleet {
     failures: Vec<u32>,
     /// Each UAV's agent process (the latest, after a rejoin).
     pids: BTreeMap<u32, u32>,
+    /// Each UAV's agent process by its instance: another that says it is the same UAV while
+    /// this one lives is refused.
+    instances: BTreeMap<u32, u64>,
     /// What each agent did on the cell keys, summed over its `Done`s.
     keys: Vec<CellKeys>,
+    /// The mission world-sim loaded: an agent that loaded another is refused.
+    digest: MissionDigest,
 }
 
 impl Fleet {
-    fn new(ids: Vec<u32>) -> Fleet {
+    fn new(ids: Vec<u32>, digest: MissionDigest) -> Fleet {
         let index = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
         let alive = (0..ids.len()).collect();
         let keys = vec![CellKeys::default(); ids.len()];
-        Fleet { ids, index, alive, failures: Vec::new(), pids: BTreeMap::new(), keys }
+        Fleet {
+            ids,
+            index,
+            alive,
+            failures: Vec::new(),
+            pids: BTreeMap::new(),
+            instances: BTreeMap::new(),
+            keys,
+            digest,
+        }
+    }
+
+    /// Why the agent that sent `r` cannot fly its UAV, if it cannot: it loaded another mission,
+    /// or another process is that UAV's agent (`live`: the one registered still flies).
+    fn judge(&self, r: &Ready, live: bool) -> Option<String> {
+        let ours = &self.digest;
+        if r.mission.whole != ours.whole {
+            let at = ours
+                .first_difference(&r.mission)
+                .map_or(String::new(), |p| format!("; the first setting that differs: {p}"));
+            return Some(format!(
+                "agent {} (pid {}) flies another mission: its {} has digest {}, world-sim's {} has {}{at}",
+                r.id,
+                r.pid,
+                r.mission.file,
+                r.mission.hex(),
+                ours.file,
+                ours.hex()
+            ));
+        }
+        match self.instances.get(&r.id) {
+            Some(&first) if live && first != r.instance => Some(format!(
+                "two agents say they are UAV {} (pids {} and {}): the later one is refused; give each agent its own --id",
+                r.id,
+                self.pids.get(&r.id).copied().unwrap_or_default(),
+                r.pid
+            )),
+            _ => None,
+        }
     }
 
     /// Its vehicle holds its position from now on.
@@ -403,38 +464,51 @@ impl Fleet {
 
     /// A lost UAV's agent, restarted with the same id, said it is ready: from the next instant it
     /// senses again and its first plan replaces the hold.
-    fn rejoin(&mut self, i: usize, pid: u32, ls: &mut Lockstep) {
+    fn rejoin(&mut self, i: usize, r: &Ready, ls: &mut Lockstep) {
         if self.alive.insert(i) {
-            self.pids.insert(self.ids[i], pid);
+            self.pids.insert(r.id, r.pid);
+            self.instances.insert(r.id, r.instance);
             ls.rejoin(i);
         }
     }
 }
 
-/// Waits until every agent said it is ready (subscribed); returns their pids, and why to stop if
-/// a stop came first.
-async fn wait_ready(
-    net: &mut Net,
-    ls: &mut Lockstep,
-    fleet: &Fleet,
-    args: &Args,
-) -> Result<(BTreeMap<u32, u32>, Option<Stop>)> {
-    let mut pids: BTreeMap<u32, u32> = BTreeMap::new();
+/// How the wait for the agents ended.
+enum Waited {
+    /// Every agent is ready (or a stop came first: why).
+    Ready(Option<Stop>),
+    /// An agent cannot be flown (another mission, a second agent for one UAV): why. It was told.
+    Refused(String),
+}
+
+/// Waits until every agent said it is ready (subscribed) with the mission world-sim loaded,
+/// registering their processes in `fleet`.
+async fn wait_ready(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args) -> Result<Waited> {
     let deadline = Instant::now() + Duration::from_secs_f64(args.ready_timeout);
-    while pids.len() < fleet.ids.len() {
+    while fleet.pids.len() < fleet.ids.len() {
         let left = deadline.saturating_duration_since(Instant::now());
         match tokio::time::timeout(left, net.rx.recv()).await {
             Ok(Some(Event::Done(key, bytes))) => {
                 if let Some(Body::Ready(r)) = net.admit(&key, &bytes, ls.time(), ls)
                     && fleet.index.contains_key(&r.id)
                 {
-                    pids.insert(r.id, r.pid);
+                    if let Some(why) = fleet.judge(&r, true) {
+                        net.refuse(ls.time(), &r, &why).await;
+                        return Ok(Waited::Refused(why));
+                    }
+                    fleet.pids.insert(r.id, r.pid);
+                    fleet.instances.insert(r.id, r.instance);
                 }
             }
+            Ok(Some(Event::Alive(Some(id), false))) => {
+                // Gone before the start: a restarted agent for this UAV is welcome.
+                fleet.pids.remove(&id);
+                fleet.instances.remove(&id);
+            }
             Ok(Some(Event::Alive(..))) => {}
-            Ok(Some(Event::Stop(why))) => return Ok((pids, Some(why))),
+            Ok(Some(Event::Stop(why))) => return Ok(Waited::Ready(Some(why))),
             Ok(None) | Err(_) => {
-                let missing: Vec<u32> = fleet.ids.iter().filter(|id| !pids.contains_key(id)).copied().collect();
+                let missing: Vec<u32> = fleet.ids.iter().filter(|id| !fleet.pids.contains_key(id)).copied().collect();
                 net.shutdown(ls.time(), "agents missing").await;
                 bail!(
                     "agents {missing:?} were not ready within {} s (mission id {})",
@@ -444,7 +518,7 @@ async fn wait_ready(
             }
         }
     }
-    Ok((pids, None))
+    Ok(Waited::Ready(None))
 }
 
 /// How long world-sim keeps a named broadcast for a fetch after no `Sense` can name it any more,
@@ -526,10 +600,13 @@ async fn gather(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args
                     }
                 }
                 Some(Body::Ready(r)) => {
-                    if let Some(&i) = fleet.index.get(&r.id)
-                        && !fleet.alive.contains(&i)
-                    {
-                        fleet.rejoin(i, r.pid, ls);
+                    let Some(&i) = fleet.index.get(&r.id) else { continue };
+                    let live = fleet.alive.contains(&i);
+                    if let Some(why) = fleet.judge(&r, live) {
+                        warn!(uav = r.id, t, "{why}");
+                        net.refuse(t, &r, &why).await;
+                    } else if !live {
+                        fleet.rejoin(i, &r, ls);
                         info!(
                             uav = r.id,
                             t,

@@ -27,6 +27,18 @@ impl Planning {
         self.solver.map(SolverArg::kind)
     }
 
+    /// The digest of the mission a program loaded from `file` and flies with these choices: the
+    /// config's every setting, then the planner, the solver and the seed in force (a flag and
+    /// the config's value that agree count as the same).
+    pub fn digest(&self, file: &std::path::Path, config: &scenario::MissionConfig) -> proto::MissionDigest {
+        let mut settings = config.settings();
+        let solver = self.solver.map_or_else(|| config.planner.solver.to_string(), arg_name);
+        settings.push(("--planner".into(), arg_name(self.planner)));
+        settings.push(("--solver".into(), solver));
+        settings.push(("--seed".into(), self.seed.unwrap_or(config.mission.seed).to_string()));
+        proto::MissionDigest::of(&file.display().to_string(), &settings)
+    }
+
     /// The same choices as command-line flags, for a child process.
     pub fn to_args(&self) -> Vec<String> {
         let mut out = vec!["--planner".to_string(), arg_name(self.planner)];
@@ -103,6 +115,27 @@ mod tests {
         assert_eq!(back.planning, p);
         let default = Cli::try_parse_from(["prog"]).unwrap().planning;
         assert_eq!((default.planner(), default.solver(), default.seed), (PlannerKind::TauG, None, None));
+    }
+
+    #[test]
+    fn a_flag_that_agrees_with_the_config_is_the_same_mission_and_one_that_does_not_is_named() {
+        let text = include_str!("../../../configs/crossing.toml").replace("end_time", "seed = 7\nend_time");
+        let config = scenario::Mission::from_toml("m.toml", &text).unwrap().config;
+        let file = std::path::Path::new("m.toml");
+        let plain = Planning { planner: PlannerArg::Taug, solver: None, seed: None };
+        let said = Planning { planner: PlannerArg::Taug, solver: Some(SolverArg::Sqp), seed: Some(7) };
+        assert_eq!(plain.digest(file, &config).whole, said.digest(file, &config).whole);
+        let pso = Planning { solver: Some(SolverArg::Pso), ..plain };
+        assert_eq!(
+            plain.digest(file, &config).first_difference(&pso.digest(file, &config)).as_deref(),
+            Some("--solver")
+        );
+        let mut faster = config.clone();
+        faster.params.v_max += 1.0;
+        assert_eq!(
+            plain.digest(file, &config).first_difference(&plain.digest(file, &faster)).as_deref(),
+            Some("params.v_max")
+        );
     }
 
     #[test]

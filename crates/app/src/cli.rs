@@ -104,6 +104,20 @@ pub fn check_zenoh_runtime_env() -> Result<(), String> {
     }
 }
 
+/// What `--version` prints after the program's name: the release, and the two contracts a
+/// program on another machine must share with it (the wire protocol and the results schema).
+pub fn version() -> &'static str {
+    static LINE: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    LINE.get_or_init(|| {
+        format!(
+            "{} (protocol {}, results schema {})",
+            env!("CARGO_PKG_VERSION"),
+            proto::PROTOCOL_VERSION,
+            results::SCHEMA_VERSION
+        )
+    })
+}
+
 /// Parses the command line; help and version exit 0, usage errors print one line and exit 2.
 pub fn parse<T: clap::Parser>() -> Result<T, ExitCode> {
     T::try_parse().map_err(exit_for_clap_error)

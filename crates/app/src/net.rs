@@ -202,3 +202,21 @@ pub async fn put_on(session: &zenoh::Session, key: String, payload: Vec<u8>) -> 
 pub async fn token(session: &zenoh::Session, key: String) -> Result<zenoh::liveliness::LivelinessToken> {
     session.liveliness().declare_token(key.clone()).await.or_anyhow().with_context(|| format!("declaring {key}"))
 }
+
+/// Whether some program holds a liveliness token on `key` now, as the network answers within
+/// `wait`.
+pub async fn is_alive(session: &zenoh::Session, key: &str, wait: std::time::Duration) -> Result<bool> {
+    let replies = session
+        .liveliness()
+        .get(key)
+        .timeout(wait)
+        .await
+        .or_anyhow()
+        .with_context(|| format!("asking who is alive on {key}"))?;
+    while let Ok(reply) = replies.recv_async().await {
+        if reply.result().is_ok() {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}

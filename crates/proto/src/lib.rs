@@ -24,8 +24,9 @@ use serde::{Deserialize, Serialize};
 /// 9: broadcasts go on cell keys, a `Sense` names them (`Heard`), `Fetch` and `Kept`;
 /// 10: a plan may carry a route's chain, up to `planner::Plan::MAX_SEGMENTS` = 64 segments, which
 /// a build of 9 refuses: the two must not fly together; 11: an unmet report says where, and
-/// may say `stuck`; 12: a `Sense` says the radio's longest delay).
-pub const PROTOCOL_VERSION: u16 = 12;
+/// may say `stuck`; 12: a `Sense` says the radio's longest delay; 13: `Ready` carries the
+/// mission's digest and the process's instance, world-sim may refuse an agent).
+pub const PROTOCOL_VERSION: u16 = 13;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -109,10 +110,88 @@ pub struct Kept {
 }
 
 /// An agent is up and subscribed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Ready {
     pub id: u32,
     pub pid: u32,
+    /// This process among any others that say they are `id`: its stamp's first sequence number.
+    pub instance: u64,
+    /// The mission the agent loaded: world-sim flies only agents whose digest equals its own.
+    pub mission: MissionDigest,
+}
+
+/// What a program loaded, hashed setting by setting, so that two programs can tell whether they
+/// fly the same mission and, when not, name the first setting that differs.
+///
+/// FNV-1a (64 bits) over each setting's text: stable across builds and machines, and enough to
+/// catch a copied older file or a mistyped flag (forgery is the ACL's business, not this one's).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MissionDigest {
+    /// The config file as the program was given it.
+    pub file: String,
+    /// Of every setting's path and digest, in order.
+    pub whole: u64,
+    pub settings: Vec<SettingDigest>,
+}
+
+/// One setting: where it is (`params.v_max`, `uav`, `--solver`) and the digest of its value.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SettingDigest {
+    pub path: String,
+    pub digest: u64,
+}
+
+impl MissionDigest {
+    /// The digest of `settings` (path, value as text), read from `file`.
+    pub fn of(file: &str, settings: &[(String, String)]) -> MissionDigest {
+        let mut whole = Fnv::default();
+        let settings = settings
+            .iter()
+            .map(|(path, text)| {
+                let mut h = Fnv::default();
+                h.eat(text.as_bytes());
+                let digest = h.0;
+                whole.eat(path.as_bytes());
+                whole.eat(&digest.to_le_bytes());
+                SettingDigest { path: path.clone(), digest }
+            })
+            .collect();
+        MissionDigest { file: file.to_string(), whole: whole.0, settings }
+    }
+
+    /// Sixteen hex digits of the whole digest.
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.whole)
+    }
+
+    /// The first of this digest's settings that `other` has with another value, or lacks; then
+    /// the first `other` has that this one lacks. None when the two are the same.
+    pub fn first_difference(&self, other: &MissionDigest) -> Option<String> {
+        let theirs: BTreeMap<&str, u64> = other.settings.iter().map(|s| (s.path.as_str(), s.digest)).collect();
+        let ours: BTreeMap<&str, u64> = self.settings.iter().map(|s| (s.path.as_str(), s.digest)).collect();
+        self.settings
+            .iter()
+            .find(|s| theirs.get(s.path.as_str()) != Some(&s.digest))
+            .or_else(|| other.settings.iter().find(|s| !ours.contains_key(s.path.as_str())))
+            .map(|s| s.path.clone())
+    }
+}
+
+/// FNV-1a, 64 bits.
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    fn eat(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
 }
 
 /// World-sim to everyone.
@@ -122,6 +201,9 @@ pub enum Control {
     Start,
     /// The mission is over (completed, or stopped for `reason`): leave.
     Shutdown { reason: String },
+    /// The agent process `instance` of UAV `uav` is not flown, for `why` (another mission, or
+    /// the UAV already has a live agent): it leaves with an error; every other agent ignores it.
+    Refused { uav: u32, instance: u64, why: String },
 }
 
 /// Every message body.

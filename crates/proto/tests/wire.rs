@@ -6,8 +6,8 @@ mod samples;
 use brain::{Broadcast, Outcome, Rejected, Sensed};
 use glam::DVec3;
 use proto::{
-    Body, Channel, Control, DecodeError, Done, Envelope, Gate, PROTOCOL_VERSION, Ready, Reject, Sender, Sense, Stamp,
-    decode, encode,
+    Body, Channel, Control, DecodeError, Done, Envelope, Gate, MissionDigest, PROTOCOL_VERSION, Ready, Reject, Sender,
+    Sense, Stamp, decode, encode,
 };
 use samples::{samples, sealed};
 
@@ -102,7 +102,16 @@ fn the_gate_refuses_what_does_not_belong() {
         (Channel::Done, Some(2), msg("urban-7", Sender::Uav(3), 0.1, done_of(3, 1))),
         (Channel::Done, Some(2), msg("urban-7", Sender::Uav(2), 0.1, done_of(3, 1))),
         (Channel::Done, Some(2), msg("urban-7", Sender::Uav(2), 0.1, Body::Control(Control::Start))),
-        (Channel::Done, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Ready(Ready { id: 2, pid: 1 }))),
+        (
+            Channel::Done,
+            None,
+            msg(
+                "urban-7",
+                Sender::Uav(2),
+                0.1,
+                Body::Ready(Ready { id: 2, pid: 1, instance: 1, mission: MissionDigest::of("a.toml", &[]) }),
+            ),
+        ),
         (Channel::Control, None, msg("urban-7", Sender::Uav(2), 0.1, Body::Control(Control::Start))),
         (Channel::Sense, Some(1), msg("urban-7", Sender::Uav(1), 0.1, Body::Control(Control::Start))),
         // On a cell key: another's plan, a gone notice (only world-sim says who is gone), a Done.
@@ -145,4 +154,29 @@ fn sense_body() -> Body {
         delay_bound: 0.0,
         last: false,
     })
+}
+
+#[test]
+fn a_mission_digest_names_the_first_setting_that_differs() {
+    let s = |pairs: &[(&str, &str)]| -> Vec<(String, String)> {
+        pairs.iter().map(|(p, v)| (p.to_string(), v.to_string())).collect()
+    };
+    let ours = MissionDigest::of("a.toml", &s(&[("params.v_max", "6.0"), ("uav", "[1, 2]"), ("--solver", "sqp")]));
+    let same = MissionDigest::of("b.toml", &s(&[("params.v_max", "6.0"), ("uav", "[1, 2]"), ("--solver", "sqp")]));
+    assert_eq!(ours.whole, same.whole, "the file's name is not the mission");
+    assert_eq!(ours.first_difference(&same), None);
+    assert_eq!(ours.hex().len(), 16);
+    let other = MissionDigest::of("b.toml", &s(&[("params.v_max", "6.0"), ("uav", "[1, 3]"), ("--solver", "pso")]));
+    assert_ne!(ours.whole, other.whole);
+    assert_eq!(ours.first_difference(&other).as_deref(), Some("uav"));
+    let more = MissionDigest::of(
+        "b.toml",
+        &s(&[("params.v_max", "6.0"), ("uav", "[1, 2]"), ("--solver", "sqp"), ("comm.loss", "0.1")]),
+    );
+    assert_eq!(ours.first_difference(&more).as_deref(), Some("comm.loss"));
+    assert_eq!(more.first_difference(&ours).as_deref(), Some("comm.loss"));
+    // A value moved to another setting is a difference: paths are hashed into the whole.
+    let moved = MissionDigest::of("a.toml", &s(&[("params.a_max", "6.0")]));
+    let unmoved = MissionDigest::of("a.toml", &s(&[("params.v_max", "6.0")]));
+    assert_ne!(moved.whole, unmoved.whole);
 }

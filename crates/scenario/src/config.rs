@@ -43,6 +43,29 @@ pub struct MissionConfig {
     pub uavs: Vec<UavSpec>,
 }
 
+impl MissionConfig {
+    /// Every setting as (path, value as TOML text), sorted by path: a section's fields one
+    /// by one (`params.v_max`), a list or a single value whole (`uav`, `leader`). What a program
+    /// hashes to tell whether another flies the same mission, and where the two differ.
+    pub fn settings(&self) -> Vec<(String, String)> {
+        let Ok(toml::Value::Table(top)) = toml::Value::try_from(self) else {
+            // Every field serializes (plain data, finite or not); a failure would lose nothing
+            // but the detail of where two missions differ.
+            return vec![("mission".into(), format!("{self:?}"))];
+        };
+        let mut out = Vec::new();
+        for (section, value) in top {
+            match value {
+                toml::Value::Table(fields) => {
+                    out.extend(fields.into_iter().map(|(k, v)| (format!("{section}.{k}"), v.to_string())))
+                }
+                other => out.push((section, other.to_string())),
+            }
+        }
+        out
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MissionSection {

@@ -7,7 +7,7 @@ use planner::{
     Conflict, DmpcSolve, DmpcTrack, Party, PlanMessage, PredictionMessage, Reason, Shape, SolveReport, TargetSeen,
     Unmet, UnmetReason, Unresolved, Violation,
 };
-use proto::{Body, CellKeys, Control, Done, Envelope, Fetch, Heard, Kept, Ready, Said, Sender, Sense};
+use proto::{Body, CellKeys, Control, Done, Envelope, Fetch, Heard, Kept, MissionDigest, Ready, Said, Sender, Sense};
 use taug::TrajectoryParams;
 
 pub fn samples() -> Vec<Body> {
@@ -118,9 +118,18 @@ pub fn samples() -> Vec<Body> {
         Body::Say(Broadcast::Prediction(prediction.clone())),
         Body::Fetch(Fetch { id: 2, step: 7, wanted: vec![Said { from: 3, t: 0.6 }] }),
         Body::Kept(Kept { step: 7, broadcasts: vec![Broadcast::Plan(plan)] }),
-        Body::Ready(Ready { id: 5, pid: 1234 }),
+        Body::Ready(Ready {
+            id: 5,
+            pid: 1234,
+            instance: 1_766_000_000_000_000,
+            mission: MissionDigest::of(
+                "configs/urban.toml",
+                &[("params.v_max".into(), "6.0".into()), ("uav".into(), "[]".into())],
+            ),
+        }),
         Body::Control(Control::Start),
         Body::Control(Control::Shutdown { reason: "done".into() }),
+        Body::Control(Control::Refused { uav: 5, instance: 7, why: "another mission".into() }),
     ]
 }
 
