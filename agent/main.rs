@@ -111,7 +111,7 @@ fn main() -> ExitCode {
 
 async fn run(args: Args) -> Result<ExitCode> {
     let id = args.id;
-    if let Err(e) = args.timeouts.check() {
+    if let Err(e) = args.timeouts.check().and_then(|()| args.planning.check()) {
         error!("{e}");
         return Ok(ExitCode::from(cli::USAGE));
     }

@@ -31,7 +31,8 @@ pub struct MissionArgs {
     /// Where to write metrics.json, track.csv and the processes' logs (default: runs/<config>-<time>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Fly in real time at this speed factor instead of lockstep (as fast as possible).
+    /// Fly in real time at this speed factor instead of lockstep (as fast as possible); with
+    /// --in-process, pace the run to it. A run that cannot keep up says by how much.
     #[arg(long, value_name = "X")]
     pub speed: Option<f64>,
     /// Run the same mission in this process (the in-process runner) instead of as processes.
@@ -58,11 +59,27 @@ pub struct MissionArgs {
     pub show: ShowArgs,
 }
 
-/// The in-process run's watch: the progress bar, the recording, the view.
+/// The in-process run's watch: the progress bar, the recording, the view, the pace.
 struct Watching<'a> {
     bar: &'a mut Bar,
     show: &'a mut Show,
     failed: Option<app::show::ShowError>,
+    pace: Option<Pace>,
+}
+
+/// `--speed X` in process: each instant waits for its wall-clock time, t / X after the start.
+struct Pace {
+    speed: f64,
+    start: Instant,
+}
+
+impl Pace {
+    fn wait(&self, t: f64) {
+        let due = Duration::from_secs_f64((t / self.speed).max(0.0));
+        if let Some(left) = due.checked_sub(self.start.elapsed()) {
+            std::thread::sleep(left);
+        }
+    }
 }
 
 impl world::Watch for Watching<'_> {
@@ -79,6 +96,11 @@ impl world::Watch for Watching<'_> {
     }
     fn frame(&mut self, frame: results::scene::Frame) {
         self.show.frame(frame);
+    }
+    fn instant(&mut self, t: f64) {
+        if let Some(pace) = &self.pace {
+            pace.wait(t);
+        }
     }
 }
 
@@ -128,6 +150,7 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
             "no mission config given: try `launcher --uavs 5 configs/urban.toml`, or `launcher --help`".to_string(),
         ));
     };
+    a.planning.check().map_err(Failure::Usage)?;
     let mut mission = app::cli::load_mission(config)?;
     a.comm.apply(&mut mission.config.comm).map_err(Failure::Usage)?;
     if a.in_process {
@@ -156,7 +179,8 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
             tracing::info!("the live view is at {url}");
         }
         let mut bar = Bar::new();
-        let mut watching = Watching { bar: &mut bar, show: &mut show, failed: None };
+        let pace = a.speed.map(|speed| Pace { speed, start: Instant::now() });
+        let mut watching = Watching { bar: &mut bar, show: &mut show, failed: None, pace };
         let mut result = world::run_watched(mission.clone(), a.options(uavs), &WallClock::new(), &mut watching)
             .map_err(|e| Failure::Usage(e.to_string()))?;
         result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
@@ -164,6 +188,7 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
             return Err(Failure::Other(e.into()));
         }
         bar.finish();
+        app::clock::warn_if_slow(a.speed, result.metrics.sim_time_s, result.metrics.wall_time_s);
         show.finish().map_err(|e| Failure::Other(e.into()))?;
         store::write_run(&out, &mission, &result.metrics, &result.recorder.samples)?;
         crate::emit(&summary(&result.metrics, &out))?;
@@ -175,6 +200,7 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         tracing::info!("the live view is at http://{v}/ once world-sim is up");
     }
     let flown = fly_processes(config, uavs, &out, a)?;
+    app::clock::warn_if_slow(a.speed, flown.metrics.sim_time_s, flown.metrics.wall_time_s);
     crate::emit(&summary(&flown.metrics, &out))?;
     replay_hint(a, &out);
     if flown.interrupted {

@@ -354,6 +354,20 @@ fn typos_and_negative_values_get_errors_that_name_them() {
     let (code, err) = launcher_stderr(&["generate", "swap", "--uavs", "1"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--uavs 1: a swap mission takes 2 to"), "{err}");
+    // A flag the chosen planner would ignore is refused by every program, before anything flies.
+    let (code, err) = launcher_stderr(&["configs/crossing.toml", "--planner", "dmpc", "--solver", "pso"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--solver pso") && err.contains("--planner dmpc") && err.contains("ignore"), "{err}");
+    for (bin, who) in [(env!("CARGO_BIN_EXE_world-sim"), "--uavs"), (env!("CARGO_BIN_EXE_agent"), "--id")] {
+        let out = Command::new(bin)
+            .args(["configs/crossing.toml", who, "1", "--planner", "dmpc-timed", "--solver", "sqp"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bin}: {err}");
+        assert!(err.contains("--solver sqp") && err.contains("--planner dmpc-timed"), "{bin}: {err}");
+    }
 }
 
 #[test]
@@ -411,4 +425,31 @@ fn certs_refuses_to_replace_a_ca_without_force() {
     assert_eq!(launcher(&["certs", d, "--uavs", "2", "--force"]).status.code(), Some(0));
     assert_ne!(std::fs::read(dir.join("ca.pem")).unwrap(), ca, "replaced when asked");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn speed_paces_an_in_process_run_says_when_it_cannot_keep_up_and_changes_no_result() {
+    let base = std::env::temp_dir().join(format!("tauswarm-speed-{}", std::process::id()));
+    let (fast, paced, hopeless) = (base.join("fast"), base.join("paced"), base.join("hopeless"));
+    let fly = |dir: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["--uavs", "3", "configs/crossing.toml", "--in-process", "--out", dir.to_str().unwrap()];
+        args.extend(extra);
+        let out = launcher(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+        (m, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    fly(&fast, &[]);
+    let (m, err) = fly(&paced, &["--speed", "20"]);
+    // Paced: no instant is flown before its time (22 s of mission at 20x take at least 1.1 s).
+    let (sim, wall) = (m["sim_time_s"].as_f64().unwrap(), m["wall_time_s"].as_f64().unwrap());
+    assert!(wall >= sim / 20.0, "{wall} s for {sim} s at 20x");
+    assert!(!err.contains("kept up with"), "{err}");
+    let (_, err) = fly(&hopeless, &["--speed", "1e9"]);
+    assert!(err.contains("--speed 1000000000: this machine kept up with"), "{err}");
+    let track = |d: &std::path::Path| std::fs::read(d.join("track.csv")).unwrap();
+    assert_eq!(track(&fast), track(&paced), "the pace changes no result");
+    assert_eq!(track(&fast), track(&hopeless));
+    std::fs::remove_dir_all(&base).ok();
 }

@@ -135,7 +135,12 @@ async fn run(args: Args) -> Result<ExitCode> {
     };
     // The file as loaded, before world-sim's own radio flags: the agents load the same file.
     let digest = args.planning.digest(&args.config, &mission.config);
-    if let Err(e) = args.comm.apply(&mut mission.config.comm).and_then(|()| cli::use_threads(args.threads)) {
+    if let Err(e) = args
+        .planning
+        .check()
+        .and_then(|()| args.comm.apply(&mut mission.config.comm))
+        .and_then(|()| cli::use_threads(args.threads))
+    {
         error!("{e}");
         return Ok(ExitCode::from(cli::USAGE));
     }
@@ -262,6 +267,9 @@ async fn run(args: Args) -> Result<ExitCode> {
     result.metrics.startup_s = Some(startup);
     result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
     let m = &result.metrics;
+    if args.clock == ClockKind::Realtime {
+        app::clock::warn_if_slow(Some(args.speed), m.sim_time_s, m.wall_time_s);
+    }
     // The figures take a while: on another thread, so the shutdown above goes out meanwhile.
     tokio::task::block_in_place(|| {
         store::write_run(&args.out, &mission, m, &result.recorder.samples).context("writing the results")?;

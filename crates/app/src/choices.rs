@@ -19,6 +19,19 @@ pub struct Planning {
 }
 
 impl Planning {
+    /// A choice the chosen planner would ignore is refused: the DMPC baselines solve their QP
+    /// with Clarabel, so `--solver` (tau-G's local solver) means nothing to them.
+    pub fn check(&self) -> Result<(), String> {
+        match (self.planner, self.solver) {
+            (PlannerArg::Dmpc | PlannerArg::DmpcTimed, Some(s)) => Err(format!(
+                "--solver {}: chooses tau-G's local solver; --planner {} solves its QP with Clarabel and would ignore it",
+                arg_name(s),
+                arg_name(self.planner)
+            )),
+            _ => Ok(()),
+        }
+    }
+
     pub fn planner(&self) -> PlannerKind {
         self.planner.kind()
     }

@@ -50,6 +50,19 @@ fn thread_cpu() -> f64 {
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
+/// A run asked to fly at `speed` times real time that flew `achieved` times: warned when it
+/// fell more than 5 % short, with by how much.
+pub fn warn_if_slow(speed: Option<f64>, sim_s: f64, wall_s: f64) {
+    let Some(speed) = speed else { return };
+    let achieved = sim_s / wall_s.max(1e-9);
+    if achieved < 0.95 * speed {
+        tracing::warn!(
+            "--speed {speed}: this machine kept up with {achieved:.1}x real time only ({:.0} % of the pace asked)",
+            100.0 * achieved / speed
+        );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -82,6 +82,7 @@ pub fn run_watched(
         if let Some(frame) = ls.frame() {
             watch.frame(frame);
         }
+        watch.instant(t);
         if t >= next_progress {
             next_progress = t + 1.0;
             watch.progress(&ls.progress());

@@ -62,6 +62,8 @@ pub trait Watch {
     }
     fn map(&mut self, _map: SceneMap) {}
     fn frame(&mut self, _frame: Frame) {}
+    /// After every sensing instant, at simulated time `t` (a paced run waits here).
+    fn instant(&mut self, _t: f64) {}
 }
 
 /// A progress callback is a watch that takes no frames.
