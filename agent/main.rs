@@ -132,6 +132,14 @@ async fn run(args: Args) -> Result<ExitCode> {
     let brain = Brain::new(p.planner(), &mission, index, p.solver(), p.seed.unwrap_or(mission.config.mission.seed));
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
     let digest = p.digest(&args.config, &mission.config);
+    let link = args.zenoh.link(net::Mode::Client)?;
+    info!(
+        "UAV {id} of mission {} ({}, digest {}), mission id {}; {link}; then waiting for world-sim to start",
+        mission.config.mission.name,
+        args.config.display(),
+        digest.hex(),
+        args.mission_id
+    );
     let session =
         args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY, u64::from(id)).await?;
     // Before our own token: a UAV flown by two agents would take whichever spoke last.
@@ -154,6 +162,7 @@ async fn run(args: Args) -> Result<ExitCode> {
         id,
         instance,
         digest,
+        mission_id: args.mission_id.clone(),
         brain,
         cells,
         fetching: None,
@@ -332,6 +341,7 @@ struct Agent {
     instance: u64,
     /// The mission it loaded, in its `Ready`.
     digest: MissionDigest,
+    mission_id: String,
     brain: Brain,
     cells: Cells,
     /// The fetch for the pending `Sense`, if one went out.
@@ -364,6 +374,9 @@ impl Agent {
         let mut next_ready = Instant::now() + limits.ready();
         let mut heard_world = Instant::now();
         let mut pending: Option<Sense> = None;
+        // Before the start: whether world-sim's token was seen, and when to say we still wait.
+        let mut world_up = false;
+        let mut next_word = Instant::now() + net::SAY_EVERY;
         loop {
             if rx.is_empty()
                 && let Some(s) = pending.take()
@@ -379,7 +392,7 @@ impl Agent {
             // Sleep until the next thing that can happen without an event.
             let mut wake = heard_world + limits.world();
             if !started {
-                wake = wake.min(next_ready);
+                wake = wake.min(next_ready).min(next_word);
             }
             let timeout = wake.saturating_duration_since(Instant::now());
             match tokio::time::timeout(timeout, rx.recv()).await {
@@ -422,11 +435,25 @@ impl Agent {
                         _ => {}
                     }
                 }
-                Ok(Some(Event::WorldAlive(true))) => heard_world = Instant::now(),
+                Ok(Some(Event::WorldAlive(true))) => {
+                    heard_world = Instant::now();
+                    world_up = true;
+                }
                 Ok(Some(Event::WorldAlive(false))) => return Ok(End::WorldGone { started }),
                 Ok(Some(Event::Interrupted)) => return Ok(End::Interrupted),
                 Ok(None) => bail!("the event channel closed"),
                 Err(_) => {}
+            }
+            if !started && Instant::now() >= next_word {
+                next_word += net::SAY_EVERY;
+                if world_up {
+                    info!("world-sim is up and has not started yet: it waits for every agent of the mission");
+                } else {
+                    info!(
+                        "connected, but no world-sim on mission id {} yet: is it running, with the same --mission-id?",
+                        self.mission_id
+                    );
+                }
             }
             if !started && Instant::now() >= next_ready {
                 // World-sim may have subscribed after our first Ready.

@@ -323,15 +323,23 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         .spawn()
         .with_context(|| format!("starting {}", world_bin.display()))
         .map_err(Failure::Other)?;
-    // Readiness, not a sleep: the agents start once world-sim's router accepts connections.
-    let listening = Instant::now() + Duration::from_secs(15);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        if Instant::now() > listening || world.try_wait().ok().flatten().is_some() {
-            stop_all(&mut world, &mut []);
-            let log = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
-            return Err(Failure::Other(anyhow!("world-sim did not start listening on {endpoint}: {}", log.trim())));
-        }
-        std::thread::sleep(Duration::from_millis(20));
+    // world-sim's stdout, line by line: its first line says its router listens.
+    let (lines_tx, lines) = std::sync::mpsc::channel::<String>();
+    if let Some(stdout) = world.stdout.take() {
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if lines_tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+    }
+    // Readiness, not a sleep, and no knock on the port (a bare TCP connection to a TLS router is
+    // a failed handshake in its log): the agents start once world-sim says it listens.
+    if lines.recv_timeout(Duration::from_secs(15)).is_err() {
+        stop_all(&mut world, &mut []);
+        let log = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
+        return Err(Failure::Other(anyhow!("world-sim did not start listening on {endpoint}: {}", log.trim())));
     }
     let mut agents: Vec<(u32, Child)> = Vec::new();
     for id in &ids {
@@ -389,13 +397,11 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
             }
         }
     };
-    if let Some(stdout) = world.stdout.take() {
-        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            // world-sim prints one `results::Progress` per line; anything else is not ours to show.
-            if let Ok(p) = serde_json::from_str::<Progress>(&line) {
-                bar.show(&p);
-                read_peaks(&agents);
-            }
+    for line in lines {
+        // world-sim prints one `results::Progress` per line; anything else is not ours to show.
+        if let Ok(p) = serde_json::from_str::<Progress>(&line) {
+            bar.show(&p);
+            read_peaks(&agents);
         }
     }
     read_peaks(&agents);

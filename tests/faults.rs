@@ -337,3 +337,39 @@ fn a_second_agent_for_a_live_uav_is_refused_and_the_mission_flies_on() {
         assert_eq!(a.wait(Duration::from_secs(20)).code(), Some(0));
     }
 }
+
+#[test]
+fn a_program_alone_says_what_it_waits_for_and_leaves_nothing_behind() {
+    let dir = scratch("alone");
+    let port = free_port();
+    let out = dir.join("run");
+    let world = Command::new(env!("CARGO_BIN_EXE_world-sim"))
+        .args(["configs/crossing.toml", "--uavs", "3", "--mission-id", "alone", "--out", out.to_str().unwrap()])
+        .args(["-l", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting", "--ready-timeout", "6"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&world.stderr);
+    assert_eq!(world.status.code(), Some(1), "{err}");
+    assert!(err.contains("mission crossing (configs/crossing.toml, digest "), "{err}");
+    assert!(err.contains(&format!("listening on tcp/127.0.0.1:{port} (plain TCP), multicast scouting off")), "{err}");
+    assert!(err.contains("waiting for the agents of UAVs 1, 2, 3 (0 of 3 ready)"), "{err}");
+    assert!(err.contains("not ready within 6 s (mission id alone): nothing flew"), "{err}");
+    assert!(!err.contains("plain TCP on every interface"), "loopback only: {err}");
+    assert!(!out.exists(), "nothing left behind: {:?}", std::fs::read_dir(&out).map(|d| d.count()));
+    let agent = Command::new(env!("CARGO_BIN_EXE_agent"))
+        .args(["--id", "2", "configs/crossing.toml", "--mission-id", "alone", "--world-timeout", "6"])
+        .args(["-e", &format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&agent.stderr);
+    assert_eq!(agent.status.code(), Some(1), "{err}");
+    assert!(err.contains("UAV 2 of mission crossing") && err.contains("mission id alone"), "{err}");
+    assert!(err.contains(&format!("still no Zenoh router reached at tcp/127.0.0.1:{port} after")), "{err}");
+    assert!(err.contains("is world-sim running there"), "{err}");
+    // Zenoh's retries are summarised, and no build path reaches the user.
+    assert!(!err.contains(".rs:"), "{err}");
+    let zenoh = err.lines().filter(|l| l.contains("warning: Unable to connect")).count();
+    assert!(zenoh <= 4, "{zenoh} retry warnings:\n{err}");
+}

@@ -191,6 +191,9 @@ fn launcher_secure_flies_the_same_mission() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(sec.join("certs/world-sim.json5").exists() && sec.join("certs/uav-3.pem").exists());
+    // The launcher waits for world-sim's word that it listens, never knocks in plain TCP.
+    let log = std::fs::read_to_string(sec.join("world-sim.log")).unwrap();
+    assert!(log.contains("(TLS), multicast scouting off") && !log.contains("handshake"), "{log}");
     let o = launcher(
         &["--uavs", "3", cfg.to_str().unwrap(), "--in-process", "--out", ip.to_str().unwrap()],
         Duration::from_secs(120),

@@ -81,7 +81,8 @@ struct Args {
     /// How long an agent may take for one instant before it counts as failed, s.
     #[arg(long, default_value_t = 10.0)]
     step_timeout: f64,
-    /// Print one JSON progress line per simulated second on stdout.
+    /// Print one JSON progress line per simulated second on stdout, and a first one (t = 0) as
+    /// soon as the router listens: a launcher starts the agents on it.
     #[arg(long)]
     progress: bool,
     #[command(flatten)]
@@ -181,7 +182,33 @@ async fn run(args: Args) -> Result<ExitCode> {
         show.map(&ls.scene_map())?;
     }
     let ids: Vec<u32> = ls.world().mission().uavs[..args.uavs].iter().map(|u| u.id).collect();
-    let mut net = Net::open(&args, &keys, &ids).await?;
+    let link = args.zenoh.link(net::Mode::Router)?;
+    info!(
+        "mission {} ({}, digest {}), mission id {}, UAVs {}; {link}; waiting up to {} s for their agents",
+        ls.world().mission().config.mission.name,
+        args.config.display(),
+        digest.hex(),
+        args.mission_id,
+        list_ids(&ids),
+        args.ready_timeout
+    );
+    if link.open_to_all() && args.zenoh.zenoh_config.is_none() {
+        warn!(
+            "plain TCP on every interface: anyone who reaches this machine can join the mission; \
+             run `launcher certs` and pass -c for TLS and access control, or -l tcp/127.0.0.1:7447 to stay on this machine"
+        );
+    }
+    let mut net = match Net::open(&args, &keys, &ids).await {
+        Ok(net) => net,
+        Err(e) => {
+            discard(show, &args.out);
+            return Err(e);
+        }
+    };
+    if args.progress {
+        // The router listens: a readiness line, so nobody has to knock on the port to know.
+        print_progress(&ls);
+    }
     let mut fleet = Fleet::new(ids, digest);
     let mut stop = match wait_ready(&mut net, &mut ls, &mut fleet, &args).await? {
         Waited::Ready(stop) => stop,
@@ -189,7 +216,14 @@ async fn run(args: Args) -> Result<ExitCode> {
             error!("{why}; nothing flew");
             net.shutdown(ls.time(), format!("world-sim refused an agent: {why}")).await;
             let _ = net.session.close().await;
+            discard(show, &args.out);
             return Ok(ExitCode::from(cli::USAGE));
+        }
+        Waited::Missing(why) => {
+            net.shutdown(ls.time(), "agents missing").await;
+            let _ = net.session.close().await;
+            discard(show, &args.out);
+            bail!("{why}");
         }
     };
     let startup = started.elapsed().as_secs_f64();
@@ -211,12 +245,7 @@ async fn run(args: Args) -> Result<ExitCode> {
         }
         if args.progress && t >= next_progress {
             next_progress = t + 1.0;
-            // One JSON line per simulated second: the launcher reads it back as `results::Progress`.
-            if let Ok(line) = serde_json::to_string(&ls.progress()) {
-                let mut out = std::io::stdout().lock();
-                let _ = writeln!(out, "{line}");
-                let _ = out.flush();
-            }
+            print_progress(&ls);
         }
         if args.clock == ClockKind::Realtime {
             let due = Duration::from_secs_f64((t / args.speed).max(0.0));
@@ -481,20 +510,61 @@ impl Fleet {
     }
 }
 
+/// One JSON line on stdout: the launcher reads it back as `results::Progress`.
+fn print_progress(ls: &Lockstep) {
+    if let Ok(line) = serde_json::to_string(&ls.progress()) {
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "{line}");
+        let _ = out.flush();
+    }
+}
+
 /// How the wait for the agents ended.
 enum Waited {
     /// Every agent is ready (or a stop came first: why).
     Ready(Option<Stop>),
     /// An agent cannot be flown (another mission, a second agent for one UAV): why. It was told.
     Refused(String),
+    /// Some agents never said they were ready: which, and what to do.
+    Missing(String),
+}
+
+/// `1, 2, 3` (or `1 to 50` for a run of ids).
+fn list_ids(ids: &[u32]) -> String {
+    match (ids.first(), ids.last()) {
+        (Some(a), Some(b)) if ids.len() > 3 && ids.windows(2).all(|w| w[1] == w[0] + 1) => format!("{a} to {b}"),
+        _ => ids.iter().map(u32::to_string).collect::<Vec<_>>().join(", "),
+    }
+}
+
+/// A run that never flew leaves nothing behind: no recording of an empty mission.
+fn discard(show: Show, out: &std::path::Path) {
+    drop(show);
+    let _ = std::fs::remove_file(out.join("run.mcap"));
+    // Only if empty: a folder the user made with other files stays.
+    let _ = std::fs::remove_dir(out);
 }
 
 /// Waits until every agent said it is ready (subscribed) with the mission world-sim loaded,
 /// registering their processes in `fleet`.
 async fn wait_ready(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &Args) -> Result<Waited> {
     let deadline = Instant::now() + Duration::from_secs_f64(args.ready_timeout);
+    let missing =
+        |fleet: &Fleet| -> Vec<u32> { fleet.ids.iter().filter(|id| !fleet.pids.contains_key(id)).copied().collect() };
+    let mut next_word = Instant::now() + net::SAY_EVERY;
     while fleet.pids.len() < fleet.ids.len() {
-        let left = deadline.saturating_duration_since(Instant::now());
+        if Instant::now() >= next_word {
+            next_word += net::SAY_EVERY;
+            info!(
+                "waiting for the agents of UAVs {} ({} of {} ready): each runs `agent --id ID {} --mission-id {}`",
+                list_ids(&missing(fleet)),
+                fleet.pids.len(),
+                fleet.ids.len(),
+                args.config.display(),
+                args.mission_id
+            );
+        }
+        let left = deadline.min(next_word).saturating_duration_since(Instant::now());
         match tokio::time::timeout(left, net.rx.recv()).await {
             Ok(Some(Event::Done(key, bytes))) => {
                 if let Some(Body::Ready(r)) = net.admit(&key, &bytes, ls.time(), ls)
@@ -515,14 +585,14 @@ async fn wait_ready(net: &mut Net, ls: &mut Lockstep, fleet: &mut Fleet, args: &
             }
             Ok(Some(Event::Alive(..))) => {}
             Ok(Some(Event::Stop(why))) => return Ok(Waited::Ready(Some(why))),
+            Err(_) if Instant::now() < deadline => {}
             Ok(None) | Err(_) => {
-                let missing: Vec<u32> = fleet.ids.iter().filter(|id| !fleet.pids.contains_key(id)).copied().collect();
-                net.shutdown(ls.time(), "agents missing").await;
-                bail!(
-                    "agents {missing:?} were not ready within {} s (mission id {})",
+                return Ok(Waited::Missing(format!(
+                    "the agents of UAVs {} were not ready within {} s (mission id {}): nothing flew, no results written",
+                    list_ids(&missing(fleet)),
                     args.ready_timeout,
                     args.mission_id
-                );
+                )));
             }
         }
     }

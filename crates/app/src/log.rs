@@ -51,7 +51,7 @@ pub fn init(prog: &str, v: Verbosity) {
     let subscriber = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
-        .event_format(Plain { prog: prog.to_string() })
+        .event_format(Plain { prog: prog.to_string(), zenoh: std::sync::Mutex::new(Repeats::default()) })
         .finish();
     // A second call (tests calling main twice) keeps the first subscriber.
     let _ = tracing::subscriber::set_global_default(subscriber);
@@ -62,9 +62,12 @@ fn own_targets(level: &str) -> String {
     ["launcher", "world_sim", "agent", "app"].iter().map(|t| format!("{t}={level}")).collect::<Vec<_>>().join(",")
 }
 
-/// `prog: level: message (fields)`, the way the programs always wrote.
+/// `prog: level: message (fields)`, the way the programs always wrote. Zenoh's own events lose
+/// the source paths of the build they came from, and a repeated one (a retried connection)
+/// shows at its 1st, 10th, 100th, ... time with the count.
 struct Plain {
     prog: String,
+    zenoh: std::sync::Mutex<Repeats>,
 }
 
 impl<S, N> FormatEvent<S, N> for Plain
@@ -82,6 +85,16 @@ where
         };
         let mut fields = Fields::default();
         event.record(&mut fields);
+        if event.metadata().target().starts_with("zenoh") {
+            fields.message = strip_build_paths(&fields.message);
+            let key = format!("{level}{}", fields.message);
+            let told = self.zenoh.lock().map_or(Some(1), |mut r| r.tell(&key));
+            match told {
+                None => return Ok(()),
+                Some(1) => {}
+                Some(n) => fields.message = format!("{} ({n} times so far)", fields.message),
+            }
+        }
         write!(w, "{}: {level}{}", self.prog, fields.message)?;
         if !fields.rest.is_empty() {
             write!(w, " ({})", fields.rest.join(" "))?;
@@ -118,6 +131,32 @@ impl Visit for Fields {
     }
 }
 
+/// `text` without the ` at /path/to/file.rs:123.` locations Zenoh's errors carry: they name
+/// the build machine's files, nothing a user can act on.
+pub fn strip_build_paths(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(" at /") {
+        let tail = &rest[at + 4..];
+        // The location ends at `.rs:<line>`, then an optional full stop.
+        let Some(rs) = tail.find(".rs:") else { break };
+        let digits = tail[rs + 4..].chars().take_while(char::is_ascii_digit).count();
+        if digits == 0 || tail[..rs].contains(char::is_whitespace) {
+            out.push_str(&rest[..at + 4]);
+            rest = tail;
+            continue;
+        }
+        out.push_str(&rest[..at]);
+        let mut end = rs + 4 + digits;
+        if tail[end..].starts_with('.') {
+            end += 1;
+        }
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    out.trim_end().to_string()
+}
+
 /// Counts a warning per key and says when to let it through: the 1st, 10th, 100th, ... time.
 #[derive(Debug, Clone, Default)]
 pub struct Repeats {
@@ -140,6 +179,22 @@ impl Repeats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn build_paths_are_cut_from_zenoh_messages() {
+        let zenoh = "Unable to connect to tcp/127.0.0.1:7447! Can not create a new TCP link bound to tcp/127.0.0.1:7447: \
+            [127.0.0.1:7447: Connection refused (os error 111) at /root/.cargo/registry/src/x/zenoh-link-commons-1.10.2/src/tcp.rs:105.] \
+            at /root/.cargo/registry/src/x/zenoh-link-commons-1.10.2/src/tcp.rs:133. at /r/zenoh-1.10.2/src/unicast.rs:287.";
+        assert_eq!(
+            strip_build_paths(zenoh),
+            "Unable to connect to tcp/127.0.0.1:7447! Can not create a new TCP link bound to tcp/127.0.0.1:7447: \
+            [127.0.0.1:7447: Connection refused (os error 111)]"
+        );
+        assert_eq!(strip_build_paths("timeout at /a/b/orchestrator.rs:1253"), "timeout");
+        // Not a location: kept.
+        assert_eq!(strip_build_paths("arrived at /tmp/run at last"), "arrived at /tmp/run at last");
+        assert_eq!(strip_build_paths("files at /a b.rs:1"), "files at /a b.rs:1");
+    }
 
     #[test]
     fn a_repeated_warning_is_told_at_powers_of_ten() {

@@ -14,7 +14,7 @@ pub trait ZenohResult<T> {
 
 impl<T> ZenohResult<T> for zenoh::Result<T> {
     fn or_anyhow(self) -> Result<T> {
-        self.map_err(|e| anyhow::anyhow!("{e}"))
+        self.map_err(|e| anyhow::anyhow!("{}", crate::log::strip_build_paths(&e.to_string())))
     }
 }
 
@@ -84,6 +84,29 @@ impl ZenohArgs {
         Ok(c)
     }
 
+    /// How the program will reach the network, read back from the configuration it opens.
+    pub fn link(&self, default_mode: Mode) -> Result<Link> {
+        let c = self.config(default_mode)?;
+        let mode = self.mode.unwrap_or(default_mode);
+        let get = |key: &str| c.get_json(key).ok().and_then(|j| serde_json::from_str::<serde_json::Value>(&j).ok());
+        // A list, or Zenoh's default per mode ({"router": [...], "peer": [...]}).
+        let endpoints = |key: &str| -> Vec<String> {
+            let v = match get(key) {
+                Some(serde_json::Value::Object(by_mode)) => by_mode.get(mode.as_str()).cloned(),
+                other => other,
+            };
+            match v {
+                Some(serde_json::Value::Array(items)) => {
+                    items.iter().filter_map(|i| i.as_str().map(str::to_string)).collect()
+                }
+                _ => Vec::new(),
+            }
+        };
+        let listen = if mode == Mode::Client { Vec::new() } else { endpoints("listen/endpoints") };
+        let multicast = !matches!(get("scouting/multicast/enabled"), Some(serde_json::Value::Bool(false)));
+        Ok(Link { mode, listen, connect: endpoints("connect/endpoints"), multicast })
+    }
+
     pub async fn open(&self, default_mode: Mode) -> Result<zenoh::Session> {
         let config = self.config(default_mode)?;
         zenoh::open(config).await.or_anyhow().with_context(|| {
@@ -104,7 +127,10 @@ impl ZenohArgs {
         jitter: u64,
     ) -> Result<zenoh::Session> {
         let config = self.config(default_mode)?;
-        let give_up = Instant::now() + within;
+        let link = self.link(default_mode)?;
+        let start = Instant::now();
+        let give_up = start + within;
+        let mut next_word = start + SAY_EVERY;
         let mut draw = scenario::SplitMix::new(jitter);
         let mut wait = first;
         loop {
@@ -112,15 +138,91 @@ impl ZenohArgs {
                 Ok(s) => return Ok(s),
                 Err(e) if Instant::now() >= give_up => {
                     return Err(e).with_context(|| {
-                        format!("opening the Zenoh session (connect {:?}) for {} s", self.connect, within.as_secs_f64())
+                        format!("{} within {} s: {}", link.unreached(), within.as_secs_f64(), link.ask())
                     });
                 }
                 Err(_) => {
+                    if Instant::now() >= next_word {
+                        next_word += SAY_EVERY;
+                        tracing::info!(
+                            "still {} after {:.0} s (giving up after {} s): {}",
+                            link.unreached(),
+                            start.elapsed().as_secs_f64(),
+                            within.as_secs_f64(),
+                            link.ask()
+                        );
+                    }
                     tokio::time::sleep(wait.mul_f64(draw.range(0.5, 1.5))).await;
                     wait = (wait * 2).min(RETRY_CAP);
                 }
             }
         }
+    }
+}
+
+/// How often a program that waits for another says so again.
+pub const SAY_EVERY: Duration = Duration::from_secs(5);
+
+/// How a program reaches the network: its Zenoh mode and endpoints, and whether it scouts.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Link {
+    pub mode: Mode,
+    pub listen: Vec<String>,
+    pub connect: Vec<String>,
+    pub multicast: bool,
+}
+
+impl Link {
+    /// Whether it listens in plain TCP on every interface (anyone who reaches the machine joins).
+    pub fn open_to_all(&self) -> bool {
+        self.listen.iter().any(|e| {
+            let e = e.split('#').next().unwrap_or(e);
+            e.starts_with("tcp/0.0.0.0:") || e.starts_with("tcp/[::]:")
+        })
+    }
+
+    /// The question a client that reaches no router puts to its user.
+    pub fn ask(&self) -> &'static str {
+        if self.connect.is_empty() {
+            "is world-sim running on this network, with multicast scouting on?"
+        } else {
+            "is world-sim running there, listening on that endpoint?"
+        }
+    }
+
+    /// What a client failed to do, for its waiting words and its error.
+    pub fn unreached(&self) -> String {
+        if self.connect.is_empty() {
+            "no Zenoh router found by multicast scouting (give world-sim's endpoint with -e tcp/HOST:7447)".into()
+        } else {
+            format!("no Zenoh router reached at {}", self.connect.join(", "))
+        }
+    }
+}
+
+impl std::fmt::Display for Link {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let scouting = if self.multicast { "multicast scouting on" } else { "multicast scouting off" };
+        let kind = |e: &String| {
+            if e.starts_with("tls/") {
+                "TLS"
+            } else if e.starts_with("tcp/") {
+                "plain TCP"
+            } else {
+                ""
+            }
+        };
+        let list = |v: &[String]| v.iter().map(|e| format!("{e} ({})", kind(e))).collect::<Vec<_>>().join(", ");
+        write!(f, "Zenoh {}", self.mode.as_str())?;
+        if !self.listen.is_empty() {
+            write!(f, " listening on {}", list(&self.listen))?;
+        }
+        if !self.connect.is_empty() {
+            write!(f, " connecting to {}", list(&self.connect))?;
+        } else if self.mode == Mode::Client {
+            write!(f, " looking for a router by multicast scouting")?;
+        }
+        write!(f, ", {scouting}")
     }
 }
 
