@@ -17,12 +17,13 @@ use crate::mission::{MissionArgs, fly_processes};
 
 #[derive(Debug, Args)]
 pub struct ScaleArgs {
-    /// UAV counts to fly in process.
-    #[arg(long, value_delimiter = ',', default_value = "10,25,50,100")]
-    pub in_process: Vec<usize>,
+    /// UAV counts to fly in process; 0 for none. Without this and --processes: 10,25,50,100.
+    #[arg(long, value_delimiter = ',', value_name = "N,N,...")]
+    pub in_process: Option<Vec<usize>>,
     /// UAV counts to fly as world-sim and one agent process each (lockstep); 0 for none.
-    #[arg(long, value_delimiter = ',', default_value = "10,25,50")]
-    pub processes: Vec<usize>,
+    /// Without this and --in-process: 10,25,50.
+    #[arg(long, value_delimiter = ',', value_name = "N,N,...")]
+    pub processes: Option<Vec<usize>>,
     /// The generated mission (see `launcher generate`).
     #[arg(long, value_enum, default_value_t = KindArg::Grid)]
     pub kind: KindArg,
@@ -40,11 +41,45 @@ pub struct ScaleArgs {
     pub replot: bool,
 }
 
+/// The sizes flown when neither list is given.
+const IN_PROCESS: [usize; 4] = [10, 25, 50, 100];
+const PROCESSES: [usize; 3] = [10, 25, 50];
+
+/// The sizes to fly in process and as processes: those asked for, only; the defaults when
+/// neither list is given (and said so).
+fn sizes(a: &ScaleArgs) -> Result<(Vec<usize>, Vec<usize>), Failure> {
+    let some = |v: &[usize]| v.iter().copied().filter(|&n| n > 0).collect::<Vec<usize>>();
+    let (in_process, processes) = match (&a.in_process, &a.processes) {
+        (None, None) => {
+            tracing::info!(
+                "flying the default sizes: {IN_PROCESS:?} in process, {PROCESSES:?} as processes (--in-process and --processes choose)"
+            );
+            (IN_PROCESS.to_vec(), PROCESSES.to_vec())
+        }
+        (i, p) => (some(i.as_deref().unwrap_or_default()), some(p.as_deref().unwrap_or_default())),
+    };
+    if in_process.is_empty() && processes.is_empty() {
+        return Err(Failure::Usage(
+            "nothing to fly: give UAV counts to --in-process or --processes (0 means none)".into(),
+        ));
+    }
+    Ok((in_process, processes))
+}
+
 pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
     if a.replot {
-        let points = store::read_scale(&a.out.join("scale.json"))?;
+        let path = a.out.join("scale.json");
+        if !path.exists() {
+            return Err(Failure::Usage(format!(
+                "--replot: {} holds no scale.json (fly `launcher scale --out {}` first)",
+                a.out.display(),
+                a.out.display()
+            )));
+        }
+        let points = store::read_scale(&path).map_err(|e| Failure::Usage(e.to_string()))?;
         return report(a, &points);
     }
+    let (in_process, processes) = sizes(a)?;
     std::fs::create_dir_all(&a.out)
         .map_err(|e| Failure::Other(anyhow::anyhow!("creating {}: {e}", a.out.display())))?;
     let name = format!("{:?}", a.kind).to_lowercase();
@@ -55,7 +90,7 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
         Ok(path)
     };
     let mut points = Vec::new();
-    for &n in a.in_process.iter().filter(|&&n| n > 0) {
+    for &n in &in_process {
         let path = config(n)?;
         let mission = app::cli::load_mission(&path)?;
         tracing::info!("{name}{n}: in process");
@@ -65,7 +100,7 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
         r.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
         points.push(ScalePoint::new(&r.metrics));
     }
-    for &n in a.processes.iter().filter(|&&n| n > 0) {
+    for &n in &processes {
         let path = config(n)?;
         let dir = a.out.join(format!("{name}{n}-processes"));
         tracing::info!("{name}{n}: as {n} agent processes");

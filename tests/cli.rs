@@ -316,12 +316,18 @@ fn scale_flies_generated_missions_and_writes_its_points_and_figure() {
         .args(["scale", "--replot", "--out", none.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(!missing.status.success());
-    assert!(
-        String::from_utf8_lossy(&missing.stderr).contains("scale.json"),
-        "{}",
-        String::from_utf8_lossy(&missing.stderr)
-    );
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert_eq!(missing.status.code(), Some(2), "{err}");
+    assert!(err.contains("holds no scale.json") && err.lines().count() == 1, "one line, said once: {err}");
+    // Only what is asked for flies: one list alone leaves the other empty, not at its default.
+    let only = dir.join("only");
+    let o = launcher(&["scale", "--in-process", "0", "--processes", "2", "--out", only.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let points = app::store::read_scale(&only.join("scale.json")).unwrap();
+    assert_eq!(points.iter().map(|p| (p.uavs, p.mode)).collect::<Vec<_>>(), vec![(2, results::RunMode::MultiProcess)]);
+    let (code, err) = launcher_stderr(&["scale", "--in-process", "0", "--out", only.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("nothing to fly"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
