@@ -37,6 +37,15 @@ fn assert_exact(m: &Metrics) {
 }
 
 #[test]
+fn the_example_for_your_own_mission_flies_round_its_block_on_time_with_each_solver() {
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let m = fly(mission("example.toml"), Some(solver));
+        assert_safe(&m);
+        assert_eq!(m.arrivals.len(), 3, "{:?}", m.arrivals);
+    }
+}
+
+#[test]
 fn middle10_with_each_solver_is_safe_and_exact() {
     for solver in [SolverKind::Sqp, SolverKind::Pso] {
         let m = fly(mission("middle10.toml"), Some(solver));
