@@ -184,6 +184,9 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
         let mut result = world::run_watched(mission.clone(), a.options(uavs), &WallClock::new(), &mut watching)
             .map_err(|e| Failure::Usage(e.to_string()))?;
         result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
+        if let Some(speed) = a.speed {
+            result.metrics.setup.clock = results::ClockMode::RealTime { speed };
+        }
         if let Some(e) = watching.failed.take() {
             return Err(Failure::Other(e.into()));
         }
@@ -532,6 +535,7 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         m.wall_time_s,
         m.sim_time_s / m.wall_time_s.max(1e-9)
     );
+    say!(o, "{:<22} {}", "flown", m.setup);
     let c = &m.collisions;
     say!(
         o,

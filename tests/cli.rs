@@ -451,6 +451,7 @@ fn speed_paces_an_in_process_run_says_when_it_cannot_keep_up_and_changes_no_resu
     // Paced: no instant is flown before its time (22 s of mission at 20x take at least 1.1 s).
     let (sim, wall) = (m["sim_time_s"].as_f64().unwrap(), m["wall_time_s"].as_f64().unwrap());
     assert!(wall >= sim / 20.0, "{wall} s for {sim} s at 20x");
+    assert_eq!(m["setup"]["clock"]["real_time"]["speed"], 20.0, "{m}");
     assert!(!err.contains("kept up with"), "{err}");
     let (_, err) = fly(&hopeless, &["--speed", "1e9"]);
     assert!(err.contains("--speed 1000000000: this machine kept up with"), "{err}");

@@ -194,6 +194,9 @@ fn launcher_secure_flies_the_same_mission() {
     // The launcher waits for world-sim's word that it listens, never knocks in plain TCP.
     let log = std::fs::read_to_string(sec.join("world-sim.log")).unwrap();
     assert!(log.contains("(TLS), multicast scouting off") && !log.contains("handshake"), "{log}");
+    // The run says it was secure, in its summary and its metrics.
+    assert!(String::from_utf8_lossy(&o.stdout).contains("lockstep, over Zenoh in mutual TLS"));
+    assert_eq!(metrics(&sec)["setup"]["transport"], "tls");
     let o = launcher(
         &["--uavs", "3", cfg.to_str().unwrap(), "--in-process", "--out", ip.to_str().unwrap()],
         Duration::from_secs(120),

@@ -294,6 +294,13 @@ async fn run(args: Args) -> Result<ExitCode> {
         })
         .collect();
     result.metrics.startup_s = Some(startup);
+    result.metrics.setup.clock = match args.clock {
+        ClockKind::Lockstep => results::ClockMode::Lockstep,
+        ClockKind::Realtime => results::ClockMode::RealTime { speed: args.speed },
+    };
+    if link.listen.iter().chain(&link.connect).any(|e| e.starts_with("tls/")) {
+        result.metrics.setup.transport = results::Transport::Tls;
+    }
     result.metrics.world_peak_rss_mb = app::usage::peak_rss_mb();
     let m = &result.metrics;
     if args.clock == ClockKind::Realtime {

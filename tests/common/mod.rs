@@ -97,11 +97,15 @@ pub fn metrics(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap()
 }
 
-/// The metrics without what legitimately differs between runs: wall times, startup, memory, pids, mode.
+/// The metrics without what legitimately differs between runs: wall times, startup, memory, pids,
+/// mode and transport.
 pub fn comparable(mut v: serde_json::Value) -> serde_json::Value {
     if let Some(m) = v.as_object_mut() {
         for k in ["wall_time_s", "startup_s", "world_peak_rss_mb", "agents", "mode", "local_solve_ms", "planner_cpu"] {
             m.remove(k);
+        }
+        if let Some(setup) = m.get_mut("setup").and_then(serde_json::Value::as_object_mut) {
+            setup.remove("transport");
         }
     }
     v

@@ -12,8 +12,8 @@ mod track;
 pub use brain::Messages;
 pub use metrics::{
     ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, AgentEntry, AgentMemory, ArrivalMetric, BuildingAt, CellKeys,
-    Collisions, Cost, FailedAgent, FormationMetric, Infeasible, IntruderAt, LegCost, LocalSolve, Metrics, MissReason,
-    MissedArrival, Optimizer, PairAt, PlannerCpu, RadioCounts, RunMode, SCHEMA_VERSION, SolveTimes, UavAt, UavCpu,
-    UavMetric, UnresolvedConflict,
+    ClockMode, Collisions, Cost, FailedAgent, FormationMetric, Infeasible, IntruderAt, LegCost, LocalSolve, Metrics,
+    MissReason, MissedArrival, Optimizer, PairAt, PlannerCpu, RadioCounts, RunMode, RunSetup, SCHEMA_VERSION,
+    SolveTimes, Transport, UavAt, UavCpu, UavMetric, UnresolvedConflict,
 };
 pub use track::{Progress, Sample, TrackPoint};

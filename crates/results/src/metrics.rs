@@ -19,12 +19,72 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 14;
+pub const SCHEMA_VERSION: u32 = 15;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
 /// An arrival further than this from its goal velocity is missed, m/s.
 pub const ARRIVAL_TOLERANCE_MPS: f64 = 0.01;
+
+/// How the run's clock went.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClockMode {
+    /// As fast as possible, every instant waiting for every planner: reproducible bit for bit.
+    Lockstep,
+    /// Paced to the wall clock, `speed` times real time.
+    RealTime { speed: f64 },
+}
+
+/// How the planners and the world talked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Transport {
+    /// Plain calls in one process.
+    InProcess,
+    /// Zenoh over plain TCP.
+    Tcp,
+    /// Zenoh over mutual TLS (with `launcher certs`' access control).
+    Tls,
+}
+
+/// How a run was flown, beyond the mission and the planner: the clock, the transport, the
+/// radio's channel model (the config's `[comm]` with the command line's overrides).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSetup {
+    pub clock: ClockMode,
+    pub transport: Transport,
+    pub radio: scenario::Comm,
+}
+
+impl fmt::Display for RunSetup {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.clock {
+            ClockMode::Lockstep => f.write_str("lockstep")?,
+            ClockMode::RealTime { speed } => write!(f, "real time at {speed}x")?,
+        }
+        f.write_str(match self.transport {
+            Transport::InProcess => ", in one process",
+            Transport::Tcp => ", over Zenoh in plain TCP",
+            Transport::Tls => ", over Zenoh in mutual TLS",
+        })?;
+        let r = &self.radio;
+        if r.loss == 0.0 && r.delay == 0.0 && r.jitter == 0.0 {
+            f.write_str("; radio lossless and instant")?;
+        } else {
+            write!(f, "; radio loss {}", r.loss)?;
+            if let Some(b) = r.burst {
+                write!(f, " in bursts of {b}")?;
+            }
+            write!(f, ", delay {} s + up to {} s jitter", r.delay, r.jitter)?;
+        }
+        if let Some(range) = r.range {
+            write!(f, ", range {range} m")?;
+        }
+        Ok(())
+    }
+}
 
 /// Where the run's planners ran.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -419,6 +479,8 @@ pub struct Metrics {
     /// The mission's name.
     pub config: String,
     pub mode: RunMode,
+    /// The clock, the transport and the radio the run was flown with.
+    pub setup: RunSetup,
     pub seed: u64,
     pub sim_time_s: f64,
     pub wall_time_s: f64,

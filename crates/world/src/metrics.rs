@@ -5,9 +5,9 @@ use std::collections::BTreeMap;
 use brain::{Messages, Outcome, SolveSample};
 use planner::{PlannerKind, Unmet, UnmetReason, Violation};
 use results::{
-    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, ArrivalMetric, Collisions, Cost, FailedAgent, FormationMetric,
-    Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, PlannerCpu, RunMode,
-    SCHEMA_VERSION, SolveTimes, UavCpu, UavMetric, UnresolvedConflict,
+    ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, ArrivalMetric, ClockMode, Collisions, Cost, FailedAgent,
+    FormationMetric, Infeasible, LegCost, LocalSolve, Metrics, MissReason, MissedArrival, Optimizer, PlannerCpu,
+    RunMode, RunSetup, SCHEMA_VERSION, SolveTimes, Transport, UavCpu, UavMetric, UnresolvedConflict,
 };
 
 use crate::record::{Arrival, Recorder};
@@ -251,6 +251,14 @@ pub(crate) fn build(
         uavs: n,
         config: m.name().to_string(),
         mode,
+        setup: RunSetup {
+            clock: ClockMode::Lockstep,
+            transport: match mode {
+                RunMode::InProcess => Transport::InProcess,
+                RunMode::MultiProcess => Transport::Tcp,
+            },
+            radio: m.config.comm.clone(),
+        },
         seed,
         sim_time_s: world.time(),
         wall_time_s,
