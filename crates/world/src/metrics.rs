@@ -257,7 +257,7 @@ pub(crate) fn build(
                 RunMode::InProcess => Transport::InProcess,
                 RunMode::MultiProcess => Transport::Tcp,
             },
-            radio: m.config.comm.clone(),
+            radio: m.config.comm,
         },
         seed,
         sim_time_s: world.time(),
