@@ -34,9 +34,9 @@ pub struct NetworkArgs {
     /// Seed (default: the config's).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Also write every cell as JSON here.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
+    /// Print every cell as one JSON array instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// One flight of the grid.
@@ -91,10 +91,9 @@ pub fn run_cmd(a: &NetworkArgs) -> Result<(), Failure> {
             }
         }
     }
-    if let Some(path) = &a.json {
+    if a.json {
         let text = serde_json::to_string_pretty(&cells).map_err(|e| Failure::Other(e.into()))?;
-        std::fs::write(path, text + "\n")
-            .map_err(|e| Failure::Other(anyhow::anyhow!("writing {}: {e}", path.display())))?;
+        return crate::emit(&(text + "\n"));
     }
     crate::emit(&table(&cells))
 }

@@ -82,6 +82,9 @@ pub struct TrajectoryArgs {
     /// Output format: CSV with header t,x,y,z,vx,vy,vz,ax,ay,az, or a JSON array of objects with those keys.
     #[arg(long, value_enum, default_value_t = Format::Csv)]
     pub format: Format,
+    /// The same as --format json (as every command that prints JSON spells it).
+    #[arg(long, conflicts_with = "format")]
+    pub json: bool,
     /// Also report the velocity extrema per axis and the maximum speed.
     #[arg(long)]
     pub summary: bool,
@@ -108,7 +111,7 @@ pub fn run(args: &TrajectoryArgs) -> Result<(), Failure> {
     }
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
-    match args.format {
+    match if args.json { Format::Json } else { args.format } {
         Format::Csv => {
             writeln!(out, "{}", COLUMNS.join(","))?;
             for (t, s) in traj.sample(args.dt) {

@@ -460,3 +460,24 @@ fn speed_paces_an_in_process_run_says_when_it_cannot_keep_up_and_changes_no_resu
     assert_eq!(track(&fast), track(&hopeless));
     std::fs::remove_dir_all(&base).ok();
 }
+
+#[test]
+fn network_prints_its_grid_as_json_when_asked_as_every_command_does() {
+    let out = launcher(&[
+        "network",
+        "configs/crossing.toml",
+        "--loss",
+        "0,0.2",
+        "--delay",
+        "0",
+        "--planner",
+        "taug",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let cells: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cells = cells.as_array().unwrap();
+    assert_eq!(cells.len(), 2);
+    assert_eq!((cells[0]["loss"].as_f64(), cells[1]["loss"].as_f64()), (Some(0.0), Some(0.2)));
+    assert!(cells.iter().all(|c| c["collisions"] == 0), "{cells:?}");
+}

@@ -120,6 +120,10 @@ fn json_has_the_same_keys_and_values() {
     json_args.extend(["--format", "json"]);
     let out = launcher(&json_args);
     assert!(out.status.success());
+    // `--json` is spelled as every other command spells it, and means the same.
+    let mut short = args.to_vec();
+    short.push("--json");
+    assert_eq!(launcher(&short).stdout, out.stdout);
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let arr = doc.as_array().unwrap();
     assert_eq!(arr.len(), 101);
