@@ -197,6 +197,13 @@ impl DmpcCore {
             };
             let (knots, segments) = match guide.map.route(p, g.p) {
                 Ok(r) if !r.is_direct() => {
+                    // The chain starts with the velocity along the first leg only: a sensed
+                    // velocity of a few cm/s across it (noise, a gust) asks the chain's first
+                    // segment to reverse an axis it barely moves on, which takes it a minute
+                    // (urban in light wind: first knot at t = 100 s for a 40 s goal). The
+                    // quintic to the first knot takes the velocity as it is.
+                    let lead = r.points.get(1).map_or(DVec3::ZERO, |&n| (n - p).normalize_or_zero());
+                    let v = lead * v.dot(lead).max(0.0);
                     let chain = match route::chain(&r.points, t, v, arrival(g), &guide.limits, keeps_clear) {
                         Err(route::ChainError::TooLate { least, .. }) => {
                             // At its fastest, late: along the route rather than through a block.

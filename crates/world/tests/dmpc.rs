@@ -65,3 +65,23 @@ fn the_timed_dmpc_meets_arrival_times_the_untimed_one_misses() {
         untimed.missed_arrivals
     );
 }
+
+#[test]
+fn the_timed_dmpc_follows_its_routes_in_light_wind() {
+    // urban in compare's light conditions: a sensed velocity of a few cm/s across the first
+    // leg once made the route's chain take a minute over its first piece, and UAV 1 flew away
+    // from its 40 s goal (158 m off). The chain now starts along the leg.
+    let mut m = mission("urban.toml");
+    m.config.disturbance = scenario::Disturbance {
+        wind_mean: [2.0, 0.0, 0.0],
+        gust_std: 1.0,
+        position_noise_std: 0.05,
+        velocity_noise_std: 0.05,
+        obstacle_noise_std: 0.05,
+        ..scenario::Disturbance::default()
+    };
+    let x = run(m, RunOptions::new(PlannerKind::DmpcTimed, 5), &NoClock, &mut |_| {}).unwrap().metrics;
+    assert_eq!(x.collisions.total(), 0, "{:?}", x.collisions);
+    let worst = x.arrivals.iter().map(|a| a.max_position_error_m).fold(0.0, f64::max);
+    assert!(worst < 0.1, "within centimetres in light wind, {worst} m: {:?}", x.missed_arrivals);
+}
