@@ -1,6 +1,6 @@
 //! `launcher compare CONFIG`: tau-G DRHO against the DMPC baseline on the same mission, seed and world.
 //!
-//! Both planners fly as processes over Zenoh (or `--in-process`); the report, `comparison.json` and the
+//! The three planners (tau-G, DMPC, timed DMPC) fly as processes over Zenoh (or `--in-process`); the report, `comparison.json` and the
 //! side-by-side figures are then built from the two results folders alone, so every number in them
 //! is read from what the runs wrote.
 
@@ -27,7 +27,7 @@ pub struct CompareArgs {
     /// Where to write both runs, comparison.json, report.md and plots/ (default: runs/compare-<mission>-<UTC time>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Override the config's seed (both planners get the same).
+    /// Override the config's seed (every planner gets the same).
     #[arg(long)]
     pub seed: Option<u64>,
     /// Fly each planner with this many seeds (the seed and the ones after it) and report every
@@ -441,11 +441,11 @@ fn winner_within(a: f64, b: f64, lower: bool, rel: f64) -> &'static str {
 fn report(c: &Comparison, figures: &[plots::Figure]) -> String {
     let (t, d) = (&c.taug, &c.dmpc);
     let mut o = String::new();
-    say!(o, "# tau-G DRHO against DMPC on `{}`\n", c.config);
+    say!(o, "# tau-G DRHO against DMPC and the timed DMPC on `{}`\n", c.config);
     say!(
         o,
-        "Both planners flew the same mission, seed ({}) and world, {}. Every number below is read from the two \
-         results folders (`taug/`, `dmpc/`).\n",
+        "The three planners flew the same mission, seed ({}) and world, {}. Every number below is read from \
+         the three results folders (`taug/`, `dmpc/`, `dmpc-timed/`).\n",
         c.seed,
         match c.mode {
             RunMode::MultiProcess => "each as world-sim and one agent process per UAV over Zenoh",

@@ -53,7 +53,7 @@ enum Command {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
-    /// tau-G DRHO against the DMPC baseline on one mission: both runs, comparison.json, report.md, plots.
+    /// tau-G DRHO against the DMPC baseline and the timed DMPC on one mission: the three runs, comparison.json, report.md, plots.
     Compare(compare::CompareArgs),
     /// A mission config made to order (swap, grid, forest, corridor) for N UAVs, feasible by construction.
     Generate(generate::GenerateArgs),

@@ -98,6 +98,7 @@ impl world::Watch for Watching<'_> {
         self.show.frame(frame);
     }
     fn instant(&mut self, t: f64) {
+        tracing::trace!(t, "instant");
         if let Some(pace) = &self.pace {
             pace.wait(t);
         }
@@ -466,17 +467,25 @@ fn stop_all(world: &mut Child, agents: &mut [(u32, Child)]) {
 /// A progress bar on a terminal, plain lines every 10 simulated seconds otherwise.
 struct Bar {
     tty: bool,
+    /// `-q`: no bar, no lines.
+    quiet: bool,
     last_line: f64,
 }
 
 impl Bar {
     fn new() -> Self {
-        Bar { tty: std::io::stderr().is_terminal(), last_line: -10.0 }
+        let quiet = VERBOSITY.get().is_some_and(|v| v.quiet);
+        Bar { tty: std::io::stderr().is_terminal(), quiet, last_line: -10.0 }
     }
 
     fn show(&mut self, p: &Progress) {
         let (t, end, replans) = (p.t, p.end, p.replans);
         let min_sep = p.min_separation.unwrap_or(f64::INFINITY);
+        // `-v`: every simulated second as an event, in process as from world-sim.
+        tracing::debug!(t, replans, min_separation = min_sep, "progress");
+        if self.quiet {
+            return;
+        }
         let mut err = std::io::stderr().lock();
         if self.tty {
             let frac = if end > 0.0 { (t / end).clamp(0.0, 1.0) } else { 0.0 };
@@ -495,7 +504,7 @@ impl Bar {
     }
 
     fn finish(&self) {
-        if self.tty {
+        if self.tty && !self.quiet {
             eprintln!();
         }
     }

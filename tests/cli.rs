@@ -481,3 +481,21 @@ fn network_prints_its_grid_as_json_when_asked_as_every_command_does() {
     assert_eq!((cells[0]["loss"].as_f64(), cells[1]["loss"].as_f64()), (Some(0.0), Some(0.2)));
     assert!(cells.iter().all(|c| c["collisions"] == 0), "{cells:?}");
 }
+
+#[test]
+fn verbosity_acts_in_process_too() {
+    let dir = std::env::temp_dir().join(format!("tauswarm-verbosity-{}", std::process::id()));
+    let fly = |flag: &str| {
+        let out =
+            launcher(&["--uavs", "3", "configs/crossing.toml", "--in-process", "--out", dir.to_str().unwrap(), flag]);
+        assert_eq!(out.status.code(), Some(0), "{flag}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let loud = fly("-v");
+    assert!(loud.contains("launcher: debug: progress (t=1.000"), "{loud}");
+    let louder = fly("-vv");
+    assert!(louder.contains("launcher: trace: instant (t=0.100"), "{louder}");
+    let quiet = fly("-q");
+    assert_eq!(quiet, "", "-q: warnings and errors only, no progress lines");
+    std::fs::remove_dir_all(&dir).ok();
+}
