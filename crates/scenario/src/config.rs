@@ -175,6 +175,10 @@ pub struct PlannerConfig {
     /// A UAV whose plan misses its goal and that comes no nearer it (by a metre) for this long
     /// is reported stuck, s (`missed_arrivals`' reason `stuck`).
     pub stuck_after: f64,
+    /// The longest a neighbour's plan may take to reach this UAV, s: two plans made within it
+    /// of each other were each made without the other (the crossing rule, MATH.md's DRHO
+    /// notes). Default: the simulated radio's, `[comm]` delay + jitter; set it for a real one.
+    pub delay_bound: Option<f64>,
     pub weights: Weights,
 }
 
@@ -196,6 +200,7 @@ impl Default for PlannerConfig {
             use_map: true,
             memory: 4000,
             stuck_after: 20.0,
+            delay_bound: None,
             body_growth: 0.5,
             body_horizon: 3.0,
             body_memory: 2.0,

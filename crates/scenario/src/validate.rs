@@ -104,6 +104,21 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
             format!("{}: must lie in [0, r_safe = {}] m", pl.separation_margin, p.r_safe),
         ));
     }
+    if let Some(d) = pl.delay_bound {
+        let simulated = c.comm.delay + c.comm.jitter;
+        if !(d.is_finite() && (0.0..=60.0).contains(&d)) {
+            return Err(invalid(at.key("delay_bound"), format!("{d}: must lie in [0, 60] s")));
+        }
+        if d < simulated {
+            return Err(invalid(
+                at.key("delay_bound"),
+                format!(
+                    "{d}: below the simulated radio's longest delay ([comm] delay + jitter = {simulated} s): \
+                     plans would cross unseen"
+                ),
+            ));
+        }
+    }
     if pl.conflict_period > p.ts {
         return Err(invalid(
             at.key("conflict_period"),

@@ -300,3 +300,17 @@ fn limits_beyond_what_the_vehicle_can_fly_are_rejected() {
     let t = edit(&edit(&urban(), "a_max = 3.0 ", "a_max = 6.7 "), "v_max = 6.0 ", "v_max = 30.0 ");
     Mission::from_toml("urban-edited.toml", &t).unwrap();
 }
+
+#[test]
+fn a_delay_bound_below_the_simulated_radio_or_out_of_range_is_rejected() {
+    let with = |comm: &str, bound: &str| {
+        let t = urban();
+        assert!(t.contains("[planner]\n"), "urban has a [planner] section");
+        t.replace("[planner]\n", &format!("[planner]\ndelay_bound = {bound}\n")) + comm
+    };
+    let t = with("\n[comm]\ndelay = 0.2\njitter = 0.05\n", "0.1");
+    expect(&error(&t), line_of(&t, "delay_bound = 0.1"), "planner.delay_bound", &["0.1", "0.25 s", "cross unseen"]);
+    let t = with("", "-1.0");
+    expect(&error(&t), line_of(&t, "delay_bound = -1.0"), "planner.delay_bound", &["-1", "[0, 60] s"]);
+    Mission::from_toml("ok.toml", &with("\n[comm]\ndelay = 0.2\n", "0.5")).expect("above the radio's delay");
+}

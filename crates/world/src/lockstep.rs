@@ -121,11 +121,13 @@ impl Lockstep {
         Rebroadcast::for_loss(self.world.mission().config.comm.loss)
     }
 
-    /// The radio's longest delay, s (`[comm]` delay + jitter), which every planner is told
-    /// (`Brain::set_delay_bound`).
+    /// The radio's longest delay, s, which every planner is told (`Brain::set_delay_bound`):
+    /// `[planner] delay_bound` where the mission sets it, never below `[comm]` delay + jitter
+    /// (which a command line's `--delay` may have raised past it).
     pub fn delay_bound(&self) -> f64 {
-        let c = &self.world.mission().config.comm;
-        c.delay + c.jitter
+        let config = &self.world.mission().config;
+        let simulated = config.comm.delay + config.comm.jitter;
+        config.planner.delay_bound.map_or(simulated, |d| d.max(simulated))
     }
 
     /// What UAV `i`'s radio hears at this instant (take it once per instant, before any

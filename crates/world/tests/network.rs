@@ -98,3 +98,18 @@ fn the_radio_is_seeded_and_the_ideal_one_loses_nothing() {
     let dmpc = fly(&m, PlannerKind::Dmpc);
     assert!(dmpc.radio.lost > 0 && dmpc.radio.delivered > 0, "{:?}", dmpc.radio);
 }
+
+#[test]
+fn the_planners_delay_bound_is_the_missions_never_below_the_simulated_radios() {
+    let bound = |comm: Comm, set: Option<f64>| {
+        let mut m = mission("crossing.toml", comm);
+        m.config.planner.delay_bound = set;
+        world::Lockstep::new(m, RunOptions::new(PlannerKind::TauG, 3)).unwrap().delay_bound()
+    };
+    let none = Comm::default();
+    assert_eq!(bound(none, None), 0.0);
+    assert_eq!(bound(BAD, None), 0.25, "[comm] delay + jitter");
+    assert_eq!(bound(none, Some(0.4)), 0.4, "a real radio's, set in [planner]");
+    // A command line's --delay raised past the setting: the radio's own bound wins.
+    assert_eq!(bound(WORSE, Some(0.3)), 0.4);
+}
