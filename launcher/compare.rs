@@ -385,6 +385,7 @@ fn fly_planners(
                 comm: CommArgs::default(),
                 threads: None,
                 show: ShowArgs::default(),
+                listen: None,
             };
             let flown = fly_processes(&a.config, uavs, &dir, &args)?;
             if flown.interrupted {

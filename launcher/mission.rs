@@ -57,6 +57,30 @@ pub struct MissionArgs {
     pub threads: Option<usize>,
     #[command(flatten)]
     pub show: ShowArgs,
+    /// As processes: where world-sim's router listens (Zenoh's `-l`, plain TCP), e.g.
+    /// tcp/0.0.0.0:7447 to let a viewer or an agent elsewhere in; default a free port on
+    /// 127.0.0.1. The agents connect to it (to 127.0.0.1 for an every-interface address).
+    #[arg(short = 'l', long = "listen", value_name = "ENDPOINT", conflicts_with_all = ["in_process", "secure"])]
+    pub listen: Option<String>,
+}
+
+/// `--listen ENDPOINT`: the endpoint world-sim listens on and the one the agents connect to.
+fn listen_endpoints(given: &str) -> Result<(String, String), Failure> {
+    let bad = |why: &str| Failure::Usage(format!("--listen {given}: {why}"));
+    let rest = given
+        .strip_prefix("tcp/")
+        .ok_or_else(|| bad("the launcher listens in plain TCP (tcp/HOST:PORT); --secure picks its own TLS port"))?;
+    let (host, port) = rest.rsplit_once(':').ok_or_else(|| bad("no port (tcp/HOST:PORT)"))?;
+    let port: u16 = port.parse().ok().filter(|&p| p > 0).ok_or_else(|| bad("the port must be 1 to 65535"))?;
+    if host.is_empty() {
+        return Err(bad("no host (tcp/HOST:PORT; tcp/0.0.0.0:PORT for every interface)"));
+    }
+    let reach = match host {
+        "0.0.0.0" => "127.0.0.1",
+        "[::]" => "[::1]",
+        h => h,
+    };
+    Ok((given.to_string(), format!("tcp/{reach}:{port}")))
 }
 
 /// The in-process run's watch: the progress bar, the recording, the view, the pace.
@@ -170,6 +194,9 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     {
         return Err(Failure::Usage(format!("--speed {x}: must be a positive factor")));
     }
+    if let Some(given) = &a.listen {
+        listen_endpoints(given)?;
+    }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
     let view = a.show.view.as_deref().map(resolve_view).transpose()?;
     if a.in_process {
@@ -268,8 +295,18 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     // world-sim and the agents would each refuse it; say so once, before starting any.
     app::cli::check_zenoh_runtime_env().map_err(Failure::Usage)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display())).map_err(Failure::Other)?;
-    let port = free_port().map_err(Failure::Other)?;
-    let endpoint = format!("{}/127.0.0.1:{port}", if a.secure { "tls" } else { "tcp" });
+    let (listen, endpoint, port) = match &a.listen {
+        Some(given) => {
+            let (listen, reach) = listen_endpoints(given)?;
+            let port = reach.rsplit(':').next().and_then(|p| p.parse().ok()).unwrap_or_default();
+            (listen, reach, port)
+        }
+        None => {
+            let port = free_port().map_err(Failure::Other)?;
+            let e = format!("{}/127.0.0.1:{port}", if a.secure { "tls" } else { "tcp" });
+            (e.clone(), e, port)
+        }
+    };
     let mission_id = format!("{}-{}-{}", stem(config), std::process::id(), port);
     let ids: Vec<u32> = app::cli::load_mission(config)?.uavs[..uavs].iter().map(|u| u.id).collect();
     // With --secure: one certificate per program and their Zenoh configs, in the run folder.
@@ -303,7 +340,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         "--out".into(),
         out.display().to_string(),
         "-l".into(),
-        endpoint.clone(),
+        listen.clone(),
         "--progress".into(),
     ];
     wargs.extend(zenoh_config("world-sim.json5"));
@@ -343,7 +380,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     if lines.recv_timeout(Duration::from_secs(15)).is_err() {
         stop_all(&mut world, &mut []);
         let log = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
-        return Err(Failure::Other(anyhow!("world-sim did not start listening on {endpoint}: {}", log.trim())));
+        return Err(Failure::Other(anyhow!("world-sim did not start listening on {listen}: {}", log.trim())));
     }
     let mut agents: Vec<(u32, Child)> = Vec::new();
     for id in &ids {

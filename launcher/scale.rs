@@ -116,6 +116,7 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
             comm: CommArgs::default(),
             threads: None,
             show: ShowArgs { view: None, no_record: true },
+            listen: None,
         };
         let flown = fly_processes(&path, n, &dir, &args)?;
         if flown.interrupted {

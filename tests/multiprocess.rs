@@ -377,3 +377,31 @@ fn a_city_and_a_maze_fly_the_same_as_processes_as_in_process() {
         assert_eq!(track(&mp), track(&ip), "{kind}: the same flight, step for step");
     }
 }
+
+#[test]
+fn the_launcher_listens_where_it_is_told_and_refuses_an_endpoint_it_cannot_serve() {
+    let dir = scratch("listen");
+    let cfg = short_config(&dir);
+    let (port, out) = (free_port(), dir.join("run"));
+    let every = format!("tcp/0.0.0.0:{port}");
+    let o = launcher(
+        &["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "-l", &every],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = std::fs::read_to_string(out.join("world-sim.log")).unwrap();
+    assert!(log.contains(&format!("listening on {every} (plain TCP)")), "{log}");
+    assert!(log.contains("plain TCP on every interface"), "and says what that means: {log}");
+    let agent = std::fs::read_to_string(out.join("agent-1.log")).unwrap();
+    assert!(agent.contains(&format!("connecting to tcp/127.0.0.1:{port}")), "{agent}");
+    for (bad, why) in
+        [("tls/127.0.0.1:7447", "plain TCP"), ("tcp/127.0.0.1", "no port"), ("tcp/127.0.0.1:0", "1 to 65535")]
+    {
+        let o = launcher(&["--uavs", "3", cfg.to_str().unwrap(), "-l", bad], Duration::from_secs(30));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains(&format!("--listen {bad}")) && err.contains(why), "{bad}: {err}");
+    }
+    let o = launcher(&["--uavs", "3", cfg.to_str().unwrap(), "--in-process", "-l", &every], Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(2), "nothing listens in process");
+}
