@@ -15,6 +15,25 @@ fn check(path: &str) -> (Option<i32>, String, String) {
     )
 }
 
+/// A reference config's text (`configs/NAME`).
+fn reference(name: &str) -> String {
+    std::fs::read_to_string(format!("{}/configs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+/// A folder of this test's own for the configs it writes.
+fn scratch(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("tauswarm-check-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `launcher check` on `text` written as `dir/name`.
+fn check_text(dir: &std::path::Path, name: &str, text: &str) -> (Option<i32>, String, String) {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    check(path.to_str().unwrap())
+}
+
 #[test]
 fn the_reference_configs_are_valid_and_summarized() {
     let (code, out, err) = check("configs/urban.toml");
@@ -37,12 +56,9 @@ fn the_reference_configs_are_valid_and_summarized() {
 
 #[test]
 fn a_broken_config_exits_2_with_file_line_field_and_reason() {
-    let dir = std::env::temp_dir().join(format!("tauswarm-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/urban.toml")).unwrap();
-    let bad = dir.join("bad.toml");
-    std::fs::write(&bad, text.replacen("start = [120.0, 190.0, -20.0]", "start = [270.0, 130.0, -20.0]", 1)).unwrap();
-    let (code, out, err) = check(bad.to_str().unwrap());
+    let dir = scratch("bad");
+    let text = reference("urban.toml").replacen("start = [120.0, 190.0, -20.0]", "start = [270.0, 130.0, -20.0]", 1);
+    let (code, out, err) = check_text(&dir, "bad.toml", &text);
     assert_eq!(code, Some(2));
     assert!(out.is_empty());
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
@@ -55,13 +71,10 @@ fn a_broken_config_exits_2_with_file_line_field_and_reason() {
 
 #[test]
 fn wind_and_intruders_are_summarized() {
-    let dir = std::env::temp_dir().join(format!("tauswarm-check-wind-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = dir.join("windy.toml");
-    let text = std::fs::read_to_string(format!("{}/configs/intruders.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    let dir = scratch("wind");
+    let text = reference("intruders.toml")
         + "\n[disturbance]\nwind_mean = [3.0, 1.0, 0.0]\ngust_std = 1.5\nmass_error = 0.1\n";
-    std::fs::write(&cfg, text).unwrap();
-    let (code, out, err) = check(cfg.to_str().unwrap());
+    let (code, out, err) = check_text(&dir, "windy.toml", &text);
     assert_eq!(code, Some(0), "{err}");
     for needle in
         ["disturbance: wind (3, 1, 0) m/s with 1.5 m/s gusts", "off by 0.1", "intruder courier", "intruder express"]
@@ -75,10 +88,8 @@ fn wind_and_intruders_are_summarized() {
 
 #[test]
 fn sensing_only_faster_than_the_sensor_sees_to_stop_is_warned() {
-    let dir = std::env::temp_dir().join(format!("tauswarm-check-stop-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/urban.toml")).unwrap();
-    let fast = text.replacen("v_max = 6.0 ", "v_max = 12.0 ", 1);
+    let dir = scratch("stop");
+    let fast = reference("urban.toml").replacen("v_max = 6.0 ", "v_max = 12.0 ", 1);
     let blind = if fast.contains("\n[planner]\n") {
         fast.replacen("\n[planner]\n", "\n[planner]\nuse_map = false\n", 1)
     } else {
@@ -86,9 +97,7 @@ fn sensing_only_faster_than_the_sensor_sees_to_stop_is_warned() {
     };
     let warned = "warning: sensing only, and at v_max the UAV needs";
     for (name, text, warns) in [("map.toml", fast.clone(), false), ("blind.toml", blind, true)] {
-        let path = dir.join(name);
-        std::fs::write(&path, text).unwrap();
-        let (code, out, err) = check(path.to_str().unwrap());
+        let (code, out, err) = check_text(&dir, name, &text);
         assert_eq!(code, Some(0), "{err}");
         assert_eq!(out.contains(warned), warns, "{name}:\n{out}");
     }
@@ -97,12 +106,9 @@ fn sensing_only_faster_than_the_sensor_sees_to_stop_is_warned() {
 
 #[test]
 fn a_narrow_sensor_is_summarized_and_warned_about_with_intruders() {
-    let dir = std::env::temp_dir().join(format!("tauswarm-check-fov-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/intruders.toml")).unwrap();
-    let path = dir.join("narrow.toml");
-    std::fs::write(&path, format!("{text}\n[sensor]\nfov_deg = 90.0\nmiss = 0.1\n")).unwrap();
-    let (code, out, err) = check(path.to_str().unwrap());
+    let dir = scratch("fov");
+    let text = format!("{}\n[sensor]\nfov_deg = 90.0\nmiss = 0.1\n", reference("intruders.toml"));
+    let (code, out, err) = check_text(&dir, "narrow.toml", &text);
     assert_eq!(code, Some(0), "{err}");
     assert!(out.contains("sensor: 36 rays, field of view 90°"), "{out}");
     assert!(out.contains("10 % of returns missed"), "{out}");
