@@ -207,6 +207,7 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
     say!(o, "UAVs ({}):", m.uavs.len());
     let settings = brain::setup::settings(&m, None);
     let mut warnings = Vec::new();
+    let mut legs_round_buildings = 0;
     for (ui, u) in m.uavs.iter().enumerate() {
         say!(o, "  U{} starts at {}", u.id, v3(u.start));
         let legs = m.legs(ui);
@@ -233,6 +234,7 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
                 // Round the buildings: the config is checked against the point mass along the
                 // route; the planner's chain through its corners needs more, worth knowing first.
                 let chain = m.chain_time(route, leg.start.v, leg.goal.v);
+                legs_round_buildings += 1;
                 say!(
                     o,
                     "        leg {} s from t = {} s; route {} m round the buildings ({} corners; the straight line \
@@ -282,6 +284,15 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
                 }
             }
         }
+    }
+    let blind_routes = if c.planner.use_map { 0 } else { legs_round_buildings };
+    if blind_routes > 0 {
+        warnings.push(format!(
+            "warning: sensing only: {blind_routes} leg(s) above go round buildings the UAVs do not know; each finds its \
+             detour only as the walls come into view (r_view = {} m), so a deadline checked along the shortest route \
+             may be missed (flown late, reported in missed_arrivals); leave such legs room, or plan with the map",
+            fmt(p.r_view)
+        ));
     }
     for w in &warnings {
         say!(o, "{w}");

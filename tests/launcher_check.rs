@@ -100,6 +100,9 @@ fn sensing_only_faster_than_the_sensor_sees_to_stop_is_warned() {
         let (code, out, err) = check_text(&dir, name, &text);
         assert_eq!(code, Some(0), "{err}");
         assert_eq!(out.contains(warned), warns, "{name}:\n{out}");
+        // Urban's three legs round a building are named as a risk only to a UAV without the map.
+        let late = "warning: sensing only: 3 leg(s) above go round buildings the UAVs do not know";
+        assert_eq!(out.contains(late), warns, "{name}:\n{out}");
     }
     std::fs::remove_dir_all(&dir).ok();
 }
