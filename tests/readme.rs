@@ -134,3 +134,14 @@ fn the_readme_quotes_the_reference_missions_as_they_fly() {
         ],
     );
 }
+
+#[test]
+fn the_readme_names_the_contracts_the_programs_speak() {
+    check(
+        &readme(),
+        &[
+            format!("| `schema_version` | {}; changes whenever", results::SCHEMA_VERSION),
+            format!("(protocol {}, results schema {})", proto::PROTOCOL_VERSION, results::SCHEMA_VERSION),
+        ],
+    );
+}
