@@ -7,6 +7,11 @@
 //! (`plan/<x>/<y>/<z>/<uav>`): the agent puts its own on its cell's key and subscribes to the
 //! columns of cells a sender within range can be in, so what it receives grows with its
 //! neighbours; one its subscriptions did not bring, it fetches from world-sim.
+//!
+//! With `--vehicle mavlink:ADDRESS` it flies an autopilot instead, on its own clock and radio
+//! (`free.rs`).
+
+mod free;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -51,6 +56,14 @@ struct Args {
     planning: Planning,
     #[command(flatten)]
     timeouts: Timeouts,
+    /// What it flies: `sim` (world-sim's simulated vehicle; world-sim is also its sensors and its
+    /// radio) or `mavlink:ADDRESS`, an autopilot over MAVLink (PX4 offboard: udpin:0.0.0.0:14540,
+    /// udpout:HOST:PORT, tcpout:HOST:PORT, serial:/dev/ttyACM0:921600), the radio then being
+    /// Zenoh between the agents, with no world-sim in the loop.
+    #[arg(long, default_value = "sim", value_parser = free::VehicleArg::parse)]
+    vehicle: free::VehicleArg,
+    #[command(flatten)]
+    mavlink: free::MavlinkArgs,
     /// Subscribe to no cell key: take what world-sim carries (`world-sim --plans-in-sense`) and
     /// fetch the rest from it (a check of the fetch path: the flight is the same).
     #[arg(long)]
@@ -97,6 +110,8 @@ enum Event {
     Said(String, Vec<u8>),
     Control(Vec<u8>),
     WorldAlive(bool),
+    /// A UAV's agent token appeared (true) or vanished (false) (flying without world-sim).
+    UavAlive(Option<u32>, bool),
     Interrupted,
 }
 
@@ -128,11 +143,70 @@ async fn run(args: Args) -> Result<ExitCode> {
         Ok(k) => k,
         Err(code) => return Ok(code),
     };
+    if let (free::VehicleArg::Sim, Some(flag)) = (&args.vehicle, args.mavlink.given()) {
+        error!("{flag} is for a vehicle over MAVLink: give --vehicle mavlink:ADDRESS as well");
+        return Ok(ExitCode::from(cli::USAGE));
+    }
+    if let free::VehicleArg::Mavlink(address) = &args.vehicle {
+        if args.mavlink.epoch.is_none_or(|e| !e.is_finite()) {
+            error!(
+                "--vehicle mavlink:{address} needs --epoch UNIX_S: mission time 0, the same for every program of the mission"
+            );
+            return Ok(ExitCode::from(cli::USAGE));
+        }
+        if !mission.config.planner.use_map {
+            error!(
+                "{}: [planner] use_map = false needs a sensor, and an agent flying over MAVLink reads none yet: fly it with the map",
+                args.config.display()
+            );
+            return Ok(ExitCode::from(cli::USAGE));
+        }
+        if args.no_subscribe {
+            error!("--no-subscribe takes plans from world-sim, which is not the radio with --vehicle mavlink");
+            return Ok(ExitCode::from(cli::USAGE));
+        }
+    }
     let p = args.planning;
     let brain = Brain::new(p.planner(), &mission, index, p.solver(), p.seed.unwrap_or(mission.config.mission.seed));
     // World-sim may still be starting its router: retry for as long as we would wait for it anyway.
     let digest = p.digest(&args.config, &mission.config);
     let link = args.zenoh.link(net::Mode::Client)?;
+    if let free::VehicleArg::Mavlink(address) = &args.vehicle {
+        info!(
+            "UAV {id} of mission {} ({}, digest {}), mission id {}; {link}",
+            mission.config.mission.name,
+            args.config.display(),
+            digest.hex(),
+            args.mission_id
+        );
+        let session = args.zenoh.open(net::Mode::Client).await?;
+        if net::is_alive(&session, &keys.alive(id), LIVELINESS_WAIT).await? {
+            error!(
+                "--id {id}: UAV {id} already has a live agent on mission id {}; refusing to fly it twice",
+                args.mission_id
+            );
+            let _ = session.close().await;
+            return Ok(ExitCode::from(cli::USAGE));
+        }
+        let (net, rx) = Net::open(session, &keys, id).await?;
+        let range = mission.config.comm.range_or(mission.config.params.r_comm);
+        let margin = (0.25 * range).max(2.0 * mission.config.params.v_max / mission.config.physics.sense_rate);
+        let mut cells = Cells::new(range, margin, true);
+        cells.follow(&net, &keys, mission.uavs[index].start.to_array()).await?;
+        let f = free::Free {
+            id,
+            index,
+            brain,
+            digest,
+            mission_id: args.mission_id.clone(),
+            keys,
+            address: address.clone(),
+            settings: args.mavlink.clone(),
+            config_path: args.config.clone(),
+            mission,
+        };
+        return free::fly(f, net, rx, cells, link.mode == net::Mode::Client).await;
+    }
     info!(
         "UAV {id} of mission {} ({}, digest {}), mission id {}; {link}; then waiting for world-sim to start",
         mission.config.mission.name,
@@ -441,6 +515,7 @@ impl Agent {
                 }
                 Ok(Some(Event::WorldAlive(false))) => return Ok(End::WorldGone { started }),
                 Ok(Some(Event::Interrupted)) => return Ok(End::Interrupted),
+                Ok(Some(Event::UavAlive(..))) => {}
                 Ok(None) => bail!("the event channel closed"),
                 Err(_) => {}
             }

@@ -386,6 +386,8 @@ fn fly_planners(
                 threads: None,
                 show: ShowArgs::default(),
                 listen: None,
+                vehicles: crate::mission::VehiclesArg::Sim,
+                mavlink_port: None,
             };
             let flown = fly_processes(&a.config, uavs, &dir, &args)?;
             if flown.interrupted {

@@ -62,6 +62,87 @@ pub struct MissionArgs {
     /// 127.0.0.1. The agents connect to it (to 127.0.0.1 for an every-interface address).
     #[arg(short = 'l', long = "listen", value_name = "ENDPOINT", conflicts_with_all = ["in_process", "secure"])]
     pub listen: Option<String>,
+    /// Who flies the vehicles: `sim` (world-sim flies them on the agents' plans and is their
+    /// radio) or `mavlink` (world-sim simulates PX4-like autopilots that the agents fly over
+    /// MAVLink, as they would real ones; the agents hear each other over Zenoh through a router
+    /// the launcher runs; real time from a common epoch).
+    #[arg(long, value_enum, default_value_t = VehiclesArg::Sim, conflicts_with_all = ["in_process", "plans_in_sense", "speed"])]
+    pub vehicles: VehiclesArg,
+    /// With --vehicles mavlink: the first UAV's MAVLink UDP port, the others' following it
+    /// (PX4 SITL uses 14540 + i); default free ports.
+    #[arg(long, value_name = "PORT", requires = "vehicles")]
+    pub mavlink_port: Option<u16>,
+}
+
+/// Who flies the vehicles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum VehiclesArg {
+    Sim,
+    Mavlink,
+}
+
+/// How long before mission time 0 the programs of a `--vehicles mavlink` run are started, s:
+/// time to open their links, stream setpoints for a second, switch to OFFBOARD and arm.
+fn mavlink_lead(uavs: usize) -> f64 {
+    3.0 + 0.1 * uavs as f64
+}
+
+/// A run flown over MAVLink: the links as the simulated autopilots saw them (the planners report
+/// to no world-sim: their figures are in the agents' logs).
+fn mavlink_lines(o: &mut String, m: &Metrics) {
+    use std::fmt::Write as _;
+    let l = &m.links;
+    let lowest = l.iter().map(|x| x.rate_hz).fold(f64::INFINITY, f64::min);
+    let fold = |f: fn(&results::LinkStats) -> f64| l.iter().map(f).fold(0.0, f64::max);
+    let _ = writeln!(
+        o,
+        "{:<22} setpoints {lowest:.1} Hz per UAV at least; gaps median {:.1} ms, p99 {:.1} ms, max {:.1} ms (the worst UAV's)",
+        "MAVLink links",
+        fold(|x| x.gap_median_ms),
+        fold(|x| x.gap_p99_ms),
+        fold(|x| x.gap_max_ms)
+    );
+    let never: Vec<String> = l.iter().filter(|x| x.offboard_at_s.is_none()).map(|x| format!("U{}", x.uav)).collect();
+    let latest = l.iter().filter_map(|x| x.offboard_at_s).fold(f64::NEG_INFINITY, f64::max);
+    let lost: u32 = l.iter().map(|x| x.offboard_lost).sum();
+    let _ = writeln!(
+        o,
+        "{:<22} {}; offboard stream lost {lost} time(s)",
+        "OFFBOARD",
+        if never.is_empty() {
+            format!("every UAV in OFFBOARD and armed by t = {latest:.1} s")
+        } else {
+            format!("never in OFFBOARD: {}", never.join(", "))
+        }
+    );
+    let _ = writeln!(o, "{:<22} in each agent's log (agent-N.log): they report to no world-sim", "planners");
+}
+
+/// `n` consecutive UDP ports free on 127.0.0.1, from `first` if given.
+fn udp_ports(first: Option<u16>, n: usize) -> anyhow::Result<u16> {
+    let free = |base: u16| -> bool {
+        (0..n).all(|i| {
+            u16::try_from(usize::from(base) + i).is_ok_and(|p| std::net::UdpSocket::bind(("127.0.0.1", p)).is_ok())
+        })
+    };
+    if let Some(base) = first {
+        return if free(base) {
+            Ok(base)
+        } else {
+            Err(anyhow!(
+                "--mavlink-port {base}: UDP ports {base} to {} are not all free on 127.0.0.1",
+                usize::from(base) + n - 1
+            ))
+        };
+    }
+    // From a free port the system picked: usually its neighbours are free too.
+    for _ in 0..50 {
+        let base = std::net::UdpSocket::bind("127.0.0.1:0")?.local_addr()?.port();
+        if usize::from(base) + n < 65536 && free(base) {
+            return Ok(base);
+        }
+    }
+    Err(anyhow!("no {n} consecutive free UDP ports on 127.0.0.1"))
 }
 
 /// `--listen ENDPOINT`: the endpoint world-sim listens on and the one the agents connect to.
@@ -324,6 +405,36 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     let zenoh_config = |name: &str| -> Vec<String> {
         certs.as_ref().map_or(Vec::new(), |d| vec!["-c".into(), d.join(name).display().to_string()])
     };
+    let mavlink = a.vehicles == VehiclesArg::Mavlink;
+    // With --vehicles mavlink world-sim is no router: the launcher runs one for the agents, as
+    // zenohd would on a real network, and mission time 0 is a wall-clock epoch given to all.
+    let mut mavlink_args: Option<(u16, f64)> = None;
+    let _router = if mavlink {
+        if !a.comm.to_args().is_empty() {
+            return Err(Failure::Usage(
+                "--loss, --delay, --jitter and --burst model world-sim's radio; with --vehicles mavlink the agents' radio is the network itself"
+                    .into(),
+            ));
+        }
+        let base = udp_ports(a.mavlink_port, uavs).map_err(Failure::Other)?;
+        let epoch = app::clock::unix_now() + mavlink_lead(uavs);
+        mavlink_args = Some((base, epoch));
+        let z = app::net::ZenohArgs {
+            mode: Some(app::net::Mode::Router),
+            connect: Vec::new(),
+            listen: vec![listen.clone()],
+            no_multicast_scouting: true,
+            zenoh_config: certs.as_ref().map(|d| d.join("world-sim.json5")),
+        };
+        let config = z.config(app::net::Mode::Router).map_err(Failure::Other)?;
+        use zenoh::Wait as _;
+        let session = zenoh::open(config)
+            .wait()
+            .map_err(|e| Failure::Other(anyhow!("opening the agents' Zenoh router on {listen}: {e}")))?;
+        Some(session)
+    } else {
+        None
+    };
     let world_bin = sibling("world-sim").map_err(Failure::Other)?;
     let agent_bin = sibling("agent").map_err(Failure::Other)?;
     let log = |name: &str| -> anyhow::Result<Stdio> {
@@ -339,11 +450,17 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         uavs.to_string(),
         "--out".into(),
         out.display().to_string(),
-        "-l".into(),
-        listen.clone(),
         "--progress".into(),
     ];
-    wargs.extend(zenoh_config("world-sim.json5"));
+    match mavlink_args {
+        Some((base, epoch)) => {
+            wargs.extend(["--mavlink".into(), base.to_string(), "--epoch".into(), format!("{epoch:.6}")])
+        }
+        None => {
+            wargs.extend(["-l".into(), listen.clone()]);
+            wargs.extend(zenoh_config("world-sim.json5"));
+        }
+    }
     wargs.extend(a.comm.to_args());
     if a.plans_in_sense {
         wargs.push("--plans-in-sense".into());
@@ -387,6 +504,15 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         let mut args: Vec<String> =
             vec!["--id".into(), id.to_string(), config.display().to_string(), "-e".into(), endpoint.clone()];
         args.extend(common.iter().cloned());
+        if let Some((base, epoch)) = mavlink_args {
+            let i = ids.iter().position(|x| x == id).unwrap_or(0);
+            args.extend([
+                "--vehicle".into(),
+                format!("mavlink:udpin:127.0.0.1:{}", usize::from(base) + i),
+                "--epoch".into(),
+                format!("{epoch:.6}"),
+            ]);
+        }
         if a.plans_in_sense {
             args.push("--no-subscribe".into());
         }
@@ -483,6 +609,15 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         )));
     }
     let mut metrics = store::read_metrics(&metrics_path)?;
+    if mavlink {
+        // world-sim never heard from the agents: the launcher knows their processes.
+        metrics.agents = agents
+            .iter()
+            .map(|(uav, c)| results::AgentEntry { uav: *uav, pid: c.id(), peak_rss_mb: None, keys: Default::default() })
+            .collect();
+        metrics.setup.transport = if a.secure { results::Transport::Tls } else { results::Transport::Tcp };
+        store::write_metrics(&metrics_path, &metrics)?;
+    }
     if !peaks.is_empty() {
         for a in &mut metrics.agents {
             a.peak_rss_mb = peaks.get(&a.uav).copied();
@@ -665,56 +800,66 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
             fm.mean_normalized_error
         );
     }
-    say!(o, "{:<22} {:.1} per UAV; unresolved conflicts {}", "replans", m.replans_per_uav_mean, m.unresolved_conflicts);
-    const SHOWN: usize = 5;
-    for u in m.unresolved.iter().take(SHOWN) {
-        let with = match u.with {
-            Party::Neighbour(id) => format!("U{id}"),
-            Party::Obstacle => "an obstacle".to_string(),
-            Party::Body => "a sensed body".to_string(),
-        };
+    if m.setup.vehicles == results::Vehicles::Mavlink {
+        mavlink_lines(&mut o, m);
+    } else {
         say!(
             o,
-            "  t = {:.1} s: U{} with {with}, {:.3} m predicted at t = {:.1} s",
-            u.t_s,
-            u.uav,
-            u.distance_m,
-            u.predicted_at_s
+            "{:<22} {:.1} per UAV; unresolved conflicts {}",
+            "replans",
+            m.replans_per_uav_mean,
+            m.unresolved_conflicts
+        );
+        const SHOWN: usize = 5;
+        for u in m.unresolved.iter().take(SHOWN) {
+            let with = match u.with {
+                Party::Neighbour(id) => format!("U{id}"),
+                Party::Obstacle => "an obstacle".to_string(),
+                Party::Body => "a sensed body".to_string(),
+            };
+            say!(
+                o,
+                "  t = {:.1} s: U{} with {with}, {:.3} m predicted at t = {:.1} s",
+                u.t_s,
+                u.uav,
+                u.distance_m,
+                u.predicted_at_s
+            );
+        }
+        if m.unresolved.len() > SHOWN {
+            say!(o, "  ... {} more in metrics.json", m.unresolved.len() - SHOWN);
+        }
+        let ls = &m.local_solve_ms;
+        say!(
+            o,
+            "{:<22} median {:.3} ms, p99 {:.3} ms, max {:.3} ms ({} solves)",
+            "local problem",
+            ls.median,
+            ls.p99,
+            ls.max,
+            ls.count
+        );
+        let cpu = &m.planner_cpu;
+        say!(
+            o,
+            "{:<22} {:.3} ms per UAV-second, tick median {:.3} ms, p99 {:.3} ms ({:.1} ms in all, CPU)",
+            "planner, every tick",
+            cpu.ms_per_sim_s,
+            cpu.tick_ms.median,
+            cpu.tick_ms.p99,
+            cpu.total_ms
+        );
+        let msg = &m.messages;
+        say!(
+            o,
+            "{:<22} sent {}, received {}, out of range {}, malformed {}",
+            "messages",
+            msg.sent,
+            msg.received,
+            msg.out_of_range,
+            msg.malformed
         );
     }
-    if m.unresolved.len() > SHOWN {
-        say!(o, "  ... {} more in metrics.json", m.unresolved.len() - SHOWN);
-    }
-    let ls = &m.local_solve_ms;
-    say!(
-        o,
-        "{:<22} median {:.3} ms, p99 {:.3} ms, max {:.3} ms ({} solves)",
-        "local problem",
-        ls.median,
-        ls.p99,
-        ls.max,
-        ls.count
-    );
-    let cpu = &m.planner_cpu;
-    say!(
-        o,
-        "{:<22} {:.3} ms per UAV-second, tick median {:.3} ms, p99 {:.3} ms ({:.1} ms in all, CPU)",
-        "planner, every tick",
-        cpu.ms_per_sim_s,
-        cpu.tick_ms.median,
-        cpu.tick_ms.p99,
-        cpu.total_ms
-    );
-    let msg = &m.messages;
-    say!(
-        o,
-        "{:<22} sent {}, received {}, out of range {}, malformed {}",
-        "messages",
-        msg.sent,
-        msg.received,
-        msg.out_of_range,
-        msg.malformed
-    );
     if let Some(s) = m.startup_s {
         say!(o, "{:<22} every agent ready {s:.2} s after world-sim started", "startup");
     }

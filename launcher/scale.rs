@@ -117,6 +117,8 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
             threads: None,
             show: ShowArgs { view: None, no_record: true },
             listen: None,
+            vehicles: crate::mission::VehiclesArg::Sim,
+            mavlink_port: None,
         };
         let flown = fly_processes(&path, n, &dir, &args)?;
         if flown.interrupted {

@@ -1,4 +1,7 @@
 //! `world-sim`: owns simulated time and the world; talks to the agents over Zenoh, in lockstep or real time.
+//! With `--mavlink PORT` it only simulates the vehicles, as PX4-like autopilots (`mavlink.rs`).
+
+mod mavlink;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
@@ -85,6 +88,18 @@ struct Args {
     /// soon as the router listens: a launcher starts the agents on it.
     #[arg(long)]
     progress: bool,
+    /// Simulate the vehicles only: each UAV is a PX4-like autopilot on its own UDP link,
+    /// sending to its agent on PORT + i (PX4 SITL's offboard link sends to 14540 + i), in real
+    /// time from --epoch. The agents are their own radio; no Zenoh here.
+    #[arg(long, value_name = "PORT")]
+    mavlink: Option<u16>,
+    /// The host the agents' MAVLink ports are on (with --mavlink).
+    #[arg(long, value_name = "HOST", default_value = "127.0.0.1")]
+    mavlink_host: String,
+    /// Mission time 0 on this machine's clock, Unix seconds (with --mavlink; the agents are given
+    /// the same).
+    #[arg(long, value_name = "UNIX_S")]
+    epoch: Option<f64>,
     #[command(flatten)]
     zenoh: net::ZenohArgs,
     #[command(flatten)]
@@ -180,6 +195,29 @@ async fn run(args: Args) -> Result<ExitCode> {
     if show.active() {
         ls.watch();
         show.map(&ls.scene_map())?;
+    }
+    if let Some(port) = args.mavlink {
+        let Some(epoch) = args.epoch.filter(|e| e.is_finite()) else {
+            error!("--mavlink {port} needs --epoch UNIX_S: mission time 0, the same the agents are given");
+            discard(show, &args.out);
+            return Ok(ExitCode::from(cli::USAGE));
+        };
+        if args.speed != 1.0 || args.plans_in_sense {
+            error!(
+                "--mavlink flies in real time with the agents as the radio: --speed and --plans-in-sense do not apply"
+            );
+            discard(show, &args.out);
+            return Ok(ExitCode::from(cli::USAGE));
+        }
+        let links = mavlink::Links { host: args.mavlink_host.clone(), port, epoch };
+        let ok = tokio::task::block_in_place(|| mavlink::run(ls, &mut show, &links, &args.out, args.progress))?;
+        tokio::task::block_in_place(|| show.finish()).context("finishing the recording")?;
+        return Ok(mavlink::exit(ok));
+    }
+    if args.epoch.is_some() {
+        error!("--epoch is for --mavlink (a lockstep or real-time world-sim keeps its own time)");
+        discard(show, &args.out);
+        return Ok(ExitCode::from(cli::USAGE));
     }
     let ids: Vec<u32> = ls.world().mission().uavs[..args.uavs].iter().map(|u| u.id).collect();
     let link = args.zenoh.link(net::Mode::Router)?;

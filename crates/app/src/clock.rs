@@ -32,6 +32,11 @@ impl Clock for WallClock {
     }
 }
 
+/// Seconds since the Unix epoch on this machine's clock (a mission epoch is given on it).
+pub fn unix_now() -> f64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
 /// The first sequence number of a sender's messages (`proto::Stamp`): microseconds since the
 /// Unix epoch, so that a restarted program numbers above what it sent before (unless the clock
 /// was set back by more than the run lasted).

@@ -314,6 +314,9 @@ pub enum Channel {
     Control,
     /// `plan/<x>/<y>/<z>/<uav>`: one UAV to those subscribed to its cell.
     Plan,
+    /// The same keys heard directly, with no world-sim naming what was heard (agents flying
+    /// vehicles over MAVLink): a sender's plans and its `Ready` before the start, in its order.
+    Radio,
 }
 
 impl Channel {
@@ -321,7 +324,7 @@ impl Channel {
     fn owner(self, key_uav: Option<u32>) -> Option<Sender> {
         match self {
             Channel::Sense | Channel::Control => Some(Sender::World),
-            Channel::Done | Channel::Plan => key_uav.map(Sender::Uav),
+            Channel::Done | Channel::Plan | Channel::Radio => key_uav.map(Sender::Uav),
         }
     }
 
@@ -333,7 +336,10 @@ impl Channel {
             (Channel::Done, Body::Ready(r)) => Some(Some(r.id)),
             (Channel::Done, Body::Fetch(f)) => Some(Some(f.id)),
             // Nobody says another is gone: that is the network's liveliness, through world-sim.
-            (Channel::Plan, Body::Say(b @ (Broadcast::Plan(_) | Broadcast::Prediction(_)))) => Some(Some(b.sender())),
+            (Channel::Plan | Channel::Radio, Body::Say(b @ (Broadcast::Plan(_) | Broadcast::Prediction(_)))) => {
+                Some(Some(b.sender()))
+            }
+            (Channel::Radio, Body::Ready(r)) => Some(Some(r.id)),
             _ => None,
         }
     }

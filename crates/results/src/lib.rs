@@ -12,8 +12,8 @@ mod track;
 pub use brain::Messages;
 pub use metrics::{
     ARRIVAL_TOLERANCE_M, ARRIVAL_TOLERANCE_MPS, AgentEntry, AgentMemory, ArrivalMetric, BuildingAt, CellKeys,
-    ClockMode, Collisions, Cost, FailedAgent, FormationMetric, Infeasible, IntruderAt, LegCost, LocalSolve, Metrics,
-    MissReason, MissedArrival, Optimizer, PairAt, PlannerCpu, RadioCounts, RunMode, RunSetup, SCHEMA_VERSION,
-    SolveTimes, Transport, UavAt, UavCpu, UavMetric, UnresolvedConflict,
+    ClockMode, Collisions, Cost, FailedAgent, FormationMetric, Infeasible, IntruderAt, LegCost, LinkStats, LocalSolve,
+    Metrics, MissReason, MissedArrival, Optimizer, PairAt, PlannerCpu, RadioCounts, RunMode, RunSetup, SCHEMA_VERSION,
+    SolveTimes, Transport, UavAt, UavCpu, UavMetric, UnresolvedConflict, Vehicles,
 };
 pub use track::{Progress, Sample, TrackPoint};

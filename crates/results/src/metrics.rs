@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 15;
+pub const SCHEMA_VERSION: u32 = 16;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -48,14 +48,29 @@ pub enum Transport {
     Tls,
 }
 
+/// Who flew the vehicles, and so who was the radio.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Vehicles {
+    /// The world flew each vehicle on its planner's outcome and carried the broadcasts (its radio
+    /// model on the true positions).
+    #[default]
+    Simulated,
+    /// Each agent flew its vehicle through PX4 offboard setpoints over MAVLink, and the agents
+    /// heard each other over Zenoh alone (world-sim only simulated the vehicles).
+    Mavlink,
+}
+
 /// How a run was flown, beyond the mission and the planner: the clock, the transport, the
-/// radio's channel model (the config's `[comm]` with the command line's overrides).
+/// radio's channel model (the config's `[comm]` with the command line's overrides), the vehicles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSetup {
     pub clock: ClockMode,
     pub transport: Transport,
     pub radio: scenario::Comm,
+    #[serde(default)]
+    pub vehicles: Vehicles,
 }
 
 impl fmt::Display for RunSetup {
@@ -70,6 +85,9 @@ impl fmt::Display for RunSetup {
             Transport::Tls => ", over Zenoh in mutual TLS",
         })?;
         let r = &self.radio;
+        if self.vehicles == Vehicles::Mavlink {
+            return f.write_str("; vehicles flown over MAVLink, the agents' radio over Zenoh");
+        }
         if r.loss == 0.0 && r.delay == 0.0 && r.jitter == 0.0 {
             f.write_str("; radio lossless and instant")?;
         } else {
@@ -527,6 +545,28 @@ pub struct Metrics {
     pub per_uav: Vec<UavMetric>,
     /// The agent processes (empty in process).
     pub agents: Vec<AgentEntry>,
+    /// Each vehicle's MAVLink link, as the simulated vehicle saw it (empty unless flown over MAVLink).
+    #[serde(default)]
+    pub links: Vec<LinkStats>,
+}
+
+/// One vehicle's offboard link over a run flown over MAVLink, as its simulated autopilot saw it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkStats {
+    pub uav: u32,
+    /// Offboard setpoints received over the mission (from t = 0 on).
+    pub setpoints: u64,
+    /// Their rate, per second of mission.
+    pub rate_hz: f64,
+    /// The gaps between two setpoints: median, 99th percentile, largest, ms.
+    pub gap_median_ms: f64,
+    pub gap_p99_ms: f64,
+    pub gap_max_ms: f64,
+    /// When the vehicle went into OFFBOARD and armed, mission time, s (None: it never did).
+    pub offboard_at_s: Option<f64>,
+    /// How many times the offboard stream stopped for `COM_OF_LOSS_T` and the vehicle held.
+    pub offboard_lost: u32,
 }
 
 /// The agents' peak resident memory over a run, MB.

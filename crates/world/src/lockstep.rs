@@ -51,6 +51,8 @@ pub struct Lockstep {
     roster_changes: u64,
     /// What a viewer needs since its last frame, once someone watches.
     scene: Option<SceneLog>,
+    /// The physics step last recorded by `run_to`.
+    sampled: Option<u64>,
 }
 
 impl Lockstep {
@@ -77,6 +79,7 @@ impl Lockstep {
             listeners: None,
             roster_changes: 0,
             scene: None,
+            sampled: None,
         })
     }
 
@@ -320,7 +323,38 @@ impl Lockstep {
         next <= self.end_step
     }
 
-    /// The run's results, as flown in `mode`.
+    /// Vehicle `i` follows `reference`, given at simulated time `at`, until told otherwise (a
+    /// vehicle flown from outside: `world-sim --mavlink`).
+    pub fn steer(&mut self, i: usize, reference: Reference, at: f64) {
+        self.world.follow(i, reference, at);
+    }
+
+    /// Runs the physics to step `to` (the mission's end at most) with no sensing in between, for
+    /// vehicles flown from outside; every sensing instant passed is recorded as `advance` records
+    /// it. False once the mission's end is reached.
+    pub fn run_to(&mut self, to: u64) -> bool {
+        let to = to.min(self.end_step);
+        loop {
+            let now = self.world.steps();
+            if (now.is_multiple_of(self.sense_every) || now == self.end_step) && self.sampled != Some(now) {
+                self.recorder.sample(&self.world, self.sense_every as f64 * self.world.dt());
+                self.sampled = Some(now);
+            }
+            if now >= to {
+                break;
+            }
+            let next = (now / self.sense_every + 1) * self.sense_every;
+            let flown = self.world.fly(next.min(to) - now);
+            self.recorder.after_steps(self.world.mission(), &flown, self.world.dt());
+        }
+        self.world.steps() < self.end_step
+    }
+
+    /// The physics step of simulated time `t` (rounded down).
+    pub fn step_of(&self, t: f64) -> u64 {
+        (t.max(0.0) / self.world.dt()).floor() as u64
+    }
+
     /// The metrics of the run so far, as `finish` would give them now (world-sim writes them
     /// every few simulated seconds, so that a crash loses little).
     pub fn metrics_so_far(&self, mode: RunMode, wall_time_s: f64) -> results::Metrics {

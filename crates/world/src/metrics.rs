@@ -258,6 +258,7 @@ pub(crate) fn build(
                 RunMode::MultiProcess => Transport::Tcp,
             },
             radio: m.config.comm,
+            vehicles: results::Vehicles::Simulated,
         },
         seed,
         sim_time_s: world.time(),
@@ -322,5 +323,6 @@ pub(crate) fn build(
             })
             .collect(),
         agents: Vec::new(),
+        links: Vec::new(),
     }
 }

@@ -67,10 +67,21 @@ impl Flown {
     }
 }
 
+/// A reference given from outside the plans (a failsafe's hover, or an autopilot's setpoint),
+/// extrapolated from `at` with its own velocity and acceleration (none for a hover).
+#[derive(Debug, Clone, Copy)]
+struct Held {
+    reference: Reference,
+    at: f64,
+}
+
+/// The longest a setpoint is extrapolated, s: beyond it the vehicle holds its last extrapolation.
+const EXTRAPOLATE_MAX: f64 = 0.5;
+
 /// What one vehicle follows, in the order that decides it.
 #[derive(Debug, Clone, Copy)]
 struct Guide<'a> {
-    held: Option<Reference>,
+    held: Option<Held>,
     dmpc: Option<&'a DmpcTrack>,
     plan: Option<&'a Plan>,
     start: DVec3,
@@ -78,7 +89,7 @@ struct Guide<'a> {
 
 impl<'a> Guide<'a> {
     fn of(
-        held: &[Option<Reference>],
+        held: &[Option<Held>],
         dmpc: &'a [Option<DmpcTrack>],
         plans: &'a [Option<Plan>],
         mission: &Mission,
@@ -88,8 +99,9 @@ impl<'a> Guide<'a> {
     }
 
     fn at(&self, t: f64) -> Reference {
-        if let Some(r) = self.held {
-            return r;
+        if let Some(Held { reference: r, at }) = self.held {
+            let dt = (t - at).clamp(0.0, EXTRAPOLATE_MAX);
+            return Reference { p: r.p + r.v * dt + 0.5 * r.a * dt * dt, v: r.v + r.a * dt, ..r };
         }
         if let Some(track) = self.dmpc {
             let (p, v, a) = track.state(t);
@@ -114,7 +126,7 @@ pub struct World {
     /// What a DMPC agent asked to fly (the baseline), which takes precedence over a plan.
     dmpc: Vec<Option<DmpcTrack>>,
     /// A fixed reference that overrides the plan (the failsafe of a vehicle whose agent is gone).
-    held: Vec<Option<Reference>>,
+    held: Vec<Option<Held>>,
     weather: Weather,
     seed: u64,
     step: u64,
@@ -211,7 +223,13 @@ impl World {
 
     /// From now on vehicle `i` holds `reference`, whatever its plan says.
     pub fn hold(&mut self, i: usize, reference: Reference) {
-        self.held[i] = Some(reference);
+        self.held[i] = Some(Held { reference, at: self.time() });
+    }
+
+    /// From now on vehicle `i` follows `reference` as given at simulated time `at`, carried on
+    /// with its velocity and acceleration (an autopilot's setpoint between two of them).
+    pub fn follow(&mut self, i: usize, reference: Reference, at: f64) {
+        self.held[i] = Some(Held { reference, at });
     }
 
     /// Vehicle `i` no longer holds: it follows what it is given next (a rejoined agent's plan).

@@ -1,0 +1,267 @@
+//! Agents flying vehicles over MAVLink, with no world-sim in their loop: against an independent
+//! autopilot peer (pymavlink from PyPI, in a venv this test makes), against world-sim's simulated
+//! PX4-like vehicles through `launcher --vehicles mavlink`, and refusing a neighbour whose clock
+//! or mission differs.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::OnceLock;
+use std::time::Duration;
+
+use common::{Guard, free_port, launcher, scratch};
+use serde::Deserialize;
+
+/// The pymavlink the peer runs: pinned, from PyPI.
+const PYMAVLINK: &str = "pymavlink==2.4.50";
+
+/// A venv with pymavlink, made once per test run.
+fn python() -> &'static Path {
+    static PY: OnceLock<PathBuf> = OnceLock::new();
+    PY.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("venv-pymavlink");
+        let py = dir.join("bin").join("python");
+        let ready = dir.join("installed");
+        if std::fs::read_to_string(&ready).ok().as_deref() != Some(PYMAVLINK) {
+            let _ = std::fs::remove_dir_all(&dir);
+            let made = Command::new("python3").args(["-m", "venv"]).arg(&dir).status().expect("python3 -m venv");
+            assert!(made.success(), "python3 -m venv {} failed (install python3-venv)", dir.display());
+            let mut pip = Guard::spawn(Command::new(&py).args([
+                "-m",
+                "pip",
+                "install",
+                "-q",
+                "--disable-pip-version-check",
+                PYMAVLINK,
+            ]));
+            assert!(pip.wait(Duration::from_secs(300)).success(), "pip install {PYMAVLINK} failed");
+            std::fs::write(&ready, PYMAVLINK).unwrap();
+        }
+        py
+    })
+}
+
+fn free_udp_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+fn epoch_in(seconds: f64) -> f64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + seconds
+}
+
+/// One UAV, 10 m in 8 s, for the peer test.
+const ONE: &str = r#"
+[mission]
+name = "one"
+description = "One UAV for the MAVLink peer test."
+end_time = 9.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [10.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 8.0
+"#;
+
+#[derive(Debug, Deserialize)]
+struct Seen {
+    heartbeats: Vec<Heartbeat>,
+    setpoints: Vec<SetpointSeen>,
+    commands: Vec<CommandSeen>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Heartbeat {
+    #[serde(rename = "type")]
+    mavtype: u32,
+}
+
+#[derive(Debug, Deserialize)]
+struct SetpointSeen {
+    t: f64,
+    mask: u32,
+    frame: u32,
+    target: u32,
+    p: [f64; 3],
+    v: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+struct CommandSeen {
+    t: f64,
+    command: u32,
+    p1: f64,
+    p2: f64,
+}
+
+#[test]
+fn an_independent_autopilot_sees_heartbeats_a_stream_before_offboard_arming_and_a_hold_when_it_falls_silent() {
+    let py = python();
+    let dir = scratch("mavlink-peer");
+    let config = dir.join("one.toml");
+    std::fs::write(&config, ONE).unwrap();
+    let port = free_udp_port();
+    // Mission time 0 three seconds on; the peer falls silent at 7 s of its own clock.
+    let epoch = epoch_in(3.0);
+    let mut agent = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_agent"))
+            .args(["--id", "1"])
+            .arg(&config)
+            .args(["--vehicle", &format!("mavlink:udpin:127.0.0.1:{port}")])
+            .args(["--epoch", &format!("{epoch:.6}"), "--setpoint-rate", "40"])
+            .args(["-m", "peer", "-l", &format!("tcp/127.0.0.1:{}", free_port()), "--no-multicast-scouting"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    );
+    let peer = Command::new(py)
+        .arg(common::root().join("tests/peers/px4_peer.py"))
+        .args(["--port", &port.to_string(), "--silent-at", "7", "--until", "12.5"])
+        .output()
+        .expect("the peer");
+    assert!(peer.status.success(), "the peer failed: {}", String::from_utf8_lossy(&peer.stderr));
+    let status = agent.wait(Duration::from_secs(30));
+    let mut log = String::new();
+    use std::io::Read as _;
+    agent.0.as_mut().unwrap().stderr.take().unwrap().read_to_string(&mut log).unwrap();
+    let seen: Seen = serde_json::from_slice(&peer.stdout).unwrap();
+
+    // Heartbeats at 1 Hz, as an onboard controller.
+    assert!(seen.heartbeats.iter().all(|h| h.mavtype == 18), "MAV_TYPE_ONBOARD_CONTROLLER: {:?}", seen.heartbeats);
+    assert!((10..=14).contains(&seen.heartbeats.len()), "{} heartbeats in 12.5 s", seen.heartbeats.len());
+    // OFFBOARD asked for after a stream of more than 2 Hz for a second, then arming.
+    let set_mode = seen.commands.iter().find(|c| c.command == 176).expect("MAV_CMD_DO_SET_MODE");
+    assert_eq!((set_mode.p1, set_mode.p2), (1.0, 6.0), "custom mode, PX4 OFFBOARD");
+    let before: Vec<&SetpointSeen> = seen.setpoints.iter().filter(|s| s.t < set_mode.t).collect();
+    assert!(before.len() >= 30 && set_mode.t - before[0].t >= 0.9, "{} setpoints before OFFBOARD", before.len());
+    let arm = seen.commands.iter().find(|c| c.command == 400).expect("MAV_CMD_COMPONENT_ARM_DISARM");
+    assert!(arm.p1 == 1.0 && arm.t >= set_mode.t, "armed after the mode: {arm:?}");
+    // Every setpoint: position, velocity and acceleration (yaw ignored), local NED, to system 1.
+    assert!(seen.setpoints.iter().all(|s| s.mask == 3072 && s.frame == 1 && s.target == 1));
+    // At the configured rate while flying (the peer's 3 to 6 s).
+    let flying = seen.setpoints.iter().filter(|s| s.t >= 3.0 && s.t < 6.0).count();
+    assert!((114..=126).contains(&flying), "{flying} setpoints in 3 s at --setpoint-rate 40");
+    // Silent from 7 s: after 3 s without a heartbeat the agent holds where the vehicle was.
+    let held: Vec<&SetpointSeen> = seen.setpoints.iter().filter(|s| s.t >= 11.0).collect();
+    assert!(!held.is_empty(), "the agent streams its hold");
+    for s in &held {
+        assert!(
+            (s.p[0] - 2.0).abs() < 1e-4 && s.p[1].abs() < 1e-4 && (s.p[2] + 20.0).abs() < 1e-4,
+            "held at the last reported local position: {s:?}"
+        );
+        assert_eq!(s.v, [0.0; 3]);
+    }
+    assert!(log.contains("failsafe: holding position because the autopilot's heartbeats stopped"), "{log}");
+    assert_eq!(status.code(), Some(1), "a flight that ended in its failsafe is a failure: {log}");
+}
+
+#[test]
+fn the_crossing_flown_over_mavlink_on_world_sims_vehicles_arrives_within_centimetres() {
+    let dir = scratch("mavlink-crossing");
+    let out = dir.join("run");
+    let config = common::short_config(&dir);
+    let o = launcher(
+        &["--uavs", "3", config.to_str().unwrap(), "--vehicles", "mavlink", "--out", out.to_str().unwrap()],
+        Duration::from_secs(120),
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let text = std::fs::read_to_string(out.join("metrics.json")).unwrap_or_else(|e| panic!("{e}: {stderr}"));
+    let m: results::Metrics = serde_json::from_str(&text).unwrap();
+    assert_eq!(m.setup.vehicles, results::Vehicles::Mavlink);
+    assert_eq!((m.collisions.uav_uav, m.collisions.uav_obstacle, m.collisions.uav_ground), (0, 0, 0), "{stdout}");
+    let r_safe = app::cli::load_mission(&config).unwrap().config.params.r_safe;
+    assert!(m.min_separation_m.unwrap() >= r_safe, "{stdout}");
+    // Real time, so not bit for bit: within 3 cm and 5 cm/s of every goal (README).
+    for a in &m.arrivals {
+        assert!(a.max_position_error_m < 0.03 && a.max_velocity_error_mps < 0.05, "{a:?}\n{stdout}");
+    }
+    assert_eq!(m.links.len(), 3);
+    for l in &m.links {
+        assert!(l.offboard_at_s.is_some_and(|t| t < 0.0), "in OFFBOARD before mission time 0: {l:?}");
+        assert_eq!(l.offboard_lost, 0);
+        assert!((45.0..=55.0).contains(&l.rate_hz), "{l:?}");
+    }
+    assert!(o.status.success(), "{stdout}\n{stderr}");
+    assert!(stdout.contains("vehicles flown over MAVLink"), "{stdout}");
+    for id in 1..=3 {
+        let log = std::fs::read_to_string(out.join(format!("agent-{id}.log"))).unwrap();
+        assert!(log.contains("the autopilot accepted arm"), "{log}");
+        // Each heard both others over Zenoh: world-sim carried nothing.
+        let heard = log.split(" heard from neighbours").next().and_then(|s| s.rsplit(", ").next());
+        assert!(heard.and_then(|h| h.parse::<u64>().ok()).is_some_and(|h| h > 20), "{log}");
+    }
+}
+
+/// Two UAVs 10 m apart, in range of each other.
+const TWO: &str = r#"
+[mission]
+name = "two"
+description = "Two UAVs in range, for the clock and mission checks."
+end_time = 6.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [0.0, 10.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 5.0
+
+[[uav]]
+id = 2
+start = [10.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [10.0, 10.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 5.0
+"#;
+
+/// Agents 1 and 2 on a two-peer Zenoh clique, each with its own epoch and config, no autopilot.
+fn pair(dir: &Path, configs: [&Path; 2], epochs: [f64; 2]) -> [(Option<i32>, String); 2] {
+    let port = free_port();
+    let spawn = |i: usize, zenoh: Vec<String>| {
+        Guard::spawn(
+            Command::new(env!("CARGO_BIN_EXE_agent"))
+                .args(["--id", &(i + 1).to_string()])
+                .arg(configs[i])
+                .args(["--vehicle", &format!("mavlink:udpin:127.0.0.1:{}", free_udp_port())])
+                .args(["--epoch", &format!("{:.6}", epochs[i]), "-m", "peer", "--no-multicast-scouting"])
+                .args(zenoh)
+                .stdout(Stdio::null())
+                .stderr(std::fs::File::create(dir.join(format!("agent-{}.log", i + 1))).unwrap()),
+        )
+    };
+    let mut a = spawn(0, vec!["-l".into(), format!("tcp/127.0.0.1:{port}")]);
+    let mut b = spawn(1, vec!["-e".into(), format!("tcp/127.0.0.1:{port}")]);
+    let codes = [a.wait(Duration::from_secs(30)).code(), b.wait(Duration::from_secs(30)).code()];
+    let log = |i: usize| std::fs::read_to_string(dir.join(format!("agent-{}.log", i + 1))).unwrap();
+    [(codes[0], log(0)), (codes[1], log(1))]
+}
+
+#[test]
+fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
+    let dir = scratch("mavlink-refusals");
+    let config = dir.join("two.toml");
+    std::fs::write(&config, TWO).unwrap();
+    // Agent 2's mission time runs a second behind agent 1's.
+    let e = epoch_in(4.0);
+    for (i, (code, log)) in pair(&dir, [&config, &config], [e, e + 1.0]).iter().enumerate() {
+        assert_eq!(*code, Some(2), "agent {}: {log}", i + 1);
+        assert!(log.contains("s off this clock, beyond --clock-tolerance 0.1 s: refusing to fly"), "{log}");
+        assert!(!log.contains("mission over"), "{log}");
+    }
+    // Agent 2 loaded another v_max.
+    let other = dir.join("other.toml");
+    std::fs::write(&other, format!("{TWO}\n[params]\nv_max = 5.0\n")).unwrap();
+    let e = epoch_in(4.0);
+    for (i, (code, log)) in pair(&dir, [&config, &other], [e, e]).iter().enumerate() {
+        assert_eq!(*code, Some(2), "agent {}: {log}", i + 1);
+        assert!(log.contains("flies another mission") && log.contains("params.v_max"), "{log}");
+    }
+}
