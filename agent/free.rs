@@ -471,6 +471,7 @@ pub async fn fly(
                 }
             }
             Event::UavAlive(Some(j), false) if j != id => {
+                info!("UAV {j}'s agent is gone (its liveliness token vanished): its plan no longer stands");
                 gone.push(Broadcast::Gone { id: j, t: (unix_now() - epoch).max(0.0) });
                 inbox.remove(&j);
             }

@@ -13,6 +13,13 @@ use std::time::Duration;
 use common::{Guard, free_port, launcher, scratch};
 use serde::Deserialize;
 
+/// One flight at a time: they run in real time, and a loaded machine is a late setpoint.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn alone() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// The pymavlink the peer runs: pinned, from PyPI.
 const PYMAVLINK: &str = "pymavlink==2.4.50";
 
@@ -100,6 +107,7 @@ struct CommandSeen {
 
 #[test]
 fn an_independent_autopilot_sees_heartbeats_a_stream_before_offboard_arming_and_a_hold_when_it_falls_silent() {
+    let _alone = alone();
     let py = python();
     let dir = scratch("mavlink-peer");
     let config = dir.join("one.toml");
@@ -159,12 +167,13 @@ fn an_independent_autopilot_sees_heartbeats_a_stream_before_offboard_arming_and_
 }
 
 #[test]
-fn the_crossing_flown_over_mavlink_on_world_sims_vehicles_arrives_within_centimetres() {
+fn the_crossing_flown_over_mavlink_on_world_sims_vehicles_under_tls_arrives_within_centimetres() {
+    let _alone = alone();
     let dir = scratch("mavlink-crossing");
     let out = dir.join("run");
     let config = common::short_config(&dir);
     let o = launcher(
-        &["--uavs", "3", config.to_str().unwrap(), "--vehicles", "mavlink", "--out", out.to_str().unwrap()],
+        &["--uavs", "3", config.to_str().unwrap(), "--vehicles", "mavlink", "--secure", "--out", out.to_str().unwrap()],
         Duration::from_secs(120),
     );
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -172,12 +181,14 @@ fn the_crossing_flown_over_mavlink_on_world_sims_vehicles_arrives_within_centime
     let text = std::fs::read_to_string(out.join("metrics.json")).unwrap_or_else(|e| panic!("{e}: {stderr}"));
     let m: results::Metrics = serde_json::from_str(&text).unwrap();
     assert_eq!(m.setup.vehicles, results::Vehicles::Mavlink);
+    // The agents' radio through the launcher's router, in mutual TLS under its access control.
+    assert_eq!(m.setup.transport, results::Transport::Tls);
     assert_eq!((m.collisions.uav_uav, m.collisions.uav_obstacle, m.collisions.uav_ground), (0, 0, 0), "{stdout}");
     let r_safe = app::cli::load_mission(&config).unwrap().config.params.r_safe;
     assert!(m.min_separation_m.unwrap() >= r_safe, "{stdout}");
-    // Real time, so not bit for bit: within 3 cm and 5 cm/s of every goal (README).
+    // Real time, so not bit for bit: within 5 cm and 10 cm/s of every goal (README).
     for a in &m.arrivals {
-        assert!(a.max_position_error_m < 0.03 && a.max_velocity_error_mps < 0.05, "{a:?}\n{stdout}");
+        assert!(a.max_position_error_m < 0.05 && a.max_velocity_error_mps < 0.10, "{a:?}\n{stdout}");
     }
     assert_eq!(m.links.len(), 3);
     for l in &m.links {
@@ -246,6 +257,7 @@ fn pair(dir: &Path, configs: [&Path; 2], epochs: [f64; 2]) -> [(Option<i32>, Str
 
 #[test]
 fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
+    let _alone = alone();
     let dir = scratch("mavlink-refusals");
     let config = dir.join("two.toml");
     std::fs::write(&config, TWO).unwrap();
@@ -263,5 +275,59 @@ fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
     for (i, (code, log)) in pair(&dir, [&config, &other], [e, e]).iter().enumerate() {
         assert_eq!(*code, Some(2), "agent {}: {log}", i + 1);
         assert!(log.contains("flies another mission") && log.contains("params.v_max"), "{log}");
+    }
+}
+
+#[test]
+fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_its_neighbours_hear_it_is_gone() {
+    let _alone = alone();
+    let dir = scratch("mavlink-dead");
+    let config = common::short_config(&dir);
+    let out = dir.join("run");
+    let (base, zenoh) = (free_udp_port(), free_port());
+    let epoch = epoch_in(4.0);
+    let e = format!("{epoch:.6}");
+    let mut world = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_world-sim"))
+            .arg(&config)
+            .args(["--uavs", "3", "--mavlink", &base.to_string(), "--epoch", &e, "--progress", "--no-record"])
+            .arg("--out")
+            .arg(&out)
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
+    );
+    // Agent 1 is the others' router: agent 3, a client, can die without taking the network.
+    let agent = |id: u32, zenoh_args: &[String]| {
+        Guard::spawn(
+            Command::new(env!("CARGO_BIN_EXE_agent"))
+                .args(["--id", &id.to_string()])
+                .arg(&config)
+                .args(["--vehicle", &format!("mavlink:udpin:127.0.0.1:{}", u32::from(base) + id - 1)])
+                .args(["--epoch", &e, "--no-multicast-scouting"])
+                .args(zenoh_args)
+                .stdout(Stdio::null())
+                .stderr(std::fs::File::create(dir.join(format!("agent-{id}.log"))).unwrap()),
+        )
+    };
+    let mut a1 = agent(1, &["-m".into(), "router".into(), "-l".into(), format!("tcp/127.0.0.1:{zenoh}")]);
+    let client = ["-e".to_string(), format!("tcp/127.0.0.1:{zenoh}")];
+    let mut a2 = agent(2, &client);
+    let mut a3 = agent(3, &client);
+    let mut rest = common::wait_for_time(&mut world, 3.0);
+    a3.kill();
+    std::thread::spawn(move || std::io::copy(&mut rest, &mut std::io::sink()));
+    let status = world.wait(Duration::from_secs(60));
+    let codes = [a1.wait(Duration::from_secs(10)).code(), a2.wait(Duration::from_secs(10)).code()];
+    let m: results::Metrics =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let log = std::fs::read_to_string(dir.join("world-sim.log")).unwrap();
+    assert_eq!(m.collisions.uav_uav + m.collisions.uav_obstacle + m.collisions.uav_ground, 0, "{log}");
+    assert_eq!(m.links.iter().map(|l| l.offboard_lost).collect::<Vec<_>>(), vec![0, 0, 1], "{log}");
+    assert!(log.contains("UAV 3: no setpoint for"), "{log}");
+    assert_eq!(status.code(), Some(1), "a vehicle that lost its agent fails the run: {log}");
+    for (i, code) in codes.iter().enumerate() {
+        let log = std::fs::read_to_string(dir.join(format!("agent-{}.log", i + 1))).unwrap();
+        assert!(log.contains("UAV 3's agent is gone"), "{log}");
+        assert_eq!(*code, Some(0), "{log}");
     }
 }

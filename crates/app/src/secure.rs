@@ -140,8 +140,9 @@ struct ZenohConfig {
 /// The rules under which UAV `id`'s agent may talk to the router: put on its own `done` and
 /// `alive` keys and on its own id in any cell (`plan/<x>/<y>/<z>/<id>`), hear what it needs
 /// (its `sense`, which names what its radio heard, every cell, as a radio's broadcast reaches
-/// any receiver, `control`, world-sim's liveliness and whether its own UAV already has an agent),
-/// and nothing else.
+/// any receiver, `control`, world-sim's liveliness and whether its own UAV already has an agent,
+/// and the other agents' liveliness, which an agent flying over MAVLink watches for its gone
+/// neighbours), and nothing else.
 fn uav_rules(id: u32) -> Vec<Rule> {
     let rule = |what: &str, messages: Vec<&'static str>, flow: &'static str, keys: Vec<String>| Rule {
         id: format!("uav-{id}-{what}"),
@@ -157,15 +158,10 @@ fn uav_rules(id: u32) -> Vec<Rule> {
         rule("says", vec!["put"], "ingress", own),
         rule("lives", vec!["liveliness_token"], "ingress", vec![key(&format!("alive/{id}"))]),
         rule("listens", vec!["declare_subscriber"], "ingress", hears.clone()),
-        rule("watches", vec!["declare_liveliness_subscriber"], "ingress", vec![key("alive/world")]),
-        rule("asks", vec!["liveliness_query"], "ingress", vec![key("alive/world"), key(&format!("alive/{id}"))]),
+        rule("watches", vec!["declare_liveliness_subscriber"], "ingress", vec![key("alive/*")]),
+        rule("asks", vec!["liveliness_query"], "ingress", vec![key("alive/*")]),
         rule("hears", vec!["put"], "egress", hears),
-        rule(
-            "sees",
-            vec!["liveliness_token", "reply"],
-            "egress",
-            vec![key("alive/world"), key(&format!("alive/{id}"))],
-        ),
+        rule("sees", vec!["liveliness_token", "reply"], "egress", vec![key("alive/*")]),
         // The router tells the agent who listens to its keys, so that its publisher sends: the
         // subscription is world-sim's `done/*`, wider than its own key.
         rule("is-heard", vec!["declare_subscriber"], "egress", vec![key("done/*"), cells]),
