@@ -114,6 +114,25 @@ impl MavlinkArgs {
         }
     }
 
+    /// The link's settings for a UAV starting at `start`, or the flag that cannot work.
+    pub fn config(&self, start: DVec3) -> Result<Config, String> {
+        let mut cfg = Config::px4(self.home(start)?);
+        cfg.setpoint_rate = self.setpoint_rate;
+        cfg.heartbeat_timeout = self.heartbeat_timeout;
+        cfg.failsafe = match self.failsafe {
+            FailsafeArg::Hold => Failsafe::Hold,
+            FailsafeArg::Land => Failsafe::Land,
+        };
+        cfg.check().map_err(|e| e.to_string())?;
+        if !(self.clock_tolerance > 0.0 && self.clock_tolerance < 60.0) {
+            return Err(format!(
+                "--clock-tolerance {}: give a positive number of seconds below 60",
+                self.clock_tolerance
+            ));
+        }
+        Ok(cfg)
+    }
+
     fn home(&self, start: DVec3) -> Result<DVec3, String> {
         let Some(text) = &self.home else { return Ok(start) };
         let parts: Vec<f64> = text
@@ -281,28 +300,9 @@ pub async fn fly(
     let Free { id, index, mission, mut brain, digest, mission_id, keys, address, settings, config_path } = f;
     let Some(epoch) = settings.epoch else { bail!("--vehicle mavlink needs --epoch (mission time 0, Unix seconds)") };
     let start = mission.uavs[index].start;
-    let home = match settings.home(start) {
-        Ok(h) => h,
-        Err(e) => {
-            error!("{e}");
-            return Ok(ExitCode::from(app::cli::USAGE));
-        }
-    };
-    let mut cfg = Config::px4(home);
-    cfg.setpoint_rate = settings.setpoint_rate;
-    cfg.heartbeat_timeout = settings.heartbeat_timeout;
-    cfg.failsafe = match settings.failsafe {
-        FailsafeArg::Hold => Failsafe::Hold,
-        FailsafeArg::Land => Failsafe::Land,
-    };
-    if let Err(e) = cfg.check() {
-        error!("{e}");
-        return Ok(ExitCode::from(app::cli::USAGE));
-    }
-    if !(settings.clock_tolerance > 0.0 && settings.clock_tolerance < 60.0) {
-        error!("--clock-tolerance {}: give a positive number of seconds below 60", settings.clock_tolerance);
-        return Ok(ExitCode::from(app::cli::USAGE));
-    }
+    // Checked by `main` before anything opened.
+    let cfg = settings.config(start).map_err(|e| anyhow::anyhow!(e))?;
+    let home = cfg.home;
     let shared = Arc::new(Mutex::new(Shared { offboard: Offboard::new(cfg), flight: None, ended: false, stop: false }));
     open_link(&address, Arc::clone(&shared), epoch, start)?;
     let c = &mission.config;

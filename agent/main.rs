@@ -165,6 +165,10 @@ async fn run(args: Args) -> Result<ExitCode> {
             error!("--no-subscribe takes plans from world-sim, which is not the radio with --vehicle mavlink");
             return Ok(ExitCode::from(cli::USAGE));
         }
+        if let Err(e) = args.mavlink.config(mission.uavs[index].start) {
+            error!("{e}");
+            return Ok(ExitCode::from(cli::USAGE));
+        }
     }
     let p = args.planning;
     let brain = Brain::new(p.planner(), &mission, index, p.solver(), p.seed.unwrap_or(mission.config.mission.seed));
@@ -179,7 +183,12 @@ async fn run(args: Args) -> Result<ExitCode> {
             digest.hex(),
             args.mission_id
         );
-        let session = args.zenoh.open(net::Mode::Client).await?;
+        // The router may start after the agent: retry until the epoch, at least 15 s.
+        let within = (args.mavlink.epoch.unwrap_or(0.0) - app::clock::unix_now()).max(15.0);
+        let session = args
+            .zenoh
+            .open_retrying(net::Mode::Client, Duration::from_secs_f64(within), CONNECT_RETRY, u64::from(id))
+            .await?;
         if net::is_alive(&session, &keys.alive(id), LIVELINESS_WAIT).await? {
             error!(
                 "--id {id}: UAV {id} already has a live agent on mission id {}; refusing to fly it twice",

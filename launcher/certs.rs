@@ -47,8 +47,8 @@ pub fn run(a: &CertsArgs) -> Result<(), Failure> {
     let host = a.hosts.first().map_or("localhost", String::as_str);
     crate::emit(&format!(
         "wrote {} files into {}: ca.pem (and ca-key.pem: keep it private), world-sim.pem, uav-1.pem .. uav-{}.pem \
-         with their keys, world-sim.json5 (the router: TLS on port {}, access control) and agent-<id>.json5 \
-         (connects to tls/{host}:{})\n\
+         with their keys, world-sim.json5 (the router: TLS on port {}, access control), router.json5 (the same \
+         router without world-sim, for `launcher router`) and agent-<id>.json5 (connects to tls/{host}:{})\n\
          world-sim CONFIG --uavs N -c {}/world-sim.json5\n\
          agent --id ID CONFIG -c {}/agent-ID.json5\n",
         files.len(),

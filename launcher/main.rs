@@ -16,6 +16,7 @@ mod generate;
 mod mission;
 mod network;
 mod replay;
+mod router;
 mod scale;
 mod seeds;
 mod solvers;
@@ -63,6 +64,8 @@ enum Command {
     Scale(scale::ScaleArgs),
     /// The paper's Table 4: fly the mission in process with SQP and with PSO and compare the local solves.
     Solvers(solvers::SolversArgs),
+    /// A Zenoh router for a network with no world-sim (agents flying vehicles over MAVLink), until Ctrl-C.
+    Router(router::RouterArgs),
     /// Serve a recorded run (run.mcap) in the live view's page: play, pause, seek, speed.
     Replay(replay::ReplayArgs),
     /// Print a finished run's summary again from its metrics.json (exit 2 if RUN_DIR holds none).
@@ -178,6 +181,7 @@ fn main() -> ExitCode {
         Some(Command::Generate(a)) => generate::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Network(a)) => network::run_cmd(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Replay(a)) => replay::run(&a),
+        Some(Command::Router(a)) => router::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Summary(a)) => mission::reprint(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Scale(a)) => scale::run(&a).map(|()| ExitCode::SUCCESS),
         Some(Command::Solvers(a)) => solvers::run_cmd(&a).map(|()| ExitCode::SUCCESS),

@@ -367,7 +367,7 @@ fn a_program_alone_says_what_it_waits_for_and_leaves_nothing_behind() {
     assert_eq!(agent.status.code(), Some(1), "{err}");
     assert!(err.contains("UAV 2 of mission crossing") && err.contains("mission id alone"), "{err}");
     assert!(err.contains(&format!("still no Zenoh router reached at tcp/127.0.0.1:{port} after")), "{err}");
-    assert!(err.contains("is world-sim running there"), "{err}");
+    assert!(err.contains("is world-sim (or the mission's Zenoh router) running there"), "{err}");
     // Zenoh's retries are summarised, and no build path reaches the user.
     assert!(!err.contains(".rs:"), "{err}");
     let zenoh = err.lines().filter(|l| l.contains("warning: Unable to connect")).count();

@@ -331,3 +331,46 @@ fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_its_neighbours_hear_it_
         assert_eq!(*code, Some(0), "{log}");
     }
 }
+
+#[test]
+fn mistakes_with_vehicles_over_mavlink_are_named_and_exit_2() {
+    let dir = scratch("mavlink-mistakes");
+    let config = common::short_config(&dir);
+    let cfg = config.to_str().unwrap();
+    let run = |bin: &str, args: &[&str]| {
+        let err = dir.join("stderr");
+        let mut child = Guard::spawn(
+            Command::new(bin)
+                .args(args)
+                .current_dir(common::root())
+                .stdout(Stdio::null())
+                .stderr(std::fs::File::create(&err).unwrap()),
+        );
+        let code = child.wait(Duration::from_secs(30)).code();
+        (code, std::fs::read_to_string(&err).unwrap())
+    };
+    let agent = env!("CARGO_BIN_EXE_agent");
+    let cases: Vec<(&str, Vec<&str>, &str)> = vec![
+        (agent, vec!["--id", "1", cfg, "--epoch", "1"], "--epoch is for a vehicle over MAVLink"),
+        (agent, vec!["--id", "1", cfg, "--vehicle", "px4"], "give `sim` or `mavlink:ADDRESS`"),
+        (agent, vec!["--id", "1", cfg, "--vehicle", "mavlink:udp:1.2.3.4:5"], "must start with one of udpin:"),
+        (agent, vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0"], "needs --epoch UNIX_S"),
+        (
+            agent,
+            vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0", "--epoch", "1", "--setpoint-rate", "2"],
+            "--setpoint-rate 2",
+        ),
+        (
+            agent,
+            vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0", "--epoch", "1", "--home", "1,2"],
+            "--home 1,2: give three finite numbers",
+        ),
+        (env!("CARGO_BIN_EXE_world-sim"), vec![cfg, "--uavs", "3", "--mavlink", "14540"], "needs --epoch UNIX_S"),
+        (env!("CARGO_BIN_EXE_launcher"), vec!["router"], "no endpoint to listen on"),
+    ];
+    for (bin, args, says) in cases {
+        let (code, err) = run(bin, &args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?} should say {says:?}: {err}");
+    }
+}

@@ -136,3 +136,84 @@ fn three_hosts_in_real_time_fly_safely() {
     assert!(m.failed_agents.is_empty(), "{:?}", m.failed_agents);
     assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "{:?}", m.min_separation_m);
 }
+
+/// Two UAVs head-on, their agents on hosts a and b flying world-sim's simulated autopilots over
+/// MAVLink (UDP across the veth pairs), hearing each other only through a router on host w
+/// (`launcher router` with `launcher certs`' router.json5: mutual TLS, access control). world-sim
+/// is on host w too, but only as the vehicles: it carries nothing between the agents.
+#[test]
+fn agents_on_two_hosts_fly_over_mavlink_and_hear_each_other_through_a_tls_router() {
+    let dir = scratch("netns-mavlink");
+    let cfg = short_config(&dir);
+    let cfg = cfg.to_str().unwrap();
+    let certs = dir.join("certs");
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", certs.to_str().unwrap(), "--uavs", "2", "--host", "10.201.1.1", "--host", "10.201.2.1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let hosts = Hosts::new("m");
+    let config = |name: &str| certs.join(name).display().to_string();
+    let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
+    let mut router = Guard::spawn(
+        hosts
+            .command(0, env!("CARGO_BIN_EXE_launcher"))
+            .args(["router", "-c", &config("router.json5")])
+            .stdout(Stdio::piped())
+            .stderr(log("router.log")),
+    );
+    let mut line = String::new();
+    let stdout = router.0.as_mut().unwrap().stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut r = std::io::BufReader::new(stdout);
+        let mut l = String::new();
+        let _ = std::io::BufRead::read_line(&mut r, &mut l);
+        let _ = tx.send(l);
+    });
+    line.push_str(&rx.recv_timeout(Duration::from_secs(30)).expect("the router says it listens"));
+    assert!(line.starts_with("listening on tls/"), "{line}");
+    let base = 24600 + (std::process::id() % 1000) as u16 * 2;
+    let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 5.0;
+    let e = format!("{epoch:.6}");
+    let out = dir.join("run");
+    let mut world = Guard::spawn(
+        hosts
+            .command(0, env!("CARGO_BIN_EXE_world-sim"))
+            .args([cfg, "--uavs", "2", "--out", out.to_str().unwrap(), "--no-record"])
+            .args(["--mavlink", &base.to_string(), "--epoch", &e])
+            .args(["--mavlink-host", "10.201.1.2", "--mavlink-host", "10.201.2.2"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log("world-sim.log")),
+    );
+    let agent = |ns: usize, id: u32, extra: &[&str]| {
+        Guard::spawn(
+            hosts
+                .command(ns, env!("CARGO_BIN_EXE_agent"))
+                .args(["--id", &id.to_string(), cfg, "--mission-id", "demo", "--epoch", &e])
+                .args(["--vehicle", &format!("mavlink:udpin:0.0.0.0:{}", u32::from(base) + id - 1)])
+                .args(["-c", &config(&format!("agent-{id}.json5"))])
+                .args(extra)
+                .stdout(Stdio::null())
+                .stderr(log(&format!("agent-{id}.log"))),
+        )
+    };
+    let mut agents = [agent(1, 1, &[]), agent(2, 2, &["-e", "tls/10.201.2.1:7447"])];
+    let status = world.wait(Duration::from_secs(90));
+    let text = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    let codes: Vec<Option<i32>> = agents.iter_mut().map(|a| a.wait(Duration::from_secs(30)).code()).collect();
+    assert_eq!(status.code(), Some(0), "{}\n{}\n{}", text("world-sim.log"), text("agent-1.log"), text("agent-2.log"));
+    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0, "{:?}", m.collisions);
+    assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "head-on, they dodged: {:?}", m.min_separation_m);
+    for id in [1, 2] {
+        let log = text(&format!("agent-{id}.log"));
+        assert_eq!(codes[id - 1], Some(0), "{log}");
+        assert!(log.contains("(TLS)"), "{log}");
+        let heard = log.split(" heard from neighbours").next().and_then(|s| s.rsplit(", ").next());
+        assert!(heard.and_then(|h| h.parse::<u64>().ok()).is_some_and(|h| h > 20), "{log}");
+    }
+    router.kill();
+    drop(hosts);
+}

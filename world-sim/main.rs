@@ -93,9 +93,10 @@ struct Args {
     /// time from --epoch. The agents are their own radio; no Zenoh here.
     #[arg(long, value_name = "PORT")]
     mavlink: Option<u16>,
-    /// The host the agents' MAVLink ports are on (with --mavlink).
+    /// The host UAV i's agent listens on (with --mavlink): once per UAV in order, the last one
+    /// given for the rest (one host for all by default).
     #[arg(long, value_name = "HOST", default_value = "127.0.0.1")]
-    mavlink_host: String,
+    mavlink_host: Vec<String>,
     /// Mission time 0 on this machine's clock, Unix seconds (with --mavlink; the agents are given
     /// the same).
     #[arg(long, value_name = "UNIX_S")]
@@ -209,7 +210,7 @@ async fn run(args: Args) -> Result<ExitCode> {
             discard(show, &args.out);
             return Ok(ExitCode::from(cli::USAGE));
         }
-        let links = mavlink::Links { host: args.mavlink_host.clone(), port, epoch };
+        let links = mavlink::Links { hosts: args.mavlink_host.clone(), port, epoch };
         let ok = tokio::task::block_in_place(|| mavlink::run(ls, &mut show, &links, &args.out, args.progress))?;
         tokio::task::block_in_place(|| show.finish()).context("finishing the recording")?;
         return Ok(mavlink::exit(ok));

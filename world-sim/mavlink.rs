@@ -29,7 +29,8 @@ const LAND_SPEED: f64 = 0.7;
 
 /// Where the vehicles' links go.
 pub struct Links {
-    pub host: String,
+    /// UAV i's host, the last for the rest.
+    pub hosts: Vec<String>,
     pub port: u16,
     pub epoch: f64,
 }
@@ -59,7 +60,8 @@ fn open(links: &Links, homes: &[DVec3]) -> Result<(Vec<Vehicle>, Receiver<Receiv
         let port = u32::from(links.port) + i as u32;
         let port = u16::try_from(port)
             .with_context(|| format!("--mavlink {}: UAV {} would be on port {port}", links.port, i + 1))?;
-        let address = format!("udpout:{}:{port}", links.host);
+        let host = links.hosts.get(i).or(links.hosts.last()).map_or("127.0.0.1", String::as_str);
+        let address = format!("udpout:{host}:{port}");
         let conn = Arc::new(
             mavlink::connect::<MavMessage>(&address).with_context(|| format!("opening the MAVLink link {address}"))?,
         );
@@ -99,8 +101,8 @@ pub fn run(mut ls: Lockstep, show: &mut Show, links: &Links, out: &std::path::Pa
     let homes: Vec<DVec3> = ls.world().mission().uavs[..n].iter().map(|u| u.start).collect();
     let (mut vehicles, rx) = open(links, &homes)?;
     info!(
-        "{n} simulated PX4-like vehicles on udpout:{}:{}..{}; mission time 0 in {:.1} s",
-        links.host,
+        "{n} simulated PX4-like vehicles sending to {} ports {}..{}; mission time 0 in {:.1} s",
+        links.hosts.join(", "),
         links.port,
         u32::from(links.port) + n as u32 - 1,
         links.epoch - unix_now()

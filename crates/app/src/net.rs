@@ -184,16 +184,16 @@ impl Link {
     /// The question a client that reaches no router puts to its user.
     pub fn ask(&self) -> &'static str {
         if self.connect.is_empty() {
-            "is world-sim running on this network, with multicast scouting on?"
+            "is world-sim (or the mission's Zenoh router) running on this network, with multicast scouting on?"
         } else {
-            "is world-sim running there, listening on that endpoint?"
+            "is world-sim (or the mission's Zenoh router) running there, listening on that endpoint?"
         }
     }
 
     /// What a client failed to do, for its waiting words and its error.
     pub fn unreached(&self) -> String {
         if self.connect.is_empty() {
-            "no Zenoh router found by multicast scouting (give world-sim's endpoint with -e tcp/HOST:7447)".into()
+            "no Zenoh router found by multicast scouting (give world-sim's or the router's endpoint with -e tcp/HOST:7447)".into()
         } else {
             format!("no Zenoh router reached at {}", self.connect.join(", "))
         }

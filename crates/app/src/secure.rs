@@ -270,18 +270,18 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
     file("world-sim-key.pem".into(), key, true);
     let ca = path(plan.dir, "ca.pem");
     let scouting = || Scouting { multicast: Multicast { enabled: false } };
-    file(
-        "world-sim.json5".into(),
-        json(&ZenohConfig {
-            mode: "router",
-            listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", plan.port)] }),
-            connect: None,
-            scouting: scouting(),
-            transport: mutual_tls(&ca, Side::Listens, plan.dir, "world-sim"),
-            access_control: Some(acl(plan.uavs)),
-        }),
-        false,
-    );
+    let router = json(&ZenohConfig {
+        mode: "router",
+        listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", plan.port)] }),
+        connect: None,
+        scouting: scouting(),
+        transport: mutual_tls(&ca, Side::Listens, plan.dir, "world-sim"),
+        access_control: Some(acl(plan.uavs)),
+    });
+    // The same router for a network with no world-sim (`launcher router`: agents flying vehicles
+    // over MAVLink), on the same server certificate, which names the hosts.
+    file("router.json5".into(), router.clone(), false);
+    file("world-sim.json5".into(), router, false);
     let host = plan.hosts.first().map_or("localhost", String::as_str);
     for &id in plan.uavs {
         let (cert, key) = leaf(&format!("uav-{id}"), Vec::new(), ExtendedKeyUsagePurpose::ClientAuth)?;
