@@ -23,7 +23,7 @@ use clap::{Args as ClapArgs, ValueEnum};
 use glam::DVec3;
 use mavlink::error::MessageReadError;
 use offboard::{Config, Event as LinkEvent, Failsafe, MavHeader, MavMessage, Offboard, Phase, Setpoint, Why};
-use planner::{DmpcTrack, Plan, Rebroadcast};
+use planner::{BodySeen, DmpcTrack, Plan, Rebroadcast};
 use proto::{Body, Cell, Channel, Keys, MissionDigest, Ready, Sender, Stamp};
 use scenario::Mission;
 use tokio::sync::mpsc;
@@ -32,6 +32,9 @@ use zenoh::sample::SampleKind;
 
 use crate::{Cells, Event, Net};
 
+/// How long a gone neighbour's vehicle may fly on before its autopilot holds it, s (PX4's
+/// `COM_OF_LOSS_T` default): the body it is avoided as is as wide as it goes in that time.
+const GONE_DRIFT: f64 = 1.0;
 /// How often the agent says `Ready` on its cell's key before the epoch, s.
 const BEACON_EVERY: f64 = 0.5;
 /// How often the link thread wakes to read the autopilot and send what is due.
@@ -332,8 +335,7 @@ pub async fn fly(
     let mut last_seq: BTreeMap<u32, u64> = BTreeMap::new();
     // The least (receipt - date) seen per neighbour: its clock offset plus the least delay.
     let mut offsets: BTreeMap<u32, f64> = BTreeMap::new();
-    let mut inbox: BTreeMap<u32, Broadcast> = BTreeMap::new();
-    let mut gone: Vec<Broadcast> = Vec::new();
+    let mut ears = Ears::default();
     let mut ignored: BTreeMap<u32, ()> = BTreeMap::new();
     let mut counts = Counts::default();
     let mut next_beacon = unix_now();
@@ -361,7 +363,7 @@ pub async fn fly(
             }
         }
         if t_now >= t_k {
-            match step(&shared, &mut brain, &mission, index, t_k, &mut inbox, &mut gone) {
+            match step(&shared, &mut brain, &mission, index, t_k, &mut ears) {
                 Stepped::Said { from, broadcast } => {
                     if let Some(cell) = Cell::of(from.to_array(), size) {
                         let bytes = stamp.seal(t_k, Body::Say(broadcast));
@@ -463,17 +465,17 @@ pub async fn fly(
                     Body::Ready(_) => counts.beacons += 1,
                     Body::Say(b) => {
                         counts.heard += 1;
-                        if inbox.get(&from).is_none_or(|old| old.t() <= b.t()) {
-                            inbox.insert(from, b);
-                        }
+                        ears.heard(from, b);
                     }
                     _ => {}
                 }
             }
             Event::UavAlive(Some(j), false) if j != id => {
-                info!("UAV {j}'s agent is gone (its liveliness token vanished): its plan no longer stands");
-                gone.push(Broadcast::Gone { id: j, t: (unix_now() - epoch).max(0.0) });
-                inbox.remove(&j);
+                ears.gone(j, (unix_now() - epoch).max(0.0));
+            }
+            Event::UavAlive(Some(j), true) if ears.ghosts.contains_key(&j) => {
+                ears.ghosts.remove(&j);
+                info!("UAV {j}'s agent is back: its plans are heard again");
             }
             Event::Interrupted => {
                 lock(&shared).offboard.failsafe(Why::SwarmLost);
@@ -580,6 +582,53 @@ struct Counts {
     skipped: u64,
 }
 
+/// What the agent heard since its last instant, and what it keeps of its neighbours.
+#[derive(Debug, Default)]
+struct Ears {
+    /// The newest broadcast of each sender since the last instant.
+    inbox: BTreeMap<u32, Broadcast>,
+    /// The neighbours found gone since the last instant.
+    gone: Vec<Broadcast>,
+    /// The newest plan heard from each neighbour.
+    plans: BTreeMap<u32, Plan>,
+    /// The vehicles of gone neighbours, still avoided as bodies.
+    ghosts: BTreeMap<u32, BodySeen>,
+}
+
+impl Ears {
+    fn heard(&mut self, from: u32, b: Broadcast) {
+        if let Broadcast::Plan(msg) = &b
+            && let Ok(plan) = Plan::from_params(&msg.segments)
+        {
+            self.plans.insert(from, plan);
+        }
+        if self.inbox.get(&from).is_none_or(|old| old.t() <= b.t()) {
+            self.inbox.insert(from, b);
+        }
+    }
+
+    /// Neighbour `j`'s agent is gone at `t`. Its autopilot flies its last setpoint until its
+    /// offboard-loss failsafe holds it (PX4's `COM_OF_LOSS_T`): it is avoided where its plan had
+    /// it, as a body as wide as it goes in that time. Nothing else shows it: no onboard sensor
+    /// is read.
+    fn gone(&mut self, j: u32, t: f64) {
+        self.gone.push(Broadcast::Gone { id: j, t });
+        self.inbox.remove(&j);
+        match self.plans.remove(&j) {
+            Some(plan) => {
+                let s = plan.state(t);
+                let body = BodySeen { p: s.p, v: DVec3::ZERO, radius: s.v.length() * GONE_DRIFT };
+                info!(
+                    "UAV {j}'s agent is gone (its liveliness token vanished): its vehicle is avoided as a body at {:.1},{:.1},{:.1} within {:.1} m",
+                    s.p.x, s.p.y, s.p.z, body.radius
+                );
+                self.ghosts.insert(j, body);
+            }
+            None => info!("UAV {j}'s agent is gone (its liveliness token vanished); no plan of it was heard"),
+        }
+    }
+}
+
 /// What one instant gave.
 enum Stepped {
     /// No fresh state from the autopilot: nothing planned.
@@ -598,8 +647,7 @@ fn step(
     mission: &Mission,
     index: usize,
     t: f64,
-    inbox: &mut BTreeMap<u32, Broadcast>,
-    gone: &mut Vec<Broadcast>,
+    ears: &mut Ears,
 ) -> Stepped {
     let Some(state) = lock(shared).offboard.state() else { return Stepped::NoState };
     if unix_now() - state.at > STALE_STATE {
@@ -610,9 +658,10 @@ fn step(
         planner::TargetSeen { task, t, p: ts.p, v: ts.v }
     });
     // No onboard sensor is read: the map's buildings are the planner's (`use_map`), and the
-    // neighbours are heard, not seen.
-    let sensed = Sensed { t, p: state.p, v: state.v, target, points: Vec::new(), bodies: Vec::new() };
-    let heard: Vec<Broadcast> = gone.drain(..).chain(std::mem::take(inbox).into_values()).collect();
+    // neighbours are heard, not seen; only the vehicles of gone neighbours are bodies.
+    let bodies = ears.ghosts.values().copied().collect();
+    let sensed = Sensed { t, p: state.p, v: state.v, target, points: Vec::new(), bodies };
+    let heard: Vec<Broadcast> = ears.gone.drain(..).chain(std::mem::take(&mut ears.inbox).into_values()).collect();
     let outcome = brain.step(&sensed, &heard, &WallClock::new());
     let broadcast = outcome.broadcast();
     match outcome.fly {

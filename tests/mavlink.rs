@@ -278,11 +278,39 @@ fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
     }
 }
 
+/// Two UAVs on one line, the second 8 m behind the first: if the first stops, the second flies
+/// into it unless it avoids it.
+const TRAIL: &str = r#"
+[mission]
+name = "trail"
+description = "Two UAVs on one line, the second 8 m behind the first."
+end_time = 22.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [60.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+
+[[uav]]
+id = 2
+start = [-8.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [52.0, 0.0, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 20.0
+"#;
+
 #[test]
-fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_its_neighbours_hear_it_is_gone() {
+fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_the_uav_behind_goes_round_it() {
     let _alone = alone();
     let dir = scratch("mavlink-dead");
-    let config = common::short_config(&dir);
+    let config = dir.join("trail.toml");
+    std::fs::write(&config, TRAIL).unwrap();
     let out = dir.join("run");
     let (base, zenoh) = (free_udp_port(), free_port());
     let epoch = epoch_in(4.0);
@@ -290,13 +318,13 @@ fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_its_neighbours_hear_it_
     let mut world = Guard::spawn(
         Command::new(env!("CARGO_BIN_EXE_world-sim"))
             .arg(&config)
-            .args(["--uavs", "3", "--mavlink", &base.to_string(), "--epoch", &e, "--progress", "--no-record"])
+            .args(["--uavs", "2", "--mavlink", &base.to_string(), "--epoch", &e, "--progress", "--no-record"])
             .arg("--out")
             .arg(&out)
             .stdout(Stdio::piped())
             .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
     );
-    // Agent 1 is the others' router: agent 3, a client, can die without taking the network.
+    // Agent 2 is agent 1's router: agent 1, a client, can die without taking the network.
     let agent = |id: u32, zenoh_args: &[String]| {
         Guard::spawn(
             Command::new(env!("CARGO_BIN_EXE_agent"))
@@ -309,26 +337,29 @@ fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_its_neighbours_hear_it_
                 .stderr(std::fs::File::create(dir.join(format!("agent-{id}.log"))).unwrap()),
         )
     };
-    let mut a1 = agent(1, &["-m".into(), "router".into(), "-l".into(), format!("tcp/127.0.0.1:{zenoh}")]);
-    let client = ["-e".to_string(), format!("tcp/127.0.0.1:{zenoh}")];
-    let mut a2 = agent(2, &client);
-    let mut a3 = agent(3, &client);
-    let mut rest = common::wait_for_time(&mut world, 3.0);
-    a3.kill();
+    let mut a2 = agent(2, &["-m".into(), "router".into(), "-l".into(), format!("tcp/127.0.0.1:{zenoh}")]);
+    let mut a1 = agent(1, &["-e".to_string(), format!("tcp/127.0.0.1:{zenoh}")]);
+    // Mid-flight, at about 3 m/s, 8 m ahead of UAV 2.
+    let mut rest = common::wait_for_time(&mut world, 6.0);
+    a1.kill();
     std::thread::spawn(move || std::io::copy(&mut rest, &mut std::io::sink()));
     let status = world.wait(Duration::from_secs(60));
-    let codes = [a1.wait(Duration::from_secs(10)).code(), a2.wait(Duration::from_secs(10)).code()];
+    let code = a2.wait(Duration::from_secs(10)).code();
     let m: results::Metrics =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     let log = std::fs::read_to_string(dir.join("world-sim.log")).unwrap();
-    assert_eq!(m.collisions.uav_uav + m.collisions.uav_obstacle + m.collisions.uav_ground, 0, "{log}");
-    assert_eq!(m.links.iter().map(|l| l.offboard_lost).collect::<Vec<_>>(), vec![0, 0, 1], "{log}");
-    assert!(log.contains("UAV 3: no setpoint for"), "{log}");
+    let a2_log = std::fs::read_to_string(dir.join("agent-2.log")).unwrap();
+    // Without the gone neighbour's vehicle as a body, UAV 2 flew into it (0.24 m, a collision).
+    assert_eq!(m.collisions.total(), 0, "{log}\n{a2_log}");
+    assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "{:?}\n{a2_log}", m.min_separation_m);
+    assert_eq!(m.links.iter().map(|l| l.offboard_lost).collect::<Vec<_>>(), vec![1, 0], "{log}");
+    assert!(log.contains("UAV 1: no setpoint for"), "{log}");
     assert_eq!(status.code(), Some(1), "a vehicle that lost its agent fails the run: {log}");
-    for (i, code) in codes.iter().enumerate() {
-        let log = std::fs::read_to_string(dir.join(format!("agent-{}.log", i + 1))).unwrap();
-        assert!(log.contains("UAV 3's agent is gone"), "{log}");
-        assert_eq!(*code, Some(0), "{log}");
+    assert!(a2_log.contains("UAV 1's agent is gone") && a2_log.contains("avoided as a body"), "{a2_log}");
+    assert_eq!(code, Some(0), "{a2_log}");
+    // UAV 2 still arrives, on time (within the real-time tolerance of the crossing test).
+    for a in m.missed_arrivals.iter().filter(|a| a.uav == 2) {
+        assert!(a.position_error_m < 0.05 && a.velocity_error_mps < 0.10, "{a:?}");
     }
 }
 
