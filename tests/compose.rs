@@ -7,65 +7,87 @@ use std::time::Duration;
 
 use common::*;
 
-/// (service, command) pairs from the compose file: plain `command:` lines and folded `>` blocks.
-fn commands(text: &str) -> Vec<(String, String)> {
+/// One service of the compose file: its name, its profile (its own `profiles:` or its anchor's,
+/// through `<<: *anchor`) and its command.
+#[derive(Debug)]
+struct Service {
+    name: String,
+    profile: String,
+    command: String,
+}
+
+/// The services of the compose file: plain `command:` lines and folded `>` blocks.
+fn services(text: &str) -> Vec<Service> {
     let mut out = Vec::new();
-    let mut service = String::new();
+    let mut anchors: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
+    let (mut anchor, mut service, mut profile) = (None::<String>, String::new(), String::new());
     let lines: Vec<&str> = text.lines().collect();
     let mut i = 0;
     while i < lines.len() {
         let l = lines[i];
+        if !l.starts_with(' ') && l.contains(": &") {
+            anchor = l.split('&').nth(1).map(str::to_string);
+        } else if !l.starts_with(' ') && !l.trim().is_empty() && !l.starts_with('#') {
+            anchor = None;
+        }
         if l.starts_with("  ") && !l.starts_with("   ") && l.trim_end().ends_with(':') {
             service = l.trim().trim_end_matches(':').to_string();
+            profile = String::new();
         }
-        if let Some(rest) = l.trim_start().strip_prefix("command:") {
+        let t = l.trim_start();
+        if let Some(p) = t.strip_prefix("profiles:") {
+            let p = p.trim().trim_matches(['[', ']']).to_string();
+            match &anchor {
+                Some(a) => {
+                    anchors.insert(a.clone(), p);
+                }
+                None => profile = p,
+            }
+        }
+        if let Some(a) = t.strip_prefix("<<: *") {
+            profile = anchors.get(a.trim()).cloned().unwrap_or_default();
+        }
+        if let Some(rest) = t.strip_prefix("command:") {
             let rest = rest.trim();
-            if rest == ">" {
+            let command = if rest == ">" {
                 let indent = l.len() - l.trim_start().len();
                 let mut parts = Vec::new();
-                i += 1;
-                while i < lines.len()
-                    && lines[i].len() - lines[i].trim_start().len() > indent
-                    && !lines[i].trim().is_empty()
+                while i + 1 < lines.len()
+                    && lines[i + 1].len() - lines[i + 1].trim_start().len() > indent
+                    && !lines[i + 1].trim().is_empty()
                 {
-                    parts.push(lines[i].trim());
                     i += 1;
+                    parts.push(lines[i].trim());
                 }
-                out.push((service.clone(), parts.join(" ")));
-                continue;
-            }
-            out.push((service.clone(), rest.to_string()));
+                parts.join(" ")
+            } else {
+                rest.to_string()
+            };
+            out.push(Service { name: service.clone(), profile: profile.clone(), command });
         }
         i += 1;
     }
     out
 }
 
-#[test]
-fn the_compose_commands_fly_the_urban_mission() {
-    let text = std::fs::read_to_string(root().join("docker-compose.yml")).unwrap();
-    let cmds = commands(&text);
-    assert_eq!(cmds.len(), 6, "world-sim and five agents: {cmds:?}");
-    let dir = scratch("compose");
-    let port = free_port();
-    let local = |c: &str| {
-        c.replace("/configs/", "configs/")
-            .replace("/runs/compose", dir.join("compose").to_str().unwrap())
-            .replace("tcp/0.0.0.0:7447", &format!("tcp/127.0.0.1:{port}"))
-            .replace("tcp/world-sim:7447", &format!("tcp/127.0.0.1:{port}"))
-    };
-    let bin = |name: &str| match name {
+fn bin(name: &str) -> &'static str {
+    match name {
         "world-sim" => env!("CARGO_BIN_EXE_world-sim"),
         "agent" => env!("CARGO_BIN_EXE_agent"),
+        "launcher" => env!("CARGO_BIN_EXE_launcher"),
         other => panic!("unexpected program {other}"),
-    };
+    }
+}
+
+/// Starts each command (with `local` applied) as its program, logging to `dir/<service>.log`.
+fn start(dir: &std::path::Path, cmds: &[&Service], local: impl Fn(&str) -> String) -> Vec<Guard> {
     let mut children = Vec::new();
-    for (service, cmd) in &cmds {
-        let cmd = local(cmd);
+    for s in cmds {
+        let cmd = local(&s.command);
         let mut words = cmd.split_whitespace();
         let program = words.next().unwrap();
         let args: Vec<&str> = words.collect();
-        let log = std::fs::File::create(dir.join(format!("{service}.log"))).unwrap();
+        let log = std::fs::File::create(dir.join(format!("{}.log", s.name))).unwrap();
         children.push(Guard::spawn(
             Command::new(bin(program))
                 .args(&args)
@@ -75,15 +97,78 @@ fn the_compose_commands_fly_the_urban_mission() {
                 .stderr(log),
         ));
     }
-    for (c, (service, _)) in children.iter_mut().zip(&cmds) {
+    children
+}
+
+#[test]
+fn the_compose_commands_fly_the_urban_mission() {
+    let text = std::fs::read_to_string(root().join("docker-compose.yml")).unwrap();
+    let all = services(&text);
+    // The default profile (.env): world-sim and five agents.
+    let env = std::fs::read_to_string(root().join(".env")).unwrap();
+    assert!(env.lines().any(|l| l == "COMPOSE_PROFILES=sim"), "{env}");
+    let cmds: Vec<&Service> = all.iter().filter(|s| s.profile == "sim").collect();
+    assert_eq!(cmds.len(), 6, "world-sim and five agents: {all:?}");
+    let dir = scratch("compose");
+    let port = free_port();
+    let local = |c: &str| {
+        c.replace("/configs/", "configs/")
+            .replace("/runs/compose", dir.join("compose").to_str().unwrap())
+            .replace("tcp/0.0.0.0:7447", &format!("tcp/127.0.0.1:{port}"))
+            .replace("tcp/world-sim:7447", &format!("tcp/127.0.0.1:{port}"))
+    };
+    let mut children = start(&dir, &cmds, local);
+    for (c, s) in children.iter_mut().zip(&cmds) {
         let status = c.wait(Duration::from_secs(240));
         assert!(
             status.success(),
-            "{service}: {}",
-            std::fs::read_to_string(dir.join(format!("{service}.log"))).unwrap()
+            "{}: {}",
+            s.name,
+            std::fs::read_to_string(dir.join(format!("{}.log", s.name))).unwrap()
         );
     }
     let m = metrics(&dir.join("compose"));
     assert_eq!(m["collisions"]["uav_uav"], 0);
     assert_eq!(m["agents"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn the_compose_mavlink_profile_flies_the_crossing_over_mavlink() {
+    let text = std::fs::read_to_string(root().join("docker-compose.yml")).unwrap();
+    let all = services(&text);
+    let cmds: Vec<&Service> = all.iter().filter(|s| s.profile == "mavlink").collect();
+    let names: Vec<&str> = cmds.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["router", "mav-agent-1", "mav-agent-2", "mav-agent-3", "mav-world"], "{all:?}");
+    let dir = scratch("compose-mavlink");
+    let port = free_port();
+    let base = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port().min(60000);
+    let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 6.0;
+    let local = |c: &str| {
+        let mut c = c
+            .replace("/configs/", "configs/")
+            .replace("/runs/compose-mavlink", dir.join("run").to_str().unwrap())
+            .replace("tcp/0.0.0.0:7447", &format!("tcp/127.0.0.1:{port}"))
+            .replace("tcp/router:7447", &format!("tcp/127.0.0.1:{port}"))
+            .replace("${EPOCH:-}", &format!("{epoch:.6}"))
+            .replace("--mavlink 14540", &format!("--mavlink {base}"));
+        for i in 0..3u16 {
+            c = c
+                .replace(&format!("mav-agent-{}", i + 1), "127.0.0.1")
+                .replace(&format!("0.0.0.0:{}", 14540 + i), &format!("127.0.0.1:{}", base + i));
+        }
+        c
+    };
+    let mut children = start(&dir, &cmds, local);
+    let log = |name: &str| std::fs::read_to_string(dir.join(format!("{name}.log"))).unwrap_or_default();
+    // world-sim first (it ends the flight), then the agents; the router runs until killed.
+    let world = children.len() - 1;
+    let status = children[world].wait(Duration::from_secs(90));
+    assert!(status.success(), "{}", log("mav-world"));
+    for (c, s) in children.iter_mut().zip(&cmds).skip(1).take(3) {
+        assert!(c.wait(Duration::from_secs(30)).success(), "{}", log(&s.name));
+    }
+    children[0].kill();
+    let m = app::store::read_metrics(&dir.join("run").join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0);
+    assert_eq!(m.setup.vehicles, results::Vehicles::Mavlink);
 }
