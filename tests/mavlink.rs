@@ -306,13 +306,19 @@ time = 20.0
 "#;
 
 #[test]
-fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_the_uav_behind_goes_round_it() {
+fn a_dead_agents_vehicle_holds_and_is_gone_round_and_a_lost_router_is_a_failsafe() {
     let _alone = alone();
     let dir = scratch("mavlink-dead");
     let config = dir.join("trail.toml");
     std::fs::write(&config, TRAIL).unwrap();
     let out = dir.join("run");
     let (base, zenoh) = (free_udp_port(), free_port());
+    let mut router = Guard::spawn(
+        Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(["router", "-l", &format!("tcp/127.0.0.1:{zenoh}"), "--no-multicast-scouting"])
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(dir.join("router.log")).unwrap()),
+    );
     let epoch = epoch_in(4.0);
     let e = format!("{epoch:.6}");
     let mut world = Guard::spawn(
@@ -324,24 +330,30 @@ fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_the_uav_behind_goes_rou
             .stdout(Stdio::piped())
             .stderr(std::fs::File::create(dir.join("world-sim.log")).unwrap()),
     );
-    // Agent 2 is agent 1's router: agent 1, a client, can die without taking the network.
-    let agent = |id: u32, zenoh_args: &[String]| {
+    let agent = |id: u32| {
         Guard::spawn(
             Command::new(env!("CARGO_BIN_EXE_agent"))
                 .args(["--id", &id.to_string()])
                 .arg(&config)
                 .args(["--vehicle", &format!("mavlink:udpin:127.0.0.1:{}", u32::from(base) + id - 1)])
-                .args(["--epoch", &e, "--no-multicast-scouting"])
-                .args(zenoh_args)
+                .args(["--epoch", &e, "--no-multicast-scouting", "-e", &format!("tcp/127.0.0.1:{zenoh}")])
                 .stdout(Stdio::null())
                 .stderr(std::fs::File::create(dir.join(format!("agent-{id}.log"))).unwrap()),
         )
     };
-    let mut a2 = agent(2, &["-m".into(), "router".into(), "-l".into(), format!("tcp/127.0.0.1:{zenoh}")]);
-    let mut a1 = agent(1, &["-e".to_string(), format!("tcp/127.0.0.1:{zenoh}")]);
-    // Mid-flight, at about 3 m/s, 8 m ahead of UAV 2.
+    let (mut a1, mut a2) = (agent(1), agent(2));
+    // Mid-flight, at about 3 m/s, 8 m ahead of UAV 2; later the network itself goes.
     let mut rest = common::wait_for_time(&mut world, 6.0);
     a1.kill();
+    let mut line = String::new();
+    while std::io::BufRead::read_line(&mut rest, &mut line).unwrap() > 0 {
+        let p: results::Progress = serde_json::from_str(&line).unwrap();
+        line.clear();
+        if p.t >= 12.0 {
+            break;
+        }
+    }
+    router.kill();
     std::thread::spawn(move || std::io::copy(&mut rest, &mut std::io::sink()));
     let status = world.wait(Duration::from_secs(60));
     let code = a2.wait(Duration::from_secs(10)).code();
@@ -356,11 +368,9 @@ fn a_dead_agents_vehicle_holds_once_its_stream_stops_and_the_uav_behind_goes_rou
     assert!(log.contains("UAV 1: no setpoint for"), "{log}");
     assert_eq!(status.code(), Some(1), "a vehicle that lost its agent fails the run: {log}");
     assert!(a2_log.contains("UAV 1's agent is gone") && a2_log.contains("avoided as a body"), "{a2_log}");
-    assert_eq!(code, Some(0), "{a2_log}");
-    // UAV 2 still arrives, on time (within the real-time tolerance of the crossing test).
-    for a in m.missed_arrivals.iter().filter(|a| a.uav == 2) {
-        assert!(a.position_error_m < 0.05 && a.velocity_error_mps < 0.10, "{a:?}");
-    }
+    // The router gone, agent 2 holds its vehicle and says why; its flight is a failure.
+    assert!(a2_log.contains("failsafe: holding position because the swarm's network is gone"), "{a2_log}");
+    assert_eq!(code, Some(1), "{a2_log}");
 }
 
 #[test]
