@@ -198,6 +198,9 @@ fn the_crossing_flown_over_mavlink_on_world_sims_vehicles_under_tls_arrives_with
     }
     assert!(o.status.success(), "{stdout}\n{stderr}");
     assert!(stdout.contains("vehicles flown over MAVLink"), "{stdout}");
+    // The recording as in lockstep: one frame per sensing instant of the 22 s (10 Hz).
+    let rec = app::recording::read(&out.join("run.mcap")).unwrap();
+    assert!((215..=225).contains(&rec.frames.len()), "{} frames", rec.frames.len());
     for id in 1..=3 {
         let log = std::fs::read_to_string(out.join(format!("agent-{id}.log"))).unwrap();
         assert!(log.contains("the autopilot accepted arm"), "{log}");

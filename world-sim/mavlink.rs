@@ -112,6 +112,7 @@ pub fn run(mut ls: Lockstep, show: &mut Show, links: &Links, out: &std::path::Pa
     }
     let wall0 = Instant::now();
     let mut next_progress = 0.0;
+    let mut last_frame = u64::MAX;
     let mut next_word = unix_now() + app::net::SAY_EVERY.as_secs_f64();
     loop {
         let now = unix_now();
@@ -167,7 +168,11 @@ pub fn run(mut ls: Lockstep, show: &mut Show, links: &Links, out: &std::path::Pa
                 let _ = v.conn.send(&v.px4.header(), &m);
             }
         }
-        if let Some(frame) = ls.frame() {
+        // A frame per sensing instant passed, as in lockstep (not one per tick).
+        if ls.instant() != last_frame
+            && let Some(frame) = ls.frame()
+        {
+            last_frame = ls.instant();
             show.frame(frame);
         }
         if progress && t >= next_progress {
