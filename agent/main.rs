@@ -189,19 +189,9 @@ async fn run(args: Args) -> Result<ExitCode> {
             .zenoh
             .open_retrying(net::Mode::Client, Duration::from_secs_f64(within), CONNECT_RETRY, u64::from(id))
             .await?;
-        if net::is_alive(&session, &keys.alive(id), LIVELINESS_WAIT).await? {
-            error!(
-                "--id {id}: UAV {id} already has a live agent on mission id {}; refusing to fly it twice",
-                args.mission_id
-            );
-            let _ = session.close().await;
+        let Some((net, rx, cells)) = join(session, &keys, &mission, index, &args.mission_id, true).await? else {
             return Ok(ExitCode::from(cli::USAGE));
-        }
-        let (net, rx) = Net::open(session, &keys, id).await?;
-        let range = mission.config.comm.range_or(mission.config.params.r_comm);
-        let margin = (0.25 * range).max(2.0 * mission.config.params.v_max / mission.config.physics.sense_rate);
-        let mut cells = Cells::new(range, margin, true);
-        cells.follow(&net, &keys, mission.uavs[index].start.to_array()).await?;
+        };
         let f = free::Free {
             id,
             index,
@@ -225,21 +215,10 @@ async fn run(args: Args) -> Result<ExitCode> {
     );
     let session =
         args.zenoh.open_retrying(net::Mode::Client, args.timeouts.world(), CONNECT_RETRY, u64::from(id)).await?;
-    // Before our own token: a UAV flown by two agents would take whichever spoke last.
-    if net::is_alive(&session, &keys.alive(id), LIVELINESS_WAIT).await? {
-        error!(
-            "--id {id}: UAV {id} already has a live agent on mission id {}; refusing to fly it twice (give each agent its own --id)",
-            args.mission_id
-        );
-        let _ = session.close().await;
+    let Some((net, rx, cells)) = join(session, &keys, &mission, index, &args.mission_id, !args.no_subscribe).await?
+    else {
         return Ok(ExitCode::from(cli::USAGE));
-    }
-    let (net, rx) = Net::open(session, &keys, id).await?;
-    let range = mission.config.comm.range_or(mission.config.params.r_comm);
-    let margin = (0.25 * range).max(2.0 * mission.config.params.v_max / mission.config.physics.sense_rate);
-    let mut cells = Cells::new(range, margin, !args.no_subscribe);
-    // Listening before saying it is ready: the first instant's plans find the subscriptions.
-    cells.follow(&net, &keys, mission.uavs[index].start.to_array()).await?;
+    };
     let instance = app::clock::first_sequence();
     let mut agent = Agent {
         id,
@@ -284,6 +263,34 @@ async fn run(args: Args) -> Result<ExitCode> {
             args.mission_id
         ),
     }
+}
+
+/// Joins the mission's network as UAV `index`: refuses (None, said) if the UAV already has a
+/// live agent, else declares its token and listens to the cells around its start, before it
+/// says anything (the first instant's plans find the subscriptions).
+async fn join(
+    session: zenoh::Session,
+    keys: &Keys,
+    mission: &scenario::Mission,
+    index: usize,
+    mission_id: &str,
+    subscribe: bool,
+) -> Result<Option<(Net, mpsc::UnboundedReceiver<Event>, Cells)>> {
+    let id = mission.uavs[index].id;
+    // Before our own token: a UAV flown by two agents would take whichever spoke last.
+    if net::is_alive(&session, &keys.alive(id), LIVELINESS_WAIT).await? {
+        error!(
+            "--id {id}: UAV {id} already has a live agent on mission id {mission_id}; refusing to fly it twice (give each agent its own --id)"
+        );
+        let _ = session.close().await;
+        return Ok(None);
+    }
+    let (net, rx) = Net::open(session, keys, id).await?;
+    let range = mission.config.comm.range_or(mission.config.params.r_comm);
+    let margin = (0.25 * range).max(2.0 * mission.config.params.v_max / mission.config.physics.sense_rate);
+    let mut cells = Cells::new(range, margin, subscribe);
+    cells.follow(&net, keys, mission.uavs[index].start.to_array()).await?;
+    Ok(Some((net, rx, cells)))
 }
 
 /// What the agent keeps open on the network: the client session, the subscriptions feeding the

@@ -57,22 +57,34 @@ fn epoch_in(seconds: f64) -> f64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + seconds
 }
 
-/// One UAV, 10 m in 8 s, for the peer test.
-const ONE: &str = r#"
-[mission]
-name = "one"
-description = "One UAV for the MAVLink peer test."
-end_time = 9.0
+/// A mission of UAVs each flying one leg (start, goal at rest, time), ending 1 s after the last.
+fn mission(name: &str, legs: &[([f64; 3], [f64; 3], f64)]) -> String {
+    let end = legs.iter().map(|l| l.2).fold(0.0, f64::max) + 1.0;
+    let mut text = format!("[mission]\nname = \"{name}\"\ndescription = \"A test mission.\"\nend_time = {end:?}\n");
+    for (i, (start, goal, time)) in legs.iter().enumerate() {
+        text += &format!(
+            "\n[[uav]]\nid = {}\nstart = {start:?}\n[[uav.task]]\nkind = \"waypoint\"\nposition = {goal:?}\nvelocity = [0.0, 0.0, 0.0]\ntime = {time:?}\n",
+            i + 1
+        );
+    }
+    text
+}
 
-[[uav]]
-id = 1
-start = [0.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [10.0, 0.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 8.0
-"#;
+/// One UAV, 10 m in 8 s, for the peer test.
+fn one() -> String {
+    mission("one", &[([0.0, 0.0, -20.0], [10.0, 0.0, -20.0], 8.0)])
+}
+
+/// Two UAVs 10 m apart, in range of each other.
+fn two() -> String {
+    mission("two", &[([0.0, 0.0, -20.0], [0.0, 10.0, -20.0], 5.0), ([10.0, 0.0, -20.0], [10.0, 10.0, -20.0], 5.0)])
+}
+
+/// Two UAVs on one line, the second 8 m behind the first: if the first stops, the second flies
+/// into it unless it avoids it.
+fn trail() -> String {
+    mission("trail", &[([0.0, 0.0, -20.0], [60.0, 0.0, -20.0], 20.0), ([-8.0, 0.0, -20.0], [52.0, 0.0, -20.0], 20.0)])
+}
 
 #[derive(Debug, Deserialize)]
 struct Seen {
@@ -111,7 +123,7 @@ fn an_independent_autopilot_sees_heartbeats_a_stream_before_offboard_arming_and_
     let py = python();
     let dir = scratch("mavlink-peer");
     let config = dir.join("one.toml");
-    std::fs::write(&config, ONE).unwrap();
+    std::fs::write(&config, one()).unwrap();
     let port = free_udp_port();
     // Mission time 0 three seconds on; the peer falls silent at 7 s of its own clock.
     let epoch = epoch_in(3.0);
@@ -210,32 +222,6 @@ fn the_crossing_flown_over_mavlink_on_world_sims_vehicles_under_tls_arrives_with
     }
 }
 
-/// Two UAVs 10 m apart, in range of each other.
-const TWO: &str = r#"
-[mission]
-name = "two"
-description = "Two UAVs in range, for the clock and mission checks."
-end_time = 6.0
-
-[[uav]]
-id = 1
-start = [0.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [0.0, 10.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 5.0
-
-[[uav]]
-id = 2
-start = [10.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [10.0, 10.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 5.0
-"#;
-
 /// Agents 1 and 2 on a two-peer Zenoh clique, each with its own epoch and config, no autopilot.
 fn pair(dir: &Path, configs: [&Path; 2], epochs: [f64; 2]) -> [(Option<i32>, String); 2] {
     let port = free_port();
@@ -263,7 +249,7 @@ fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
     let _alone = alone();
     let dir = scratch("mavlink-refusals");
     let config = dir.join("two.toml");
-    std::fs::write(&config, TWO).unwrap();
+    std::fs::write(&config, two()).unwrap();
     // Agent 2's mission time runs a second behind agent 1's.
     let e = epoch_in(4.0);
     for (i, (code, log)) in pair(&dir, [&config, &config], [e, e + 1.0]).iter().enumerate() {
@@ -273,7 +259,7 @@ fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
     }
     // Agent 2 loaded another v_max.
     let other = dir.join("other.toml");
-    std::fs::write(&other, format!("{TWO}\n[params]\nv_max = 5.0\n")).unwrap();
+    std::fs::write(&other, format!("{}\n[params]\nv_max = 5.0\n", two())).unwrap();
     let e = epoch_in(4.0);
     for (i, (code, log)) in pair(&dir, [&config, &other], [e, e]).iter().enumerate() {
         assert_eq!(*code, Some(2), "agent {}: {log}", i + 1);
@@ -281,39 +267,12 @@ fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
     }
 }
 
-/// Two UAVs on one line, the second 8 m behind the first: if the first stops, the second flies
-/// into it unless it avoids it.
-const TRAIL: &str = r#"
-[mission]
-name = "trail"
-description = "Two UAVs on one line, the second 8 m behind the first."
-end_time = 22.0
-
-[[uav]]
-id = 1
-start = [0.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [60.0, 0.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-
-[[uav]]
-id = 2
-start = [-8.0, 0.0, -20.0]
-[[uav.task]]
-kind = "waypoint"
-position = [52.0, 0.0, -20.0]
-velocity = [0.0, 0.0, 0.0]
-time = 20.0
-"#;
-
 #[test]
 fn a_dead_agents_vehicle_holds_and_is_gone_round_and_a_lost_router_is_a_failsafe() {
     let _alone = alone();
     let dir = scratch("mavlink-dead");
     let config = dir.join("trail.toml");
-    std::fs::write(&config, TRAIL).unwrap();
+    std::fs::write(&config, trail()).unwrap();
     let out = dir.join("run");
     let (base, zenoh) = (free_udp_port(), free_port());
     let mut router = Guard::spawn(
