@@ -61,17 +61,25 @@ impl Drop for Hosts {
     }
 }
 
+/// `launcher certs` for `uavs` UAVs and a router reached as 10.201.1.1 and 10.201.2.1, in
+/// `dir/certs`.
+fn certs(dir: &Path, uavs: u32) -> PathBuf {
+    let certs = dir.join("certs");
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", certs.to_str().unwrap(), "--uavs", &uavs.to_string()])
+        .args(["--host", "10.201.1.1", "--host", "10.201.2.1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    certs
+}
+
 /// The crossing mission flown across the three hosts; its results folder.
 fn fly(tag: &str, clock: &[&str]) -> PathBuf {
     let dir = scratch(&format!("netns-{tag}"));
     let cfg = short_config(&dir);
     let cfg = cfg.to_str().unwrap();
-    let certs = dir.join("certs");
-    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
-        .args(["certs", certs.to_str().unwrap(), "--uavs", "3", "--host", "10.201.1.1", "--host", "10.201.2.1"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let certs = certs(&dir, 3);
     let hosts = Hosts::new(tag);
     let out = dir.join("run");
     let config = |name: &str| certs.join(name).display().to_string();
@@ -146,12 +154,7 @@ fn agents_on_two_hosts_fly_over_mavlink_and_hear_each_other_through_a_tls_router
     let dir = scratch("netns-mavlink");
     let cfg = short_config(&dir);
     let cfg = cfg.to_str().unwrap();
-    let certs = dir.join("certs");
-    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
-        .args(["certs", certs.to_str().unwrap(), "--uavs", "2", "--host", "10.201.1.1", "--host", "10.201.2.1"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let certs = certs(&dir, 2);
     let hosts = Hosts::new("m");
     let config = |name: &str| certs.join(name).display().to_string();
     let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
