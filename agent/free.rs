@@ -9,7 +9,7 @@
 //! silence). Before the epoch it says `Ready` on its cell's key twice a second, so that its
 //! neighbours check its mission and its clock before anything flies.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
@@ -336,7 +336,7 @@ pub async fn fly(
     // The least (receipt - date) seen per neighbour: its clock offset plus the least delay.
     let mut offsets: BTreeMap<u32, f64> = BTreeMap::new();
     let mut ears = Ears::default();
-    let mut ignored: BTreeMap<u32, ()> = BTreeMap::new();
+    let mut ignored: BTreeSet<u32> = BTreeSet::new();
     let mut counts = Counts::default();
     let mut next_beacon = unix_now();
     let mut next_word = unix_now() + net::SAY_EVERY.as_secs_f64();
@@ -410,7 +410,15 @@ pub async fn fly(
                 lock(&shared).offboard.failsafe(Why::SwarmLost);
             }
         }
-        let wake = (epoch + t_k).min(next_beacon.max(now)).min(next_word).min(next_router_check);
+        // Sleep until the next instant, or before the epoch the next beacon or word, or the
+        // router's check: the timers of the other phase are behind and must not wake it.
+        let mut wake = epoch + t_k;
+        if t_now < 0.0 {
+            wake = wake.min(next_beacon).min(next_word);
+        }
+        if client {
+            wake = wake.min(next_router_check);
+        }
         let timeout = Duration::from_secs_f64((wake - unix_now()).clamp(0.0, 1.0));
         let event = match tokio::time::timeout(timeout, rx.recv()).await {
             Ok(Some(e)) => e,
@@ -420,11 +428,11 @@ pub async fn fly(
         match event {
             Event::Said(key, bytes) => {
                 let Some(from) = keys.uav_of(&key) else { continue };
-                if from == id || ignored.contains_key(&from) {
+                if from == id || ignored.contains(&from) {
                     continue;
                 }
-                let (sent, body, seq) = match door.admit_dated(Channel::Radio, &key, &bytes, f64::INFINITY) {
-                    Ok((sent, body)) => (sent, body, proto::decode(&bytes).map(|e| e.seq).unwrap_or(0)),
+                let (sent, body, seq) = match door.admit_envelope(Channel::Radio, &key, &bytes, f64::INFINITY) {
+                    Ok(e) => (e.t, e.body, e.seq),
                     Err(Refused::Malformed) => {
                         counts.malformed += 1;
                         continue;
@@ -450,7 +458,7 @@ pub async fn fly(
                         settings.clock_tolerance
                     );
                     lock(&shared).offboard.failsafe(Why::SwarmLost);
-                    ignored.insert(from, ());
+                    ignored.insert(from);
                     continue;
                 }
                 match body {
@@ -460,7 +468,7 @@ pub async fn fly(
                             continue;
                         }
                         error!("UAV {from} flies another mission (digest {}): not heard", r.mission.hex());
-                        ignored.insert(from, ());
+                        ignored.insert(from);
                     }
                     Body::Ready(_) => counts.beacons += 1,
                     Body::Say(b) => {

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeSet;
 
-use proto::{Body, Channel, Gate, Keys, Reject, Sender, decode};
+use proto::{Body, Channel, Envelope, Gate, Keys, Reject, Sender, decode};
 use tracing::warn;
 
 use crate::log::Repeats;
@@ -38,17 +38,18 @@ impl Door {
     /// malformed payload is logged at the 1st, 10th, 100th, ... on its key (there is no sender to
     /// group by); a refusal once per sender and reason.
     pub fn admit(&mut self, channel: Channel, key: &str, bytes: &[u8], latest: f64) -> Result<Body, Refused> {
-        self.admit_dated(channel, key, bytes, latest).map(|(_, body)| body)
+        self.admit_envelope(channel, key, bytes, latest).map(|e| e.body)
     }
 
-    /// [`Door::admit`] with the date the sender put on it (its mission time when it sent it).
-    pub fn admit_dated(
+    /// [`Door::admit`], the whole envelope: with the date the sender put on it (its mission time
+    /// when it sent it) and its sequence number.
+    pub fn admit_envelope(
         &mut self,
         channel: Channel,
         key: &str,
         bytes: &[u8],
         latest: f64,
-    ) -> Result<(f64, Body), Refused> {
+    ) -> Result<Envelope, Refused> {
         let envelope = decode(bytes).map_err(|e| {
             if let Some(count) = self.malformed.tell(key) {
                 warn!(key, count, "dropped a malformed message: {e}");
@@ -56,7 +57,7 @@ impl Door {
             Refused::Malformed
         })?;
         match self.gate.admit(channel, self.keys.uav_of(key), &envelope, latest) {
-            Ok(()) => Ok((envelope.t, envelope.body)),
+            Ok(()) => Ok(envelope),
             Err(why) => {
                 if self.told.insert((envelope.sender, why)) {
                     warn!(
