@@ -117,6 +117,14 @@ impl MavlinkArgs {
         }
     }
 
+    /// `--epoch` for a mission of `end_time` s, or why it cannot be flown now.
+    pub fn epoch_for(&self, end_time: f64) -> Result<f64, String> {
+        let Some(epoch) = self.epoch.filter(|e| e.is_finite()) else {
+            return Err("needs --epoch UNIX_S: mission time 0, the same for every program of the mission".into());
+        };
+        app::clock::check_epoch(epoch, end_time, app::clock::unix_now())
+    }
+
     /// The link's settings for a UAV starting at `start`, or the flag that cannot work.
     pub fn config(&self, start: DVec3) -> Result<Config, String> {
         let mut cfg = Config::px4(self.home(start)?);

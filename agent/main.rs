@@ -148,10 +148,8 @@ async fn run(args: Args) -> Result<ExitCode> {
         return Ok(ExitCode::from(cli::USAGE));
     }
     if let free::VehicleArg::Mavlink(address) = &args.vehicle {
-        if args.mavlink.epoch.is_none_or(|e| !e.is_finite()) {
-            error!(
-                "--vehicle mavlink:{address} needs --epoch UNIX_S: mission time 0, the same for every program of the mission"
-            );
+        if let Err(e) = args.mavlink.epoch_for(mission.end_time) {
+            error!("--vehicle mavlink:{address} {e}");
             return Ok(ExitCode::from(cli::USAGE));
         }
         if !mission.config.planner.use_map {

@@ -353,6 +353,7 @@ fn mistakes_with_vehicles_over_mavlink_are_named_and_exit_2() {
         (code, std::fs::read_to_string(&err).unwrap())
     };
     let agent = env!("CARGO_BIN_EXE_agent");
+    let soon = format!("{:.0}", epoch_in(60.0));
     let cases: Vec<(&str, Vec<&str>, &str)> = vec![
         (agent, vec!["--id", "1", cfg, "--epoch", "1"], "--epoch is for a vehicle over MAVLink"),
         (agent, vec!["--id", "1", cfg, "--vehicle", "px4"], "give `sim` or `mavlink:ADDRESS`"),
@@ -360,15 +361,25 @@ fn mistakes_with_vehicles_over_mavlink_are_named_and_exit_2() {
         (agent, vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0"], "needs --epoch UNIX_S"),
         (
             agent,
-            vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0", "--epoch", "1", "--setpoint-rate", "2"],
+            vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0", "--epoch", &soon, "--setpoint-rate", "2"],
             "--setpoint-rate 2",
         ),
         (
             agent,
-            vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0", "--epoch", "1", "--home", "1,2"],
+            vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0", "--epoch", &soon, "--home", "1,2"],
             "--home 1,2: give three finite numbers",
         ),
         (env!("CARGO_BIN_EXE_world-sim"), vec![cfg, "--uavs", "3", "--mavlink", "14540"], "needs --epoch UNIX_S"),
+        (
+            agent,
+            vec!["--id", "1", cfg, "--vehicle", "mavlink:udpin:127.0.0.1:0", "--epoch", "1766300000"],
+            "that mission ended",
+        ),
+        (
+            env!("CARGO_BIN_EXE_world-sim"),
+            vec![cfg, "--uavs", "3", "--mavlink", "14540", "--epoch", "1766300000000"],
+            "days ahead; give Unix seconds",
+        ),
         (env!("CARGO_BIN_EXE_launcher"), vec!["router"], "no endpoint to listen on"),
     ];
     for (bin, args, says) in cases {

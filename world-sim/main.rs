@@ -203,6 +203,11 @@ async fn run(args: Args) -> Result<ExitCode> {
             discard(show, &args.out);
             return Ok(ExitCode::from(cli::USAGE));
         };
+        if let Err(e) = app::clock::check_epoch(epoch, ls.end_time(), app::clock::unix_now()) {
+            error!("{e}");
+            discard(show, &args.out);
+            return Ok(ExitCode::from(cli::USAGE));
+        }
         if args.speed != 1.0 || args.plans_in_sense {
             error!(
                 "--mavlink flies in real time with the agents as the radio: --speed and --plans-in-sense do not apply"

@@ -37,6 +37,24 @@ pub fn unix_now() -> f64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
 }
 
+/// An epoch a mission of `end_time` s can still be flown from at `now`: not over, and not more
+/// than a day ahead (a millisecond count, or a typo, would wait for years).
+pub fn check_epoch(epoch: f64, end_time: f64, now: f64) -> Result<f64, String> {
+    if epoch + end_time < now {
+        return Err(format!(
+            "--epoch {epoch}: that mission ended {:.0} s ago (end_time {end_time} s); give a time ahead, e.g. $(( $(date +%s) + 30 ))",
+            now - epoch - end_time
+        ));
+    }
+    if epoch > now + 86_400.0 {
+        return Err(format!(
+            "--epoch {epoch}: {:.1} days ahead; give Unix seconds (e.g. $(( $(date +%s) + 30 )))",
+            (epoch - now) / 86_400.0
+        ));
+    }
+    Ok(epoch)
+}
+
 /// The first sequence number of a sender's messages (`proto::Stamp`): microseconds since the
 /// Unix epoch, so that a restarted program numbers above what it sent before (unless the clock
 /// was set back by more than the run lasted).
