@@ -119,8 +119,9 @@ struct CommandSeen {
 
 #[test]
 fn an_independent_autopilot_sees_heartbeats_a_stream_before_offboard_arming_and_a_hold_when_it_falls_silent() {
-    let _alone = alone();
+    // The venv is made while another flight has the machine.
     let py = python();
+    let _alone = alone();
     let dir = scratch("mavlink-peer");
     let config = dir.join("one.toml");
     std::fs::write(&config, one()).unwrap();
@@ -246,7 +247,7 @@ fn pair(dir: &Path, configs: [&Path; 2], epochs: [f64; 2]) -> [(Option<i32>, Str
 
 #[test]
 fn agents_refuse_to_fly_beside_a_neighbour_whose_clock_or_mission_differs() {
-    let _alone = alone();
+    // Not alone: a second off, or another mission, is refused however loaded the machine is.
     let dir = scratch("mavlink-refusals");
     let config = dir.join("two.toml");
     std::fs::write(&config, two()).unwrap();
