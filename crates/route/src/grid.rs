@@ -10,8 +10,25 @@ use crate::geometry::Inflated;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     size: f64,
-    cells: HashMap<(i64, i64), Vec<u32>>,
+    cells: Cells,
 }
+
+/// A dense grid over the listed cells' extent needs no hashing, the most of a segment test's
+/// time in a city; a map holds grids too sparse for that (two buildings kilometres apart).
+#[derive(Debug, Clone, PartialEq)]
+enum Cells {
+    /// Row-major over `dims` cells from `origin`: cell c's prisms are `items[starts[c]..starts[c + 1]]`.
+    Dense {
+        origin: (i64, i64),
+        dims: (i64, i64),
+        starts: Vec<u32>,
+        items: Vec<u32>,
+    },
+    Sparse(HashMap<(i64, i64), Vec<u32>>),
+}
+
+/// A dense grid holds at most this many cells.
+const DENSE_MAX: i64 = 1 << 20;
 
 impl Grid {
     /// About four cells to a typical footprint (the median grown one's larger side).
@@ -35,7 +52,22 @@ impl Grid {
                 }
             }
         }
-        Grid { size, cells }
+        Grid { size, cells: Cells::dense(&cells).unwrap_or(Cells::Sparse(cells)) }
+    }
+
+    /// The prisms listed in cell `c`.
+    fn at(&self, c: (i64, i64)) -> &[u32] {
+        match &self.cells {
+            Cells::Dense { origin, dims, starts, items } => {
+                let (i, j) = (c.0.wrapping_sub(origin.0), c.1.wrapping_sub(origin.1));
+                if !(0..dims.0).contains(&i) || !(0..dims.1).contains(&j) {
+                    return &[];
+                }
+                let at = (i * dims.1 + j) as usize;
+                &items[starts[at] as usize..starts[at + 1] as usize]
+            }
+            Cells::Sparse(map) => map.get(&c).map_or(&[], |v| v.as_slice()),
+        }
     }
 
     fn cell_of(p: DVec2, size: f64) -> (i64, i64) {
@@ -48,12 +80,7 @@ impl Grid {
     /// corner it passes within a hair of.
     pub fn all(&self, a: DVec2, b: DVec2, mut f: impl FnMut(usize) -> bool) -> bool {
         let size = self.size;
-        let mut visit = |c: (i64, i64)| -> bool {
-            match self.cells.get(&c) {
-                Some(list) => list.iter().all(|&k| f(k as usize)),
-                None => true,
-            }
-        };
+        let mut visit = |c: (i64, i64)| -> bool { self.at(c).iter().all(|&k| f(k as usize)) };
         let (mut c, end) = (Grid::cell_of(a, size), Grid::cell_of(b, size));
         let d = b - a;
         let step = (if d.x > 0.0 { 1 } else { -1 }, if d.y > 0.0 { 1 } else { -1 });
@@ -97,11 +124,34 @@ impl Grid {
     /// The prisms listed in no cell (footprints too large for the grid).
     pub fn unlisted(&self, prisms: usize) -> Vec<usize> {
         let mut listed = vec![false; prisms];
-        for list in self.cells.values() {
-            for &k in list {
-                listed[k as usize] = true;
-            }
+        let mut mark = |list: &[u32]| list.iter().for_each(|&k| listed[k as usize] = true);
+        match &self.cells {
+            Cells::Dense { items, .. } => mark(items),
+            Cells::Sparse(map) => map.values().for_each(|list| mark(list)),
         }
         (0..prisms).filter(|&k| !listed[k]).collect()
+    }
+}
+
+impl Cells {
+    /// The dense form of `cells`, if its extent is small enough.
+    fn dense(cells: &HashMap<(i64, i64), Vec<u32>>) -> Option<Cells> {
+        let lo = (cells.keys().map(|c| c.0).min()?, cells.keys().map(|c| c.1).min()?);
+        let hi = (cells.keys().map(|c| c.0).max()?, cells.keys().map(|c| c.1).max()?);
+        let dims = (hi.0.checked_sub(lo.0)?.checked_add(1)?, hi.1.checked_sub(lo.1)?.checked_add(1)?);
+        if dims.0.checked_mul(dims.1).is_none_or(|n| n > DENSE_MAX) {
+            return None;
+        }
+        let (mut starts, mut items) = (Vec::with_capacity((dims.0 * dims.1 + 1) as usize), Vec::new());
+        for i in 0..dims.0 {
+            for j in 0..dims.1 {
+                starts.push(u32::try_from(items.len()).ok()?);
+                if let Some(list) = cells.get(&(lo.0 + i, lo.1 + j)) {
+                    items.extend_from_slice(list);
+                }
+            }
+        }
+        starts.push(u32::try_from(items.len()).ok()?);
+        Some(Cells::Dense { origin: lo, dims, starts, items })
     }
 }

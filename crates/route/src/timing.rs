@@ -438,7 +438,16 @@ fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Limits)
     for i in 0..=8 {
         let k = s.k_min + (s.k_max - s.k_min) * i as f64 / 8.0;
         let Some(x) = segment(0.0, duration, p0, v0, p1, v1, k) else { continue };
-        let load = (x.max_speed().speed / s.v_max).max(x.max_acceleration_by(|a| s.demand(a)).value / s.a_max);
+        // Each peak is refined only while it can still leave the coupling the most room: the
+        // load that would win (within a hair, so that the exact tests below decide every tie).
+        let within = best.map_or(1.0 + 1e-9, |(_, b)| b.min(1.0 + 1e-9)) * (1.0 + 1e-12);
+        let Some(peak) = x.max_speed_within(within * s.v_max) else { continue };
+        let speed = peak.speed / s.v_max;
+        if speed > 1.0 + 1e-9 || best.is_some_and(|(_, b)| speed >= b) {
+            continue;
+        }
+        let Some(accel) = x.max_acceleration_by_within(|a| s.demand(a), within * s.a_max) else { continue };
+        let load = speed.max(accel.value / s.a_max);
         if load <= 1.0 + 1e-9 && best.is_none_or(|(_, b)| load < b) {
             best = Some((k, load));
         }

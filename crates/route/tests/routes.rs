@@ -150,6 +150,22 @@ fn every_street_point_of_a_city_reaches_every_other() {
     }
 }
 
+#[test]
+fn a_building_kilometres_away_changes_no_route_through_the_city() {
+    // The far building stretches the grid beyond what a dense grid holds: the sparse one is
+    // searched instead, and must find the same routes.
+    let prisms = city(5, 30.0, 15.0);
+    let far: Vec<Prism> = prisms.iter().copied().chain([block(400_000.0, -300_000.0, 20.0, 20.0, 40.0)]).collect();
+    let (near_map, far_map) = (Map::new(&prisms, CLEAR), Map::new(&far, CLEAR));
+    for k in 0..12 {
+        let a = DVec3::new(7.5 + 45.0 * (k % 6) as f64, 7.5, -12.0);
+        let b = DVec3::new(7.5 + 45.0 * ((k * 5 + 2) % 6) as f64, 232.5, -18.0);
+        let r = near_map.route(a, b).unwrap_or_else(|e| panic!("{a} -> {b}: {e}"));
+        assert!(a.x == b.x || !r.is_direct(), "{a} -> {b} crosses the blocks");
+        assert_eq!(far_map.route(a, b).unwrap(), r, "{a} -> {b}");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
     /// Random boxes and trunks, random start and goal: a route, if any, keeps the clearance of

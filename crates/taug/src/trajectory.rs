@@ -156,6 +156,15 @@ impl Trajectory {
     /// seeded with the per-axis closed-form extremum times and refines each
     /// local maximum by golden-section search to about 1e-9 of T.
     pub fn max_speed(&self) -> SpeedPeak {
+        match self.max_speed_within(f64::INFINITY) {
+            Some(peak) => peak,
+            None => SpeedPeak { t: self.params.t_start, speed: f64::NAN },
+        }
+    }
+
+    /// [`Trajectory::max_speed`], or None as soon as some time's speed is found above `limit`
+    /// (then so is the peak): a search for a segment within limits drops one without refining.
+    pub fn max_speed_within(&self, limit: f64) -> Option<SpeedPeak> {
         let mut seeds = [0.0f64; 6];
         let mut n = 0;
         for axis in &self.axes {
@@ -164,14 +173,15 @@ impl Trajectory {
                 n += 1;
             }
         }
-        let (t, s) = self.peak(|t| self.state_local(t).v.length_squared(), &seeds[..n]);
-        SpeedPeak { t: self.params.t_start + t, speed: s.sqrt() }
+        let (t, s) = self.peak(|t| self.state_local(t).v.length_squared(), &seeds[..n], limit * limit)?;
+        Some(SpeedPeak { t: self.params.t_start + t, speed: s.sqrt() })
     }
 
     /// The largest |a(t)| on [t_start, t_start + T] (the left limit at T), found like the speed's
     /// peak: a grid refined by golden-section search around each local maximum.
     pub fn max_acceleration(&self) -> Peak {
-        let (t, a2) = self.peak(|t| self.state_local(t).a.length_squared(), &[]);
+        let (t, a2) =
+            self.peak(|t| self.state_local(t).a.length_squared(), &[], f64::INFINITY).unwrap_or((0.0, f64::NAN));
         Peak { t: self.params.t_start + t, value: a2.sqrt() }
     }
 
@@ -179,13 +189,21 @@ impl Trajectory {
     /// peak: for limits that are not a plain |a| (a vehicle that climbs less hard than it
     /// turns).
     pub fn max_acceleration_by(&self, measure: impl Fn(DVec3) -> f64) -> Peak {
-        let (t, m) = self.peak(|t| measure(self.state_local(t).a), &[]);
-        Peak { t: self.params.t_start + t, value: m }
+        self.max_acceleration_by_within(measure, f64::INFINITY)
+            .unwrap_or(Peak { t: self.params.t_start, value: f64::NAN })
+    }
+
+    /// [`Trajectory::max_acceleration_by`], or None as soon as some time's measure is found above
+    /// `limit`.
+    pub fn max_acceleration_by_within(&self, measure: impl Fn(DVec3) -> f64, limit: f64) -> Option<Peak> {
+        let (t, m) = self.peak(|t| measure(self.state_local(t).a), &[], limit)?;
+        Some(Peak { t: self.params.t_start + t, value: m })
     }
 
     /// The maximum of `f` over local time [0, T]: a grid of 24 steps plus `seeds`, every local
-    /// maximum of it refined (two peaks of nearly equal height are common).
-    fn peak(&self, f: impl Fn(f64) -> f64, seeds: &[f64]) -> (f64, f64) {
+    /// maximum of it refined (two peaks of nearly equal height are common). None once a value
+    /// above `limit` is seen (on the grid, before any refining, or refined).
+    fn peak(&self, f: impl Fn(f64) -> f64, seeds: &[f64], limit: f64) -> Option<(f64, f64)> {
         const GRID: usize = 24;
         let duration = self.params.duration;
         let mut times = [0.0f64; GRID + 1 + 6];
@@ -204,6 +222,9 @@ impl Trajectory {
         for (v, &t) in values.iter_mut().zip(times.iter()) {
             *v = f(t);
         }
+        if values[..n].iter().any(|v| *v > limit) {
+            return None;
+        }
         let (mut t, mut s) = (times[0], values[0]);
         for i in 0..n {
             let left = if i > 0 { values[i - 1] } else { f64::NEG_INFINITY };
@@ -212,12 +233,15 @@ impl Trajectory {
                 let lo = times[i.saturating_sub(1)];
                 let hi = times[(i + 1).min(n - 1)];
                 let (ti, si) = golden_max(&f, lo, hi, (times[i], values[i]));
+                if si > limit {
+                    return None;
+                }
                 if si > s {
                     (t, s) = (ti, si);
                 }
             }
         }
-        (t, s)
+        Some((t, s))
     }
 
     /// The state at local time `t` (at T the acceleration is its left limit).

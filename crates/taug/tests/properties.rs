@@ -139,6 +139,21 @@ proptest! {
     }
 
     #[test]
+    fn a_peak_within_a_limit_is_the_peak_and_one_beyond_it_is_none(traj in params_strategy(), f in 0.5..0.999f64) {
+        let speed = traj.max_speed();
+        prop_assert_eq!(traj.max_speed_within(speed.speed * (1.0 + 1e-12)), Some(speed));
+        if speed.speed > 0.0 {
+            prop_assert_eq!(traj.max_speed_within(speed.speed * f), None);
+        }
+        let by = |a: glam::DVec3| a.truncate().length() + 1.4 * a.z.abs();
+        let accel = traj.max_acceleration_by(by);
+        prop_assert_eq!(traj.max_acceleration_by_within(by, accel.value * (1.0 + 1e-12)), Some(accel));
+        if accel.value > 0.0 {
+            prop_assert_eq!(traj.max_acceleration_by_within(by, accel.value * f), None);
+        }
+    }
+
+    #[test]
     fn the_jet_is_the_derivative_of_the_state(axis in axis_strategy(0.05, 0.45), f in 0.02..0.98f64) {
         let t = f * axis.duration();
         let j = axis.jet(t);
