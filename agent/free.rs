@@ -541,9 +541,10 @@ pub async fn fly(
         }
         (Ok(()), None) => {
             info!(
-                "mission over at t = {end:.1} s: {} plans sent, {} heard from neighbours, {} setpoints to the autopilot, {} instants skipped{}",
+                "mission over at t = {end:.1} s: {} plans sent, {} heard from neighbours (and {} ready beacons), {} setpoints to the autopilot, {} instants skipped{}",
                 counts.sent,
                 counts.heard,
+                counts.beacons,
                 sent_setpoints,
                 counts.skipped,
                 if counts.malformed + counts.rejected > 0 {
