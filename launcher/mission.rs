@@ -800,6 +800,15 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
             fm.mean_normalized_error
         );
     }
+    if let Some(u) = m.per_uav.iter().max_by(|a, b| a.max_plan_deviation_m.total_cmp(&b.max_plan_deviation_m)) {
+        say!(
+            o,
+            "{:<22} at most {:.3} m off the plan it flew (U{}, at the 10 Hz samples)",
+            "tracking",
+            u.max_plan_deviation_m,
+            u.uav
+        );
+    }
     if m.setup.vehicles == results::Vehicles::Mavlink {
         mavlink_lines(&mut o, m);
     } else {

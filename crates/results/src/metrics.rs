@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 16;
+pub const SCHEMA_VERSION: u32 = 17;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -425,6 +425,9 @@ pub struct UavMetric {
     pub replans: u64,
     pub flown_length_m: f64,
     pub max_speed_mps: f64,
+    /// The farthest the vehicle was from the plan (or hold) it was flying, at the 10 Hz samples,
+    /// m: its tracking error, which the plans' separation margin must cover.
+    pub max_plan_deviation_m: f64,
 }
 
 /// The radio's fate of every broadcast, counted once per receiver it could reach.

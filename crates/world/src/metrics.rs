@@ -320,6 +320,7 @@ pub(crate) fn build(
                 replans: tally.replans[i],
                 flown_length_m: rec.flown_length[i],
                 max_speed_mps: rec.max_speed[i],
+                max_plan_deviation_m: rec.max_deviation[i],
             })
             .collect(),
         agents: Vec::new(),

@@ -64,6 +64,8 @@ pub struct Recorder {
     pub speed_excess: Vec<f64>,
     /// The fastest each UAV flew (10 Hz samples), m/s.
     pub max_speed: Vec<f64>,
+    /// The farthest each vehicle was from the reference it was told to fly, at the 10 Hz samples.
+    pub max_deviation: Vec<f64>,
     /// The same terms while tracking, per (task, leg of the path it follows), with the slot's own path length.
     pub tracking: Vec<BTreeMap<(usize, usize), TrackingTerms>>,
     last_p: Vec<DVec3>,
@@ -217,6 +219,7 @@ impl Recorder {
             obstacle_integral: vec![0.0; n],
             speed_excess: vec![0.0; n],
             max_speed: vec![0.0; n],
+            max_deviation: vec![0.0; n],
             tracking: vec![BTreeMap::new(); n],
             last_target: vec![None; n],
             last_p: (0..n).map(|i| world.vehicle(i).state().p).collect(),
@@ -352,6 +355,7 @@ impl Recorder {
             self.flown_length[i] += step;
             self.last_p[i] = s.p;
             self.max_speed[i] = self.max_speed[i].max(s.v.length());
+            self.max_deviation[i] = self.max_deviation[i].max(s.p.distance(r.p));
             let over = (s.v.length() - v_max).max(0.0) / v_max;
             let speed = over * over * dt;
             self.speed_excess[i] += speed;

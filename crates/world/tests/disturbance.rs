@@ -89,3 +89,117 @@ fn a_sensing_period_flown_at_once_is_its_steps_one_by_one_on_any_thread_count() 
         assert_eq!(at_end, states, "{threads} threads: the same end");
     }
 }
+
+/// Plans of the kind the planner flies, within urban's limits (|v| <= 6 m/s, |a| <= 3 m/s^2):
+/// two tau-G segments joined in position and velocity (the acceleration may jump at the join,
+/// as it does where a replan takes over), from rest or moving, of 3 to 15 s each. A fixed draw.
+fn plans(n: usize) -> Vec<[taug::Trajectory; 2]> {
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    let mut draw = |lo: f64, hi: f64| {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let mut out = Vec::new();
+    while out.len() < n {
+        let mut vec3 = |r: f64| glam::DVec3::new(draw(-r, r), draw(-r, r), draw(-0.3 * r, 0.3 * r));
+        let (p0, v0, p1, v1, p2, v2) =
+            (glam::DVec3::new(0.0, 0.0, -20.0), vec3(4.0), vec3(40.0), vec3(4.0), vec3(40.0), vec3(4.0));
+        let (t1, t2, k1, k2) = (draw(3.0, 15.0), draw(3.0, 15.0), draw(0.05, 0.4), draw(0.05, 0.4));
+        let segment = |t0: f64, d: f64, a: glam::DVec3, va: glam::DVec3, b: glam::DVec3, vb: glam::DVec3, k: f64| {
+            taug::Trajectory::new(taug::TrajectoryParams {
+                t_start: t0,
+                duration: d,
+                p0: a.to_array(),
+                v0: va.to_array(),
+                p_goal: b.to_array(),
+                v_goal: vb.to_array(),
+                k: [k; 3],
+            })
+            .ok()
+        };
+        let (Some(a), Some(b)) =
+            (segment(0.0, t1, p0, v0, p0 + p1, v1, k1), segment(t1, t2, p0 + p1, v1, p0 + p1 + p2, v2, k2))
+        else {
+            continue;
+        };
+        if [&a, &b].iter().all(|s| s.max_speed().speed <= 6.0 && s.max_acceleration().value <= 3.0) {
+            out.push([a, b]);
+        }
+    }
+    out
+}
+
+/// The worst distance between the vehicle and its plan, m, flown on Corke's quadrotor with the
+/// default controller in `weather` (after 15 s at the plan's start velocity, so the integral
+/// has taken up the steady wind as it has in a flight).
+fn worst_tracking_error(plan: &[taug::Trajectory; 2], d: &scenario::Disturbance, seed: u64) -> (f64, f64) {
+    use vehicle::{Gains, QuadParams, QuadState, Reference, Vehicle};
+    let start = plan[0].state(0.0);
+    let reference = |t: f64| {
+        let s = if t < 0.0 {
+            taug::State { p: start.p + start.v * t, v: start.v, a: glam::DVec3::ZERO }
+        } else if t < plan[1].t_start() {
+            plan[0].state(t)
+        } else {
+            plan[1].state(t.min(plan[1].t_end()))
+        };
+        Reference { p: s.p, v: s.v, a: s.a, yaw: 0.0 }
+    };
+    let params = QuadParams::corke();
+    let initial = QuadState::trimmed(start.p - start.v * 15.0, start.v, glam::DVec3::ZERO, 0.0, 9.81);
+    let mut vehicle = Vehicle::with_belief(params, world::believed(&params, d), Gains::default(), initial);
+    let mut weather = world::Weather::new(d, seed, 1);
+    let dt = 1e-3;
+    let (from, to) = ((-15.0 / dt) as i64, (plan[1].t_end() / dt).round() as i64);
+    let mut worst = (0.0f64, 0.0f64);
+    for (step, i) in (from..to).enumerate() {
+        let t = i as f64 * dt;
+        vehicle.step_in_wind(&reference(t), dt, weather.wind(0));
+        weather.advance(step as u64, dt);
+        let e = (vehicle.state().p - reference(t + dt).p).length();
+        if t >= plan[1].t_start() {
+            worst.1 = worst.1.max(e);
+        } else if t >= 0.0 {
+            worst.0 = worst.0.max(e);
+        }
+    }
+    worst
+}
+
+/// Metres of tracking error per m/s² of acceleration step (tau-G's initial acceleration is the
+/// step a new plan asks at its start), and a floor: the tracking budget the README states.
+const PER_STEP: f64 = 0.045;
+const FLOOR: f64 = 0.02;
+
+/// The tracking budget: how far the controller lets a vehicle stray from the plans the planner
+/// makes. What it is not is the wind: the error follows the step in acceleration each segment
+/// starts with (a plan's first, or where the next takes over) at 4 cm per m/s², and the wind and
+/// model error the README measures add under 1 cm once the integral has taken them up.
+#[test]
+fn the_tracking_budget_follows_the_acceleration_steps_in_calm_air_and_in_wind() {
+    let calm = scenario::Disturbance::default();
+    let light = scenario::Disturbance {
+        wind_mean: [2.0, 0.0, 0.0],
+        gust_std: 1.0,
+        mass_error: 0.1,
+        inertia_error: -0.1,
+        ..calm
+    };
+    let strong = scenario::Disturbance { wind_mean: [5.0, 0.0, 0.0], gust_std: 3.0, ..light };
+    let plans = plans(24);
+    for (name, d) in [("calm", &calm), ("light", &light), ("strong", &strong)] {
+        let mut worst = (0.0f64, 0.0f64);
+        for (i, p) in plans.iter().enumerate() {
+            let (first, second) = worst_tracking_error(p, d, i as u64);
+            let steps =
+                [p[0].state(0.0).a.length(), (p[1].state(p[1].t_start()).a - p[0].state(p[0].t_end()).a).length()];
+            for (e, step) in [first, second].into_iter().zip(steps) {
+                assert!(e <= PER_STEP * step + FLOOR, "{name}, plan {i}: {e:.3} m after a step of {step:.2} m/s²");
+                worst = if e > worst.0 { (e, step) } else { worst };
+            }
+        }
+        println!("{name}: worst {:.3} m, after an acceleration step of {:.2} m/s²", worst.0, worst.1);
+    }
+}
