@@ -221,9 +221,9 @@ impl Trajectory {
         let mut values = [0.0f64; GRID + 1 + 6];
         for (v, &t) in values.iter_mut().zip(times.iter()) {
             *v = f(t);
-        }
-        if values[..n].iter().any(|v| *v > limit) {
-            return None;
+            if *v > limit {
+                return None;
+            }
         }
         let (mut t, mut s) = (times[0], values[0]);
         for i in 0..n {
