@@ -320,7 +320,7 @@ pub async fn fly(
     // No world-sim hands plans to newcomers or tells who is gone: the plan in force goes out at
     // every instant and silence counts as gone.
     brain.set_rebroadcast(Rebroadcast::EverySample);
-    brain.set_delay_bound(c.planner.delay_bound.unwrap_or(c.comm.delay + c.comm.jitter));
+    brain.set_delay_bound(c.planner.delay_bound.unwrap_or(c.comm.delay_bound(1.0 / c.physics.sense_rate)));
     let rate = c.physics.sense_rate;
     let end = mission.end_time;
     let instance = app::clock::first_sequence();

@@ -838,6 +838,16 @@ pub fn summary(m: &Metrics, out: &Path) -> String {
         if m.unresolved.len() > SHOWN {
             say!(o, "  ... {} more in metrics.json", m.unresolved.len() - SHOWN);
         }
+        let dc = &m.delay_check;
+        if dc.waited > 0 {
+            say!(
+                o,
+                "{:<22} {} new plans waited out the radio's delay before they flew, {} of them dropped instead",
+                "delay check",
+                dc.waited,
+                dc.dropped
+            );
+        }
         let ls = &m.local_solve_ms;
         say!(
             o,

@@ -122,6 +122,8 @@ impl Brain {
                         Action::Unmet(u) => out.unmet.push(u),
                         Action::TaskDone { .. } => {}
                         Action::Problem(p) => out.problems.push(*p),
+                        Action::Waits { .. } => out.delay_check.waited += 1,
+                        Action::Dropped { .. } => out.delay_check.dropped += 1,
                     }
                 }
             }

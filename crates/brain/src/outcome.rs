@@ -7,7 +7,8 @@ use std::ops::AddAssign;
 use std::sync::Arc;
 
 use planner::{
-    DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, Rebuilt, SolveReport, Unmet, Unresolved, Violation,
+    DelayCheck, DmpcSolve, DmpcTrack, PlanMessage, PredictionMessage, Rebuilt, SolveReport, Unmet, Unresolved,
+    Violation,
 };
 use serde::{Deserialize, Serialize};
 
@@ -247,6 +248,8 @@ pub struct Outcome {
     /// The UAV started flying a plan that misses its task's 4D goal, and why.
     pub unmet: Vec<Unmet>,
     pub messages: Messages,
+    /// New plans that waited out the radio's delay, and those dropped (tau-G on a delayed radio).
+    pub delay_check: DelayCheck,
     /// The whole step's time by the caller's clock (taking in what was sensed and heard, the
     /// conflict check, every solve), ms: what the planner cost this instant.
     pub tick_ms: f64,

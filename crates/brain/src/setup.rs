@@ -67,6 +67,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         ceiling: c.params.ceiling,
         stuck_after: c.planner.stuck_after,
         delay_bound: c.comm.delay + c.comm.jitter,
+        tick: 1.0 / c.physics.sense_rate,
         seed,
     }
 }

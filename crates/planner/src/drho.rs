@@ -23,6 +23,20 @@
 //!   made less than the radio's longest delay apart (`CoreConfig::delay_bound`) crossed on the
 //!   radio, each made without the other: their conflict is the larger id's alone, even when it
 //!   comes before the wait ends (both acting at once crossed again at every round trip).
+//! - The delay check (RMADER's, adapted to DRHO's ticks). On a delayed radio a new plan among
+//!   UAVs that talk is made from the plan in force's state one delay window ahead
+//!   (`CoreConfig::delay_window`: the bound in whole ticks) and broadcast at once with the plan
+//!   in force before it (`Plan::switched`), and again at every tick while it waits (on a lossy
+//!   radio); the UAV flies the plan in force until then, and every neighbour hears the new one
+//!   before it is flown. A listener plans round both
+//!   until the switch is past by a window (the sender may still drop the new one). Until its
+//!   switch the UAV checks the new plan against every plan heard that crossed it (made less than
+//!   the bound apart): where one that comes first conflicts (made earlier; at the same instant,
+//!   by a smaller id; or flown already), it drops its new plan and flies on the old one, which
+//!   every neighbour planned round; one that comes later is left to its sender to drop. A wall,
+//!   a body, a vehicle off its plan and a conflict sooner than the window are replanned at once,
+//!   and so is a plan that waiting would leave in conflict (the wait narrows what resolves it),
+//!   or, for a UAV that yielded, short of its goal.
 //! - What the radio needs ([`Rebroadcast`]). On a lossless one a plan goes out once, when it is
 //!   made: the radio hands a sender's latest plan to a UAV coming into range and says when an
 //!   agent is gone ([`Core::observe_gone`]), and a plan is held while it keeps its sender within
@@ -102,7 +116,32 @@ pub struct CoreConfig {
     /// were each made without the other, and a conflict between them is the larger id's alone.
     #[serde(default)]
     pub delay_bound: f64,
+    /// How often the owner ticks the core (its sensing period), s; 0: every sampling period.
+    #[serde(default)]
+    pub tick: f64,
     pub seed: u64,
+}
+
+impl CoreConfig {
+    /// How long a new plan waits before it is flown, s: the radio's longest delay in whole ticks
+    /// (0 on the ideal radio, where a plan is flown when it is made). A plan made at a tick
+    /// switches at a tick, after everything sent by its switch less the bound has been heard.
+    pub fn delay_window(&self) -> f64 {
+        let tick = if self.tick > 0.0 { self.tick } else { self.ts };
+        if self.delay_bound > 0.0 { (self.delay_bound / tick - 1e-9).ceil().max(1.0) * tick } else { 0.0 }
+    }
+}
+
+/// When a plan was made, s: a plan that switches was made one delay window before its switch
+/// (`CoreConfig::delay_window`), any other when it starts. Sender and listeners judge it alike.
+fn made_at(plan: &Plan, delay_window: f64) -> f64 {
+    plan.switch_time().map_or(plan.t_start(), |at| at - delay_window)
+}
+
+/// Whether the plan made at `a` by `a_id` comes first: the earlier, or at the same instant the
+/// smaller id.
+fn comes_first(a: f64, a_id: u32, b: f64, b_id: u32) -> bool {
+    a < b - 1e-9 || ((a - b).abs() <= 1e-9 && a_id < b_id)
 }
 
 /// When a UAV broadcasts its plan, which its radio decides (`world::Radio`).
@@ -225,6 +264,27 @@ pub enum Action {
     /// A local problem as posed, when recording is on (`Core::record_problems`); never written.
     #[serde(skip)]
     Problem(Box<RecordedProblem>),
+    /// A new plan made at `t` waits out the radio's delay, to be flown from `at` (the delay check).
+    Waits { t: f64, at: f64 },
+    /// The new plan waiting out its delay window was dropped at `t`: the plan in force flies on.
+    Dropped { t: f64 },
+}
+
+/// What the delay check did (`Action::Waits`, `Action::Dropped`), over a tick or a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct DelayCheck {
+    /// New plans that waited out the radio's delay before they were flown.
+    pub waited: u64,
+    /// ... of which were dropped before they were flown, for a plan that crossed them on the
+    /// radio and came first, for a body or a wall, or for a vehicle off its plan.
+    pub dropped: u64,
+}
+
+impl std::ops::AddAssign for DelayCheck {
+    fn add_assign(&mut self, o: DelayCheck) {
+        self.waited += o.waited;
+        self.dropped += o.dropped;
+    }
 }
 
 /// Statistics of one local problem.
@@ -278,6 +338,62 @@ struct Known {
     /// Since when and until when this plan is certified clear of the plan in force (which
     /// `own` names), for the conflict alarm (`conflict::clear_until`).
     clear: Option<Clear>,
+    /// When the plan was made (`made_at`).
+    made: f64,
+    /// While the plan's switch is not known to have happened: the plan its sender flies if it
+    /// drops the new one (the committed one), planned around as well.
+    alternative: Option<Alternative>,
+}
+
+/// How a replan ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Replanned {
+    /// Nothing within the limits from here: the plan in force flies on, nothing is said.
+    Kept,
+    /// A conflict-free plan flies (or the plan in force, which is).
+    Resolved,
+    /// The plan with the most clearance flies, and the conflict is reported.
+    Unresolved,
+}
+
+/// Which of two plans made without each other stands where they conflict (`Core::crossing`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Crossing {
+    /// Theirs: a new plan of ours is dropped for it.
+    Theirs,
+    /// Ours: they drop theirs (it waits out its delay window still).
+    Ours,
+}
+
+/// A neighbour's committed plan, while its new one waits out the delay window.
+#[derive(Debug, Clone)]
+struct Alternative {
+    plan: Arc<Plan>,
+    speed: f64,
+    /// Past this, s, the sender has flown its new plan: a drop would have been heard by then.
+    until: f64,
+}
+
+/// A new plan waiting out the radio's delay before it is flown (the delay check): what the UAV
+/// flies on if it drops it.
+#[derive(Debug, Clone)]
+struct Pending {
+    /// When the new plan is flown (the switch), s.
+    at: f64,
+    committed: Committed,
+}
+
+/// The plan in force and what the core keeps of it, to fly on when a new plan is dropped.
+#[derive(Debug, Clone)]
+struct Committed {
+    plan: Option<Plan>,
+    plan_speed: f64,
+    planned_goal: Option<GoalState>,
+    unmet: Option<UnmetReason>,
+    route_nodes: Vec<f64>,
+    route_rest: Vec<Trajectory>,
+    route_map_revision: u64,
+    late_until: f64,
 }
 
 /// A neighbour's plan certified clear of the own plan of version `own` from `from` on against
@@ -440,6 +556,8 @@ pub struct Core {
     /// How many more instants a new plan is broadcast again before the sampling rhythm resumes.
     repeats: u32,
     solves: u64,
+    /// A new plan waiting out the delay window (`CoreConfig::delay_window`), if one is.
+    pending: Option<Pending>,
 }
 
 /// On a lossy radio ([`Rebroadcast::EverySample`]) a new plan goes out at the instant it is made
@@ -505,6 +623,7 @@ impl Core {
             deferred_since: None,
             repeats: 0,
             solves: 0,
+            pending: None,
         }
     }
 
@@ -603,8 +722,33 @@ impl Core {
         // A rebroadcast keeps what was certified of its plan.
         let clear = old.filter(|(was, _, _)| Arc::ptr_eq(was, &plan)).and_then(|(_, _, clear)| clear);
         let near = self.state.is_none_or(|me| me.p.distance(sender) <= self.cfg.settings.r_comm);
-        let known =
-            Known { plan, speed, position: sender, heard: msg.t, near, version: msg.version, latency: None, clear };
+        let window = self.cfg.delay_window();
+        let made = made_at(&plan, window);
+        // Sent before its switch: its sender may still drop it and fly on its committed plan.
+        let alternative = match plan.switch_time() {
+            Some(at) if msg.t < at - 1e-9 => {
+                match known.filter(|k| Arc::ptr_eq(&k.plan, &plan)).and_then(|k| k.alternative.clone()) {
+                    Some(alt) => Some(alt),
+                    None => plan.committed().map(|c| {
+                        let speed = c.max_speed();
+                        Alternative { plan: Arc::new(c), speed, until: at + window }
+                    }),
+                }
+            }
+            _ => None,
+        };
+        let known = Known {
+            plan,
+            speed,
+            position: sender,
+            heard: msg.t,
+            near,
+            version: msg.version,
+            latency: None,
+            clear,
+            made,
+            alternative,
+        };
         self.neighbours.insert(msg.id, known);
         Ok(Heard::Accepted)
     }
@@ -718,18 +862,46 @@ impl Core {
 
     /// The heard plans, each weighed (for the local problem's cost) by the distance to where it
     /// puts its sender at `t` once [`Core::weigh`] is asked: until then the weight is 1.
+    /// A neighbour whose new plan may still be dropped is planned around with its committed plan
+    /// too, which it then flies on.
     fn neighbour_list(&self, t: f64) -> Vec<Neighbour> {
-        self.neighbours
-            .iter()
-            .filter(|(_, k)| self.still_heard(t, k))
-            .map(|(id, k)| Neighbour {
+        let mut out = Vec::with_capacity(self.neighbours.len());
+        for (id, k) in self.neighbours.iter().filter(|(_, k)| self.still_heard(t, k)) {
+            let entry = |plan: &Arc<Plan>, speed| Neighbour {
                 id: *id,
-                plan: k.plan.clone(),
+                plan: plan.clone(),
                 weight: 1.0,
-                speed: k.speed,
+                speed,
                 inflation: Inflation::NONE,
-            })
-            .collect()
+            };
+            out.push(entry(&k.plan, k.speed));
+            if let Some(alt) = k.alternative.as_ref().filter(|alt| t <= alt.until + 1e-9) {
+                out.push(entry(&alt.plan, alt.speed));
+            }
+        }
+        out
+    }
+
+    /// When the plan in force was made (`made_at`).
+    fn own_made(&self) -> Option<f64> {
+        self.plan.as_ref().map(|plan| made_at(plan, self.cfg.delay_window()))
+    }
+
+    /// What `nb` is to the plan in force on a delayed radio: a heard plan (not a committed
+    /// alternative) made less than the radio's longest delay from it, so that neither was made
+    /// knowing the other; and, if so, whether it comes first (it was made earlier, or at the
+    /// same instant by a smaller id, or it is flown already and cannot be dropped).
+    fn crossing(&self, t: f64, nb: &Neighbour) -> Option<Crossing> {
+        let Party::Neighbour(j) = nb.party() else { return None };
+        let k = self.neighbours.get(&j).filter(|k| Arc::ptr_eq(&k.plan, &nb.plan))?;
+        let own = self.own_made()?;
+        if self.cfg.delay_bound <= 0.0 || (k.made - own).abs() >= self.cfg.delay_bound - 1e-9 {
+            return None;
+        }
+        // Theirs waits until its switch; past it, its sender did not drop it in time (a radio
+        // slower than the bound), or said so on the way: taken as flying either way.
+        let waits = k.alternative.is_some() && k.plan.switch_time().is_some_and(|at| t <= at + 1e-9);
+        Some(if !waits || comes_first(k.made, j, own, self.cfg.id) { Crossing::Theirs } else { Crossing::Ours })
     }
 
     /// Weighs each heard plan by the distance from `here` to where it puts its sender at `t`
@@ -788,6 +960,9 @@ impl Core {
         }
         let goal = if holding { self.hold } else { self.goal(t) };
         let Some(goal) = goal else {
+            if self.pending.as_ref().is_some_and(|pending| t >= pending.at - 1e-9) {
+                self.pending = None;
+            }
             if t >= self.next_sample - 1e-9 {
                 self.next_sample = t + self.cfg.ts;
                 if self.cfg.rebroadcast == Rebroadcast::EverySample {
@@ -817,10 +992,28 @@ impl Core {
         let frozen = fixed_arrival && goal.time - t < self.cfg.freeze;
         // Conflict alarm, at every tick, certified between samples.
         let window = Window { t0: t, length: s.look_ahead.min(self.horizon(t, goal)), dt: s.sample_dt };
-        let checked = self.not_clear(&neighbours, window, s.alarm_clearance());
-        let conflict = self.plan.as_ref().and_then(|plan| {
-            first_conflict(plan, self.plan_speed, &checked, &self.obstacles, &self.solids, window, s.alarm_clearance())
-        });
+        let (mut checked, mut conflict) = self.alarm(t, &neighbours, window);
+        // The delay check: a new plan waiting out the delay window is dropped for a plan that it
+        // crossed on the radio and that comes first, or for what does not talk (a body, a wall);
+        // it is flown once the window is over.
+        let mut dropped = false;
+        if let Some(at) = self.pending.as_ref().map(|p| p.at) {
+            let first: Vec<Neighbour> =
+                checked.iter().filter(|nb| self.crossing(t, nb) == Some(Crossing::Theirs)).cloned().collect();
+            let crossed = !first.is_empty()
+                && self.plan.as_ref().is_some_and(|plan| {
+                    first_conflict(plan, self.plan_speed, &first, &[], &[], window, s.alarm_clearance()).is_some()
+                });
+            let silent = matches!(conflict, Some(Conflict { with: Party::Body | Party::Obstacle, .. }));
+            if crossed || silent {
+                self.drop_pending(t, &mut actions);
+                dropped = true;
+                (checked, conflict) = self.alarm(t, &neighbours, window);
+            } else if t >= at - 1e-9 {
+                self.pending = None;
+            }
+        }
+        drop(checked);
         let mine = match conflict {
             Some(Conflict { with: Party::Neighbour(j), t: at, .. }) if j > self.cfg.id => {
                 // Theirs to resolve first; ours if it persists for a sampling period, or for the
@@ -862,10 +1055,21 @@ impl Core {
                 reason = Some(Reason::NeighbourReplanned);
             }
         }
-        if sampling {
+        // While a new plan waits out its delay window nothing else is replanned, but a vehicle off
+        // its plan: what it would replan for is seen again once the window is over.
+        if self.pending.is_some() {
+            if reason == Some(Reason::TrackingError) {
+                self.drop_pending(t, &mut actions);
+                dropped = true;
+            } else {
+                reason = None;
+            }
+        }
+        if sampling && self.pending.is_none() {
             self.neighbour_replanned = false;
             self.neighbour_replanned_near = false;
         }
+        let mut published = false;
         let replanned = match reason {
             Some(reason) if goal.time - t >= 0.2 => {
                 // A body that does not talk is dodged where it will be: the via point at the
@@ -875,7 +1079,22 @@ impl Core {
                     _ => 0.5,
                 };
                 self.weigh(t, p, &mut neighbours);
-                self.replan(t, p, v, goal, reason, via_at, &neighbours, &mut actions);
+                let at = t + self.cfg.delay_window();
+                // A plan that waits and still conflicts is made from now instead: the window's
+                // wait would only narrow what can resolve it.
+                let waited = if self.defers(t, at, p, reason, conflict, goal) {
+                    self.replan_deferred(at, goal, reason, via_at, &neighbours, &mut actions)
+                } else {
+                    None
+                };
+                let outcome = match waited {
+                    Some(outcome) => outcome,
+                    None => self.replan(t, p, v, goal, reason, via_at, &neighbours, &mut actions),
+                };
+                if outcome != Replanned::Kept {
+                    self.publish(t, p, &mut actions);
+                    published = true;
+                }
                 true
             }
             // Too near the arrival to replan (under 0.2 s): a conflict there is said, not hidden.
@@ -891,11 +1110,140 @@ impl Core {
         // or not: a lost broadcast is made good, a neighbour coming into range learns it, and
         // silence means the sender is gone. A new plan is repeated at the next instants too
         // (`REPEATS`). On a lossless one the radio does the last two (`Rebroadcast::OnChange`).
-        if self.cfg.rebroadcast == Rebroadcast::EverySample && !replanned && (sampling || self.repeats > 0) {
+        // A plan waiting out the delay goes out at every tick until it flies, so that a run of
+        // losses shorter than the window's slack still lets it through in time.
+        let waiting = self.pending.is_some();
+        if self.cfg.rebroadcast == Rebroadcast::EverySample && !replanned && (sampling || waiting || self.repeats > 0) {
             self.repeats = self.repeats.saturating_sub(1);
+            self.publish(t, p, &mut actions);
+        } else if dropped && !published {
+            // Its neighbours plan round the dropped plan until they hear it is off.
             self.publish(t, p, &mut actions);
         }
         actions
+    }
+
+    /// The conflict alarm over `window`: the neighbours it looks at (`not_clear`), less the plans
+    /// that crossed the plan in force on the radio and drop themselves for it, and the plan in
+    /// force's first conflict.
+    fn alarm(&mut self, t: f64, neighbours: &[Neighbour], window: Window) -> (Vec<Neighbour>, Option<Conflict>) {
+        let r = self.cfg.settings.alarm_clearance();
+        let mut checked = self.not_clear(neighbours, window, r);
+        checked.retain(|nb| self.crossing(t, nb) != Some(Crossing::Ours));
+        let conflict = self
+            .plan
+            .as_ref()
+            .and_then(|plan| first_conflict(plan, self.plan_speed, &checked, &self.obstacles, &self.solids, window, r));
+        (checked, conflict)
+    }
+
+    /// Whether a replan at `t` for `reason` waits out the delay window, to be flown from `at`:
+    /// on a delayed radio, among UAVs that talk, when the plan in force reaches `at` on the
+    /// vehicle's side and nothing comes before it. A wall or a body is dodged at once, and so
+    /// is a conflict that comes before the window is over.
+    fn defers(&self, t: f64, at: f64, p: DVec3, reason: Reason, conflict: Option<Conflict>, goal: GoalState) -> bool {
+        let Some(plan) = &self.plan else { return false };
+        let among_talkers = matches!(
+            reason,
+            Reason::Conflict
+                | Reason::NeighbourReplanned
+                | Reason::Resume
+                | Reason::TargetChanged
+                | Reason::TaskChanged
+        );
+        at > t + 1e-9
+            && self.pending.is_none()
+            && among_talkers
+            && conflict.is_none_or(|c| matches!(c.with, Party::Neighbour(_)) && c.t >= at)
+            && goal.time - at >= 0.2
+            && at < plan.t_end() - 1e-6
+            && plan.switch_time().is_none_or(|sw| sw <= t + 1e-9)
+            && (plan.state(t).p - p).length() <= self.cfg.tracking_error_bound
+    }
+
+    /// A replan from the plan in force's state at `at`, flown from then if it is not dropped
+    /// before (the delay check): until `at` the UAV flies the plan in force, which every
+    /// neighbour has heard, and the plan it broadcasts carries both. None, with nothing changed
+    /// or said, when it found nothing conflict-free, or (yielded before) nothing that meets its
+    /// goal.
+    fn replan_deferred(
+        &mut self,
+        at: f64,
+        goal: GoalState,
+        reason: Reason,
+        via_fraction: f64,
+        neighbours: &[Neighbour],
+        actions: &mut Vec<Action>,
+    ) -> Option<Replanned> {
+        let committed_plan = self.plan.clone()?;
+        let start = committed_plan.state(at);
+        let committed = self.committed();
+        let (version, said, solves) = (self.version, actions.len(), self.solves);
+        let outcome = self.replan(at, start.p, start.v, goal, reason, via_fraction, neighbours, actions);
+        // A UAV that yielded and still misses its goal from a window ahead tries from now: each
+        // try made from its braking plan a window ahead started slower, and one stopped 40 m
+        // short among trees (configs/stress/forest.toml on 30 % loss, 0.2 s + 0.05 s), where
+        // replanning every such try at once took circle swaps inside R_safe (100 UAVs: 0.71 m).
+        let still_short = reason == Reason::Resume && self.planned_goal.is_none();
+        if outcome == Replanned::Unresolved || still_short {
+            self.restore(committed);
+            self.version = version;
+            self.solves = solves;
+            actions.truncate(said);
+            return None;
+        }
+        if self.version != version
+            && let Some(candidate) = &self.plan
+        {
+            match Plan::switched(&committed_plan, candidate) {
+                Ok(both) => {
+                    self.plan_speed = self.plan_speed.max(committed.plan_speed);
+                    self.plan = Some(both);
+                    self.pending = Some(Pending { at, committed });
+                    actions.push(Action::Waits { t: at - self.cfg.delay_window(), at });
+                }
+                // Each run is within `Plan::MAX_SEGMENTS`: not expected; the plan in force stands.
+                Err(_) => self.restore(committed),
+            }
+        }
+        Some(outcome)
+    }
+
+    /// The plan in force and what is kept of it (`Committed`).
+    fn committed(&self) -> Committed {
+        Committed {
+            plan: self.plan.clone(),
+            plan_speed: self.plan_speed,
+            planned_goal: self.planned_goal,
+            unmet: self.unmet,
+            route_nodes: self.route_nodes.clone(),
+            route_rest: self.route_rest.clone(),
+            route_map_revision: self.route_map_revision,
+            late_until: self.late_until,
+        }
+    }
+
+    /// Back to `c` as the plan in force, as a new version (its neighbours hold another).
+    fn restore(&mut self, c: Committed) {
+        self.plan = c.plan;
+        self.plan_speed = c.plan_speed;
+        self.planned_goal = c.planned_goal;
+        self.unmet = c.unmet;
+        self.route_nodes = c.route_nodes;
+        self.route_rest = c.route_rest;
+        self.route_map_revision = c.route_map_revision;
+        self.late_until = c.late_until;
+        self.version += 1;
+        self.repeats = REPEATS;
+    }
+
+    /// Drops the new plan waiting out its delay window, if one is: the plan in force before it
+    /// flies on.
+    fn drop_pending(&mut self, t: f64, actions: &mut Vec<Action>) {
+        if let Some(pending) = self.pending.take() {
+            self.restore(pending.committed);
+            actions.push(Action::Dropped { t });
+        }
     }
 
     /// The neighbours the conflict alarm must look at over `window` against `r`: every sensed
@@ -932,11 +1280,11 @@ impl Core {
     }
 
     /// Whether the plan in force and neighbour `j`'s were made less than the radio's longest
-    /// delay apart, so that neither was made knowing the other. Both sides judge it alike: a
-    /// plan's first segment starts when it was made, and both hold the same two plans.
+    /// delay apart, so that neither was made knowing the other. Both sides judge it alike
+    /// (`made_at`), and both hold the same two plans.
     fn crossed(&self, j: u32) -> bool {
-        let (Some(own), Some(theirs)) = (&self.plan, self.neighbours.get(&j)) else { return false };
-        self.cfg.delay_bound > 0.0 && (own.t_start() - theirs.plan.t_start()).abs() < self.cfg.delay_bound
+        let (Some(own), Some(theirs)) = (self.own_made(), self.neighbours.get(&j)) else { return false };
+        self.cfg.delay_bound > 0.0 && (own - theirs.made).abs() < self.cfg.delay_bound
     }
 
     fn publish(&self, t: f64, p: DVec3, actions: &mut Vec<Action>) {
@@ -973,7 +1321,7 @@ impl Core {
         via_fraction: f64,
         neighbours: &[Neighbour],
         actions: &mut Vec<Action>,
-    ) {
+    ) -> Replanned {
         let s = self.cfg.settings;
         let (mut p0, mut v0) = match self.plan.as_ref().map(|pl| pl.state(t)) {
             Some(ps) if (ps.p - p).length() <= self.cfg.tracking_error_bound => (ps.p, ps.v),
@@ -1241,6 +1589,7 @@ impl Core {
             feasible,
             violation,
         };
+        let mut resolved = true;
         let chosen = match chosen {
             Some(c) => c,
             None => {
@@ -1273,7 +1622,7 @@ impl Core {
                 let Some(pick) = pick else {
                     // Nothing at all within the limits from here: keep flying the plan in force.
                     actions.push(Action::Solved(effort_report(false)));
-                    return;
+                    return Replanned::Kept;
                 };
                 let window = checker.window();
                 if let Some(conflict) = first_conflict(
@@ -1286,6 +1635,7 @@ impl Core {
                     s.alarm_clearance(),
                 ) {
                     actions.push(Action::Unresolved(Unresolved { t, conflict }));
+                    resolved = false;
                 }
                 pick
             }
@@ -1330,7 +1680,7 @@ impl Core {
             self.plan_speed = chosen.speed;
             self.repeats = REPEATS;
         }
-        self.publish(t, p, actions);
+        if resolved { Replanned::Resolved } else { Replanned::Unresolved }
     }
 
     /// The via problem's start: the plan in force's couplings and, when it passes off the
@@ -1355,9 +1705,9 @@ impl Core {
     /// The segments of `plan` (the plan in force) that its local problem decided: those before its
     /// route's tail.
     fn decided<'p>(&self, plan: &'p Plan) -> &'p [Trajectory] {
-        let n =
-            plan.segments().iter().take_while(|x| self.route_nodes.first().is_none_or(|r| x.t_start() < *r)).count();
-        &plan.segments()[..n.max(1)]
+        let run = plan.last_run();
+        let n = run.iter().take_while(|x| self.route_nodes.first().is_none_or(|r| x.t_start() < *r)).count();
+        &run[..n.max(1)]
     }
 
     /// What the local problem plans to from (`p0`, `v0`) at `t` for `goal`: the goal itself when
@@ -1377,7 +1727,10 @@ impl Core {
         {
             let ahead = self.route_nodes.iter().copied().find(|n| *n >= t + ROUTE_LEAD);
             let from = match ahead {
-                Some(node) => plan.segments().iter().position(|x| x.t_start() == node).map(|i| &plan.segments()[i..]),
+                Some(node) => {
+                    let run = plan.last_run();
+                    run.iter().position(|x| x.t_start() == node).map(|i| &run[i..])
+                }
                 // Past the plan's last node: on to the part of the route it did not carry.
                 None => (!self.route_rest.is_empty()).then_some(&[][..]),
             };
@@ -1517,7 +1870,7 @@ impl Core {
     /// The current plan's couplings, or the middle of the box.
     fn warm_start(&self) -> Vec<f64> {
         match &self.plan {
-            Some(plan) => plan.segments()[0].params().k.to_vec(),
+            Some(plan) => plan.last_run()[0].params().k.to_vec(),
             None => vec![0.5 * (self.cfg.settings.k_min + self.cfg.settings.k_max); 3],
         }
     }

@@ -26,8 +26,8 @@ pub use conflict::{
 pub use dmpc::{DmpcConfig, DmpcError, DmpcProblem, DmpcSolution};
 pub use dmpc_core::{DmpcAction, DmpcCore, DmpcSolve, DmpcTrack, PredictionMessage};
 pub use drho::{
-    Action, Core, CoreConfig, Heard, PlanMessage, Reason, Rebroadcast, Rebuilt, SolveReport, Unmet, UnmetReason,
-    Unresolved,
+    Action, Core, CoreConfig, DelayCheck, Heard, PlanMessage, Reason, Rebroadcast, Rebuilt, SolveReport, Unmet,
+    UnmetReason, Unresolved,
 };
 pub use goal::{Goal, GoalState, TargetSeen};
 pub use gradient::Gradient;

@@ -21,6 +21,7 @@ fn config(id: u32, solver: SolverKind) -> CoreConfig {
         ceiling: None,
         stuck_after: 20.0,
         delay_bound: 0.0,
+        tick: 0.1,
         seed: 1,
     }
 }
@@ -448,4 +449,168 @@ fn a_late_uav_goes_round_a_hovering_neighbour_past_its_missed_deadline() {
     let closest = flown.iter().map(|q| q.distance(DVec3::from_array(post))).fold(f64::INFINITY, f64::min);
     assert!(closest >= r_safe, "came {closest} m from the hovering UAV");
     assert!(flown.last().unwrap().x > 90.0, "it got past: {:?}", flown.last());
+}
+
+/// A radio whose longest delay is 0.3 s, ticked at 10 Hz: a delay window of 0.3 s.
+fn delayed(id: u32) -> CoreConfig {
+    CoreConfig { delay_bound: 0.3, ..config(id, SolverKind::Sqp) }
+}
+
+fn published(actions: &[(f64, Action)]) -> Vec<(f64, PlanMessage)> {
+    actions.iter().filter_map(|(t, a)| if let Action::Publish(m) = a { Some((*t, m.clone())) } else { None }).collect()
+}
+
+/// The smallest distance between two plans over [from, to], at 10 ms.
+fn closest(a: &planner::Plan, b: &planner::Plan, from: f64, to: f64) -> f64 {
+    let n = ((to - from) / 0.01).round() as usize;
+    (0..=n).map(|k| from + k as f64 * 0.01).map(|t| a.state(t).p.distance(b.state(t).p)).fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn on_a_delayed_radio_a_new_plan_is_flown_one_delay_window_after_it_is_made_and_carries_the_old_one() {
+    let mut core = Core::new(delayed(2), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+    drive(&mut core, 0.0, 0.9, &[]);
+    let first = core.plan().unwrap().clone();
+    assert_eq!(first.switch_time(), None, "a first plan is flown at once: there is none to fly meanwhile");
+    // UAV 1 crosses this UAV's plan at 5 s, heading north at 3 m/s, heard from 1.0 s: UAV 2 is the
+    // larger id and its plan the later one.
+    let at = first.state(5.0).p;
+    let p0 = at - DVec3::new(0.0, 3.0, 0.0) * 4.0;
+    let crosser = PlanMessage {
+        id: 1,
+        version: 1,
+        t: 1.0,
+        position: p0.to_array(),
+        segments: vec![taug::TrajectoryParams {
+            t_start: 1.0,
+            duration: 10.0,
+            p0: p0.to_array(),
+            v0: [0.0, 3.0, 0.0],
+            p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
+            v_goal: [0.0, 3.0, 0.0],
+            k: [0.3; 3],
+        }],
+    };
+    let actions = drive(&mut core, 1.0, 1.0, std::slice::from_ref(&crosser));
+    let sent = published(&actions);
+    assert_eq!(sent.len(), 1, "{actions:?}");
+    let both = planner::Plan::from_params(&sent[0].1.segments).unwrap();
+    assert_eq!(both.switch_time(), Some(1.3), "flown from one delay window on");
+    assert_eq!(both.committed().unwrap(), first, "the plan in force is carried, to be flown until then");
+    for t in [1.0, 1.1, 1.29] {
+        assert_eq!(both.state(t), first.state(t), "until the switch the old plan flies, at {t} s");
+    }
+    let theirs = planner::Plan::from_params(&crosser.segments).unwrap();
+    assert!(closest(&both, &theirs, 1.0, 11.0) >= 1.5, "the new plan keeps clear of UAV 1's");
+    // Nothing crosses it: it is flown from the switch on, and the next instants replan nothing.
+    let after = drive(&mut core, 1.1, 3.0, std::slice::from_ref(&crosser));
+    assert!(solves(&after).is_empty(), "{:?}", solves(&after));
+    assert_eq!(core.plan(), Some(&both));
+}
+
+#[test]
+fn a_new_plan_crossed_on_the_radio_by_one_that_comes_first_is_dropped_for_the_old_one() {
+    // As above, UAV 2 plans round UAV 1's crossing plan at 1.0 s, to be flown from 1.3 s.
+    let mut core = Core::new(delayed(2), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+    drive(&mut core, 0.0, 0.9, &[]);
+    let first = core.plan().unwrap().clone();
+    let at = first.state(5.0).p;
+    let p0 = at - DVec3::new(0.0, 3.0, 0.0) * 4.0;
+    let q = taug::TrajectoryParams {
+        t_start: 1.0,
+        duration: 10.0,
+        p0: p0.to_array(),
+        v0: [0.0, 3.0, 0.0],
+        p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
+        v_goal: [0.0, 3.0, 0.0],
+        k: [0.3; 3],
+    };
+    let crosser = PlanMessage { id: 1, version: 1, t: 1.0, position: p0.to_array(), segments: vec![q] };
+    let actions = drive(&mut core, 1.0, 1.0, std::slice::from_ref(&crosser));
+    let mine = planner::Plan::from_params(&published(&actions)[0].1.segments).unwrap();
+    assert_eq!(mine.switch_time(), Some(1.3));
+    // UAV 1 made a new plan at the same instant, without UAV 2's, to be flown from 1.3 s too: it
+    // runs into UAV 2's new plan at 6 s. Heard at 1.2 s. Same instant, smaller id: UAV 1's comes
+    // first, and UAV 2 drops its own before flying it.
+    let committed = planner::Plan::from_params(&[q]).unwrap();
+    let from = committed.state(1.3);
+    let meet = mine.state(6.0);
+    let candidate = taug::TrajectoryParams {
+        t_start: 1.3,
+        duration: 4.7,
+        p0: from.p.to_array(),
+        v0: from.v.to_array(),
+        p_goal: meet.p.to_array(),
+        v_goal: meet.v.to_array(),
+        k: [0.4; 3],
+    };
+    let theirs = PlanMessage { id: 1, version: 2, t: 1.2, position: from.p.to_array(), segments: vec![q, candidate] };
+    let their_plan = planner::Plan::from_params(&theirs.segments).unwrap();
+    assert_eq!(their_plan.switch_time(), Some(1.3));
+    assert!(closest(&mine, &their_plan, 1.3, 7.0) < 1.5, "the two new plans conflict");
+    let actions = drive(&mut core, 1.2, 1.2, std::slice::from_ref(&theirs));
+    let sent = published(&actions);
+    assert_eq!(sent.len(), 1, "{actions:?}");
+    let next = planner::Plan::from_params(&sent[0].1.segments).unwrap();
+    assert_eq!(
+        next.committed().as_ref().or(Some(&next)).map(|p| p.state(1.2)),
+        Some(first.state(1.2)),
+        "the dropped plan is not flown: the old one still is"
+    );
+    assert!(next.switch_time().is_none_or(|at| at >= 1.5 - 1e-9), "a plan made now waits its own window");
+    // Whatever it flies now keeps clear of both plans UAV 1 may fly (its new one, or its old one
+    // if UAV 1 drops it in turn).
+    assert!(closest(&next, &their_plan, 1.2, 11.0) >= 1.5, "clear of UAV 1's new plan");
+    assert!(closest(&next, &committed, 1.5, 11.0) >= 1.5, "clear of UAV 1's old plan");
+}
+
+#[test]
+fn a_new_plan_crossed_by_one_that_comes_later_stands_and_the_other_is_left_to_drop_itself() {
+    // Now this UAV is UAV 1: its new plan comes first, and UAV 2's crossing one is UAV 2's to drop.
+    let mut core = Core::new(delayed(1), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+    drive(&mut core, 0.0, 0.9, &[]);
+    let first = core.plan().unwrap().clone();
+    let at = first.state(5.0).p;
+    let p0 = at - DVec3::new(0.0, 3.0, 0.0) * 4.0;
+    // A UAV 0 that flies first, crossing: UAV 1 plans round it at 1.0 s, flown from 1.3 s.
+    let q = taug::TrajectoryParams {
+        t_start: 1.0,
+        duration: 10.0,
+        p0: p0.to_array(),
+        v0: [0.0, 3.0, 0.0],
+        p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
+        v_goal: [0.0, 3.0, 0.0],
+        k: [0.3; 3],
+    };
+    let crosser = PlanMessage { id: 0, version: 1, t: 1.0, position: p0.to_array(), segments: vec![q] };
+    let actions = drive(&mut core, 1.0, 1.0, std::slice::from_ref(&crosser));
+    let mine = planner::Plan::from_params(&published(&actions)[0].1.segments).unwrap();
+    assert_eq!(mine.switch_time(), Some(1.3));
+    // UAV 2, hovering out of the way, made a new plan at 1.0 s too, into UAV 1's new one.
+    let hover = DVec3::new(20.0, 20.0, -20.0);
+    let rest = taug::TrajectoryParams {
+        t_start: 0.0,
+        duration: 30.0,
+        p0: hover.to_array(),
+        v0: [0.0; 3],
+        p_goal: hover.to_array(),
+        v_goal: [0.0; 3],
+        k: [0.4; 3],
+    };
+    let meet = mine.state(6.0);
+    let into = taug::TrajectoryParams {
+        t_start: 1.3,
+        duration: 4.7,
+        p0: hover.to_array(),
+        v0: [0.0; 3],
+        p_goal: meet.p.to_array(),
+        v_goal: meet.v.to_array(),
+        k: [0.4; 3],
+    };
+    let later = PlanMessage { id: 2, version: 2, t: 1.2, position: hover.to_array(), segments: vec![rest, into] };
+    // Heard once (UAV 2 drops it by 1.3 s, and says so by 1.6 s).
+    let mut actions = drive(&mut core, 1.2, 1.2, &[crosser.clone(), later]);
+    actions.extend(drive(&mut core, 1.3, 1.6, std::slice::from_ref(&crosser)));
+    assert!(solves(&actions).is_empty(), "UAV 2 drops its plan, not UAV 1: {:?}", solves(&actions));
+    assert_eq!(core.plan(), Some(&mine), "flown from 1.3 s");
 }

@@ -25,8 +25,10 @@ use serde::{Deserialize, Serialize};
 /// 10: a plan may carry a route's chain, up to `planner::Plan::MAX_SEGMENTS` = 64 segments, which
 /// a build of 9 refuses: the two must not fly together; 11: an unmet report says where, and
 /// may say `stuck`; 12: a `Sense` says the radio's longest delay; 13: `Ready` carries the
-/// mission's digest and the process's instance, world-sim may refuse an agent).
-pub const PROTOCOL_VERSION: u16 = 13;
+/// mission's digest and the process's instance, world-sim may refuse an agent; 14: a plan may
+/// switch, carrying the plan in force and the new one that waits out the radio's delay, which a
+/// build of 13 refuses; an outcome says what the delay check did).
+pub const PROTOCOL_VERSION: u16 = 14;
 
 /// What one UAV senses at one lockstep instant, from world-sim.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

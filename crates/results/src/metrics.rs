@@ -7,7 +7,8 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 14 added the
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 18 added what the
+/// delay check did (`delay_check`). Version 14 added the
 /// reason `stuck` and where each miss was said (`missed_arrivals[].said_at`). Version 13 added what
 /// each agent did on the cell keys (`agents[].keys`). Version 12 added the
 /// radio's hand-overs and gone notices (`radio.handed_over`, `radio.gone_notices`). Version 9 added the
@@ -19,7 +20,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 17;
+pub const SCHEMA_VERSION: u32 = 18;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -543,6 +544,10 @@ pub struct Metrics {
     pub planner_cpu: PlannerCpu,
     pub local_solve: LocalSolve,
     pub messages: Messages,
+    /// What tau-G's delay check did: new plans that waited out the radio's delay before they
+    /// were flown, and those dropped (all zero on the ideal radio, and for the DMPC).
+    #[serde(default)]
+    pub delay_check: planner::DelayCheck,
     /// What the radio between the UAVs did with their broadcasts (the `[comm]` channel model).
     pub radio: RadioCounts,
     pub per_uav: Vec<UavMetric>,

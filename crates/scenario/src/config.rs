@@ -175,9 +175,10 @@ pub struct PlannerConfig {
     /// A UAV whose plan misses its goal and that comes no nearer it (by a metre) for this long
     /// is reported stuck, s (`missed_arrivals`' reason `stuck`).
     pub stuck_after: f64,
-    /// The longest a neighbour's plan may take to reach this UAV, s: two plans made within it
-    /// of each other were each made without the other (the crossing rule, MATH.md's DRHO
-    /// notes). Default: the simulated radio's, `[comm]` delay + jitter; set it for a real one.
+    /// The longest a neighbour's plan may take to reach this UAV, s: a new plan waits this long
+    /// (in whole sampling periods) before it is flown, and two plans made within it of each other
+    /// were each made without the other (the delay check, MATH.md's DRHO notes). Default: the
+    /// simulated radio's (`Comm::delay_bound`); set it for a real one.
     pub delay_bound: Option<f64>,
     pub weights: Weights,
 }
@@ -340,6 +341,21 @@ impl Comm {
     /// The radio's range, m: `range` if given, else the mission's `r_comm`.
     pub fn range_or(&self, r_comm: f64) -> f64 {
         self.range.unwrap_or(r_comm)
+    }
+
+    /// The longest a broadcast takes on this radio, s: delay + jitter.
+    pub fn longest_delay(&self) -> f64 {
+        self.delay + self.jitter
+    }
+
+    /// The delay bound the planners assume on this radio unless told otherwise, s: the longest
+    /// delay, and on a lossy radio one sensing period `tick` more for each broadcast of a mean
+    /// run of losses (a plan waiting to fly goes out at every tick: a lost one arrives a tick
+    /// later). On swaps of 60 UAVs at 30 % loss in runs of 3, the bare delay let plans cross
+    /// unseen (BENCHMARKS.md, "The delay check").
+    pub fn delay_bound(&self, tick: f64) -> f64 {
+        let runs = if self.loss > 0.0 { self.burst.unwrap_or(1.0).ceil() } else { 0.0 };
+        self.longest_delay() + runs * tick
     }
 
     /// Whether this is the ideal channel (no loss, no delay).

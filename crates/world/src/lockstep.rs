@@ -126,11 +126,13 @@ impl Lockstep {
 
     /// The radio's longest delay, s, which every planner is told (`Brain::set_delay_bound`):
     /// `[planner] delay_bound` where the mission sets it, never below `[comm]` delay + jitter
-    /// (which a command line's `--delay` may have raised past it).
+    /// (which a command line's `--delay` may have raised past it); else the simulated radio's
+    /// (`Comm::delay_bound`).
     pub fn delay_bound(&self) -> f64 {
         let config = &self.world.mission().config;
-        let simulated = config.comm.delay + config.comm.jitter;
-        config.planner.delay_bound.map_or(simulated, |d| d.max(simulated))
+        let comm = &config.comm;
+        let tick = 1.0 / config.physics.sense_rate;
+        config.planner.delay_bound.map_or(comm.delay_bound(tick), |d| d.max(comm.longest_delay()))
     }
 
     /// What UAV `i`'s radio hears at this instant (take it once per instant, before any

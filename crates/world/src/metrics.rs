@@ -21,6 +21,7 @@ pub(crate) struct Tally {
     pub solves: Vec<SolveSample>,
     pub replans: Vec<u64>,
     pub messages: Messages,
+    pub delay_check: planner::DelayCheck,
     pub unresolved: Vec<UnresolvedConflict>,
     /// By UAV index, in time order.
     pub unmet: Vec<Vec<Unmet>>,
@@ -57,6 +58,7 @@ impl Tally {
         }));
         self.unmet[i].extend(outcome.unmet);
         self.messages += outcome.messages;
+        self.delay_check += outcome.delay_check;
     }
 }
 
@@ -313,6 +315,7 @@ pub(crate) fn build(
         local_solve: LocalSolve { infeasible },
         planner_cpu: planner_cpu(&tally.ticks, &ids, world.time()),
         messages: tally.messages,
+        delay_check: tally.delay_check,
         radio: results::RadioCounts::default(),
         per_uav: (0..n)
             .map(|i| UavMetric {

@@ -9,6 +9,11 @@ use scenario::{Comm, Mission};
 use world::{RunOptions, run};
 
 fn fly(kind: Kind, n: usize, seed: u64, comm: Comm) {
+    fly_allowing(kind, n, seed, comm, false)
+}
+
+/// `misses`: a miss the planner decided and said (yielding) is allowed, not one it did not.
+fn fly_allowing(kind: Kind, n: usize, seed: u64, comm: Comm, misses: bool) {
     let text = generate(kind, n, seed).unwrap();
     let mut m = Mission::from_toml("generated.toml", &text).unwrap();
     m.config.comm = comm;
@@ -23,12 +28,26 @@ fn fly(kind: Kind, n: usize, seed: u64, comm: Comm) {
     assert_eq!(x.collisions.total(), 0, "{at}: {:?}", x.collisions);
     assert!(x.min_separation_m.is_none_or(|d| d >= m.config.params.r_safe), "{at}: {:?}", x.min_separation_at);
     assert!(x.min_obstacle_distance_m.is_none_or(|d| d >= m.config.params.r_safe), "{at}: {:?}", x.min_obstacle_at);
-    assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
+    if misses {
+        for miss in &x.missed_arrivals {
+            assert!(matches!(miss.reason, results::MissReason::InTheWay(_)), "{at}: {miss:?}");
+        }
+    } else {
+        assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
+    }
     assert_eq!(x.arrivals.len(), 1, "{at}: one simultaneous arrival");
     if comm.loss == 0.0 {
-        // A lossless radio carries each plan once, when it is made (`Rebroadcast::OnChange`).
+        // A lossless radio carries each plan once, when it is made (`Rebroadcast::OnChange`), and
+        // the plan in force again when a new one waiting out the delay is dropped.
         let replans: u64 = x.per_uav.iter().map(|u| u.replans).sum();
-        assert_eq!(x.messages.sent, replans, "{at}");
+        let (sent, dropped) = (x.messages.sent, x.delay_check.dropped);
+        assert!(
+            replans <= sent && sent <= replans + dropped,
+            "{at}: {sent} sent, {replans} replans, {dropped} dropped"
+        );
+    }
+    if comm.delay == 0.0 && comm.jitter == 0.0 {
+        assert_eq!(x.delay_check, planner::DelayCheck::default(), "{at}: nothing waits on an instant radio");
     }
 }
 
@@ -47,8 +66,10 @@ fn generated_missions_fly_safely_and_exactly() {
 #[test]
 fn generated_missions_fly_safely_and_exactly_over_a_bad_radio() {
     let bad = Comm { loss: 0.3, delay: 0.2, jitter: 0.05, burst: Some(2.0), range: None };
+    // A UAV may yield in its last second to a neighbour it no longer hears (a body to it): the
+    // corridor's UAV 4 arrives 14 mm/s off its goal velocity, and says so.
     for kind in KINDS {
-        fly(kind, 10, 13, bad);
+        fly_allowing(kind, 10, 13, bad, true);
     }
 }
 

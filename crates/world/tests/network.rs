@@ -76,7 +76,9 @@ fn the_stress_suite_flies_safely_over_a_bad_radio() {
     ];
     for name in missions {
         let m = mission(&format!("stress/{name}.toml"), BAD);
-        assert_safe(name, &m, &fly(&m, PlannerKind::TauG), name == "forest_dense");
+        // The dense forest misses goals it cannot reach in time; the intruder swap's UAV 1 yields
+        // to an intruder in its last second and arrives 29 mm/s off (both said, with the reason).
+        assert_safe(name, &m, &fly(&m, PlannerKind::TauG), matches!(name, "forest_dense" | "intruder_swap"));
     }
     let m = mission("stress/swap8.toml", WORSE);
     assert_safe("swap8 at 50 %, 300 ms", &m, &fly(&m, PlannerKind::TauG), false);
@@ -108,8 +110,31 @@ fn the_planners_delay_bound_is_the_missions_never_below_the_simulated_radios() {
     };
     let none = Comm::default();
     assert_eq!(bound(none, None), 0.0);
-    assert_eq!(bound(BAD, None), 0.25, "[comm] delay + jitter");
+    let slow = Comm { loss: 0.0, ..BAD };
+    assert_eq!(bound(slow, None), 0.25, "[comm] delay + jitter");
+    let lossy = bound(BAD, None);
+    assert!((lossy - 0.45).abs() < 1e-12, "and a 0.1 s tick for each loss of a mean run (2): {lossy}");
     assert_eq!(bound(none, Some(0.4)), 0.4, "a real radio's, set in [planner]");
     // A command line's --delay raised past the setting: the radio's own bound wins.
     assert_eq!(bound(WORSE, Some(0.3)), 0.4);
+}
+
+#[test]
+fn plans_that_cross_on_a_slow_radio_are_dropped_before_they_fly() {
+    // Sphere-shell swaps, every UAV through the middle, on 0.3 s + up to 0.1 s: before the delay
+    // check, plans crossed in flight and came 1.49 m (30 UAVs, SQP) and 1.02 m (40, PSO) apart.
+    let slow = Comm { loss: 0.0, delay: 0.3, jitter: 0.1, burst: None, range: None };
+    for (n, solver) in [(30, planner::SolverKind::Sqp), (40, planner::SolverKind::Pso)] {
+        let text = scenario::generate::generate(scenario::generate::Kind::Swap { shell: true }, n, 1).unwrap();
+        let mut m = Mission::from_toml("generated.toml", &text).unwrap();
+        m.config.comm = slow;
+        let options = RunOptions { solver: Some(solver), ..RunOptions::new(PlannerKind::TauG, n) };
+        let x = run(m.clone(), options, &NoClock, &mut |_| {}).unwrap().metrics;
+        let at = format!("shell of {n}, {solver:?}");
+        println!("{at}: separation {:?}, delay check {:?}", x.min_separation_m, x.delay_check);
+        assert_eq!(x.collisions.total(), 0, "{at}: {:?}", x.collisions);
+        assert!(x.min_separation_m.is_some_and(|d| d >= m.config.params.r_safe), "{at}: {:?}", x.min_separation_at);
+        assert!(x.delay_check.waited > 0 && x.delay_check.dropped > 0, "{at}: {:?}", x.delay_check);
+        assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
+    }
 }
