@@ -466,35 +466,45 @@ fn closest(a: &planner::Plan, b: &planner::Plan, from: f64, to: f64) -> f64 {
     (0..=n).map(|k| from + k as f64 * 0.01).map(|t| a.state(t).p.distance(b.state(t).p)).fold(f64::INFINITY, f64::min)
 }
 
-#[test]
-fn on_a_delayed_radio_a_new_plan_is_flown_one_delay_window_after_it_is_made_and_carries_the_old_one() {
-    let mut core = Core::new(delayed(2), goal([40.0, 0.0, -20.0], 20.0), vec![]);
+/// UAV `id`, flying east from rest to 40 m in 20 s, hears at 1.0 s UAV `from`'s plan that
+/// crosses its own at 5 s heading north at 3 m/s, and plans round it: its plan before, the
+/// crossing plan's one segment and message, and the new plan it broadcast (flown from 1.3 s).
+struct Crossed {
+    core: Core,
+    first: planner::Plan,
+    q: taug::TrajectoryParams,
+    crosser: PlanMessage,
+    mine: planner::Plan,
+    actions: Vec<(f64, Action)>,
+}
+
+fn crossed_at_one_second(id: u32, from: u32) -> Crossed {
+    let mut core = Core::new(delayed(id), goal([40.0, 0.0, -20.0], 20.0), vec![]);
     drive(&mut core, 0.0, 0.9, &[]);
     let first = core.plan().unwrap().clone();
-    assert_eq!(first.switch_time(), None, "a first plan is flown at once: there is none to fly meanwhile");
-    // UAV 1 crosses this UAV's plan at 5 s, heading north at 3 m/s, heard from 1.0 s: UAV 2 is the
-    // larger id and its plan the later one.
-    let at = first.state(5.0).p;
-    let p0 = at - DVec3::new(0.0, 3.0, 0.0) * 4.0;
-    let crosser = PlanMessage {
-        id: 1,
-        version: 1,
-        t: 1.0,
-        position: p0.to_array(),
-        segments: vec![taug::TrajectoryParams {
-            t_start: 1.0,
-            duration: 10.0,
-            p0: p0.to_array(),
-            v0: [0.0, 3.0, 0.0],
-            p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
-            v_goal: [0.0, 3.0, 0.0],
-            k: [0.3; 3],
-        }],
+    let p0 = first.state(5.0).p - DVec3::new(0.0, 3.0, 0.0) * 4.0;
+    let q = taug::TrajectoryParams {
+        t_start: 1.0,
+        duration: 10.0,
+        p0: p0.to_array(),
+        v0: [0.0, 3.0, 0.0],
+        p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
+        v_goal: [0.0, 3.0, 0.0],
+        k: [0.3; 3],
     };
+    let crosser = PlanMessage { id: from, version: 1, t: 1.0, position: p0.to_array(), segments: vec![q] };
     let actions = drive(&mut core, 1.0, 1.0, std::slice::from_ref(&crosser));
+    let mine = planner::Plan::from_params(&published(&actions)[0].1.segments).unwrap();
+    Crossed { core, first, q, crosser, mine, actions }
+}
+
+#[test]
+fn on_a_delayed_radio_a_new_plan_is_flown_one_delay_window_after_it_is_made_and_carries_the_old_one() {
+    // UAV 2 is the larger id and its plan the later one.
+    let Crossed { mut core, first, crosser, mine: both, actions, .. } = crossed_at_one_second(2, 1);
+    assert_eq!(first.switch_time(), None, "a first plan is flown at once: there is none to fly meanwhile");
     let sent = published(&actions);
     assert_eq!(sent.len(), 1, "{actions:?}");
-    let both = planner::Plan::from_params(&sent[0].1.segments).unwrap();
     assert_eq!(both.switch_time(), Some(1.3), "flown from one delay window on");
     assert_eq!(both.committed().unwrap(), first, "the plan in force is carried, to be flown until then");
     for t in [1.0, 1.1, 1.29] {
@@ -511,23 +521,7 @@ fn on_a_delayed_radio_a_new_plan_is_flown_one_delay_window_after_it_is_made_and_
 #[test]
 fn a_new_plan_crossed_on_the_radio_by_one_that_comes_first_is_dropped_for_the_old_one() {
     // As above, UAV 2 plans round UAV 1's crossing plan at 1.0 s, to be flown from 1.3 s.
-    let mut core = Core::new(delayed(2), goal([40.0, 0.0, -20.0], 20.0), vec![]);
-    drive(&mut core, 0.0, 0.9, &[]);
-    let first = core.plan().unwrap().clone();
-    let at = first.state(5.0).p;
-    let p0 = at - DVec3::new(0.0, 3.0, 0.0) * 4.0;
-    let q = taug::TrajectoryParams {
-        t_start: 1.0,
-        duration: 10.0,
-        p0: p0.to_array(),
-        v0: [0.0, 3.0, 0.0],
-        p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
-        v_goal: [0.0, 3.0, 0.0],
-        k: [0.3; 3],
-    };
-    let crosser = PlanMessage { id: 1, version: 1, t: 1.0, position: p0.to_array(), segments: vec![q] };
-    let actions = drive(&mut core, 1.0, 1.0, std::slice::from_ref(&crosser));
-    let mine = planner::Plan::from_params(&published(&actions)[0].1.segments).unwrap();
+    let Crossed { mut core, first, q, mine, .. } = crossed_at_one_second(2, 1);
     assert_eq!(mine.switch_time(), Some(1.3));
     // UAV 1 made a new plan at the same instant, without UAV 2's, to be flown from 1.3 s too: it
     // runs into UAV 2's new plan at 6 s. Heard at 1.2 s. Same instant, smaller id: UAV 1's comes
@@ -567,24 +561,8 @@ fn a_new_plan_crossed_on_the_radio_by_one_that_comes_first_is_dropped_for_the_ol
 #[test]
 fn a_new_plan_crossed_by_one_that_comes_later_stands_and_the_other_is_left_to_drop_itself() {
     // Now this UAV is UAV 1: its new plan comes first, and UAV 2's crossing one is UAV 2's to drop.
-    let mut core = Core::new(delayed(1), goal([40.0, 0.0, -20.0], 20.0), vec![]);
-    drive(&mut core, 0.0, 0.9, &[]);
-    let first = core.plan().unwrap().clone();
-    let at = first.state(5.0).p;
-    let p0 = at - DVec3::new(0.0, 3.0, 0.0) * 4.0;
     // A UAV 0 that flies first, crossing: UAV 1 plans round it at 1.0 s, flown from 1.3 s.
-    let q = taug::TrajectoryParams {
-        t_start: 1.0,
-        duration: 10.0,
-        p0: p0.to_array(),
-        v0: [0.0, 3.0, 0.0],
-        p_goal: (p0 + DVec3::new(0.0, 30.0, 0.0)).to_array(),
-        v_goal: [0.0, 3.0, 0.0],
-        k: [0.3; 3],
-    };
-    let crosser = PlanMessage { id: 0, version: 1, t: 1.0, position: p0.to_array(), segments: vec![q] };
-    let actions = drive(&mut core, 1.0, 1.0, std::slice::from_ref(&crosser));
-    let mine = planner::Plan::from_params(&published(&actions)[0].1.segments).unwrap();
+    let Crossed { mut core, crosser, mine, .. } = crossed_at_one_second(1, 0);
     assert_eq!(mine.switch_time(), Some(1.3));
     // UAV 2, hovering out of the way, made a new plan at 1.0 s too, into UAV 1's new one.
     let hover = DVec3::new(20.0, 20.0, -20.0);
