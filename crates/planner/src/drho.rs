@@ -62,6 +62,7 @@
 //!   the one with the most clearance (counted up to R_safe) flies and the
 //!   conflict is reported (`Action::Unresolved`) with its instant and party.
 
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::sync::{Arc, OnceLock};
 
@@ -532,6 +533,8 @@ pub struct Core {
     /// Counts the changes of `map`; the route in force was searched in `route_map_revision`.
     map_revision: u64,
     route_map_revision: u64,
+    /// The couplings of the route chains timed so far (`route::Memo`: exact, only faster).
+    chain_memo: RefCell<route::Memo>,
     /// Past the last task: where and until when the UAV holds (`renew_hold`).
     hold: Option<GoalState>,
     /// When the plan in force passes its route's nodes (its tail's segment starts), s; empty when
@@ -595,6 +598,7 @@ impl Core {
             sensed_from: None,
             map_revision: 0,
             route_map_revision: 0,
+            chain_memo: RefCell::default(),
             progress: None,
             late_until: f64::NEG_INFINITY,
             hold: None,
@@ -1780,7 +1784,8 @@ impl Core {
         };
         let arrival = |g: GoalState| route::Arrival { time: g.time, p: g.p, v: g.v };
         let node = |a: route::Arrival| GoalState { time: a.time, p: a.p, v: a.v };
-        match route::chain(&route.points, t, v0, arrival(goal), &lim, keeps_clear) {
+        let memo = &mut *self.chain_memo.borrow_mut();
+        match memo.chain(&route.points, t, v0, arrival(goal), &lim, keeps_clear) {
             Ok(c) => Leg::windowed(node(c.node), c.tail, true),
             Err(route::ChainError::TooLate { least, .. }) => {
                 // The route at its fastest: late, but along the route rather than held in front
@@ -1788,7 +1793,8 @@ impl Core {
                 // forest), the straight line first: a via point may bend round what the chain's
                 // slow turns cannot make in time.
                 let late = GoalState { time: t + least * 1.05 + 0.5, ..goal };
-                let late = route::chain(&route.points, t, v0, arrival(late), &lim, keeps_clear)
+                let late = memo
+                    .chain(&route.points, t, v0, arrival(late), &lim, keeps_clear)
                     .ok()
                     .map(|c| Box::new(Leg::windowed(node(c.node), c.tail, false)));
                 match late {

@@ -19,7 +19,7 @@ use pathfinding::directed::astar::astar;
 use serde::{Deserialize, Serialize};
 
 pub use geometry::{Footprint, Inflated, Polygon, Prism};
-pub use timing::{Arrival, Chain, ChainError, Limits, chain, least_time, least_time_checked};
+pub use timing::{Arrival, Chain, ChainError, Limits, Memo, chain, least_time, least_time_checked};
 
 /// How much farther out than the clearance routes turn by default, m: room for a turn flown as a
 /// curve (it cuts its corner by about a third of the distance it is begun before it) and for a

@@ -9,6 +9,8 @@
 //! velocities times λ, its duration over λ: the same path, time-dilated, so still within the
 //! limits) and λ is chosen so that the whole chain takes exactly the time left.
 
+use std::collections::HashMap;
+
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use taug::{Trajectory, TrajectoryParams};
@@ -98,7 +100,75 @@ pub fn chain(
     s: &Limits,
     keeps_clear: impl Fn(&Trajectory) -> bool,
 ) -> Result<Chain, ChainError> {
-    let mut timed = Timed::new(points, v0, goal.v, s, keeps_clear)?;
+    Memo::default().chain(points, t, v0, goal, s, keeps_clear)
+}
+
+/// The couplings already chosen for pieces of chains: a UAV that replans along one route times
+/// the same pieces (every corner but the first, every leg but the first) again and again, and a
+/// piece's coupling is a pure function of its ends, duration and limits, so what the memo gives is
+/// what the search would (exact: same chains, same flights). Bounded: emptied when full.
+#[derive(Debug, Clone, Default)]
+pub struct Memo {
+    couplings: HashMap<[u64; 18], Option<f64>>,
+}
+
+/// Entries a memo holds before it is emptied (about 200 bytes each).
+const MEMO_ENTRIES: usize = 4096;
+
+impl Memo {
+    /// [`chain`], with the couplings this memo knows.
+    pub fn chain(
+        &mut self,
+        points: &[DVec3],
+        t: f64,
+        v0: DVec3,
+        goal: Arrival,
+        s: &Limits,
+        keeps_clear: impl Fn(&Trajectory) -> bool,
+    ) -> Result<Chain, ChainError> {
+        chain_in(self, points, t, v0, goal, s, keeps_clear)
+    }
+
+    /// How many couplings it holds.
+    pub fn len(&self) -> usize {
+        self.couplings.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.couplings.is_empty()
+    }
+
+    /// [`best_k`], remembered.
+    #[allow(clippy::too_many_arguments)]
+    fn best_k(&mut self, p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Limits) -> Option<f64> {
+        let mut key = [0u64; 18];
+        let values = [p0, v0, p1, v1].into_iter().flat_map(|x| x.to_array());
+        let limits = [duration, s.v_max, s.a_max, s.a_climb, s.k_min, s.k_max];
+        for (slot, x) in key.iter_mut().zip(values.chain(limits)) {
+            *slot = x.to_bits();
+        }
+        if let Some(&k) = self.couplings.get(&key) {
+            return k;
+        }
+        let k = best_k(p0, v0, p1, v1, duration, s);
+        if self.couplings.len() >= MEMO_ENTRIES {
+            self.couplings.clear();
+        }
+        self.couplings.insert(key, k);
+        k
+    }
+}
+
+fn chain_in(
+    memo: &mut Memo,
+    points: &[DVec3],
+    t: f64,
+    v0: DVec3,
+    goal: Arrival,
+    s: &Limits,
+    keeps_clear: impl Fn(&Trajectory) -> bool,
+) -> Result<Chain, ChainError> {
+    let mut timed = Timed::new(memo, points, v0, goal.v, s, keeps_clear)?;
     let left = goal.time - t;
     // At the λ the time left asks, the end pieces may fit no coupling where they did at full
     // speed: stretched a little more, and λ found again, a few times.
@@ -109,7 +179,7 @@ pub fn chain(
             return Err(ChainError::TooLate { least, left });
         }
         let lambda = timed.solve(left);
-        if let Ok(c) = timed.build(t, goal, lambda) {
+        if let Ok(c) = timed.build(memo, t, goal, lambda) {
             return Ok(c);
         }
         timed.first *= 1.1;
@@ -132,7 +202,7 @@ pub fn least_time_checked(
     s: &Limits,
     keeps_clear: impl Fn(&Trajectory) -> bool,
 ) -> Option<f64> {
-    Timed::new(points, v0, v_goal, s, keeps_clear).ok().map(|x| x.total(1.0))
+    Timed::new(&mut Memo::default(), points, v0, v_goal, s, keeps_clear).ok().map(|x| x.total(1.0))
 }
 
 /// Where a turn leaves the route and rejoins it, at what speed along the legs.
@@ -163,6 +233,7 @@ struct Timed {
 
 impl Timed {
     fn new(
+        memo: &mut Memo,
         points: &[DVec3],
         v0: DVec3,
         v_goal: DVec3,
@@ -174,7 +245,7 @@ impl Timed {
             return Err(ChainError::NoFit);
         }
         let lim = Limits { v_max: s.v_max * SPEED_SHARE, a_max: s.a_max * ACCEL_SHARE, ..*s };
-        let turns: Vec<Turn> = (1..n - 1).map(|i| turn(points, i, &lim, &keeps_clear)).collect();
+        let turns: Vec<Turn> = (1..n - 1).map(|i| turn(memo, points, i, &lim, &keeps_clear)).collect();
         // The legs between the turns: each accelerates to a cruise, cruises and slows to the next
         // turn's speed, as far as its length allows; the first from the start's speed along it,
         // the last to the goal's.
@@ -201,7 +272,7 @@ impl Timed {
             let mut prev = if a_fixed { None } else { Some(a) };
             for k in cruise {
                 let piece = match prev {
-                    Some(from) => Some(fitted(from, k, &lim).ok_or(ChainError::NoFit)?),
+                    Some(from) => Some(fitted(memo, from, k, &lim).ok_or(ChainError::NoFit)?),
                     None => None,
                 };
                 push(&mut knots, &mut pieces, k, piece);
@@ -209,7 +280,7 @@ impl Timed {
             }
             if let Some(t) = turns.get(i) {
                 let into = match prev {
-                    Some(from) => Some(fitted(from, t.entry, &lim).ok_or(ChainError::NoFit)?),
+                    Some(from) => Some(fitted(memo, from, t.entry, &lim).ok_or(ChainError::NoFit)?),
                     None => None,
                 };
                 push(&mut knots, &mut pieces, t.entry, into);
@@ -237,7 +308,7 @@ impl Timed {
             for _ in 0..16 {
                 let (a, b) = timed.end_states(end, 1.0);
                 let duration = timed.end_duration(end, 1.0);
-                if best_k(a.p, a.v, b.p, b.v, duration, &lim).is_some() {
+                if memo.best_k(a.p, a.v, b.p, b.v, duration, &lim).is_some() {
                     break;
                 }
                 match end {
@@ -292,7 +363,7 @@ impl Timed {
         hi
     }
 
-    fn build(&self, t: f64, goal: Arrival, lambda: f64) -> Result<Chain, ChainError> {
+    fn build(&self, memo: &mut Memo, t: f64, goal: Arrival, lambda: f64) -> Result<Chain, ChainError> {
         let first = self.end_duration(End::First, lambda);
         let last = self.end_duration(End::Last, lambda);
         let n0 = self.knots[0];
@@ -312,7 +383,7 @@ impl Timed {
         if duration.is_nan() || duration <= 0.5 * last {
             return Err(ChainError::NoFit);
         }
-        let k = best_k(a.p, a.v, b.p, b.v, duration, &self.settings).ok_or(ChainError::NoFit)?;
+        let k = memo.best_k(a.p, a.v, b.p, b.v, duration, &self.settings).ok_or(ChainError::NoFit)?;
         tail.push(segment(at, duration, a.p, a.v, goal.p, goal.v, k).ok_or(ChainError::NoFit)?);
         Ok(Chain { node, tail })
     }
@@ -333,10 +404,10 @@ fn mean_rule(a: Knot, b: Knot, s: &Limits) -> f64 {
 
 /// A piece from `a` to `b`, at the mean rule's duration or, stretched 10 % at a time, the first
 /// that some coupling fits within the limits.
-fn fitted(a: Knot, b: Knot, s: &Limits) -> Option<Piece> {
+fn fitted(memo: &mut Memo, a: Knot, b: Knot, s: &Limits) -> Option<Piece> {
     let mut duration = mean_rule(a, b, s);
     for _ in 0..40 {
-        if let Some(k) = best_k(a.p, a.v, b.p, b.v, duration, s) {
+        if let Some(k) = memo.best_k(a.p, a.v, b.p, b.v, duration, s) {
             return Some(Piece { duration, k });
         }
         duration *= 1.1;
@@ -373,7 +444,7 @@ fn leg_knots(a: Knot, b: Knot, s: &Limits) -> Vec<Knot> {
 const CRUISE_ACCEL: f64 = 0.4;
 
 /// How corner `i` of `points` is turned.
-fn turn(points: &[DVec3], i: usize, lim: &Limits, keeps_clear: &impl Fn(&Trajectory) -> bool) -> Turn {
+fn turn(memo: &mut Memo, points: &[DVec3], i: usize, lim: &Limits, keeps_clear: &impl Fn(&Trajectory) -> bool) -> Turn {
     let n = points.len();
     let (prev, c, next) = (points[i - 1], points[i], points[i + 1]);
     let (l_in, l_out) = (c.distance(prev), next.distance(c));
@@ -398,7 +469,7 @@ fn turn(points: &[DVec3], i: usize, lim: &Limits, keeps_clear: &impl Fn(&Traject
         let mut speed = (lim.a_max * d / angle).sqrt().min(0.97 * lim.v_max);
         for _ in 0..4 {
             let (entry, exit) = (Knot { p: e, v: u_in * speed }, Knot { p: x, v: u_out * speed });
-            if let Some(piece) = fit(entry, exit, lim)
+            if let Some(piece) = fit(memo, entry, exit, lim)
                 && segment(0.0, piece.duration, e, entry.v, x, exit.v, piece.k).is_some_and(|x| keeps_clear(&x))
             {
                 return Turn { entry, exit, piece: Some(piece) };
@@ -459,11 +530,11 @@ fn best_k(p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Limits)
 /// Steps doubling along the grid find a duration that fits, then halving back between it and
 /// the last that did not finds the least: a piece's needs fall as it is given longer, so what
 /// fits is the grid's tail, and about 12 tries replace up to 60.
-fn fit(a: Knot, b: Knot, s: &Limits) -> Option<Piece> {
+fn fit(memo: &mut Memo, a: Knot, b: Knot, s: &Limits) -> Option<Piece> {
     let l = a.p.distance(b.p);
     let lower = (l / s.v_max).max((b.v - a.v).length() / s.a_max).max(1e-3);
     let at = |j: i32| lower * 1.08f64.powi(j);
-    let fits = |j: i32| best_k(a.p, a.v, b.p, b.v, at(j), s).map(|k| Piece { duration: at(j), k });
+    let mut fits = |j: i32| memo.best_k(a.p, a.v, b.p, b.v, at(j), s).map(|k| Piece { duration: at(j), k });
     if let Some(p) = fits(0) {
         return Some(p);
     }

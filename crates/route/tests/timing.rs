@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 use proptest::prelude::*;
-use route::{Arrival, ChainError, Clearance, Footprint, Limits, Map, Prism, chain, least_time};
+use route::{Arrival, ChainError, Clearance, Footprint, Limits, Map, Memo, Prism, chain, least_time};
 use taug::Trajectory;
 
 const LIM: Limits = Limits { v_max: 6.0, a_max: 3.0, a_climb: 2.1, k_min: 0.05, k_max: 0.40 };
@@ -109,6 +109,40 @@ fn a_route_through_a_city_is_timed_from_any_start_velocity() {
         let end = c.tail.last().unwrap();
         assert!((end.t_end() - goal.time).abs() < 1e-9);
         assert!(end.state(end.t_end()).p.distance(goal.p) < 1e-9);
+    }
+}
+
+/// A UAV replanning along one route times it again from every instant: with a memo of the
+/// couplings already chosen, each chain is the one a fresh search gives, to the last bit, and the
+/// memo is what saves the work (it answers most of a re-timing).
+#[test]
+fn a_memo_of_couplings_changes_no_chain_and_is_reused_along_a_route() {
+    let points = vec![
+        DVec3::new(0.0, 0.0, -15.0),
+        DVec3::new(60.0, 0.0, -15.0),
+        DVec3::new(60.0, 80.0, -15.0),
+        DVec3::new(90.0, 80.0, -25.0),
+    ];
+    let goal = Arrival { time: 60.0, p: points[3], v: DVec3::new(2.0, 0.0, 0.0) };
+    let mut memo = Memo::default();
+    let mut after_first = 0;
+    for i in 0..10 {
+        // Along the first leg, a little faster each instant.
+        let t = 0.5 * i as f64;
+        let mut from = points.clone();
+        from[0] = DVec3::new(2.0 * t, 0.0, -15.0);
+        let v0 = DVec3::new(0.5 * t, 0.0, 0.0);
+        let fresh = chain(&from, t, v0, goal, &LIM, |_| true);
+        let before = memo.len();
+        let remembered = memo.chain(&from, t, v0, goal, &LIM, |_| true);
+        assert_eq!(fresh, remembered, "instant {i}");
+        assert!(fresh.is_ok(), "instant {i}: {fresh:?}");
+        if i == 0 {
+            after_first = memo.len();
+        } else {
+            // The corners and the legs beyond the first are known: only the first leg is new.
+            assert!(memo.len() - before < after_first / 2, "instant {i}: {} new of {after_first}", memo.len() - before);
+        }
     }
 }
 
