@@ -20,30 +20,28 @@ fn alone() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// The pymavlink the peer runs: pinned, from PyPI.
-const PYMAVLINK: &str = "pymavlink==2.4.50";
+/// What the peer runs: pymavlink, and pyserial for its serial link; pinned, from PyPI.
+const PEER_PACKAGES: [&str; 2] = ["pymavlink==2.4.50", "pyserial==3.5"];
 
-/// A venv with pymavlink, made once per test run.
+/// A venv with the peer's packages, made once per test run.
 fn python() -> &'static Path {
     static PY: OnceLock<PathBuf> = OnceLock::new();
     PY.get_or_init(|| {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("venv-pymavlink");
         let py = dir.join("bin").join("python");
         let ready = dir.join("installed");
-        if std::fs::read_to_string(&ready).ok().as_deref() != Some(PYMAVLINK) {
+        let wanted = PEER_PACKAGES.join(" ");
+        if std::fs::read_to_string(&ready).ok().as_deref() != Some(wanted.as_str()) {
             let _ = std::fs::remove_dir_all(&dir);
             let made = Command::new("python3").args(["-m", "venv"]).arg(&dir).status().expect("python3 -m venv");
             assert!(made.success(), "python3 -m venv {} failed (install python3-venv)", dir.display());
-            let mut pip = Guard::spawn(Command::new(&py).args([
-                "-m",
-                "pip",
-                "install",
-                "-q",
-                "--disable-pip-version-check",
-                PYMAVLINK,
-            ]));
-            assert!(pip.wait(Duration::from_secs(300)).success(), "pip install {PYMAVLINK} failed");
-            std::fs::write(&ready, PYMAVLINK).unwrap();
+            let mut pip = Guard::spawn(
+                Command::new(&py)
+                    .args(["-m", "pip", "install", "-q", "--disable-pip-version-check"])
+                    .args(PEER_PACKAGES),
+            );
+            assert!(pip.wait(Duration::from_secs(300)).success(), "pip install {wanted} failed");
+            std::fs::write(&ready, &wanted).unwrap();
         }
         py
     })
@@ -117,66 +115,142 @@ struct CommandSeen {
     p2: f64,
 }
 
-#[test]
-fn an_independent_autopilot_sees_heartbeats_a_stream_before_offboard_arming_and_a_hold_when_it_falls_silent() {
-    // The venv is made while another flight has the machine.
-    let py = python();
-    let _alone = alone();
-    let dir = scratch("mavlink-peer");
+/// What the agent did against the peer: what the peer saw, how the agent ended, what it said.
+struct Flown {
+    seen: Seen,
+    status: std::process::ExitStatus,
+    log: String,
+}
+
+/// One agent (mission `one`, 40 Hz setpoints, mission time 0 three seconds on) against the peer
+/// over `link` (`udp`, `tcp` or `serial`); the peer falls silent at 7 s of its own clock and
+/// stops at 12.5 s.
+fn against_the_peer(py: &Path, name: &str, link: &str) -> Flown {
+    use std::io::{BufRead as _, Read as _};
+    let dir = scratch(name);
     let config = dir.join("one.toml");
     std::fs::write(&config, one()).unwrap();
-    let port = free_udp_port();
-    // Mission time 0 three seconds on; the peer falls silent at 7 s of its own clock.
     let epoch = epoch_in(3.0);
+    let port = free_udp_port();
+    let mut peer = Guard::spawn(
+        Command::new(py)
+            .arg(common::root().join("tests/peers/px4_peer.py"))
+            .args(["--link", link, "--port", &port.to_string(), "--silent-at", "7", "--until", "12.5"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    );
+    let mut out = std::io::BufReader::new(peer.0.as_mut().unwrap().stdout.take().unwrap());
+    // TCP and serial: the peer says where the agent connects once it is there.
+    let address = if link == "udp" {
+        format!("udpin:127.0.0.1:{port}")
+    } else {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let reader = std::thread::spawn(move || {
+            let mut line = String::new();
+            let _ = out.read_line(&mut line);
+            let _ = tx.send(line);
+            out
+        });
+        let line = rx.recv_timeout(Duration::from_secs(60)).expect("the peer's ready line");
+        out = reader.join().unwrap();
+        line.trim().strip_prefix("ready ").unwrap_or_else(|| panic!("the peer said {line:?}")).to_string()
+    };
     let mut agent = Guard::spawn(
         Command::new(env!("CARGO_BIN_EXE_agent"))
             .args(["--id", "1"])
             .arg(&config)
-            .args(["--vehicle", &format!("mavlink:udpin:127.0.0.1:{port}")])
+            .args(["--vehicle", &format!("mavlink:{address}")])
             .args(["--epoch", &format!("{epoch:.6}"), "--setpoint-rate", "40"])
             .args(["-m", "peer", "-l", &format!("tcp/127.0.0.1:{}", free_port()), "--no-multicast-scouting"])
             .stdout(Stdio::null())
             .stderr(Stdio::piped()),
     );
-    let peer = Command::new(py)
-        .arg(common::root().join("tests/peers/px4_peer.py"))
-        .args(["--port", &port.to_string(), "--silent-at", "7", "--until", "12.5"])
-        .output()
-        .expect("the peer");
-    assert!(peer.status.success(), "the peer failed: {}", String::from_utf8_lossy(&peer.stderr));
+    // Read as it comes: what the peer prints is more than a pipe holds.
+    let json = std::thread::spawn(move || {
+        let mut json = String::new();
+        let _ = out.read_to_string(&mut json);
+        json
+    });
+    let done = peer.wait(Duration::from_secs(40));
+    let mut err = String::new();
+    peer.0.as_mut().unwrap().stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(done.success(), "the peer over {link} failed: {err}");
+    let json = json.join().unwrap();
     let status = agent.wait(Duration::from_secs(30));
     let mut log = String::new();
-    use std::io::Read as _;
     agent.0.as_mut().unwrap().stderr.take().unwrap().read_to_string(&mut log).unwrap();
-    let seen: Seen = serde_json::from_slice(&peer.stdout).unwrap();
+    let seen: Seen =
+        serde_json::from_str(&json).unwrap_or_else(|e| panic!("the peer over {link} printed {json:?}: {e}"));
+    Flown { seen, status, log }
+}
 
-    // Heartbeats at 1 Hz, as an onboard controller.
-    assert!(seen.heartbeats.iter().all(|h| h.mavtype == 18), "MAV_TYPE_ONBOARD_CONTROLLER: {:?}", seen.heartbeats);
-    assert!((10..=14).contains(&seen.heartbeats.len()), "{} heartbeats in 12.5 s", seen.heartbeats.len());
-    // OFFBOARD asked for after a stream of more than 2 Hz for a second, then arming.
+/// PX4's offboard conventions as the peer saw them, whatever the link: heartbeats as an onboard
+/// controller, OFFBOARD asked for after a second of setpoints and arming after it, every setpoint
+/// position, velocity and acceleration in local NED to system 1, and once the peer fell silent
+/// (7 s) the agent holding where the vehicle last was, and failing.
+fn assert_offboard(link: &str, f: &Flown) {
+    let seen = &f.seen;
+    assert!(
+        seen.heartbeats.iter().all(|h| h.mavtype == 18),
+        "{link}: MAV_TYPE_ONBOARD_CONTROLLER: {:?}",
+        seen.heartbeats
+    );
+    assert!((10..=14).contains(&seen.heartbeats.len()), "{link}: {} heartbeats in 12.5 s", seen.heartbeats.len());
     let set_mode = seen.commands.iter().find(|c| c.command == 176).expect("MAV_CMD_DO_SET_MODE");
-    assert_eq!((set_mode.p1, set_mode.p2), (1.0, 6.0), "custom mode, PX4 OFFBOARD");
+    assert_eq!((set_mode.p1, set_mode.p2), (1.0, 6.0), "{link}: custom mode, PX4 OFFBOARD");
     let before: Vec<&SetpointSeen> = seen.setpoints.iter().filter(|s| s.t < set_mode.t).collect();
-    assert!(before.len() >= 30 && set_mode.t - before[0].t >= 0.9, "{} setpoints before OFFBOARD", before.len());
+    assert!(
+        before.len() >= 30 && set_mode.t - before[0].t >= 0.9,
+        "{link}: {} setpoints before OFFBOARD",
+        before.len()
+    );
     let arm = seen.commands.iter().find(|c| c.command == 400).expect("MAV_CMD_COMPONENT_ARM_DISARM");
-    assert!(arm.p1 == 1.0 && arm.t >= set_mode.t, "armed after the mode: {arm:?}");
-    // Every setpoint: position, velocity and acceleration (yaw ignored), local NED, to system 1.
-    assert!(seen.setpoints.iter().all(|s| s.mask == 3072 && s.frame == 1 && s.target == 1));
-    // At the configured rate while flying (the peer's 3 to 6 s).
-    let flying = seen.setpoints.iter().filter(|s| s.t >= 3.0 && s.t < 6.0).count();
-    assert!((114..=126).contains(&flying), "{flying} setpoints in 3 s at --setpoint-rate 40");
-    // Silent from 7 s: after 3 s without a heartbeat the agent holds where the vehicle was.
+    assert!(arm.p1 == 1.0 && arm.t >= set_mode.t, "{link}: armed after the mode: {arm:?}");
+    assert!(seen.setpoints.iter().all(|s| s.mask == 3072 && s.frame == 1 && s.target == 1), "{link}");
     let held: Vec<&SetpointSeen> = seen.setpoints.iter().filter(|s| s.t >= 11.0).collect();
-    assert!(!held.is_empty(), "the agent streams its hold");
+    assert!(!held.is_empty(), "{link}: the agent streams its hold");
     for s in &held {
         assert!(
             (s.p[0] - 2.0).abs() < 1e-4 && s.p[1].abs() < 1e-4 && (s.p[2] + 20.0).abs() < 1e-4,
-            "held at the last reported local position: {s:?}"
+            "{link}: held at the last reported local position: {s:?}"
         );
-        assert_eq!(s.v, [0.0; 3]);
+        assert_eq!(s.v, [0.0; 3], "{link}");
     }
-    assert!(log.contains("failsafe: holding position because the autopilot's heartbeats stopped"), "{log}");
-    assert_eq!(status.code(), Some(1), "a flight that ended in its failsafe is a failure: {log}");
+    assert!(
+        f.log.contains("failsafe: holding position because the autopilot's heartbeats stopped"),
+        "{link}: {}",
+        f.log
+    );
+    assert_eq!(f.status.code(), Some(1), "{link}: a flight that ended in its failsafe is a failure: {}", f.log);
+}
+
+#[test]
+fn an_independent_autopilot_sees_heartbeats_a_stream_before_offboard_arming_and_a_hold_when_it_falls_silent() {
+    // The venv is made while another flight has the machine.
+    let py = python();
+    let _alone = alone();
+    let flown = against_the_peer(py, "mavlink-peer", "udp");
+    assert_offboard("udp", &flown);
+    // At the configured rate while flying (the peer's 3 to 6 s).
+    let flying = flown.seen.setpoints.iter().filter(|s| s.t >= 3.0 && s.t < 6.0).count();
+    assert!((114..=126).contains(&flying), "{flying} setpoints in 3 s at --setpoint-rate 40");
+}
+
+/// The same conventions over the other two links an autopilot is reached by: TCP (the agent
+/// connects, `tcpout:`) and a serial line (a pseudo-terminal pair the peer bridges, 921600 baud).
+#[test]
+fn an_autopilot_over_tcp_or_a_serial_line_is_flown_the_same_way() {
+    let py = python();
+    let _alone = alone();
+    let tcp = std::thread::spawn(move || against_the_peer(py, "mavlink-peer-tcp", "tcp"));
+    let serial = against_the_peer(py, "mavlink-peer-serial", "serial");
+    let tcp = tcp.join().unwrap();
+    for (link, flown) in [("tcp", &tcp), ("serial", &serial)] {
+        assert_offboard(link, flown);
+        // At the configured rate while flying, within what two flights side by side allow.
+        let flying = flown.seen.setpoints.iter().filter(|s| s.t >= 3.0 && s.t < 6.0).count();
+        assert!((100..=130).contains(&flying), "{link}: {flying} setpoints in 3 s at --setpoint-rate 40");
+    }
 }
 
 #[test]
