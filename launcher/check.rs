@@ -88,6 +88,25 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
             fmt(p.r_view - p.r_safe)
         );
     }
+    // Without the hand-over, two UAVs closing at 2 v_max hear each other's plans up to a sampling
+    // period and the radio's delay after they come into range: what is left must hold both
+    // stopping distances and R_safe.
+    let range = c.comm.range_or(p.r_comm);
+    let delay = c.planner.delay_bound.unwrap_or_else(|| c.comm.delay_bound(1.0 / c.physics.sense_rate));
+    let unheard = 2.0 * p.v_max * (p.ts + delay);
+    let need = unheard + p.v_max * p.v_max / p.a_max + p.r_safe;
+    if !c.comm.hand_over && need > range {
+        say!(
+            o,
+            "  warning: two UAVs closing at 2 v_max cover {} m before each hears the other's plan (sent every ts = {} s, up to {} s on the way) and need {} m more to stop apart: {} m in all, more than the radio's range {} m",
+            fmt(unheard),
+            fmt(p.ts),
+            fmt(delay),
+            fmt(need - unheard),
+            fmt(need),
+            fmt(range)
+        );
+    }
     let sensor = c.sensor;
     if sensor != scenario::Sensor::default() {
         say!(

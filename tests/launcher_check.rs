@@ -54,6 +54,30 @@ fn the_reference_configs_are_valid_and_summarized() {
     assert!(out.contains("UAVs (10)") && out.contains("at 80 s"), "{out}");
 }
 
+/// Without the hand-over a UAV coming into range hears a neighbour's plan up to a sampling period
+/// (and the radio's delay) later: `check` warns when the range cannot hold the distance closed
+/// meanwhile and both stopping distances; the reference missions' 40 m can.
+#[test]
+fn a_radio_range_too_short_for_plans_heard_a_period_late_is_warned_about() {
+    let (_, out, _) = check("configs/urban.toml");
+    assert!(!out.contains("before each hears"), "{out}");
+    let dir = scratch("range");
+    let short = reference("urban.toml").replacen("r_comm = 40.0", "r_comm = 20.0", 1);
+    let (code, out, err) = check_text(&dir, "short.toml", &short);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!out.contains("before each hears"), "19.5 m fit in 20: {out}");
+    let shorter = reference("urban.toml").replacen("r_comm = 40.0", "r_comm = 15.0", 1);
+    let (code, out, err) = check_text(&dir, "shorter.toml", &shorter);
+    assert_eq!(code, Some(0), "a warning, not an error: {err}");
+    assert!(
+        out.contains("warning: two UAVs closing at 2 v_max cover 6 m before each hears the other's plan (sent every ts = 0.5 s, up to 0 s on the way) and need 13.5 m more to stop apart: 19.5 m in all, more than the radio's range 15 m"),
+        "{out}"
+    );
+    let with = format!("{shorter}\n[comm]\nhand_over = true\n");
+    let (_, out, _) = check_text(&dir, "handed.toml", &with);
+    assert!(!out.contains("before each hears"), "the hand-over gives the plan at once: {out}");
+}
+
 #[test]
 fn a_broken_config_exits_2_with_file_line_field_and_reason() {
     let dir = scratch("bad");

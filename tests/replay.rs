@@ -68,6 +68,7 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
     // 40 s into the mission (bounded), replay and forge.
     let reader = wait_for_time(&mut world, 40.0);
     let captured = first.lock().unwrap().clone();
+    eprintln!("CAPTURED {} keys, {} bytes", captured.len(), captured.values().map(|v| v.len()).sum::<usize>());
     let done3 = decode(&captured[&format!("tauswarm/{id}/done/3")]).unwrap();
     let done2 = decode(&captured[&format!("tauswarm/{id}/done/2")]).unwrap();
     for k in ["sense", "done"] {
@@ -77,8 +78,11 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
         // Blocking, as the programs put: under load Zenoh's default drops puts, and the forgeries
         // below, queued behind the replays, were lost once on CI.
         let block = zenoh::qos::CongestionControl::Block;
+        // The lockstep's own keys (the plans' cell keys are refused alike, by the same gate; a
+        // flood of them too is not what this asks).
+        let lockstep = |key: &str| key.contains("/sense/") || key.contains("/done/");
         for _ in 0..20 {
-            for (key, payload) in &captured {
+            for (key, payload) in captured.iter().filter(|(k, _)| lockstep(k)) {
                 session.put(key, payload.clone()).congestion_control(block).await.unwrap();
             }
         }

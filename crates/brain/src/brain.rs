@@ -31,7 +31,7 @@ impl Brain {
                     m.config.params.r_comm,
                     setup::goals(m, i),
                     setup::solids(m),
-                    setup::body_model(m),
+                    setup::dmpc_body_model(m),
                 );
                 let core = if kind == PlannerKind::DmpcTimed {
                     // The timed reference along the same routes, timed within the same limits,

@@ -59,7 +59,7 @@ pub fn core_config(m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64)
         tracking_error_bound: c.planner.tracking_error_bound,
         target_horizon: c.planner.target_horizon,
         freeze: 2.0 * c.params.ts,
-        rebroadcast: Rebroadcast::for_loss(c.comm.loss),
+        rebroadcast: Rebroadcast::for_radio(c.comm.loss, c.comm.hand_over),
         neighbour_timeout: 2.0,
         hold_within: hold_within(m),
         memory: if c.planner.use_map { 0 } else { c.planner.memory },
@@ -104,17 +104,28 @@ pub fn solid(spec: &BuildingSpec) -> Solid {
 }
 
 /// How both planners predict the bodies their sensors see. The sensor's noise is known (its
-/// datasheet): a sighting is matched to a neighbour's plan, or to an earlier sighting, within
-/// 1 m plus five standard deviations of it.
+/// datasheet): a sighting is matched to a neighbour's plan within the tracking budget of a plan
+/// within a_max (a step of 2 a_max) plus five standard deviations of the noise, and to an
+/// earlier sighting within 1 m plus as much.
 pub fn body_model(m: &Mission) -> BodyModel {
     let pl = &m.config.planner;
     let base = BodyModel::default();
+    let noise = 5.0 * m.config.disturbance.position_noise_std;
     BodyModel {
         growth: pl.body_growth,
         horizon: pl.body_horizon,
         memory: pl.body_memory,
-        association: base.association + 5.0 * m.config.disturbance.position_noise_std,
+        association: planner::tracking_budget(2.0 * m.config.params.a_max) + noise,
+        continuity: base.continuity + noise,
     }
+}
+
+/// The DMPC baselines' body model: their predictions are QP trajectories, not tau-G plans, and
+/// the tracking budget is measured for tau-G's; a sighting is their neighbour within 1 m plus the
+/// noise, as before the budget was applied to tau-G's plans.
+pub fn dmpc_body_model(m: &Mission) -> BodyModel {
+    let b = body_model(m);
+    BodyModel { association: b.continuity, ..b }
 }
 
 /// The DMPC baseline's tuning from the mission: MATH.md 7's horizons and weights, the mission's limits.

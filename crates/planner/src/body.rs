@@ -25,8 +25,12 @@ pub struct BodyModel {
     pub growth: f64,
     /// A body out of sight is predicted for this long before it is forgotten, s.
     pub memory: f64,
-    /// A body this close to where a heard neighbour's plan puts it is that neighbour, m.
+    /// A body this close to where a heard neighbour's plan puts it is that neighbour, m: the
+    /// tracking budget ([`tracking_budget`]) and the sensor's noise. One farther off is not where
+    /// its plan says, so it is planned round as a body too.
     pub association: f64,
+    /// A sighting this close to where an earlier one's motion brings it continues it, m.
+    pub continuity: f64,
     /// The margin stops growing after this long, s: a body is seen again every sensing period,
     /// and a margin grown for the whole window would wall off everything near a parked one.
     pub horizon: f64,
@@ -34,8 +38,20 @@ pub struct BodyModel {
 
 impl Default for BodyModel {
     fn default() -> Self {
-        BodyModel { growth: 0.5, memory: 2.0, association: 1.0, horizon: 3.0 }
+        BodyModel { growth: 0.5, memory: 2.0, association: tracking_budget(2.0 * 3.0), continuity: 1.0, horizon: 3.0 }
     }
+}
+
+/// How far a vehicle strays from its plan per m/s² of the acceleration step a new plan starts
+/// with, and at least, m: Corke's quadrotor under its controller, in calm air and in wind
+/// (`crates/world/tests/disturbance.rs` holds every segment it flies to this).
+pub const TRACKING_PER_STEP: f64 = 0.045;
+pub const TRACKING_FLOOR: f64 = 0.02;
+
+/// The farthest a vehicle is off its plan after an acceleration step of `step` m/s² (a new plan
+/// within a_max starts at most 2 a_max from the one in force), m.
+pub fn tracking_budget(step: f64) -> f64 {
+    TRACKING_PER_STEP * step + TRACKING_FLOOR
 }
 
 /// A body's latest sighting and when it was.
@@ -62,7 +78,7 @@ impl Bodies {
                 .iter()
                 .enumerate()
                 .map(|(i, o)| (i, (o.body.p + o.body.v * (t - o.t)).distance(b.p) - model.growth * (t - o.t)))
-                .filter(|(_, d)| *d <= model.association + b.radius)
+                .filter(|(_, d)| *d <= model.continuity + b.radius)
                 .min_by(|a, b| a.1.total_cmp(&b.1));
             if let Some((i, _)) = continues {
                 old.swap_remove(i);
@@ -220,6 +236,23 @@ mod tests {
         assert_eq!(obs[0].plan.state(0.0).p.x, 20.0);
     }
 
+    /// A neighbour sighted farther from its plan than any vehicle flying a plan within a_max strays
+    /// (the tracking budget) is not on its plan: it is planned round as a body too.
+    #[test]
+    fn a_neighbour_off_its_plan_by_more_than_the_tracking_budget_is_a_body() {
+        let m = BodyModel::default();
+        assert!((m.association - (0.045 * 6.0 + 0.02)).abs() < 1e-12, "a step of 2 a_max at a_max = 3");
+        let plan = |x: f64| {
+            Neighbour::new(2, constant_velocity(0.0, DVec3::new(x, 0.0, -20.0), DVec3::ZERO, 60.0).unwrap(), 1.0)
+        };
+        for (off, is_body) in [(0.25, false), (0.35, true), (0.9, true)] {
+            let mut b = Bodies::default();
+            b.observe(0.0, &[body(5.0 + off, 0.0)], &m);
+            let obs = b.moving_obstacles(0.0, &[plan(5.0)], &[], &m);
+            assert_eq!(obs.len() == 1, is_body, "{off} m off its plan");
+        }
+    }
+
     #[test]
     fn where_the_neighbours_were_heard_orders_the_search_and_changes_nothing() {
         let m = BodyModel::default();
@@ -230,7 +263,7 @@ mod tests {
         let nbs: Vec<Neighbour> = (0..12)
             .step_by(2)
             .map(|i| {
-                let p = DVec3::new(3.0 * i as f64 + 0.1 * i as f64, 0.0, -20.0);
+                let p = DVec3::new(3.0 * i as f64 + 0.02 * i as f64, 0.0, -20.0);
                 Neighbour::new(i as u32, constant_velocity(0.0, p, DVec3::new(0.5, 0.0, 0.0), 60.0).unwrap(), 1.0)
             })
             .collect();

@@ -159,9 +159,10 @@ pub enum Rebroadcast {
 }
 
 impl Rebroadcast {
-    /// What a radio that loses `loss` of its broadcasts needs.
-    pub fn for_loss(loss: f64) -> Rebroadcast {
-        if loss > 0.0 { Rebroadcast::EverySample } else { Rebroadcast::OnChange }
+    /// What a radio that loses `loss` of its broadcasts needs, handing plans over to newcomers
+    /// (`hand_over`) or not: only a lossless radio that hands them over lets a plan go out once.
+    pub fn for_radio(loss: f64, hand_over: bool) -> Rebroadcast {
+        if loss > 0.0 || !hand_over { Rebroadcast::EverySample } else { Rebroadcast::OnChange }
     }
 }
 

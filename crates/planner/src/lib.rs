@@ -18,7 +18,7 @@ mod rng;
 mod sensed;
 mod solve;
 
-pub use body::{Bodies, BodyModel, BodySeen};
+pub use body::{Bodies, BodyModel, BodySeen, tracking_budget};
 pub use conflict::{
     Certified, Clearance, Conflict, Window, clear_until, clearance, conflict_among, first_conflict, ground_clearance,
     relevant,

@@ -7,7 +7,8 @@ use planner::{Party, PlannerKind, SolverKind, UnmetReason};
 use scenario::{LegKind, TaskKind};
 use serde::{Deserialize, Serialize};
 
-/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 18 added what the
+/// Bumped whenever a field of [`Metrics`] changes name, type or meaning. Version 19 added whether
+/// the radio hands plans over (`setup.radio.hand_over`). Version 18 added what the
 /// delay check did (`delay_check`). Version 14 added the
 /// reason `stuck` and where each miss was said (`missed_arrivals[].said_at`). Version 13 added what
 /// each agent did on the cell keys (`agents[].keys`). Version 12 added the
@@ -20,7 +21,7 @@ use serde::{Deserialize, Serialize};
 /// version 2 typed the closest approaches (`min_separation_at`, `min_obstacle_at`) as objects,
 /// `null` when there is nothing to measure; version 1 (no `schema_version` key) wrote them as
 /// arrays.
-pub const SCHEMA_VERSION: u32 = 18;
+pub const SCHEMA_VERSION: u32 = 19;
 
 /// An arrival further than this from its goal position is missed, m.
 pub const ARRIVAL_TOLERANCE_M: f64 = 0.01;
@@ -100,6 +101,9 @@ impl fmt::Display for RunSetup {
         }
         if let Some(range) = r.range {
             write!(f, ", range {range} m")?;
+        }
+        if r.hand_over {
+            f.write_str(", plans handed over to newcomers")?;
         }
         Ok(())
     }

@@ -321,11 +321,17 @@ pub struct Comm {
     pub burst: Option<f64>,
     /// Radio range on the UAVs' true positions, m; default: `params.r_comm`.
     pub range: Option<f64>,
+    /// Whether the radio hands a sender's latest plan to every UAV coming into its range, judged
+    /// on the true positions: an oracle no real radio has, which lets a plan go out only when it
+    /// changes. Without it (the default) every UAV sends its plan in force again at every
+    /// sampling instant, so that a newcomer hears it within one, and a neighbour unheard for
+    /// `neighbour_timeout` is forgotten.
+    pub hand_over: bool,
 }
 
 impl Default for Comm {
     fn default() -> Self {
-        Comm { loss: 0.0, delay: 0.0, jitter: 0.0, burst: None, range: None }
+        Comm { loss: 0.0, delay: 0.0, jitter: 0.0, burst: None, range: None, hand_over: false }
     }
 }
 

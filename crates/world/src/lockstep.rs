@@ -121,7 +121,8 @@ impl Lockstep {
     /// How the tau-G planners must broadcast their plans on this mission's radio: every agent
     /// is told so (`Brain::set_rebroadcast`).
     pub fn rebroadcast(&self) -> Rebroadcast {
-        Rebroadcast::for_loss(self.world.mission().config.comm.loss)
+        let comm = &self.world.mission().config.comm;
+        Rebroadcast::for_radio(comm.loss, comm.hand_over)
     }
 
     /// The radio's longest delay, s, which every planner is told (`Brain::set_delay_bound`):
@@ -313,10 +314,13 @@ impl Lockstep {
         if self.world.steps() >= self.end_step {
             return false;
         }
-        // The UAVs that came into range of a sender hear its latest plan at the next instant.
-        let listeners = self.take_listeners();
-        let n = self.world.len();
-        self.radio.hand_over(self.world.steps(), &listeners, n >= PARALLEL_VEHICLES);
+        // With the hand-over, the UAVs that came into range of a sender hear its latest plan at
+        // the next instant.
+        if self.world.mission().config.comm.hand_over {
+            let listeners = self.take_listeners();
+            let n = self.world.len();
+            self.radio.hand_over(self.world.steps(), &listeners, n >= PARALLEL_VEHICLES);
+        }
         // To the next sensing instant, or the end if that comes first.
         let now = self.world.steps();
         let next = (now / self.sense_every + 1) * self.sense_every;

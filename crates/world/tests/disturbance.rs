@@ -168,11 +168,6 @@ fn worst_tracking_error(plan: &[taug::Trajectory; 2], d: &scenario::Disturbance,
     worst
 }
 
-/// Metres of tracking error per m/s² of acceleration step (tau-G's initial acceleration is the
-/// step a new plan asks at its start), and a floor: the tracking budget the README states.
-const PER_STEP: f64 = 0.045;
-const FLOOR: f64 = 0.02;
-
 /// The tracking budget: how far the controller lets a vehicle stray from the plans the planner
 /// makes. What it is not is the wind: the error follows the step in acceleration each segment
 /// starts with (a plan's first, or where the next takes over) at 4 cm per m/s², and the wind and
@@ -196,7 +191,11 @@ fn the_tracking_budget_follows_the_acceleration_steps_in_calm_air_and_in_wind() 
             let steps =
                 [p[0].state(0.0).a.length(), (p[1].state(p[1].t_start()).a - p[0].state(p[0].t_end()).a).length()];
             for (e, step) in [first, second].into_iter().zip(steps) {
-                assert!(e <= PER_STEP * step + FLOOR, "{name}, plan {i}: {e:.3} m after a step of {step:.2} m/s²");
+                // The planner's own budget (it trusts a neighbour's sighting to its plan within it).
+                assert!(
+                    e <= planner::tracking_budget(step),
+                    "{name}, plan {i}: {e:.3} m after a step of {step:.2} m/s²"
+                );
                 worst = if e > worst.0 { (e, step) } else { worst };
             }
         }

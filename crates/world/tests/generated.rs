@@ -36,9 +36,10 @@ fn fly_allowing(kind: Kind, n: usize, seed: u64, comm: Comm, misses: bool) {
         assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
     }
     assert_eq!(x.arrivals.len(), 1, "{at}: one simultaneous arrival");
-    if comm.loss == 0.0 {
-        // A lossless radio carries each plan once, when it is made (`Rebroadcast::OnChange`), and
-        // the plan in force again when a new one waiting out the delay is dropped.
+    if comm.loss == 0.0 && comm.hand_over {
+        // A lossless radio that hands plans over carries each plan once, when it is made
+        // (`Rebroadcast::OnChange`), and the plan in force again when a new one waiting out the
+        // delay is dropped.
         let replans: u64 = x.per_uav.iter().map(|u| u.replans).sum();
         let (sent, dropped) = (x.messages.sent, x.delay_check.dropped);
         assert!(
@@ -57,15 +58,15 @@ const KINDS: [Kind; 5] =
 #[test]
 fn generated_missions_fly_safely_and_exactly() {
     for kind in KINDS {
-        for (n, seed) in [(6, 11), (12, 12)] {
-            fly(kind, n, seed, Comm::default());
-        }
+        // The radio without its oracle (the default), and with the hand-over.
+        fly(kind, 6, 11, Comm::default());
+        fly(kind, 12, 12, Comm { hand_over: true, ..Comm::default() });
     }
 }
 
 #[test]
 fn generated_missions_fly_safely_and_exactly_over_a_bad_radio() {
-    let bad = Comm { loss: 0.3, delay: 0.2, jitter: 0.05, burst: Some(2.0), range: None };
+    let bad = Comm { loss: 0.3, delay: 0.2, jitter: 0.05, burst: Some(2.0), range: None, hand_over: false };
     // A UAV may yield in its last second to a neighbour it no longer hears (a body to it): the
     // corridor's UAV 4 arrives 14 mm/s off its goal velocity, and says so.
     for kind in KINDS {
@@ -76,7 +77,7 @@ fn generated_missions_fly_safely_and_exactly_over_a_bad_radio() {
 #[test]
 fn generated_missions_fly_safely_and_exactly_over_a_slow_lossless_radio() {
     // Each plan goes out once and arrives late; a UAV coming into range is handed the latest.
-    let slow = Comm { loss: 0.0, delay: 0.2, jitter: 0.05, burst: None, range: None };
+    let slow = Comm { loss: 0.0, delay: 0.2, jitter: 0.05, burst: None, range: None, hand_over: false };
     for kind in KINDS {
         fly(kind, 10, 14, slow);
     }

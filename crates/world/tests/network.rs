@@ -20,8 +20,8 @@ fn fly(m: &Mission, planner: PlannerKind) -> Metrics {
     run(m.clone(), RunOptions::new(planner, m.uavs.len()), &NoClock, &mut |_| {}).unwrap().metrics
 }
 
-const BAD: Comm = Comm { loss: 0.3, delay: 0.2, jitter: 0.05, burst: Some(2.0), range: None };
-const WORSE: Comm = Comm { loss: 0.5, delay: 0.3, jitter: 0.1, burst: Some(3.0), range: None };
+const BAD: Comm = Comm { loss: 0.3, delay: 0.2, jitter: 0.05, burst: Some(2.0), range: None, hand_over: false };
+const WORSE: Comm = Comm { loss: 0.5, delay: 0.3, jitter: 0.1, burst: Some(3.0), range: None, hand_over: false };
 
 /// No collision, the PAZ kept, and every arrival exact unless `misses` allows planned misses.
 fn assert_safe(name: &str, m: &Mission, x: &Metrics, misses: bool) {
@@ -123,7 +123,7 @@ fn the_planners_delay_bound_is_the_missions_never_below_the_simulated_radios() {
 fn plans_that_cross_on_a_slow_radio_are_dropped_before_they_fly() {
     // Sphere-shell swaps, every UAV through the middle, on 0.3 s + up to 0.1 s: before the delay
     // check, plans crossed in flight and came 1.49 m (30 UAVs, SQP) and 1.02 m (40, PSO) apart.
-    let slow = Comm { loss: 0.0, delay: 0.3, jitter: 0.1, burst: None, range: None };
+    let slow = Comm { loss: 0.0, delay: 0.3, jitter: 0.1, burst: None, range: None, hand_over: false };
     for (n, solver) in [(30, planner::SolverKind::Sqp), (40, planner::SolverKind::Pso)] {
         let text = scenario::generate::generate(scenario::generate::Kind::Swap { shell: true }, n, 1).unwrap();
         let mut m = Mission::from_toml("generated.toml", &text).unwrap();
@@ -136,5 +136,62 @@ fn plans_that_cross_on_a_slow_radio_are_dropped_before_they_fly() {
         assert!(x.min_separation_m.is_some_and(|d| d >= m.config.params.r_safe), "{at}: {:?}", x.min_separation_at);
         assert!(x.delay_check.waited > 0 && x.delay_check.dropped > 0, "{at}: {:?}", x.delay_check);
         assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
+    }
+}
+
+/// No real radio knows who has just come into range: by default nothing is handed over, and two
+/// UAVs flying head-on from three radio ranges apart learn each other's plans from the plan in
+/// force sent again every sampling instant, in time to pass at R_safe + margin and arrive
+/// exactly; with `hand_over` the radio hands the plans over instead, and each goes out once.
+#[test]
+fn uavs_coming_into_range_hear_the_plans_in_force_without_the_hand_over() {
+    let text = r#"
+[mission]
+name = "head-on beyond range"
+end_time = 45.0
+
+[params]
+r_comm = 20.0
+
+[[uav]]
+id = 1
+start = [0.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [120.0, 0.4, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 40.0
+
+[[uav]]
+id = 2
+start = [120.0, 0.0, -20.0]
+[[uav.task]]
+kind = "waypoint"
+position = [0.0, -0.4, -20.0]
+velocity = [0.0, 0.0, 0.0]
+time = 40.0
+"#;
+    let base = Mission::from_toml("head_on.toml", text).unwrap();
+    for hand_over in [false, true] {
+        let mut m = base.clone();
+        m.config.comm = Comm { hand_over, ..Comm::default() };
+        let x = fly(&m, PlannerKind::TauG);
+        let at = format!("hand_over = {hand_over}");
+        assert_eq!(x.collisions.total(), 0, "{at}: {:?}", x.collisions);
+        assert!(
+            x.min_separation_m.is_some_and(|d| d >= m.config.params.r_safe + 0.09),
+            "{at}: {:?}",
+            x.min_separation_at
+        );
+        assert!(x.missed_arrivals.is_empty(), "{at}: {:?}", x.missed_arrivals);
+        assert!(x.setup.radio.hand_over == hand_over, "{at}: the run says which radio it had");
+        if hand_over {
+            assert!(x.radio.handed_over >= 2, "{at}: each handed the other's plan: {:?}", x.radio);
+        } else {
+            assert_eq!(x.radio.handed_over, 0, "{at}: {:?}", x.radio);
+            // The plan in force at every sampling instant (0.5 s), from both, for the whole flight.
+            assert!(x.messages.sent >= 2 * 80, "{at}: {} sent", x.messages.sent);
+        }
+        assert!(x.radio.delivered > 0 && x.radio.out_of_range > 0, "{at}: out of range first: {:?}", x.radio);
     }
 }
