@@ -126,7 +126,24 @@ impl Memo {
         s: &Limits,
         keeps_clear: impl Fn(&Trajectory) -> bool,
     ) -> Result<Chain, ChainError> {
-        chain_in(self, points, t, v0, goal, s, keeps_clear)
+        let mut timed = Timed::new(self, points, v0, goal.v, s, keeps_clear)?;
+        let left = goal.time - t;
+        // At the λ the time left asks, the end pieces may fit no coupling where they did at full
+        // speed: stretched a little more, and λ found again, a few times.
+        for _ in 0..8 {
+            let least = timed.total(1.0);
+            // NaN (no time at all) counts as too late.
+            if least.is_nan() || least > left + 1e-9 {
+                return Err(ChainError::TooLate { least, left });
+            }
+            let lambda = timed.solve(left);
+            if let Ok(c) = timed.build(self, t, goal, lambda) {
+                return Ok(c);
+            }
+            timed.first *= 1.1;
+            timed.last *= 1.2;
+        }
+        Err(ChainError::NoFit)
     }
 
     /// How many couplings it holds.
@@ -139,7 +156,6 @@ impl Memo {
     }
 
     /// [`best_k`], remembered.
-    #[allow(clippy::too_many_arguments)]
     fn best_k(&mut self, p0: DVec3, v0: DVec3, p1: DVec3, v1: DVec3, duration: f64, s: &Limits) -> Option<f64> {
         let mut key = [0u64; 18];
         let values = [p0, v0, p1, v1].into_iter().flat_map(|x| x.to_array());
@@ -157,35 +173,6 @@ impl Memo {
         self.couplings.insert(key, k);
         k
     }
-}
-
-fn chain_in(
-    memo: &mut Memo,
-    points: &[DVec3],
-    t: f64,
-    v0: DVec3,
-    goal: Arrival,
-    s: &Limits,
-    keeps_clear: impl Fn(&Trajectory) -> bool,
-) -> Result<Chain, ChainError> {
-    let mut timed = Timed::new(memo, points, v0, goal.v, s, keeps_clear)?;
-    let left = goal.time - t;
-    // At the λ the time left asks, the end pieces may fit no coupling where they did at full
-    // speed: stretched a little more, and λ found again, a few times.
-    for _ in 0..8 {
-        let least = timed.total(1.0);
-        // NaN (no time at all) counts as too late.
-        if least.is_nan() || least > left + 1e-9 {
-            return Err(ChainError::TooLate { least, left });
-        }
-        let lambda = timed.solve(left);
-        if let Ok(c) = timed.build(memo, t, goal, lambda) {
-            return Ok(c);
-        }
-        timed.first *= 1.1;
-        timed.last *= 1.2;
-    }
-    Err(ChainError::NoFit)
 }
 
 /// The least time the chain along `points` needs from `v0` to `v_goal`, s, every turn at its
