@@ -113,7 +113,7 @@ pub struct Memo {
 }
 
 /// Entries a memo holds before it is emptied (about 200 bytes each).
-const MEMO_ENTRIES: usize = 4096;
+const MEMO_ENTRIES: usize = 2048;
 
 impl Memo {
     /// [`chain`], with the couplings this memo knows.
