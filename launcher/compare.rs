@@ -386,6 +386,7 @@ fn fly_planners(
                 threads: None,
                 show: ShowArgs::default(),
                 listen: None,
+                connect: None,
                 vehicles: crate::mission::VehiclesArg::Sim,
                 mavlink_port: None,
             };

@@ -62,6 +62,11 @@ pub struct MissionArgs {
     /// 127.0.0.1. The agents connect to it (to 127.0.0.1 for an every-interface address).
     #[arg(short = 'l', long = "listen", value_name = "ENDPOINT", conflicts_with_all = ["in_process", "secure"])]
     pub listen: Option<String>,
+    /// As processes: a Zenoh router already running (`launcher router -l tcp/HOST:PORT`, or
+    /// zenohd) that world-sim and the agents connect to as clients, plain TCP, instead of
+    /// world-sim's own router.
+    #[arg(short = 'e', long = "connect", value_name = "ENDPOINT", conflicts_with_all = ["in_process", "secure", "listen", "vehicles"])]
+    pub connect: Option<String>,
     /// Who flies the vehicles: `sim` (world-sim flies them on the agents' plans and is their
     /// radio) or `mavlink` (world-sim simulates PX4-like autopilots that the agents fly over
     /// MAVLink, as they would real ones; the agents hear each other over Zenoh through a router
@@ -143,6 +148,17 @@ fn udp_ports(first: Option<u16>, n: usize) -> anyhow::Result<u16> {
         }
     }
     Err(anyhow!("no {n} consecutive free UDP ports on 127.0.0.1"))
+}
+
+/// `--connect ENDPOINT`: a router's plain TCP endpoint, and its port.
+fn connect_endpoint(given: &str) -> Result<u16, Failure> {
+    let bad = |why: &str| Failure::Usage(format!("--connect {given}: {why}"));
+    let rest = given.strip_prefix("tcp/").ok_or_else(|| bad("the launcher connects in plain TCP (tcp/HOST:PORT)"))?;
+    let (host, port) = rest.rsplit_once(':').ok_or_else(|| bad("no port (tcp/HOST:PORT)"))?;
+    if host.is_empty() {
+        return Err(bad("no host (tcp/HOST:PORT)"));
+    }
+    port.parse().ok().filter(|&p| p > 0).ok_or_else(|| bad("the port must be 1 to 65535"))
 }
 
 /// `--listen ENDPOINT`: the endpoint world-sim listens on and the one the agents connect to.
@@ -278,6 +294,9 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     if let Some(given) = &a.listen {
         listen_endpoints(given)?;
     }
+    if let Some(given) = &a.connect {
+        connect_endpoint(given)?;
+    }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
     let view = a.show.view.as_deref().map(resolve_view).transpose()?;
     if a.in_process {
@@ -376,13 +395,14 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     // world-sim and the agents would each refuse it; say so once, before starting any.
     app::cli::check_zenoh_runtime_env().map_err(Failure::Usage)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display())).map_err(Failure::Other)?;
-    let (listen, endpoint, port) = match &a.listen {
-        Some(given) => {
+    let (listen, endpoint, port) = match (&a.listen, &a.connect) {
+        (_, Some(router)) => (String::new(), router.clone(), connect_endpoint(router)?),
+        (Some(given), None) => {
             let (listen, reach) = listen_endpoints(given)?;
             let port = reach.rsplit(':').next().and_then(|p| p.parse().ok()).unwrap_or_default();
             (listen, reach, port)
         }
-        None => {
+        (None, None) => {
             let port = free_port().map_err(Failure::Other)?;
             let e = format!("{}/127.0.0.1:{port}", if a.secure { "tls" } else { "tcp" });
             (e.clone(), e, port)
@@ -456,6 +476,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         Some((base, epoch)) => {
             wargs.extend(["--mavlink".into(), base.to_string(), "--epoch".into(), format!("{epoch:.6}")])
         }
+        None if a.connect.is_some() => wargs.extend(["-m".into(), "client".into(), "-e".into(), endpoint.clone()]),
         None => {
             wargs.extend(["-l".into(), listen.clone()]);
             wargs.extend(zenoh_config("world-sim.json5"));
@@ -497,7 +518,9 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     if lines.recv_timeout(Duration::from_secs(15)).is_err() {
         stop_all(&mut world, &mut []);
         let log = std::fs::read_to_string(out.join("world-sim.log")).unwrap_or_default();
-        return Err(Failure::Other(anyhow!("world-sim did not start listening on {listen}: {}", log.trim())));
+        let on =
+            if a.connect.is_some() { format!("connecting to {endpoint}") } else { format!("listening on {listen}") };
+        return Err(Failure::Other(anyhow!("world-sim did not start {on}: {}", log.trim())));
     }
     let mut agents: Vec<(u32, Child)> = Vec::new();
     for id in &ids {

@@ -117,6 +117,7 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
             threads: None,
             show: ShowArgs { view: None, no_record: true },
             listen: None,
+            connect: None,
             vehicles: crate::mission::VehiclesArg::Sim,
             mavlink_port: None,
         };

@@ -405,3 +405,45 @@ fn the_launcher_listens_where_it_is_told_and_refuses_an_endpoint_it_cannot_serve
     let o = launcher(&["--uavs", "3", cfg.to_str().unwrap(), "--in-process", "-l", &every], Duration::from_secs(30));
     assert_eq!(o.status.code(), Some(2), "nothing listens in process");
 }
+
+/// A router already on the network (`launcher router`): world-sim and the agents connect to it as
+/// clients (`-e`), and the mission flies through it as through world-sim's own.
+#[test]
+fn the_launcher_flies_through_a_router_it_is_given() {
+    use std::io::BufRead as _;
+    let dir = scratch("connect");
+    let cfg = short_config(&dir);
+    let (port, out) = (free_port(), dir.join("run"));
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut router = Guard::spawn(
+        std::process::Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(["router", "-l", &endpoint, "--no-multicast-scouting"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null()),
+    );
+    // Readiness: its one line once it listens (bounded by the launcher's own wait below).
+    let mut line = String::new();
+    let mut stdout = std::io::BufReader::new(router.0.as_mut().unwrap().stdout.take().unwrap());
+    stdout.read_line(&mut line).unwrap();
+    assert!(line.contains(&format!("listening on {endpoint}")), "{line:?}");
+    let o = launcher(
+        &["--uavs", "3", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "-e", &endpoint],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = std::fs::read_to_string(out.join("world-sim.log")).unwrap();
+    assert!(log.contains(&format!("connecting to {endpoint}")), "{log}");
+    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0);
+    assert!(m.missed_arrivals.is_empty(), "{:?}", m.missed_arrivals);
+    for (bad, why) in [("tls/127.0.0.1:7447", "plain TCP"), ("tcp/127.0.0.1", "no port")] {
+        let o = launcher(&["--uavs", "3", cfg.to_str().unwrap(), "-e", bad], Duration::from_secs(30));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains(&format!("--connect {bad}")) && err.contains(why), "{bad}: {err}");
+    }
+    let o =
+        launcher(&["--uavs", "3", cfg.to_str().unwrap(), "-e", &endpoint, "-l", &endpoint], Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(2), "either world-sim's router or another");
+    drop(router);
+}
