@@ -37,12 +37,13 @@
 //!   a body, a vehicle off its plan and a conflict sooner than the window are replanned at once,
 //!   and so is a plan that waiting would leave in conflict (the wait narrows what resolves it),
 //!   or, for a UAV that yielded, short of its goal.
-//! - What the radio needs ([`Rebroadcast`]). On a lossless one a plan goes out once, when it is
-//!   made: the radio hands a sender's latest plan to a UAV coming into range and says when an
-//!   agent is gone ([`Core::observe_gone`]), and a plan is held while it keeps its sender within
-//!   `hold_within` (the radio's range and a margin where plan and true position never part).
-//!   On a lossy one the plan in force goes out every sampling instant, a new one three ticks
-//!   running, and a plan unheard for `neighbour_timeout` is dropped. Either way a sender not
+//! - What the radio needs ([`Rebroadcast`]). By default the plan in force goes out every
+//!   sampling instant, a new one three ticks running, and a plan unheard for
+//!   `neighbour_timeout` is dropped. On a lossless radio that hands a sender's latest plan to a
+//!   UAV coming into range (`[comm] hand_over`, an oracle) a plan goes out once, when it is
+//!   made, and is held while it keeps its sender within `hold_within` (the radio's range and a
+//!   margin where plan and true position never part). Either way the radio says when an agent
+//!   is gone ([`Core::observe_gone`]). Either way a sender not
 //!   where its plan puts it is dodged as a sensed body, whose margin grows with the sighting's
 //!   age. Inflating merely late plans was measured and made
 //!   things worse (BENCHMARKS.md, "The network"): it turns resolvable conflicts into unresolvable
@@ -148,13 +149,14 @@ fn comes_first(a: f64, a_id: u32, b: f64, b_id: u32) -> bool {
 /// When a UAV broadcasts its plan, which its radio decides (`world::Radio`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Rebroadcast {
-    /// A lossless radio: a plan goes out once, when it is made. A UAV coming into range is handed
-    /// the sender's latest plan by the radio, and one whose agent is gone is announced
-    /// ([`Core::observe_gone`]); a plan is held while its sender is within `hold_within`.
+    /// A lossless radio that hands plans over (`[comm] hand_over`): a plan goes out once, when it
+    /// is made. A UAV coming into range is handed the sender's latest plan by the radio, and one
+    /// whose agent is gone is announced ([`Core::observe_gone`]); a plan is held while its sender
+    /// is within `hold_within`.
     OnChange,
-    /// A lossy radio: the plan in force goes out again at every sampling instant and a new one at
-    /// the next `REPEATS` ticks too, and a neighbour unheard for `neighbour_timeout` is forgotten
-    /// (silence means gone).
+    /// Any other radio (the default): the plan in force goes out again at every sampling instant
+    /// and a new one at the next `REPEATS` ticks too, and a neighbour unheard for
+    /// `neighbour_timeout` is forgotten (silence means gone).
     EverySample,
 }
 

@@ -11,11 +11,12 @@
 //! Losses are independent, or in bursts: a two-state Gilbert-Elliott channel per link whose
 //! long-run loss is `loss` and whose runs of losses last `burst` broadcasts on average.
 //!
-//! A UAV coming into range of a sender is handed the sender's latest plan, as the sender would
-//! send it again then (`Radio::hand_over`; through the same channel), and every UAV is told when
-//! an agent is gone (`Radio::gone`): so a plan need only go out when it changes
-//! (`planner::Rebroadcast::OnChange`), and what a UAV hears grows with the plans that change
-//! near it, not with time.
+//! Every UAV is told when an agent is gone (`Radio::gone`: the network's liveliness). With
+//! `[comm] hand_over` only (an oracle on the true positions, off by default), a UAV coming into
+//! range of a sender is handed the sender's latest plan, as the sender would send it again then
+//! (`Radio::hand_over`; through the same channel): a plan need then only go out when it changes
+//! (`planner::Rebroadcast::OnChange`). Without it the planners send their plans in force every
+//! sampling instant.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
