@@ -121,7 +121,7 @@ fn main() -> ExitCode {
         Err(code) => return code,
     };
     let prog = format!("agent {}", args.id);
-    cli::run_main(&prog, args.verbosity, run(args))
+    cli::run_main(&prog, cli::Role::Client, args.verbosity, run(args))
 }
 
 async fn run(args: Args) -> Result<ExitCode> {

@@ -1,8 +1,8 @@
 //! Replayed and forged messages mid-mission change nothing: every one is refused and counted.
 //!
-//! A Zenoh client of world-sim's router keeps the first message it sees on every `sense/*` and
-//! `done/*` key of a lockstep urban run, publishes each again 20 times once the mission is 40 s
-//! in, and adds forgeries: UAV 3's outcome on UAV 2's key, one of another mission, one dated far
+//! A Zenoh client of world-sim's router keeps the first message it sees on every key of a
+//! lockstep urban run (`sense/*`, `done/*`, the plans' cells), publishes each again 20 times with
+//! blocking puts once the mission is 40 s in, and adds forgeries: UAV 3's outcome on UAV 2's key, one of another mission, one dated far
 //! ahead, and a UAV's message on world-sim's key to an agent. The run must be byte-identical to the in-process one (the same as a run
 //! without the replay: `multiprocess.rs`), and its metrics must count the refusals.
 
@@ -68,7 +68,7 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
     // 40 s into the mission (bounded), replay and forge.
     let reader = wait_for_time(&mut world, 40.0);
     let captured = first.lock().unwrap().clone();
-    eprintln!("CAPTURED {} keys, {} bytes", captured.len(), captured.values().map(|v| v.len()).sum::<usize>());
+    assert!(captured.len() > 10, "the plans' cell keys besides the lockstep's ten: {:?}", captured.keys());
     let done3 = decode(&captured[&format!("tauswarm/{id}/done/3")]).unwrap();
     let done2 = decode(&captured[&format!("tauswarm/{id}/done/2")]).unwrap();
     for k in ["sense", "done"] {
@@ -78,11 +78,12 @@ fn replayed_and_forged_messages_are_refused_and_change_nothing() {
         // Blocking, as the programs put: under load Zenoh's default drops puts, and the forgeries
         // below, queued behind the replays, were lost once on CI.
         let block = zenoh::qos::CongestionControl::Block;
-        // The lockstep's own keys (the plans' cell keys are refused alike, by the same gate; a
-        // flood of them too is not what this asks).
-        let lockstep = |key: &str| key.contains("/sense/") || key.contains("/done/");
+        // Every key: the lockstep's and the plans' cell keys. World-sim's router forwards the
+        // cell keys to the agents, and a push into a full queue waits on its pushing thread:
+        // world-sim's links are written by a thread of their own so that the wait ends
+        // (`app::cli::ROUTER_RUNTIME`); on the one thread this flood closed every agent's link.
         for _ in 0..20 {
-            for (key, payload) in captured.iter().filter(|(k, _)| lockstep(k)) {
+            for (key, payload) in &captured {
                 session.put(key, payload.clone()).congestion_control(block).await.unwrap();
             }
         }

@@ -139,7 +139,7 @@ impl fmt::Display for Stop {
 
 fn main() -> ExitCode {
     match cli::parse::<Args>() {
-        Ok(args) => cli::run_main("world-sim", args.verbosity, run(args)),
+        Ok(args) => cli::run_main("world-sim", cli::Role::Router, args.verbosity, run(args)),
         Err(code) => code,
     }
 }

@@ -19,18 +19,39 @@ pub const USAGE: u8 = 2;
 pub const ZENOH_RUNTIME: &str =
     "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app), app: (worker_threads: 1))";
 
-/// Starts the logs for `prog` (`crate::log`), then runs `body` as a task on Zenoh's runtime,
-/// beside the tasks that read and write its links, so a message that arrives wakes no other
-/// thread. The body holds Zenoh's worker while it computes: anything long (files, figures) goes
+/// The same for a router (world-sim), but for a thread of its own that writes its links. A
+/// router pushes what it reads into its other links' queues, and a push into a full queue waits
+/// on the thread that pushes (Zenoh's congestion control `Block`): were that thread also the one
+/// that empties the queues, it would wait out Zenoh's `wait_before_close` (5 s) and then close the
+/// link. A client flooding the router with blocking puts closed every agent's link so; with the
+/// writer apart it is refused message by message (`tests/replay.rs`).
+pub const ROUTER_RUNTIME: &str = "(rx: (handover: app), tx: (worker_threads: 1), acc: (handover: app), net: (handover: app), app: (worker_threads: 1))";
+
+/// What a program is on the Zenoh network, which decides its runtimes by default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// An agent: it writes only its own messages ([`ZENOH_RUNTIME`]).
+    Client,
+    /// World-sim: it forwards others' messages too ([`ROUTER_RUNTIME`]).
+    Router,
+}
+
+/// Starts the logs for `prog` (`crate::log`), then runs `body` as a task on Zenoh's runtime
+/// (the one `role` takes, unless `ZENOH_RUNTIME` is set), beside the tasks that read its links
+/// (and a client's that write them), so a message that arrives wakes no other thread. The body holds Zenoh's worker while it computes: anything long (files, figures) goes
 /// through `tokio::task::block_in_place`. An error is logged as `prog: error: ...` with exit 1.
-pub fn run_main<F>(prog: &str, verbosity: crate::log::Verbosity, body: F) -> ExitCode
+pub fn run_main<F>(prog: &str, role: Role, verbosity: crate::log::Verbosity, body: F) -> ExitCode
 where
     F: Future<Output = anyhow::Result<ExitCode>> + Send + 'static,
 {
     if std::env::var_os(zenoh_runtime::ZENOH_RUNTIME_ENV).is_none() {
         // SAFETY: the first thing the program does, before any thread exists to read the
         // environment; Zenoh reads it when its runtimes first start, later.
-        unsafe { std::env::set_var(zenoh_runtime::ZENOH_RUNTIME_ENV, ZENOH_RUNTIME) };
+        let value = match role {
+            Role::Client => ZENOH_RUNTIME,
+            Role::Router => ROUTER_RUNTIME,
+        };
+        unsafe { std::env::set_var(zenoh_runtime::ZENOH_RUNTIME_ENV, value) };
     } else if let Err(e) = check_zenoh_runtime_env() {
         // Zenoh would panic on a value it cannot parse; say what is wrong instead.
         crate::log::init(prog, verbosity);
@@ -197,6 +218,7 @@ mod tests {
     #[test]
     fn zenoh_runtime_settings_are_checked_as_zenoh_parses_them() {
         assert_eq!(check_zenoh_runtime(ZENOH_RUNTIME), Ok(()));
+        assert_eq!(check_zenoh_runtime(ROUTER_RUNTIME), Ok(()));
         assert_eq!(check_zenoh_runtime("()"), Ok(()));
         assert_eq!(check_zenoh_runtime("(app: (worker_threads: 2))"), Ok(()));
         assert_eq!(check_zenoh_runtime("AbstractRuntimeParam(rx: (handover: app))"), Ok(()));
