@@ -44,7 +44,9 @@ impl Default for BodyModel {
 
 /// How far a vehicle strays from its plan per m/s² of the acceleration step a new plan starts
 /// with, and at least, m: Corke's quadrotor under its controller, in calm air and in wind
-/// (`crates/world/tests/disturbance.rs` holds every segment it flies to this).
+/// (`crates/world/tests/disturbance.rs` holds every segment it flies to this). One step from
+/// trimmed flight: from a level rest, or with steps in a row, the rotors clip and the errors
+/// stack (`crates/vehicle/tests/tracking.rs`).
 pub const TRACKING_PER_STEP: f64 = 0.045;
 pub const TRACKING_FLOOR: f64 = 0.02;
 

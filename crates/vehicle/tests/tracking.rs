@@ -109,3 +109,45 @@ fn thirty_metres_per_second_is_tracked() {
     assert!(r.arrival_position_error_m < 0.05, "{r:?}");
     assert!(r.arrival_velocity_error_mps < 0.05, "{r:?}");
 }
+
+/// A reference from a level rest at 20 m: `a1` along x for 0.1 s, then `a2` until 0.5 s, then
+/// coasting, as the first plans of a swap and a replan at the next sensing instant ask.
+fn steps_from_rest(a1: f64, a2: f64) -> TrackReport {
+    let (t1, t2) = (0.1f64, 0.5f64);
+    let reference = |t: f64| {
+        let a = if t < t1 {
+            a1
+        } else if t < t2 {
+            a2
+        } else {
+            0.0
+        };
+        let (v1, p1) = (a1 * t.min(t1), 0.5 * a1 * t.min(t1).powi(2));
+        let d2 = (t.min(t2) - t1).max(0.0);
+        let (v2, p2) = (v1 + a2 * d2, p1 + v1 * d2 + 0.5 * a2 * d2 * d2);
+        let p = p2 + v2 * (t - t2).max(0.0);
+        Reference { p: DVec3::new(p, 0.0, -20.0), v: DVec3::new(v2, 0.0, 0.0), a: DVec3::new(a, 0.0, 0.0), yaw: 0.0 }
+    };
+    let initial = QuadState::at_rest(DVec3::new(0.0, 0.0, -20.0));
+    track(QuadParams::corke(), Gains::default(), initial, reference, 0.0, 3.0, 1e-3).unwrap()
+}
+
+/// What the README's Safety section says of the tracking budget beyond one step from trimmed
+/// flight: Corke's quadrotor hovers at 861 of its 1000 rad/s (thrust 1.35 times its weight), so
+/// an acceleration step asks several times the pitch torque its rotors have; they clip, the
+/// clipped collective lets it sink, and steps in a row stack. When the controller or the mixer
+/// changes this, the README's sentence changes with it.
+#[test]
+fn acceleration_steps_in_a_row_from_rest_saturate_the_rotors_and_stack() {
+    let p = QuadParams::corke();
+    assert!((p.hover_rotor_speed() - 861.0).abs() < 1.0 && (p.thrust_to_weight() - 1.35).abs() < 0.01);
+    let one = steps_from_rest(2.2, 0.0);
+    let two = steps_from_rest(2.2, -1.4);
+    let hard = steps_from_rest(3.0, -3.0);
+    println!("one {one:?}\ntwo {two:?}\nhard {hard:?}");
+    // One step of 2.2 m/s² from rest: 0.17 m, more than the 0.045 x 2.2 + 0.02 = 0.12 m budget.
+    assert!((0.15..0.20).contains(&one.max_position_error_m) && one.rotor_saturated_fraction > 0.2, "{one:?}");
+    // The same and a reversal 0.1 s later: 0.39 m; +3 then -3: 1.2 m.
+    assert!((0.35..0.43).contains(&two.max_position_error_m) && two.rotor_saturated_fraction > 0.4, "{two:?}");
+    assert!((1.1..1.3).contains(&hard.max_position_error_m), "{hard:?}");
+}
