@@ -21,9 +21,37 @@ pub struct CertsArgs {
     /// The TLS port of world-sim's router.
     #[arg(long, default_value_t = 7447)]
     pub port: u16,
+    /// A machine with its own router and the agents flying from it, as IDS@HOST (IDS: `3`, `1-4`
+    /// or `1,3-5`); repeat for each machine. Writes router-<k>.json5 for the k-th (it links to
+    /// every earlier one), and each agent's config connects to its machine's router.
+    #[arg(long = "site", value_name = "IDS@HOST", value_parser = parse_site)]
+    pub sites: Vec<app::secure::Site>,
     /// Replace a CA already in DIR (every certificate it signed stops being trusted).
     #[arg(long)]
     pub force: bool,
+}
+
+/// `IDS@HOST`: the UAVs (`3`, `1-4`, `1,3-5`) whose agents fly from the machine reached as HOST.
+fn parse_site(s: &str) -> Result<app::secure::Site, String> {
+    let (ids, host) = s.split_once('@').ok_or_else(|| format!("{s:?}: expected IDS@HOST, e.g. 1-3@10.0.0.2"))?;
+    let id = |x: &str| x.trim().parse::<u32>().map_err(|_| format!("{s:?}: {x:?} is not a UAV id"));
+    let mut uavs = Vec::new();
+    for part in ids.split(',') {
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (id(a)?, id(b)?);
+                if a > b || b - a >= 10_000 {
+                    return Err(format!("{s:?}: {part:?} is not a range of UAV ids"));
+                }
+                uavs.extend(a..=b);
+            }
+            None => uavs.push(id(part)?),
+        }
+    }
+    if host.is_empty() {
+        return Err(format!("{s:?}: no host after @"));
+    }
+    Ok(app::secure::Site { host: host.to_string(), uavs })
 }
 
 pub fn run(a: &CertsArgs) -> Result<(), Failure> {
@@ -38,17 +66,26 @@ pub fn run(a: &CertsArgs) -> Result<(), Failure> {
     // The configs name the files by absolute paths: they work from any working directory.
     let dir = a.dir.canonicalize().map_err(|e| Failure::Usage(format!("{}: {e}", a.dir.display())))?;
     let uavs: Vec<u32> = (1..=a.uavs).collect();
-    let files = app::secure::generate(&app::secure::Plan { dir: &dir, uavs: &uavs, hosts: &a.hosts, port: a.port })
-        .map_err(|e| match e {
-            app::secure::SecureError::Host(_) => Failure::Usage(e.to_string()),
-            other => Failure::Other(other.into()),
-        })?;
+    let files = app::secure::generate(&app::secure::Plan {
+        dir: &dir,
+        uavs: &uavs,
+        hosts: &a.hosts,
+        port: a.port,
+        sites: &a.sites,
+    })
+    .map_err(|e| match e {
+        app::secure::SecureError::Host(_)
+        | app::secure::SecureError::TwoSites(_)
+        | app::secure::SecureError::UnknownUav { .. }
+        | app::secure::SecureError::NoSite(_) => Failure::Usage(e.to_string()),
+        other => Failure::Other(other.into()),
+    })?;
     app::secure::write(&dir, &files).map_err(|e| Failure::Other(e.into()))?;
     let host = a.hosts.first().map_or("localhost", String::as_str);
     crate::emit(&format!(
         "wrote {} files into {}: ca.pem (and ca-key.pem: keep it private), world-sim.pem, uav-1.pem .. uav-{}.pem \
          with their keys, world-sim.json5 (the router: TLS on port {}, access control), router.json5 (the same \
-         router without world-sim, for `launcher router`) and agent-<id>.json5 (connects to tls/{host}:{})\n\
+         router without world-sim, for `launcher router`) and agent-<id>.json5 (connects to tls/{host}:{}, or with --site to its site's router)\n\
          world-sim CONFIG --uavs N -c {}/world-sim.json5\n\
          agent --id ID CONFIG -c {}/agent-ID.json5\n",
         files.len(),
@@ -58,5 +95,18 @@ pub fn run(a: &CertsArgs) -> Result<(), Failure> {
         a.port,
         dir.display(),
         dir.display()
-    ))
+    ))?;
+    for (k, site) in a.sites.iter().enumerate() {
+        let ids: Vec<String> = site.uavs.iter().map(u32::to_string).collect();
+        crate::emit(&format!(
+            "site {}: launcher router -c {}/router-{}.json5 on {} (TLS on port {}, linked to the sites before it); the agents of UAVs {} connect to it\n",
+            k + 1,
+            dir.display(),
+            k + 1,
+            site.host,
+            a.port,
+            ids.join(", ")
+        ))?;
+    }
+    Ok(())
 }

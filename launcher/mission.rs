@@ -415,8 +415,9 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         let dir = out.canonicalize().with_context(|| format!("resolving {}", out.display())).map_err(Failure::Other)?;
         let dir = dir.join("certs");
         let hosts = ["127.0.0.1".to_string()];
-        let files = app::secure::generate(&app::secure::Plan { dir: &dir, uavs: &ids, hosts: &hosts, port })
-            .map_err(|e| Failure::Other(e.into()))?;
+        let files =
+            app::secure::generate(&app::secure::Plan { dir: &dir, uavs: &ids, hosts: &hosts, port, sites: &[] })
+                .map_err(|e| Failure::Other(e.into()))?;
         app::secure::write(&dir, &files).map_err(|e| Failure::Other(e.into()))?;
         Some(dir)
     } else {

@@ -45,6 +45,16 @@ impl Hosts {
         hosts
     }
 
+    /// Host w forwards between a and b, as a routed network would: a and b reach each other.
+    fn routed(&self) {
+        let [w, a, b] = &self.names;
+        let o =
+            Command::new("ip").args(["netns", "exec", w, "sysctl", "-qw", "net.ipv4.ip_forward=1"]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        ip(&["-n", a, "route", "add", "default", "via", "10.201.1.1"]);
+        ip(&["-n", b, "route", "add", "default", "via", "10.201.2.1"]);
+    }
+
     /// `program args` inside namespace `ns` (0: world, 1: a, 2: b).
     fn command(&self, ns: usize, program: &str) -> Command {
         let mut c = Command::new("ip");
@@ -64,14 +74,100 @@ impl Drop for Hosts {
 /// `launcher certs` for `uavs` UAVs and a router reached as 10.201.1.1 and 10.201.2.1, in
 /// `dir/certs`.
 fn certs(dir: &Path, uavs: u32) -> PathBuf {
+    certs_with(dir, uavs, &[])
+}
+
+/// The same with `extra` arguments (`--site`).
+fn certs_with(dir: &Path, uavs: u32, extra: &[&str]) -> PathBuf {
     let certs = dir.join("certs");
     let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
         .args(["certs", certs.to_str().unwrap(), "--uavs", &uavs.to_string()])
         .args(["--host", "10.201.1.1", "--host", "10.201.2.1"])
+        .args(extra)
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     certs
+}
+
+/// `launcher router -c config` in namespace `ns`, once it says it listens (bounded).
+fn router(hosts: &Hosts, ns: usize, config: &str, log: &Path) -> Guard {
+    let mut router = Guard::spawn(
+        hosts
+            .command(ns, env!("CARGO_BIN_EXE_launcher"))
+            .args(["router", "-c", config])
+            .stdout(Stdio::piped())
+            .stderr(std::fs::File::create(log).unwrap()),
+    );
+    let stdout = router.0.as_mut().unwrap().stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut r = std::io::BufReader::new(stdout);
+        let mut l = String::new();
+        let _ = std::io::BufRead::read_line(&mut r, &mut l);
+        let _ = tx.send(l);
+    });
+    let line = rx.recv_timeout(Duration::from_secs(30)).expect("the router says it listens");
+    assert!(line.starts_with("listening on tls/"), "{line}");
+    router
+}
+
+/// Two UAVs head-on over MAVLink on world-sim's vehicles (host w), their agents on hosts a and
+/// b; the agents' radio is `--radio` through `routers`, which return the agents' configs.
+fn fly_head_on(dir: &Path, hosts: &Hosts, certs: &Path) -> (results::Metrics, [String; 2]) {
+    let cfg = short_config(dir);
+    let cfg = cfg.to_str().unwrap();
+    let config = |name: &str| certs.join(name).display().to_string();
+    let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
+    let base = 24600 + (std::process::id() % 1000) as u16 * 2;
+    let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 5.0;
+    let e = format!("{epoch:.6}");
+    let out = dir.join("run");
+    let mut world = Guard::spawn(
+        hosts
+            .command(0, env!("CARGO_BIN_EXE_world-sim"))
+            .args([cfg, "--uavs", "2", "--out", out.to_str().unwrap(), "--no-record"])
+            .args(["--mavlink", &base.to_string(), "--epoch", &e])
+            .args(["--mavlink-host", "10.201.1.2", "--mavlink-host", "10.201.2.2"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log("world-sim.log")),
+    );
+    let agent = |ns: usize, id: u32, extra: &[&str]| {
+        Guard::spawn(
+            hosts
+                .command(ns, env!("CARGO_BIN_EXE_agent"))
+                .args(["--id", &id.to_string(), cfg, "--mission-id", "demo", "--epoch", &e])
+                .args(["--vehicle", &format!("mavlink:udpin:0.0.0.0:{}", u32::from(base) + id - 1)])
+                .args(["-c", &config(&format!("agent-{id}.json5"))])
+                .args(extra)
+                .stdout(Stdio::null())
+                .stderr(log(&format!("agent-{id}.log"))),
+        )
+    };
+    let extra: &[&str] = if certs.join("router-1.json5").exists() { &[] } else { &["-e", "tls/10.201.2.1:7447"] };
+    let mut agents = [agent(1, 1, &[]), agent(2, 2, extra)];
+    let status = world.wait(Duration::from_secs(90));
+    let text = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    let codes: Vec<Option<i32>> = agents.iter_mut().map(|a| a.wait(Duration::from_secs(30)).code()).collect();
+    assert_eq!(status.code(), Some(0), "{}\n{}\n{}", text("world-sim.log"), text("agent-1.log"), text("agent-2.log"));
+    let logs = [text("agent-1.log"), text("agent-2.log")];
+    for (id, log) in logs.iter().enumerate() {
+        assert_eq!(codes[id], Some(0), "{log}");
+    }
+    (app::store::read_metrics(&out.join("metrics.json")).unwrap(), logs)
+}
+
+/// What both flights over MAVLink must show: no contact, the head-on dodged, each agent on TLS
+/// and hearing the other (more than 20 plans).
+fn assert_heard_each_other(m: &results::Metrics, logs: &[String; 2]) {
+    assert_eq!(m.collisions.total(), 0, "{:?}", m.collisions);
+    assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "head-on, they dodged: {:?}", m.min_separation_m);
+    for log in logs {
+        assert!(log.contains("(TLS)"), "{log}");
+        let heard = log.split(" heard from neighbours").next().and_then(|s| s.rsplit(", ").next());
+        assert!(heard.and_then(|h| h.parse::<u64>().ok()).is_some_and(|h| h > 20), "{log}");
+    }
 }
 
 /// The crossing mission flown across the three hosts; its results folder.
@@ -152,71 +248,36 @@ fn three_hosts_in_real_time_fly_safely() {
 #[test]
 fn agents_on_two_hosts_fly_over_mavlink_and_hear_each_other_through_a_tls_router() {
     let dir = scratch("netns-mavlink");
-    let cfg = short_config(&dir);
-    let cfg = cfg.to_str().unwrap();
     let certs = certs(&dir, 2);
     let hosts = Hosts::new("m");
-    let config = |name: &str| certs.join(name).display().to_string();
-    let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
-    let mut router = Guard::spawn(
-        hosts
-            .command(0, env!("CARGO_BIN_EXE_launcher"))
-            .args(["router", "-c", &config("router.json5")])
-            .stdout(Stdio::piped())
-            .stderr(log("router.log")),
-    );
-    let mut line = String::new();
-    let stdout = router.0.as_mut().unwrap().stdout.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let mut r = std::io::BufReader::new(stdout);
-        let mut l = String::new();
-        let _ = std::io::BufRead::read_line(&mut r, &mut l);
-        let _ = tx.send(l);
-    });
-    line.push_str(&rx.recv_timeout(Duration::from_secs(30)).expect("the router says it listens"));
-    assert!(line.starts_with("listening on tls/"), "{line}");
-    let base = 24600 + (std::process::id() % 1000) as u16 * 2;
-    let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 5.0;
-    let e = format!("{epoch:.6}");
-    let out = dir.join("run");
-    let mut world = Guard::spawn(
-        hosts
-            .command(0, env!("CARGO_BIN_EXE_world-sim"))
-            .args([cfg, "--uavs", "2", "--out", out.to_str().unwrap(), "--no-record"])
-            .args(["--mavlink", &base.to_string(), "--epoch", &e])
-            .args(["--mavlink-host", "10.201.1.2", "--mavlink-host", "10.201.2.2"])
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(log("world-sim.log")),
-    );
-    let agent = |ns: usize, id: u32, extra: &[&str]| {
-        Guard::spawn(
-            hosts
-                .command(ns, env!("CARGO_BIN_EXE_agent"))
-                .args(["--id", &id.to_string(), cfg, "--mission-id", "demo", "--epoch", &e])
-                .args(["--vehicle", &format!("mavlink:udpin:0.0.0.0:{}", u32::from(base) + id - 1)])
-                .args(["-c", &config(&format!("agent-{id}.json5"))])
-                .args(extra)
-                .stdout(Stdio::null())
-                .stderr(log(&format!("agent-{id}.log"))),
-        )
-    };
-    let mut agents = [agent(1, 1, &[]), agent(2, 2, &["-e", "tls/10.201.2.1:7447"])];
-    let status = world.wait(Duration::from_secs(90));
-    let text = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
-    let codes: Vec<Option<i32>> = agents.iter_mut().map(|a| a.wait(Duration::from_secs(30)).code()).collect();
-    assert_eq!(status.code(), Some(0), "{}\n{}\n{}", text("world-sim.log"), text("agent-1.log"), text("agent-2.log"));
-    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
-    assert_eq!(m.collisions.total(), 0, "{:?}", m.collisions);
-    assert!(m.min_separation_m.is_some_and(|d| d >= 1.5), "head-on, they dodged: {:?}", m.min_separation_m);
-    for id in [1, 2] {
-        let log = text(&format!("agent-{id}.log"));
-        assert_eq!(codes[id - 1], Some(0), "{log}");
-        assert!(log.contains("(TLS)"), "{log}");
-        let heard = log.split(" heard from neighbours").next().and_then(|s| s.rsplit(", ").next());
-        assert!(heard.and_then(|h| h.parse::<u64>().ok()).is_some_and(|h| h > 20), "{log}");
-    }
+    let mut router = router(&hosts, 0, &certs.join("router.json5").display().to_string(), &dir.join("router.log"));
+    let (m, logs) = fly_head_on(&dir, &hosts, &certs);
+    assert_heard_each_other(&m, &logs);
     router.kill();
+    drop(hosts);
+}
+
+/// The same two agents on two sites, each with a router of its own (`launcher certs --site`):
+/// agent 1 and router 1 on host a, agent 2 and router 2 on host b, host w forwarding between
+/// them as a routed network does. Router 2 links to router 1 in mutual TLS; each router holds its
+/// own agents to their keys and lets the other router's certificate forward.
+#[test]
+fn agents_on_two_sites_hear_each_other_through_their_own_routers_linked_in_tls() {
+    let dir = scratch("netns-sites");
+    let certs = certs_with(&dir, 2, &["--site", "1@10.201.1.2", "--site", "2@10.201.2.2"]);
+    let hosts = Hosts::new("s");
+    hosts.routed();
+    let config = |name: &str| certs.join(name).display().to_string();
+    let mut r1 = router(&hosts, 1, &config("router-1.json5"), &dir.join("router-1.log"));
+    let mut r2 = router(&hosts, 2, &config("router-2.json5"), &dir.join("router-2.log"));
+    let (m, logs) = fly_head_on(&dir, &hosts, &certs);
+    assert_heard_each_other(&m, &logs);
+    // Each agent's config names its own site's router.
+    for (id, host) in [(1, "10.201.1.2"), (2, "10.201.2.2")] {
+        let c = std::fs::read_to_string(certs.join(format!("agent-{id}.json5"))).unwrap();
+        assert!(c.contains(&format!("tls/{host}:7447")), "{c}");
+    }
+    r1.kill();
+    r2.kill();
     drop(hosts);
 }

@@ -52,6 +52,50 @@ fn the_certs_command_explains_bad_input() {
 }
 
 #[test]
+fn the_certs_command_writes_a_router_per_site_linked_to_the_sites_before_it() {
+    let dir = scratch("certs-sites");
+    let certs = dir.join("certs");
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", certs.to_str().unwrap(), "--uavs", "3", "--site", "1-2@10.9.0.1", "--site", "3@uav3.local"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let json = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(certs.join(name)).unwrap()).unwrap()
+    };
+    let (r1, r2) = (json("router-1.json5"), json("router-2.json5"));
+    assert!(r1.get("connect").is_none(), "the first site links to none: {r1}");
+    assert_eq!(r2["connect"]["endpoints"], serde_json::json!(["tls/10.9.0.1:7447"]));
+    for (r, other) in [(&r1, "router-2"), (&r2, "router-1")] {
+        assert_eq!(r["mode"], "router");
+        let subjects = r["access_control"]["subjects"].as_array().unwrap();
+        let routers = subjects.iter().find(|s| s["id"] == "routers").unwrap();
+        // Only the other router's certificate forwards; the UAVs keep their own rules.
+        assert_eq!(routers["cert_common_names"], serde_json::json!([other]));
+        assert!(subjects.iter().any(|s| s["cert_common_names"] == serde_json::json!(["uav-3"])));
+    }
+    let connects = |id: u32| json(&format!("agent-{id}.json5"))["connect"]["endpoints"].clone();
+    assert_eq!(connects(1), serde_json::json!(["tls/10.9.0.1:7447"]));
+    assert_eq!(connects(3), serde_json::json!(["tls/uav3.local:7447"]));
+    for (args, says) in [
+        (vec!["--site", "1-2@a", "--site", "2-3@b"], "UAV 2 is at two sites"),
+        (vec!["--site", "1@a"], "UAV 2 is at no site"),
+        (vec!["--site", "1-4@a"], "UAV 4 is not one of the 3 UAVs"),
+        (vec!["--site", "1-3"], "expected IDS@HOST"),
+        (vec!["--site", "1-3@not a host!"], "not a host name"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
+            .args(["certs", dir.join("bad").to_str().unwrap(), "--uavs", "3", "--force"])
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}
+
+#[test]
 fn only_certified_sessions_connect_and_each_uav_puts_only_on_its_own_keys() {
     let dir = scratch("secure");
     let certs = dir.join("certs");

@@ -23,6 +23,20 @@ pub enum SecureError {
     Certificate(#[from] rcgen::Error),
     #[error("writing {path}: {source}")]
     Write { path: PathBuf, source: std::io::Error },
+    #[error("--site: UAV {0} is at two sites")]
+    TwoSites(u32),
+    #[error("--site: UAV {uav} is not one of the {uavs} UAVs (--uavs {uavs})")]
+    UnknownUav { uav: u32, uavs: usize },
+    #[error("--site: UAV {0} is at no site (with --site, every UAV's agent is at one)")]
+    NoSite(u32),
+}
+
+/// A machine with a router of its own and the agents that fly from it (`launcher certs --site`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Site {
+    /// The name (or address) its router is reached by, from the other sites and its agents.
+    pub host: String,
+    pub uavs: Vec<u32>,
 }
 
 /// One file of a credentials folder.
@@ -44,6 +58,9 @@ pub struct Plan<'a> {
     /// 127.0.0.1); the first is the one the agents' configs connect to.
     pub hosts: &'a [String],
     pub port: u16,
+    /// Machines with a router each, linked to one another: site k gets `router-<k>.json5`, and
+    /// its agents' configs connect to its router (none: every agent connects to world-sim's).
+    pub sites: &'a [Site],
 }
 
 /// The key expressions of every mission (`tauswarm/<mission>/...`).
@@ -168,8 +185,31 @@ fn uav_rules(id: u32) -> Vec<Rule> {
     ]
 }
 
-fn acl(uavs: &[u32]) -> AccessControl {
-    AccessControl {
+/// Everything, both ways, on every mission's keys: what a router forwards to a router it links
+/// to (each enforces its own agents' rules on their links, so a router need not again).
+fn router_rule() -> Rule {
+    Rule {
+        id: "routers-forward".into(),
+        messages: vec![
+            "put",
+            "delete",
+            "declare_subscriber",
+            "query",
+            "reply",
+            "declare_queryable",
+            "liveliness_token",
+            "declare_liveliness_subscriber",
+            "liveliness_query",
+        ],
+        flows: vec!["ingress", "egress"],
+        permission: "allow",
+        key_exprs: vec!["tauswarm/**".into()],
+    }
+}
+
+/// Each UAV's rules for its own certificate, and with `routers`, the forwarding rule for theirs.
+fn acl(uavs: &[u32], routers: &[String]) -> AccessControl {
+    let mut control = AccessControl {
         enabled: true,
         default_permission: "deny",
         rules: uavs.iter().flat_map(|&id| uav_rules(id)).collect(),
@@ -185,7 +225,18 @@ fn acl(uavs: &[u32]) -> AccessControl {
                 subjects: vec![format!("uav-{id}")],
             })
             .collect(),
+    };
+    if !routers.is_empty() {
+        let rule = router_rule();
+        control.subjects.push(Subject { id: "routers".into(), cert_common_names: routers.to_vec() });
+        control.policies.push(Policy {
+            id: "routers".into(),
+            rules: vec![rule.id.clone()],
+            subjects: vec!["routers".into()],
+        });
+        control.rules.push(rule);
     }
+    control
 }
 
 /// An IP address, or a DNS name: dot-separated labels of letters, digits and inner hyphens.
@@ -246,14 +297,14 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
     let issuer = Issuer::new(ca_params, ca_key);
     let leaf = |common_name: &str,
                 names: Vec<String>,
-                usage: ExtendedKeyUsagePurpose|
+                usages: Vec<ExtendedKeyUsagePurpose>|
      -> Result<(String, String), SecureError> {
         let key = KeyPair::generate()?;
         let mut params = CertificateParams::new(names)?;
         params.distinguished_name.push(DnType::CommonName, common_name);
         params.use_authority_key_identifier_extension = true;
         params.key_usages = vec![KeyUsagePurpose::DigitalSignature];
-        params.extended_key_usages = vec![usage];
+        params.extended_key_usages = usages;
         Ok((params.signed_by(&key, &issuer)?.pem(), key.serialize_pem()))
     };
     let mut names: Vec<String> = plan.hosts.to_vec();
@@ -265,7 +316,7 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
     if let Some(bad) = names.iter().find(|n| !is_host(n)) {
         return Err(SecureError::Host(bad.clone()));
     }
-    let (cert, key) = leaf("world-sim", names, ExtendedKeyUsagePurpose::ServerAuth)?;
+    let (cert, key) = leaf("world-sim", names, vec![ExtendedKeyUsagePurpose::ServerAuth])?;
     file("world-sim.pem".into(), cert, false);
     file("world-sim-key.pem".into(), key, true);
     let ca = path(plan.dir, "ca.pem");
@@ -276,15 +327,72 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
         connect: None,
         scouting: scouting(),
         transport: mutual_tls(&ca, Side::Listens, plan.dir, "world-sim"),
-        access_control: Some(acl(plan.uavs)),
+        access_control: Some(acl(plan.uavs, &[])),
     });
     // The same router for a network with no world-sim (`launcher router`: agents flying vehicles
     // over MAVLink), on the same server certificate, which names the hosts.
     file("router.json5".into(), router.clone(), false);
     file("world-sim.json5".into(), router, false);
     let host = plan.hosts.first().map_or("localhost", String::as_str);
-    for &id in plan.uavs {
-        let (cert, key) = leaf(&format!("uav-{id}"), Vec::new(), ExtendedKeyUsagePurpose::ClientAuth)?;
+    // Which site each UAV's agent is at, checked: one site each, and every UAV at one.
+    let mut site_of: Vec<Option<usize>> = vec![None; plan.uavs.len()];
+    for (k, site) in plan.sites.iter().enumerate() {
+        if !is_host(&site.host) {
+            return Err(SecureError::Host(site.host.clone()));
+        }
+        for &id in &site.uavs {
+            let i = plan
+                .uavs
+                .iter()
+                .position(|&u| u == id)
+                .ok_or(SecureError::UnknownUav { uav: id, uavs: plan.uavs.len() })?;
+            if site_of[i].replace(k).is_some() {
+                return Err(SecureError::TwoSites(id));
+            }
+        }
+    }
+    if !plan.sites.is_empty()
+        && let Some(i) = site_of.iter().position(Option::is_none)
+    {
+        return Err(SecureError::NoSite(plan.uavs[i]));
+    }
+    // A router per site, on a certificate that names its host (and serves and connects, as a
+    // router links to the others), linked to every site before it: a mesh of links.
+    let router_names: Vec<String> = (1..=plan.sites.len()).map(|k| format!("router-{k}")).collect();
+    for (k, site) in plan.sites.iter().enumerate() {
+        let name = &router_names[k];
+        let mut names = vec![site.host.clone()];
+        for local in ["localhost", "127.0.0.1"] {
+            if !names.iter().any(|n| n == local) {
+                names.push(local.to_string());
+            }
+        }
+        let (cert, key) =
+            leaf(name, names, vec![ExtendedKeyUsagePurpose::ServerAuth, ExtendedKeyUsagePurpose::ClientAuth])?;
+        file(format!("{name}.pem"), cert, false);
+        file(format!("{name}-key.pem"), key, true);
+        let others: Vec<String> = router_names.iter().filter(|n| *n != name).cloned().collect();
+        let mut transport = mutual_tls(&ca, Side::Listens, plan.dir, name);
+        // The same certificate and key for the links it opens to the earlier sites.
+        transport.link.tls.connect_certificate = transport.link.tls.listen_certificate.clone();
+        transport.link.tls.connect_private_key = transport.link.tls.listen_private_key.clone();
+        let earlier: Vec<String> = plan.sites[..k].iter().map(|s| format!("tls/{}:{}", s.host, plan.port)).collect();
+        file(
+            format!("{name}.json5"),
+            json(&ZenohConfig {
+                mode: "router",
+                listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", plan.port)] }),
+                connect: if earlier.is_empty() { None } else { Some(Endpoints { endpoints: earlier }) },
+                scouting: scouting(),
+                transport,
+                access_control: Some(acl(plan.uavs, &others)),
+            }),
+            false,
+        );
+    }
+    for (i, &id) in plan.uavs.iter().enumerate() {
+        let host = site_of[i].map_or(host, |k| plan.sites[k].host.as_str());
+        let (cert, key) = leaf(&format!("uav-{id}"), Vec::new(), vec![ExtendedKeyUsagePurpose::ClientAuth])?;
         file(format!("uav-{id}.pem"), cert, false);
         file(format!("uav-{id}-key.pem"), key, true);
         file(
