@@ -141,6 +141,7 @@ impl Bodies {
                     since: *ts,
                     cap: model.growth * (model.horizon + (t - ts)),
                 },
+                until: f64::INFINITY,
             });
         }
         out

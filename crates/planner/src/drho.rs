@@ -17,6 +17,10 @@
 //!   only when its old or new plan comes within `REPLAN_REACH` plan clearances of the plan in force
 //!   (`REPLAN_REACH_AMONG_OBSTACLES` among buildings)
 //!   (BENCHMARKS.md: in a 50-UAV grid this cut the solves by 80 % at the same cost).
+//! - The right of way to park ([`Neighbour::until`]): on its last task, a fixed arrival at rest, a
+//!   UAV leaves a larger id's conflicts after its arrival to that UAV (and past its last task,
+//!   those beyond a reaction horizon), so that it parks at its goal, late if it gave way, rather
+//!   than hovering short of a goal that a larger id's route crosses later.
 //! - A heard plan is as old as the radio made it: one older than the plan held from the same
 //!   sender is ignored, and a conflict left to a larger id waits at least the round trip to it
 //!   (twice the latency its newest plan arrived with) before this UAV resolves it too. Two plans
@@ -572,6 +576,10 @@ pub struct Core {
 /// two instead of a sampling period.
 const REPEATS: u32 = 2;
 
+/// Sampling periods a larger id is given to plan round a UAV parked at its goal
+/// (`Core::parks_from`), besides the radio's delay and a stop from v_max.
+const PARK_HORIZON: f64 = 2.0;
+
 /// A smaller id's replan makes this UAV replan when either of its plans comes within this many
 /// plan clearances (R_safe plus the margin) of the plan in force: nearer, it shapes this UAV's
 /// cost or constraints, or did (a detour around its old plan); farther, it touches neither
@@ -793,7 +801,14 @@ impl Core {
         let others: Vec<Neighbour> = [Some(new), old]
             .into_iter()
             .flatten()
-            .map(|(plan, speed)| Neighbour { id: 0, plan, weight: 1.0, speed, inflation: Inflation::NONE })
+            .map(|(plan, speed)| Neighbour {
+                id: 0,
+                plan,
+                weight: 1.0,
+                speed,
+                inflation: Inflation::NONE,
+                until: f64::INFINITY,
+            })
             .collect();
         let window = Window { t0: t, length: steps as f64 * s.sample_dt, dt: s.sample_dt };
         let reach =
@@ -873,13 +888,19 @@ impl Core {
     /// too, which it then flies on.
     fn neighbour_list(&self, t: f64) -> Vec<Neighbour> {
         let mut out = Vec::with_capacity(self.neighbours.len());
+        let parks = self.parks_from(t);
         for (id, k) in self.neighbours.iter().filter(|(_, k)| self.still_heard(t, k)) {
+            let until = match parks {
+                Some(from) if *id > self.cfg.id => from,
+                _ => f64::INFINITY,
+            };
             let entry = |plan: &Arc<Plan>, speed| Neighbour {
                 id: *id,
                 plan: plan.clone(),
                 weight: 1.0,
                 speed,
                 inflation: Inflation::NONE,
+                until,
             };
             out.push(entry(&k.plan, k.speed));
             if let Some(alt) = k.alternative.as_ref().filter(|alt| t <= alt.until + 1e-9) {
@@ -887,6 +908,27 @@ impl Core {
             }
         }
         out
+    }
+
+    /// The right of way to park: from when on a conflict with a larger id is that UAV's alone.
+    /// On its last task (a fixed arrival at rest) a UAV parks at its goal from the goal's time to the
+    /// mission's end, and past its last task it holds where it is. Priority by id gives the
+    /// larger id such a conflict, but a plan to the goal that a larger id's route crosses after
+    /// the arrival was never flown, so the larger id never saw it: both planned round the other's
+    /// plan and the smaller stopped short of its goal (a 24-UAV maze, seed 23). Only conflicts
+    /// later than the reaction horizon (`PARK_HORIZON` sampling periods, the delay bound and a
+    /// stop from v_max) are left out: a larger id that does not move is planned round in time.
+    fn parks_from(&self, t: f64) -> Option<f64> {
+        let s = &self.cfg.settings;
+        let horizon = t + PARK_HORIZON * self.cfg.ts + self.cfg.delay_bound + s.v_max / s.a_max;
+        match self.goals.len().checked_sub(1) {
+            Some(last) if self.task == last => match self.goals[last] {
+                Goal::Fixed { v, time, .. } if v == [0.0; 3] => Some(time.max(horizon)),
+                _ => None,
+            },
+            _ if self.task >= self.goals.len() => Some(horizon),
+            _ => None,
+        }
     }
 
     /// When the plan in force was made (`made_at`).

@@ -17,6 +17,10 @@ pub enum Party {
     Body,
 }
 
+/// How long past `Neighbour::until` a neighbour still counts, s: more than the coarsest interval
+/// the conflict checks bound (`conflict::COARSE`, 1 s).
+pub const UNTIL_GRACE: f64 = 1.5;
+
 /// A neighbour's plan with its Laplacian weight l_ij.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Neighbour {
@@ -29,18 +33,31 @@ pub struct Neighbour {
     /// Extra separation it is kept at: none for a neighbour's plan, a sensed body's radius and
     /// uncertainty for a body predicted ahead.
     pub inflation: Inflation,
+    /// Conflicts with it after this time are its own to resolve, not this UAV's: a UAV with the
+    /// right of way to park at its last goal leaves a larger id's conflicts there to it
+    /// (`Core::neighbour_list`). Infinite for every other.
+    pub until: f64,
 }
 
 impl Neighbour {
     pub fn new(id: u32, plan: Plan, weight: f64) -> Neighbour {
         let speed = plan.max_speed();
-        Neighbour { id, plan: Arc::new(plan), weight, speed, inflation: Inflation::NONE }
+        Neighbour { id, plan: Arc::new(plan), weight, speed, inflation: Inflation::NONE, until: f64::INFINITY }
     }
 
-    /// The separation that counts at `t`: the distance between centres less the inflation.
+    /// The separation that counts at `t`: the distance between centres less the inflation (and
+    /// none once it no longer counts).
     #[inline]
     pub fn separation(&self, centres: f64, t: f64) -> f64 {
-        centres - self.inflation.at(t)
+        if self.counts_at(t) { centres - self.inflation.at(t) } else { f64::INFINITY }
+    }
+
+    /// Whether a conflict with it at `t` is this UAV's: up to `until`, and a margin of
+    /// `UNTIL_GRACE` beyond, so that no interval the checks bound between two samples (at most
+    /// 1 s apart) straddles `until` with an infinite end.
+    #[inline]
+    pub fn counts_at(&self, t: f64) -> bool {
+        t <= self.until + UNTIL_GRACE
     }
 
     /// Who this is in a conflict: a neighbour by id, or a sensed body.

@@ -589,6 +589,11 @@ impl<'a> Prepared<'a> {
             let (out, step) = (p.distance(this.p0), p.distance(last_p));
             last_p = p;
             for (n, (nb, q)) in this.neighbours.iter().zip(row).enumerate() {
+                // Past `until` a conflict with it is its own (`Neighbour::until`).
+                if !nb.counts_at(t) {
+                    before_len[n] = f64::INFINITY;
+                    continue;
+                }
                 // A body's margin grows with time: the interval's end has the larger.
                 let inflation = nb.inflation.at(t);
                 // Triangle inequality: the centres are at least `far` apart, and the chord from

@@ -62,6 +62,42 @@ fn a_route_with_more_corners_than_a_plan_carries_is_flown_exactly() {
     }
 }
 
+/// UAVs 3, 4 and 22 of a generated 24-UAV maze (seed 23), as 1, 2 and 3. UAV 2 gives way to
+/// UAV 1 (a smaller id) down the corridor to its goal and is late; the late plan to its goal
+/// crosses UAV 3's route after the arrival. Without the right of way to park it found no plan
+/// clear of UAV 3's (a larger id's, whose plan no flown plan of UAV 2 crossed) and hovered 4 m
+/// short of its goal to the mission's end; now it parks there, late, and UAV 3 flies round it.
+#[test]
+fn a_late_uav_parks_at_its_last_goal_and_a_larger_id_flies_round_it() {
+    let text = generate(Kind::Maze, 24, 23).unwrap();
+    let mut parts = text.split("\n[[uav]]\n");
+    let head = parts.next().unwrap().to_string();
+    let uavs: Vec<String> = parts.map(str::to_string).collect();
+    let mut mission = head;
+    for (new, old) in [(1, 3), (2, 4), (3, 22)] {
+        let uav = uavs.iter().find(|p| p.starts_with(&format!("id = {old}\n"))).unwrap();
+        mission += &format!("\n[[uav]]\n{}", uav.replacen(&format!("id = {old}\n"), &format!("id = {new}\n"), 1));
+    }
+    let m = Mission::from_toml("maze24-parks.toml", &mission).unwrap();
+    let goal = match m.config.uavs[1].tasks[0] {
+        scenario::config::TaskSpec::Waypoint { position, .. } => position,
+        ref other => panic!("{other:?}"),
+    };
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let opts = RunOptions { solver: Some(solver), ..RunOptions::new(PlannerKind::TauG, 3) };
+        let r = run(m.clone(), opts, &NoClock, &mut |_| {}).unwrap();
+        let x = &r.metrics;
+        let end = r.recorder.samples.last().unwrap().uavs[1].p;
+        println!("{solver:?}: {:?} {:?} end {end:?} goal {goal:?}", x.missed_arrivals, x.min_separation_m);
+        assert_eq!(x.collisions.total(), 0, "{solver:?}: {:?}", x.collisions);
+        assert!(x.min_separation_m >= Some(m.config.params.r_safe), "{solver:?}: {:?}", x.min_separation_m);
+        // Late, as it gave way, but at its goal in the end (it was 6 m short).
+        let off = glam::DVec3::from_array(end).distance(glam::DVec3::from_array(goal));
+        assert!(off < 0.01, "{solver:?}: UAV 2 ends {off} m from its goal");
+        assert!(x.missed_arrivals.iter().all(|a| a.uav == 2), "{solver:?}: {:?}", x.missed_arrivals);
+    }
+}
+
 #[test]
 fn a_uav_past_its_last_task_holds_short_of_the_wall_ahead() {
     // Its last waypoint is flown through at 3 m/s with a wall 40 m further on and the mission
