@@ -113,7 +113,8 @@ fn router(hosts: &Hosts, ns: usize, config: &str, log: &Path) -> Guard {
 }
 
 /// Two UAVs head-on over MAVLink on world-sim's vehicles (host w), their agents on hosts a and
-/// b; the agents' radio is `--radio` through `routers`, which return the agents' configs.
+/// b, each connecting where its config in `certs` says (with `--site`, its own host's router;
+/// without, the router on host w, agent 2 by its second address); their metrics and logs.
 fn fly_head_on(dir: &Path, hosts: &Hosts, certs: &Path) -> (results::Metrics, [String; 2]) {
     let cfg = short_config(dir);
     let cfg = cfg.to_str().unwrap();
