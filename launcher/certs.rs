@@ -73,13 +73,7 @@ pub fn run(a: &CertsArgs) -> Result<(), Failure> {
         port: a.port,
         sites: &a.sites,
     })
-    .map_err(|e| match e {
-        app::secure::SecureError::Host(_)
-        | app::secure::SecureError::TwoSites(_)
-        | app::secure::SecureError::UnknownUav { .. }
-        | app::secure::SecureError::NoSite(_) => Failure::Usage(e.to_string()),
-        other => Failure::Other(other.into()),
-    })?;
+    .map_err(|e| if e.is_usage() { Failure::Usage(e.to_string()) } else { Failure::Other(e.into()) })?;
     app::secure::write(&dir, &files).map_err(|e| Failure::Other(e.into()))?;
     let host = a.hosts.first().map_or("localhost", String::as_str);
     crate::emit(&format!(

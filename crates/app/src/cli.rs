@@ -38,8 +38,9 @@ pub enum Role {
 
 /// Starts the logs for `prog` (`crate::log`), then runs `body` as a task on Zenoh's runtime
 /// (the one `role` takes, unless `ZENOH_RUNTIME` is set), beside the tasks that read its links
-/// (and a client's that write them), so a message that arrives wakes no other thread. The body holds Zenoh's worker while it computes: anything long (files, figures) goes
-/// through `tokio::task::block_in_place`. An error is logged as `prog: error: ...` with exit 1.
+/// (and a client's that write them), so a message that arrives wakes no other thread. The body
+/// holds Zenoh's worker while it computes: anything long (files, figures) goes through
+/// `tokio::task::block_in_place`. An error is logged as `prog: error: ...` with exit 1.
 pub fn run_main<F>(prog: &str, role: Role, verbosity: crate::log::Verbosity, body: F) -> ExitCode
 where
     F: Future<Output = anyhow::Result<ExitCode>> + Send + 'static,

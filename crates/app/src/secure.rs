@@ -31,6 +31,16 @@ pub enum SecureError {
     NoSite(u32),
 }
 
+impl SecureError {
+    /// A mistake in what was asked (exit 2), not a failure to make or write the files.
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            SecureError::Host(_) | SecureError::TwoSites(_) | SecureError::UnknownUav { .. } | SecureError::NoSite(_)
+        )
+    }
+}
+
 /// A machine with a router of its own and the agents that fly from it (`launcher certs --site`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Site {
@@ -239,6 +249,16 @@ fn acl(uavs: &[u32], routers: &[String]) -> AccessControl {
     control
 }
 
+/// `names` and, unless there already, localhost and 127.0.0.1: what a server certificate names.
+fn with_loopback(mut names: Vec<String>) -> Vec<String> {
+    for local in ["localhost", "127.0.0.1"] {
+        if !names.iter().any(|n| n == local) {
+            names.push(local.to_string());
+        }
+    }
+    names
+}
+
 /// An IP address, or a DNS name: dot-separated labels of letters, digits and inner hyphens.
 fn is_host(name: &str) -> bool {
     if name.parse::<std::net::IpAddr>().is_ok() {
@@ -307,12 +327,7 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
         params.extended_key_usages = usages;
         Ok((params.signed_by(&key, &issuer)?.pem(), key.serialize_pem()))
     };
-    let mut names: Vec<String> = plan.hosts.to_vec();
-    for local in ["localhost", "127.0.0.1"] {
-        if !names.iter().any(|n| n == local) {
-            names.push(local.to_string());
-        }
-    }
+    let names = with_loopback(plan.hosts.to_vec());
     if let Some(bad) = names.iter().find(|n| !is_host(n)) {
         return Err(SecureError::Host(bad.clone()));
     }
@@ -361,14 +376,11 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
     let router_names: Vec<String> = (1..=plan.sites.len()).map(|k| format!("router-{k}")).collect();
     for (k, site) in plan.sites.iter().enumerate() {
         let name = &router_names[k];
-        let mut names = vec![site.host.clone()];
-        for local in ["localhost", "127.0.0.1"] {
-            if !names.iter().any(|n| n == local) {
-                names.push(local.to_string());
-            }
-        }
-        let (cert, key) =
-            leaf(name, names, vec![ExtendedKeyUsagePurpose::ServerAuth, ExtendedKeyUsagePurpose::ClientAuth])?;
+        let (cert, key) = leaf(
+            name,
+            with_loopback(vec![site.host.clone()]),
+            vec![ExtendedKeyUsagePurpose::ServerAuth, ExtendedKeyUsagePurpose::ClientAuth],
+        )?;
         file(format!("{name}.pem"), cert, false);
         file(format!("{name}-key.pem"), key, true);
         let others: Vec<String> = router_names.iter().filter(|n| *n != name).cloned().collect();
