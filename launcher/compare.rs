@@ -387,6 +387,8 @@ fn fly_planners(
                 show: ShowArgs::default(),
                 listen: None,
                 connect: None,
+                mode: None,
+                zenoh_config: None,
                 vehicles: crate::mission::VehiclesArg::Sim,
                 mavlink_port: None,
             };

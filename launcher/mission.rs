@@ -67,6 +67,15 @@ pub struct MissionArgs {
     /// world-sim's own router.
     #[arg(short = 'e', long = "connect", value_name = "ENDPOINT", conflicts_with_all = ["in_process", "secure", "listen", "vehicles"])]
     pub connect: Option<String>,
+    /// As processes: the agents' Zenoh mode (Zenoh's `-m`; default client, each connected to
+    /// world-sim's router or the one `-e` names). world-sim stays the router. Not with --secure:
+    /// peers that find each other link directly, past the router's access control.
+    #[arg(short = 'm', long = "mode", value_enum, conflicts_with_all = ["in_process", "secure"])]
+    pub mode: Option<app::net::Mode>,
+    /// As processes: a Zenoh configuration file (json5) for world-sim and every agent (Zenoh's
+    /// `-c`); the launcher's own endpoints, mode and scouting override what it says.
+    #[arg(short = 'c', long = "zenoh-config", value_name = "FILE", conflicts_with_all = ["in_process", "secure"])]
+    pub zenoh_config: Option<PathBuf>,
     /// Who flies the vehicles: `sim` (world-sim flies them on the agents' plans and is their
     /// radio) or `mavlink` (world-sim simulates PX4-like autopilots that the agents fly over
     /// MAVLink, as they would real ones; the agents hear each other over Zenoh through a router
@@ -297,6 +306,11 @@ pub fn run_mission(a: &MissionArgs) -> Result<ExitCode, Failure> {
     if let Some(given) = &a.connect {
         connect_endpoint(given)?;
     }
+    if let Some(file) = &a.zenoh_config {
+        zenoh::Config::from_file(file).map_err(|e| {
+            Failure::Usage(format!("--zenoh-config {}: not a usable Zenoh configuration: {e}", file.display()))
+        })?;
+    }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-{}", stem(config), timestamp())));
     let view = a.show.view.as_deref().map(resolve_view).transpose()?;
     if a.in_process {
@@ -423,8 +437,13 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
     } else {
         None
     };
+    // The secure run's own per-program configs, or the one the user gave for all.
     let zenoh_config = |name: &str| -> Vec<String> {
-        certs.as_ref().map_or(Vec::new(), |d| vec!["-c".into(), d.join(name).display().to_string()])
+        match (&certs, &a.zenoh_config) {
+            (Some(d), _) => vec!["-c".into(), d.join(name).display().to_string()],
+            (None, Some(file)) => vec!["-c".into(), file.display().to_string()],
+            (None, None) => Vec::new(),
+        }
     };
     let mavlink = a.vehicles == VehiclesArg::Mavlink;
     // With --vehicles mavlink world-sim is no router: the launcher runs one for the agents, as
@@ -445,7 +464,7 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
             connect: Vec::new(),
             listen: vec![listen.clone()],
             no_multicast_scouting: true,
-            zenoh_config: certs.as_ref().map(|d| d.join("world-sim.json5")),
+            zenoh_config: certs.as_ref().map(|d| d.join("world-sim.json5")).or_else(|| a.zenoh_config.clone()),
         };
         let config = z.config(app::net::Mode::Router).map_err(Failure::Other)?;
         use zenoh::Wait as _;
@@ -477,7 +496,10 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
         Some((base, epoch)) => {
             wargs.extend(["--mavlink".into(), base.to_string(), "--epoch".into(), format!("{epoch:.6}")])
         }
-        None if a.connect.is_some() => wargs.extend(["-m".into(), "client".into(), "-e".into(), endpoint.clone()]),
+        None if a.connect.is_some() => {
+            wargs.extend(["-m".into(), "client".into(), "-e".into(), endpoint.clone()]);
+            wargs.extend(zenoh_config("world-sim.json5"));
+        }
         None => {
             wargs.extend(["-l".into(), listen.clone()]);
             wargs.extend(zenoh_config("world-sim.json5"));
@@ -541,6 +563,9 @@ pub fn fly_processes(config: &Path, uavs: usize, out: &Path, a: &MissionArgs) ->
             args.push("--no-subscribe".into());
         }
         args.extend(zenoh_config(&format!("agent-{id}.json5")));
+        if let Some(mode) = a.mode {
+            args.extend(["-m".into(), mode.as_str().into()]);
+        }
         let child = Command::new(&agent_bin)
             .args(&args)
             .stdin(Stdio::null())

@@ -118,6 +118,8 @@ pub fn run(a: &ScaleArgs) -> Result<(), Failure> {
             show: ShowArgs { view: None, no_record: true },
             listen: None,
             connect: None,
+            mode: None,
+            zenoh_config: None,
             vehicles: crate::mission::VehiclesArg::Sim,
             mavlink_port: None,
         };

@@ -447,3 +447,51 @@ fn the_launcher_flies_through_a_router_it_is_given() {
     assert_eq!(o.status.code(), Some(2), "either world-sim's router or another");
     drop(router);
 }
+
+/// `launcher -c FILE -m peer`: the Zenoh config reaches world-sim and every agent (here the
+/// peers' listening endpoint, on loopback), the agents fly as peers of world-sim's router, and a
+/// file Zenoh cannot read is refused before anything starts, the flag and the file named.
+#[test]
+fn the_launcher_passes_a_zenoh_config_and_the_agents_mode_on() {
+    let dir = scratch("zenoh-config");
+    let cfg = short_config(&dir);
+    let zenoh = dir.join("zenoh.json5");
+    std::fs::write(&zenoh, "{ listen: { endpoints: { peer: [\"tcp/127.0.0.1:0\"] } } }\n").unwrap();
+    let out = dir.join("run");
+    let o = launcher(
+        &[
+            "--uavs",
+            "2",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-c",
+            zenoh.to_str().unwrap(),
+            "-m",
+            "peer",
+        ],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    for id in [1, 2] {
+        let log = std::fs::read_to_string(out.join(format!("agent-{id}.log"))).unwrap();
+        assert!(
+            log.contains("Zenoh peer listening on tcp/127.0.0.1:0 (plain TCP) connecting to tcp/127.0.0.1:"),
+            "{log}"
+        );
+    }
+    let m = app::store::read_metrics(&out.join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0);
+    assert!(m.missed_arrivals.is_empty(), "{:?}", m.missed_arrivals);
+    let garbage = dir.join("garbage.json5");
+    std::fs::write(&garbage, "{ mode: ").unwrap();
+    let o = launcher(&["--uavs", "2", cfg.to_str().unwrap(), "-c", garbage.to_str().unwrap()], Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("--zenoh-config {}", garbage.display())), "{err}");
+    let o = launcher(
+        &["--uavs", "2", cfg.to_str().unwrap(), "-c", zenoh.to_str().unwrap(), "--secure"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(o.status.code(), Some(2), "the secure run writes its own configs");
+}
