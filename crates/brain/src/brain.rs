@@ -19,11 +19,12 @@ impl Brain {
     /// The planner of UAV `i` (index in the mission).
     pub fn new(kind: PlannerKind, m: &Mission, i: usize, solver: Option<SolverKind>, seed: u64) -> Brain {
         match kind {
-            PlannerKind::TauG => Brain::Drho(Box::new(Core::new(
-                setup::core_config(m, i, solver, seed),
-                setup::goals(m, i),
-                setup::solids(m),
-            ))),
+            PlannerKind::TauG => {
+                let mut core = Core::new(setup::core_config(m, i, solver, seed), setup::goals(m, i), setup::solids(m));
+                // The mission starts at t = 0 with every UAV hovering at its start.
+                core.preflight(0.0, m.uavs[i].start);
+                Brain::Drho(Box::new(core))
+            }
             PlannerKind::Dmpc | PlannerKind::DmpcTimed => {
                 let core = DmpcCore::new(
                     m.uavs[i].id,

@@ -165,7 +165,7 @@ time = 10.0
     #[test]
     fn the_planner_climbs_within_the_missions_limit() {
         let m = Mission::from_toml("one.toml", ONE).unwrap();
-        // Corke's quadrotor: 2.1 m/s² up (`scenario::Limits::of`), 3 m/s² elsewhere.
+        // Corke's quadrotor: 2.1 m/s² up (`scenario::limits_of`), 3 m/s² elsewhere.
         let s = settings(&m, None);
         assert_eq!(s.a_climb, m.limits().a_climb);
         assert!(s.a_climb < s.a_max);

@@ -61,8 +61,9 @@
 //!   a_max. A plan outside the limits is never flown. In order, the UAV flies:
 //!   the cheapest feasible solution; else the plan in force, if it still
 //!   reaches this goal and is feasible; else, when only the limits stood in the
-//!   way, the same goal later; else a braking-and-hold plan (straight ahead, or
-//!   side-stepping) that is conflict-free. The last three miss the 4D goal and
+//!   way, the same goal later (a later plan made before is flown on while it is
+//!   safe); else a braking-and-hold plan (straight ahead, or side-stepping) that
+//!   is conflict-free. The last three miss the 4D goal and
 //!   say why (`Action::Unmet`). When nothing within the limits is conflict-free,
 //!   the one with the most clearance (counted up to R_safe) flies and the
 //!   conflict is reported (`Action::Unresolved`) with its instant and party.
@@ -309,6 +310,39 @@ pub struct SolveReport {
     pub violation: Option<Violation>,
 }
 
+/// A route and the exact bits of what it was searched for: its ends and the map's revision.
+#[derive(Debug, Clone)]
+struct RouteMemo {
+    key: [u64; 7],
+    route: Result<route::Route, route::RouteError>,
+}
+
+impl RouteMemo {
+    fn key(from: DVec3, to: DVec3, revision: u64) -> [u64; 7] {
+        let mut key = [revision; 7];
+        for (slot, x) in key.iter_mut().zip(from.to_array().into_iter().chain(to.to_array())) {
+            *slot = x.to_bits();
+        }
+        key
+    }
+}
+
+/// The limits a point mass gets in [`may_reach`]: the evaluation's peaks are sampled (within a
+/// fraction of a percent of the exact ones), so a plan it passes may exceed the limits a little.
+const REACH_SLACK: f64 = 1.1;
+
+/// Whether a plan within the limits could go from (`p0`, `v0`) at `t` to `to` in time: a point
+/// mass with [`REACH_SLACK`] on the limits can ([`route::bound::least_time`]). When it cannot,
+/// no solve finds a feasible plan there.
+fn may_reach(s: &Settings, t: f64, p0: DVec3, v0: DVec3, to: &GoalState) -> bool {
+    let lim = route::bound::PointMass {
+        v_max: s.v_max * REACH_SLACK,
+        a_max: s.a_max * REACH_SLACK,
+        a_climb: s.a_climb * REACH_SLACK,
+    };
+    route::bound::least_time(p0, v0, to.p, to.v, &lim) <= to.time - t
+}
+
 /// How a neighbour's message was taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Heard {
@@ -535,6 +569,8 @@ pub struct Core {
     /// A plan flown late along its route is kept until its route's first node, s, unless a
     /// new plan meets the goal (`replan`).
     late_until: f64,
+    /// The task whose plan in force the "same goal later" ladder made (`replan`).
+    later_for: Option<usize>,
     /// Since when the UAV has come no nearer its goal (`watch_progress`).
     progress: Option<Progress>,
     /// Counts the changes of `map`; the route in force was searched in `route_map_revision`.
@@ -542,6 +578,11 @@ pub struct Core {
     route_map_revision: u64,
     /// The couplings of the route chains timed so far (`route::Memo`: exact, only faster).
     chain_memo: RefCell<route::Memo>,
+    /// The last route searched on the map as it stands, by the exact bits of its ends: the first
+    /// leg's route, found by [`Core::preflight`] before the first instant, is found again there.
+    route_memo: RefCell<Option<RouteMemo>>,
+    /// How many routes were searched (the memo's misses and the parked neighbours' maps).
+    route_searches: std::cell::Cell<u64>,
     /// Past the last task: where and until when the UAV holds (`renew_hold`).
     hold: Option<GoalState>,
     /// When the plan in force passes its route's nodes (its tail's segment starts), s; empty when
@@ -610,8 +651,11 @@ impl Core {
             map_revision: 0,
             route_map_revision: 0,
             chain_memo: RefCell::default(),
+            route_memo: RefCell::default(),
+            route_searches: std::cell::Cell::new(0),
             progress: None,
             late_until: f64::NEG_INFINITY,
+            later_for: None,
             hold: None,
             route_nodes: Vec::new(),
             route_rest: Vec::new(),
@@ -644,6 +688,11 @@ impl Core {
 
     pub fn id(&self) -> u32 {
         self.cfg.id
+    }
+
+    /// How many times this core has searched its map for a route.
+    pub fn route_searches(&self) -> u64 {
+        self.route_searches.get()
     }
 
     pub fn plan(&self) -> Option<&Plan> {
@@ -1372,24 +1421,8 @@ impl Core {
         actions: &mut Vec<Action>,
     ) -> Replanned {
         let s = self.cfg.settings;
-        let (mut p0, mut v0) = match self.plan.as_ref().map(|pl| pl.state(t)) {
-            Some(ps) if (ps.p - p).length() <= self.cfg.tracking_error_bound => (ps.p, ps.v),
-            _ => (p, v),
-        };
-        // An axis within a micrometre of riding its goal (a tracking UAV's altitude, say) is made to
-        // ride it exactly: rounding noise there would make the axis degenerate, with no plan at all.
-        let duration = goal.time - t;
-        for a in 0..3 {
-            let chi = goal.p[a] - p0[a] - goal.v[a] * duration;
-            if chi.abs() < 1e-6 && ((goal.v[a] - v0[a]) * duration).abs() < 1e-6 {
-                p0[a] = goal.p[a] - goal.v[a] * duration;
-                v0[a] = goal.v[a];
-            }
-        }
-        let chord = (goal.p - p0).length();
-        // Only the solids the plan can reach matter.
-        let reach = s.v_max * (goal.time - t).min(s.plan_window()) + chord + s.r_safe;
-        let route_solids: Vec<Solid> = self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect();
+        let (p0, v0) = self.anchor(t, p, v, goal);
+        let route_solids = self.reachable_solids(t, p0, goal);
         // Straight to the goal, or along a route round the buildings in the way.
         let leg = self.leg(t, p0, v0, goal, &route_solids);
         let lateral = (0.5 * (leg.goal.p - p0).length()).clamp(5.0, 25.0);
@@ -1576,7 +1609,17 @@ impl Core {
         };
         // Only the limits stood in the way: the same goal, later.
         let mut late_nodes: Vec<f64> = late_route;
-        if chosen.is_none() && matches!(violation, Some(Violation::Speed | Violation::Acceleration)) {
+        // A plan this ladder made at an earlier instant, still safe, is flown on (by the rung
+        // below) rather than the ladder solved again at every instant: a tracking UAV behind its
+        // target solved up to six later goals each time, 45 ms.
+        let later_in_force = self.later_for == Some(self.task)
+            && self.plan.as_ref().is_some_and(|current| {
+                let c = checker.candidate(current.clone(), Shape::Single, false, Source::InForce, &prepared);
+                c.evaluation.feasible(&s)
+            });
+        let mut from_ladder = false;
+        if chosen.is_none() && !later_in_force && matches!(violation, Some(Violation::Speed | Violation::Acceleration))
+        {
             'later: for factor in [1.5, 2.0, 3.0] {
                 let time = t + (goal.time - t) * factor;
                 let Some(later) = self.goals.get(self.task).and_then(|g| g.met_at(self.task, self.target, time)) else {
@@ -1588,6 +1631,11 @@ impl Core {
                     Some(l) => (l.goal, l.tail.as_slice(), l.rest.as_slice()),
                     None => (later, &[][..], &[][..]),
                 };
+                // Beyond what a point mass within the limits could reach by then: no solve would
+                // find a plan (a tracking UAV behind its target tried six, 45 ms, every instant).
+                if !may_reach(&s, t, p0, v0, &to) {
+                    continue;
+                }
                 let late = Problem { t_goal: to.time, p_goal: to.p, v_goal: to.v, tail, ..problem.clone() };
                 for shape in [Shape::Single, Shape::Via] {
                     let x0 = if shape == Shape::Single { warm.clone() } else { via_start(&warm, self.cfg.id) };
@@ -1599,6 +1647,7 @@ impl Core {
                             late_rest = rest.to_vec();
                             chosen = Some(Candidate { reaches_goal: false, source: Source::Other, ..c });
                             unmet = UnmetReason::Limits;
+                            from_ladder = true;
                             break 'later;
                         }
                     }
@@ -1716,6 +1765,10 @@ impl Core {
         // Only a plan along a route too long for the time left (the solvers' own, `leg.on_time`
         // false) is kept so; a fallback's late plan (round a trunk, or braking) is not: kept, it
         // stalled in a forest where trying the goal again at the next instant got through.
+        self.later_for = match chosen.source {
+            Source::InForce => self.later_for,
+            _ => from_ladder.then_some(self.task),
+        };
         self.late_until = match (chosen.reaches_goal, chosen.source) {
             (true, _) => f64::NEG_INFINITY,
             (false, Source::InForce) => self.late_until,
@@ -1764,6 +1817,60 @@ impl Core {
     /// round them, with the route's tail timed to the goal. A replan keeps the route of the plan
     /// in force (from its first node at least `ROUTE_LEAD` s ahead) while that plan meets the
     /// goal, so the times of the route's corners stand; a new route is searched otherwise.
+    /// Where a replan at `t` starts: on the plan in force where the vehicle is near it, else
+    /// where it is (`p`, `v`).
+    fn anchor(&self, t: f64, p: DVec3, v: DVec3, goal: GoalState) -> (DVec3, DVec3) {
+        let (mut p0, mut v0) = match self.plan.as_ref().map(|pl| pl.state(t)) {
+            Some(ps) if (ps.p - p).length() <= self.cfg.tracking_error_bound => (ps.p, ps.v),
+            _ => (p, v),
+        };
+        // An axis within a micrometre of riding its goal (a tracking UAV's altitude, say) is made to
+        // ride it exactly: rounding noise there would make the axis degenerate, with no plan at all.
+        let duration = goal.time - t;
+        for a in 0..3 {
+            let chi = goal.p[a] - p0[a] - goal.v[a] * duration;
+            if chi.abs() < 1e-6 && ((goal.v[a] - v0[a]) * duration).abs() < 1e-6 {
+                p0[a] = goal.p[a] - goal.v[a] * duration;
+                v0[a] = goal.v[a];
+            }
+        }
+        (p0, v0)
+    }
+
+    /// The known solids a plan from `p0` at `t` to `goal` can reach: only those matter.
+    fn reachable_solids(&self, t: f64, p0: DVec3, goal: GoalState) -> Vec<Solid> {
+        let s = &self.cfg.settings;
+        let reach = s.v_max * (goal.time - t).min(s.plan_window()) + (goal.p - p0).length() + s.r_safe;
+        self.solids.iter().copied().filter(|x| x.signed_distance(p0) <= reach).collect()
+    }
+
+    /// Routes the first leg before the first instant, at `t` from a hover at `start` (the
+    /// mission's start): the route and the chain's couplings are remembered (`route_memo`,
+    /// `chain_memo`), so the first instant, if it starts there, finds them again and only solves.
+    /// Exact: the memos give what searching again would.
+    pub fn preflight(&mut self, t: f64, start: DVec3) {
+        let Some(goal) = self.goal(t) else { return };
+        if self.map.is_empty() || self.plan.is_some() {
+            return;
+        }
+        let (p0, v0) = self.anchor(t, start, DVec3::ZERO, goal);
+        let solids = self.reachable_solids(t, p0, goal);
+        let _ = self.leg(t, p0, v0, goal, &solids);
+    }
+
+    /// [`route::Map::route`] on the map as it stands, remembered for the last ends asked.
+    fn route_on_map(&self, from: DVec3, to: DVec3) -> Result<route::Route, route::RouteError> {
+        let key = RouteMemo::key(from, to, self.map_revision);
+        let mut memo = self.route_memo.borrow_mut();
+        if let Some(m) = memo.as_ref().filter(|m| m.key == key) {
+            return m.route.clone();
+        }
+        self.route_searches.set(self.route_searches.get() + 1);
+        let route = self.map.route(from, to);
+        *memo = Some(RouteMemo { key, route: route.clone() });
+        route
+    }
+
     fn leg(&self, t: f64, p0: DVec3, v0: DVec3, goal: GoalState, solids: &[Solid]) -> Leg {
         let direct = Leg { goal, tail: Vec::new(), on_time: true, late: None, rest: Vec::new() };
         if self.map.is_empty() {
@@ -1798,9 +1905,8 @@ impl Core {
         // A neighbour parked on the way (holding past its last task, or hovering) stands in a
         // street like a post: routes go round it, or the fixed tail would run into it for good.
         let parked = self.parked(t);
-        let with_parked;
-        let map = if parked.is_empty() {
-            &self.map
+        let routed = if parked.is_empty() {
+            self.route_on_map(p0, goal.p)
         } else {
             let all: Vec<route::Prism> = self
                 .known
@@ -1812,10 +1918,10 @@ impl Core {
                     top: -q.z + PARKED_RADIUS,
                 }))
                 .collect();
-            with_parked = route_map(&all, &self.cfg);
-            &with_parked
+            self.route_searches.set(self.route_searches.get() + 1);
+            route_map(&all, &self.cfg).route(p0, goal.p)
         };
-        let Ok(route) = map.route(p0, goal.p) else { return direct };
+        let Ok(route) = routed else { return direct };
         if route.is_direct() {
             return direct;
         }

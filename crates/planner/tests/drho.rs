@@ -592,3 +592,22 @@ fn a_new_plan_crossed_by_one_that_comes_later_stands_and_the_other_is_left_to_dr
     assert!(solves(&actions).is_empty(), "UAV 2 drops its plan, not UAV 1: {:?}", solves(&actions));
     assert_eq!(core.plan(), Some(&mine), "flown from 1.3 s");
 }
+
+/// `Core::preflight` routes the first leg before the first instant (round a block standing
+/// between the start and the goal); the first instant then finds that route again instead of
+/// searching, and flies exactly what a core without the preflight flies.
+#[test]
+fn the_first_leg_routed_before_the_first_instant_is_found_again_and_flown_the_same() {
+    let block = planner::Solid::Box { center: [30.0, 0.0], half: [5.0, 10.0], height: 40.0, yaw: 0.0 };
+    let make = || Core::new(config(2, SolverKind::Sqp), goal([60.0, 0.0, -20.0], 40.0), vec![block]);
+    let (mut ready, mut cold) = (make(), make());
+    ready.preflight(0.0, DVec3::new(0.0, 0.0, -20.0));
+    assert_eq!(ready.route_searches(), 1, "the preflight searched the first leg");
+    let flown = drive(&mut ready, 0.0, 1.0, &[]);
+    assert_eq!(ready.route_searches(), 1, "the first instant found the route again");
+    assert_eq!(flown, drive(&mut cold, 0.0, 1.0, &[]), "the same actions");
+    assert!(cold.route_searches() >= 1);
+    let plan = ready.plan().unwrap();
+    let abreast = plan.state(plan.t_end() / 2.0).p;
+    assert!(abreast.y.abs() > 10.0, "round the block, not through it: {abreast:?}");
+}

@@ -10,6 +10,7 @@
 //! roofs a climb would clear, each with a climb over the start and a descent over the goal; the
 //! shortest wins. Ties and orders are fixed, so the same inputs give the same route.
 
+pub mod bound;
 mod geometry;
 mod grid;
 mod timing;

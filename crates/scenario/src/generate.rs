@@ -15,7 +15,7 @@ use glam::DVec3;
 
 use crate::config::Params;
 use crate::error::ConfigError;
-use crate::feasibility::{Limits, least_time, least_time_along};
+use crate::feasibility::{least_time, least_time_along};
 use crate::mission::Mission;
 use crate::rng::SplitMix;
 
@@ -110,7 +110,7 @@ pub fn generate(kind: Kind, uavs: usize, seed: u64) -> Result<String, GenerateEr
         }
     };
     let p = Params::default();
-    let lim = Limits::of(&p, &vehicle::QuadParams::default());
+    let lim = crate::feasibility::limits_of(&p, &vehicle::QuadParams::default());
     let slowest = legs.iter().map(|l| least_time(l.start, DVec3::ZERO, l.goal, DVec3::ZERO, &lim)).fold(0.0, f64::max);
     let time = (SLACK * slowest + MARGIN).ceil();
     let name = format!("{}{uavs}", kind.name());

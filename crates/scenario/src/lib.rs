@@ -20,7 +20,7 @@ mod validate;
 pub use building::{Building, BuildingSpec, Nearest};
 pub use config::{Comm, CommError, Disturbance, MissionConfig, Sensor, Solver};
 pub use error::{ConfigError, FieldPath, Seg};
-pub use feasibility::{Limits, THRUST_HEADROOM, least_time, least_time_along, level_accel_max};
+pub use feasibility::{Limits, THRUST_HEADROOM, least_time, least_time_along, level_accel_max, limits_of};
 pub use formation::{Change, Formation, Formations};
 pub use intruder::{Bounds, Intruder, IntruderState, Motion, TimedPoint, WALK_STEP, random_walk};
 pub use mission::{LegTime, Mission, TargetState, moving_slot};

@@ -230,7 +230,7 @@ impl Mission {
 
     /// The limits every plan keeps to: the params' speed and acceleration, and the vehicle's climb.
     pub fn limits(&self) -> Limits {
-        Limits::of(&self.config.params, &self.config.vehicle)
+        crate::feasibility::limits_of(&self.config.params, &self.config.vehicle)
     }
 
     pub fn name(&self) -> &str {
