@@ -149,8 +149,10 @@ pub struct PlannerConfig {
     pub k_max: f64,
     /// Conflict look-ahead window, s.
     pub look_ahead: f64,
-    /// Period of the conflict detector, s (faster than ts).
-    pub conflict_period: f64,
+    /// Removed: the conflict alarm runs at every sensing instant (`physics.sense_rate`). Read
+    /// only so that a config still setting it is told so.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub conflict_period: Option<f64>,
     /// Sampling step of the cost integrals, s.
     pub sample_dt: f64,
     /// Replan when the vehicle is farther than this from its plan, m.
@@ -193,7 +195,7 @@ impl Default for PlannerConfig {
             k_min: 0.05,
             k_max: 0.40,
             look_ahead: 8.0,
-            conflict_period: 0.1,
+            conflict_period: None,
             sample_dt: 0.1,
             tracking_error_bound: 0.5,
             separation_margin: 0.1,

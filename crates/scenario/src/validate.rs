@@ -83,7 +83,6 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
     }
     for (name, v) in [
         ("look_ahead", pl.look_ahead),
-        ("conflict_period", pl.conflict_period),
         ("sample_dt", pl.sample_dt),
         ("tracking_error_bound", pl.tracking_error_bound),
         ("target_horizon", pl.target_horizon),
@@ -119,12 +118,12 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
             ));
         }
     }
-    if pl.conflict_period > p.ts {
+    if let Some(period) = pl.conflict_period {
         return Err(invalid(
             at.key("conflict_period"),
             format!(
-                "{}: the conflict detector must run at least as often as the sampling time ts = {}",
-                pl.conflict_period, p.ts
+                "{period}: no longer a setting: the conflict alarm runs at every sensing instant, so its period is \
+                 1 / physics.sense_rate; remove the line"
             ),
         ));
     }
@@ -144,14 +143,16 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
         ));
     }
     positive(at.key("sense_rate"), c.physics.sense_rate)?;
-    // The conflict alarm runs at every sensing instant: the period it promises needs the rate.
-    if c.physics.sense_rate * pl.conflict_period < 1.0 - 1e-9 {
+    // The conflict alarm runs at every sensing instant, and a sampling instant is one of them.
+    if c.physics.sense_rate * c.params.ts < 1.0 - 1e-9 {
         return Err(invalid(
             at.key("sense_rate"),
             format!(
-                "{} Hz: the conflict detector runs at each sensing instant, so it must be at least 1 / planner.conflict_period = {} Hz",
+                "{} Hz: fewer than one sensing instant per sampling period (params.ts = {} s): the conflict \
+                 alarm runs and each replan starts at a sensing instant, so it must be at least 1 / ts = {} Hz",
                 c.physics.sense_rate,
-                1.0 / pl.conflict_period
+                c.params.ts,
+                1.0 / c.params.ts
             ),
         ));
     }

@@ -277,9 +277,16 @@ fn a_climb_faster_than_the_rotors_allow_is_rejected() {
 }
 
 #[test]
-fn a_sensing_rate_slower_than_the_conflict_detector_is_rejected() {
+fn a_sensing_rate_slower_than_the_sampling_period_is_rejected_and_conflict_period_is_gone() {
     let t = edit(&urban(), "sense_rate = 10.0", "sense_rate = 1.0");
-    expect(&error(&t), line_of(&t, "sense_rate = 1.0"), "physics.sense_rate", &["1 Hz", "conflict_period", "10 Hz"]);
+    expect(&error(&t), line_of(&t, "sense_rate = 1.0"), "physics.sense_rate", &["1 Hz", "ts = 0.5 s", "2 Hz"]);
+    let t = edit(&urban(), "[planner]", "[planner]\nconflict_period = 0.1");
+    expect(
+        &error(&t),
+        line_of(&t, "conflict_period = 0.1"),
+        "planner.conflict_period",
+        &["0.1", "no longer a setting"],
+    );
 }
 
 #[test]
