@@ -61,9 +61,9 @@
 //!   a_max. A plan outside the limits is never flown. In order, the UAV flies:
 //!   the cheapest feasible solution; else the plan in force, if it still
 //!   reaches this goal and is feasible; else, when only the limits stood in the
-//!   way, the same goal later (a later plan made before is flown on while it is
-//!   safe); else a braking-and-hold plan (straight ahead, or side-stepping) that
-//!   is conflict-free. The last three miss the 4D goal and
+//!   way, the same goal later (earlier than a later plan in force, which flies
+//!   on while it is safe); else a braking-and-hold plan (straight ahead, or
+//!   side-stepping) that is conflict-free. The last three miss the 4D goal and
 //!   say why (`Action::Unmet`). When nothing within the limits is conflict-free,
 //!   the one with the most clearance (counted up to R_safe) flies and the
 //!   conflict is reported (`Action::Unresolved`) with its instant and party.
@@ -569,8 +569,9 @@ pub struct Core {
     /// A plan flown late along its route is kept until its route's first node, s, unless a
     /// new plan meets the goal (`replan`).
     late_until: f64,
-    /// The task whose plan in force the "same goal later" ladder made (`replan`).
-    later_for: Option<usize>,
+    /// The task whose plan in force the "same goal later" ladder made, and the later goal's
+    /// time it arrives at (`replan`).
+    later_for: Option<(usize, f64)>,
     /// Since when the UAV has come no nearer its goal (`watch_progress`).
     progress: Option<Progress>,
     /// Counts the changes of `map`; the route in force was searched in `route_map_revision`.
@@ -1609,19 +1610,24 @@ impl Core {
         };
         // Only the limits stood in the way: the same goal, later.
         let mut late_nodes: Vec<f64> = late_route;
-        // A plan this ladder made at an earlier instant, still safe, is flown on (by the rung
-        // below) rather than the ladder solved again at every instant: a tracking UAV behind its
-        // target solved up to six later goals each time, 45 ms.
-        let later_in_force = self.later_for == Some(self.task)
-            && self.plan.as_ref().is_some_and(|current| {
-                let c = checker.candidate(current.clone(), Shape::Single, false, Source::InForce, &prepared);
-                c.evaluation.feasible(&s)
-            });
-        let mut from_ladder = false;
-        if chosen.is_none() && !later_in_force && matches!(violation, Some(Violation::Speed | Violation::Acceleration))
-        {
+        // A plan this ladder made at an earlier instant, still safe, arrives at its later goal's
+        // time: a later goal no earlier than that is not solved again (the plan in force flies,
+        // by the rung below). A tracking UAV behind its target solved up to six later goals at
+        // every instant, 45 ms; earlier ones are still tried, so lateness still shrinks.
+        let later_in_force = self
+            .plan
+            .as_ref()
+            .filter(|_| chosen.is_none() && self.later_for.is_some_and(|(task, _)| task == self.task))
+            .map(|current| checker.candidate(current.clone(), Shape::Single, false, Source::InForce, &prepared))
+            .filter(|c| c.evaluation.feasible(&s));
+        let kept_until = later_in_force.as_ref().and(self.later_for).map(|(_, arrive)| arrive);
+        let mut from_ladder: Option<f64> = None;
+        if chosen.is_none() && matches!(violation, Some(Violation::Speed | Violation::Acceleration)) {
             'later: for factor in [1.5, 2.0, 3.0] {
                 let time = t + (goal.time - t) * factor;
+                if kept_until.is_some_and(|arrive| time >= arrive - 1e-9) {
+                    continue;
+                }
                 let Some(later) = self.goals.get(self.task).and_then(|g| g.met_at(self.task, self.target, time)) else {
                     break;
                 };
@@ -1647,7 +1653,7 @@ impl Core {
                             late_rest = rest.to_vec();
                             chosen = Some(Candidate { reaches_goal: false, source: Source::Other, ..c });
                             unmet = UnmetReason::Limits;
-                            from_ladder = true;
+                            from_ladder = Some(time);
                             break 'later;
                         }
                     }
@@ -1656,6 +1662,9 @@ impl Core {
         }
         // The plan in force, safe though it no longer meets the goal exactly (a moving target's
         // prediction moved): better than braking.
+        if chosen.is_none() {
+            chosen = later_in_force;
+        }
         if chosen.is_none()
             && let Some(current) = &self.plan
         {
@@ -1767,7 +1776,7 @@ impl Core {
         // stalled in a forest where trying the goal again at the next instant got through.
         self.later_for = match chosen.source {
             Source::InForce => self.later_for,
-            _ => from_ladder.then_some(self.task),
+            _ => from_ladder.map(|arrive| (self.task, arrive)),
         };
         self.late_until = match (chosen.reaches_goal, chosen.source) {
             (true, _) => f64::NEG_INFINITY,
@@ -1812,11 +1821,6 @@ impl Core {
         &run[..n.max(1)]
     }
 
-    /// What the local problem plans to from (`p0`, `v0`) at `t` for `goal`: the goal itself when
-    /// the straight line keeps clear of the known buildings; else the first node of a route
-    /// round them, with the route's tail timed to the goal. A replan keeps the route of the plan
-    /// in force (from its first node at least `ROUTE_LEAD` s ahead) while that plan meets the
-    /// goal, so the times of the route's corners stand; a new route is searched otherwise.
     /// Where a replan at `t` starts: on the plan in force where the vehicle is near it, else
     /// where it is (`p`, `v`).
     fn anchor(&self, t: f64, p: DVec3, v: DVec3, goal: GoalState) -> (DVec3, DVec3) {
@@ -1871,6 +1875,11 @@ impl Core {
         route
     }
 
+    /// What the local problem plans to from (`p0`, `v0`) at `t` for `goal`: the goal itself when
+    /// the straight line keeps clear of the known buildings; else the first node of a route
+    /// round them, with the route's tail timed to the goal. A replan keeps the route of the plan
+    /// in force (from its first node at least `ROUTE_LEAD` s ahead) while that plan meets the
+    /// goal, so the times of the route's corners stand; a new route is searched otherwise.
     fn leg(&self, t: f64, p0: DVec3, v0: DVec3, goal: GoalState, solids: &[Solid]) -> Leg {
         let direct = Leg { goal, tail: Vec::new(), on_time: true, late: None, rest: Vec::new() };
         if self.map.is_empty() {
