@@ -71,6 +71,21 @@ impl Drop for Hosts {
     }
 }
 
+/// Agent `id` on host `ns` flying mission `cfg` as "demo" over TLS with its config in `certs`,
+/// logging to `dir/agent-<id>.log`; `extra` are its further flags.
+fn agent(hosts: &Hosts, ns: usize, id: u32, (dir, cfg, certs): (&Path, &str, &Path), extra: &[&str]) -> Guard {
+    let config = certs.join(format!("agent-{id}.json5"));
+    Guard::spawn(
+        hosts
+            .command(ns, env!("CARGO_BIN_EXE_agent"))
+            .args(["--id", &id.to_string(), cfg, "--mission-id", "demo"])
+            .args(["-c", config.to_str().unwrap()])
+            .args(extra)
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(dir.join(format!("agent-{id}.log"))).unwrap()),
+    )
+}
+
 /// `launcher certs` for `uavs` UAVs and a router reached as 10.201.1.1 and 10.201.2.1, in
 /// `dir/certs`.
 fn certs(dir: &Path, uavs: u32) -> PathBuf {
@@ -118,7 +133,6 @@ fn router(hosts: &Hosts, ns: usize, config: &str, log: &Path) -> Guard {
 fn fly_head_on(dir: &Path, hosts: &Hosts, certs: &Path) -> (results::Metrics, [String; 2]) {
     let cfg = short_config(dir);
     let cfg = cfg.to_str().unwrap();
-    let config = |name: &str| certs.join(name).display().to_string();
     let log = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
     let base = 24600 + (std::process::id() % 1000) as u16 * 2;
     let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 5.0;
@@ -134,20 +148,16 @@ fn fly_head_on(dir: &Path, hosts: &Hosts, certs: &Path) -> (results::Metrics, [S
             .stdout(Stdio::null())
             .stderr(log("world-sim.log")),
     );
-    let agent = |ns: usize, id: u32, extra: &[&str]| {
-        Guard::spawn(
-            hosts
-                .command(ns, env!("CARGO_BIN_EXE_agent"))
-                .args(["--id", &id.to_string(), cfg, "--mission-id", "demo", "--epoch", &e])
-                .args(["--vehicle", &format!("mavlink:udpin:0.0.0.0:{}", u32::from(base) + id - 1)])
-                .args(["-c", &config(&format!("agent-{id}.json5"))])
-                .args(extra)
-                .stdout(Stdio::null())
-                .stderr(log(&format!("agent-{id}.log"))),
-        )
-    };
-    let extra: &[&str] = if certs.join("router-1.json5").exists() { &[] } else { &["-e", "tls/10.201.2.1:7447"] };
-    let mut agents = [agent(1, 1, &[]), agent(2, 2, extra)];
+    let vehicle = |id: u32| format!("mavlink:udpin:0.0.0.0:{}", u32::from(base) + id - 1);
+    let (v1, v2) = (vehicle(1), vehicle(2));
+    let mut extra2 = vec!["--epoch", &e, "--vehicle", &v2];
+    if !certs.join("router-1.json5").exists() {
+        extra2.extend(["-e", "tls/10.201.2.1:7447"]);
+    }
+    let mut agents = [
+        agent(hosts, 1, 1, (dir, cfg, certs), &["--epoch", &e, "--vehicle", &v1]),
+        agent(hosts, 2, 2, (dir, cfg, certs), &extra2),
+    ];
     let status = world.wait(Duration::from_secs(90));
     let text = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
     let codes: Vec<Option<i32>> = agents.iter_mut().map(|a| a.wait(Duration::from_secs(30)).code()).collect();
@@ -192,18 +202,12 @@ fn fly(tag: &str, clock: &[&str]) -> PathBuf {
             .stderr(log("world-sim.log")),
     );
     // Agents 1 and 2 on host a (their configs connect to 10.201.1.1), agent 3 on host b.
-    let agent = |ns: usize, id: u32, extra: &[&str]| {
-        Guard::spawn(
-            hosts
-                .command(ns, env!("CARGO_BIN_EXE_agent"))
-                .args(["--id", &id.to_string(), cfg, "--mission-id", "demo"])
-                .args(["-c", &config(&format!("agent-{id}.json5"))])
-                .args(extra)
-                .stdout(Stdio::null())
-                .stderr(log(&format!("agent-{id}.log"))),
-        )
-    };
-    let mut agents = [agent(1, 1, &[]), agent(1, 2, &[]), agent(2, 3, &["-e", "tls/10.201.2.1:7447"])];
+    let at = (dir.as_path(), cfg, certs.as_path());
+    let mut agents = [
+        agent(&hosts, 1, 1, at, &[]),
+        agent(&hosts, 1, 2, at, &[]),
+        agent(&hosts, 2, 3, at, &["-e", "tls/10.201.2.1:7447"]),
+    ];
     let status = world.wait(Duration::from_secs(120));
     let text = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
     assert_eq!(status.code(), Some(0), "{}\n{}", text("world-sim.log"), text("agent-3.log"));
