@@ -24,6 +24,7 @@ pub fn settings(m: &Mission, solver: Option<SolverKind>) -> Settings {
             neighbours: pl.weights.neighbours,
             obstacles: pl.weights.obstacles,
             limits: pl.weights.limits,
+            steps: pl.weights.steps,
         },
         solver: solver.unwrap_or(match pl.solver {
             Solver::Sqp => SolverKind::Sqp,

@@ -69,6 +69,7 @@ fn bench(b: Bencher, solver: SolverKind, nbs: Vec<Neighbour>) {
         t0: 0.0,
         p0: DVec3::new(0.0, 0.0, -20.0),
         v0: DVec3::new(1.0, 0.0, 0.0),
+        a0: DVec3::ZERO,
         t_goal: 15.0,
         p_goal: DVec3::new(40.0, 10.0, -20.0),
         v_goal: DVec3::new(2.0, 0.0, 0.0),

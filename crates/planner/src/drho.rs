@@ -1437,6 +1437,7 @@ impl Core {
             t0: t,
             p0,
             v0,
+            a0: self.plan.as_ref().map_or(DVec3::ZERO, |pl| pl.state(t).a),
             t_goal: leg.goal.time,
             p_goal: leg.goal.p,
             v_goal: leg.goal.v,

@@ -37,8 +37,8 @@ pub use neighbour::{Inflation, Neighbour, Party, edge_weight};
 pub use obstacle::Solid;
 pub use plan::{Plan, PlanError};
 pub use problem::{
-    Evaluation, LIMIT_SLACK, Prepared, Problem, Settings, Shape, SolverKind, Violation, Weights, k_range,
-    least_segment_time,
+    Evaluation, LIMIT_SLACK, Prepared, Problem, STEP_FREE, STEP_RESPONSE, Settings, Shape, SolverKind, Violation,
+    Weights, k_range, least_segment_time,
 };
 pub use recorded::RecordedProblem;
 pub use rng::Rng;

@@ -16,6 +16,8 @@ pub struct Weights {
     pub neighbours: f64,
     pub obstacles: f64,
     pub limits: f64,
+    /// On [`Evaluation::steps`]: acceleration steps the vehicle would follow late.
+    pub steps: f64,
 }
 
 /// Which optimizer solves the local problem.
@@ -110,7 +112,7 @@ impl Settings {
             k_max: 0.40,
             look_ahead: 8.0,
             sample_dt: 0.1,
-            weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 },
+            weights: Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0, steps: 0.0 },
             solver,
             tolerance: 1e-3,
             max_iterations: 100,
@@ -158,6 +160,10 @@ pub struct Problem<'a> {
     pub t0: f64,
     pub p0: DVec3,
     pub v0: DVec3,
+    /// The acceleration the vehicle is asked for at `t0` (the plan in force's; zero at rest). A
+    /// tau-G plan starts with an acceleration of its own (MATH.md 2.2); a step from this one past
+    /// [`STEP_FREE`] costs ([`Evaluation::steps`]): the vehicle's tracking error grows with it.
+    pub a0: DVec3,
     pub t_goal: f64,
     pub p_goal: DVec3,
     pub v_goal: DVec3,
@@ -187,6 +193,11 @@ pub struct Evaluation {
     pub neighbours: f64,
     pub obstacles: f64,
     pub limits: f64,
+    /// The acceleration steps the plan asks beyond [`STEP_FREE`], squared and relative to a_max:
+    /// at its start (from [`Problem::a0`]), into each later segment (from rest: a segment ends at
+    /// zero acceleration), and into each segment's end (its acceleration [`STEP_RESPONSE`] before,
+    /// which falls to zero with an unbounded slope when k > 1/3).
+    pub steps: f64,
     /// Smallest distance to a neighbour over the look-ahead window (∞ without neighbours),
     /// between samples too.
     pub min_neighbour_distance: f64,
@@ -253,6 +264,18 @@ pub const LIMIT_SLACK: f64 = 1e-3;
 /// How far under the limits the optimizer aims (relative), so that the exact peaks of its sampled
 /// solution stay within them.
 pub const LIMIT_MARGIN: f64 = 0.01;
+
+/// The acceleration step a plan may start with at no cost, m/s²: the controller's tracking error
+/// grows with the step (about 4.5 cm per m/s², more from rest and in a row: README, Safety).
+pub const STEP_FREE: f64 = 1.0;
+
+/// The acceleration a segment may have [`STEP_RESPONSE`] before its end at no cost, m/s²: an
+/// arrival is to be met to 1 cm/s, and a sharp end is followed late.
+pub const END_FREE: f64 = 0.3;
+
+/// How long before a segment's end its acceleration counts as a step to rest, s: about the
+/// controller's response time.
+pub const STEP_RESPONSE: f64 = 0.2;
 
 /// The constraint a local problem's best candidate breaks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -543,13 +566,34 @@ impl<'a> Prepared<'a> {
         }
         let mut max_speed = refined_peak::<GRAD>(&speeds);
         let mut max_a = refined_peak::<GRAD>(&accels);
-        for seg in plan.segments().iter().take_while(|seg| seg.t_start() < t_end) {
-            let (sp, ac) = norms(&at(seg.t_start()));
+        let (mut steps, mut g_steps) = (0.0, zero);
+        for (n, seg) in plan.segments().iter().take_while(|seg| seg.t_start() < t_end).enumerate() {
+            let j = at(seg.t_start());
+            let (sp, ac) = norms(&j);
             if sp.0 > max_speed.0 {
                 max_speed = sp;
             }
             if ac.0 > max_a.0 {
                 max_a = ac;
+            }
+            // Off by default (`weights.steps` 0): then nothing of it is computed.
+            if w.steps <= 0.0 {
+                continue;
+            }
+            // The step into this segment: from the acceleration flown before the plan, or from
+            // the previous segment's end, where every flyable coupling (k < 0.5) is at rest.
+            let step = if n == 0 { j.a - this.a0 } else { j.a };
+            // And the drop to rest at its end: with k above 1/3 the acceleration vanishes with an
+            // unbounded slope, a step within the controller's response for the vehicle.
+            let end = at(seg.t_end() - STEP_RESPONSE.min(0.25 * seg.duration()));
+            for (d, dd, free) in [(step, &j.da, STEP_FREE), (end.a, &end.da, END_FREE)] {
+                let over = (d.length() - free).max(0.0) / s.a_max;
+                if over > 0.0 {
+                    steps += over * over;
+                    if GRAD {
+                        add_scaled(&mut g_steps, 2.0 * over / s.a_max, &norm_gradient(d, dd));
+                    }
+                }
             }
         }
         let chord = (this.p_goal - this.p0).length().max(this.v_goal.length() * duration).max(1.0);
@@ -672,11 +716,16 @@ impl<'a> Prepared<'a> {
         let neighbours = c_nb / norm;
         let obstacles = c_ob / norm;
         let evaluation = Evaluation {
-            cost: w.length * length_term + w.neighbours * neighbours + w.obstacles * obstacles + w.limits * limits,
+            cost: w.length * length_term
+                + w.neighbours * neighbours
+                + w.obstacles * obstacles
+                + w.limits * limits
+                + w.steps * steps,
             length: length_term,
             neighbours,
             obstacles,
             limits,
+            steps,
             min_neighbour_distance: min_nb.0,
             min_obstacle_distance: min_ob.0,
             max_speed: max_speed.0,
@@ -689,6 +738,7 @@ impl<'a> Prepared<'a> {
             add_scaled(&mut g.cost, w.obstacles / norm, &g_ob);
             add_scaled(&mut g.cost, w.limits * 2.0 * over_v / s.v_max, &max_speed.1);
             add_scaled(&mut g.cost, w.limits * 2.0 * over_a / s.a_max, &max_a.1);
+            add_scaled(&mut g.cost, w.steps, &g_steps);
             // The constraints of `Evaluation::constraints`, in order (a capped distance is flat).
             if min_nb.0 < 1e6 {
                 add_scaled(&mut g.constraints[0], -1.0, &min_nb.1);

@@ -38,6 +38,7 @@ fn problem<'a>(
         t0: 0.0,
         p0,
         v0: DVec3::ZERO,
+        a0: DVec3::ZERO,
         t_goal: 20.0,
         p_goal: p1,
         v_goal: v1,
@@ -115,6 +116,7 @@ fn the_speed_limit_bites_through_an_interior_extremum() {
         t0: 0.0,
         p0: DVec3::new(0.0, 0.0, -20.0),
         v0: DVec3::new(-5.0, 0.0, 0.0),
+        a0: DVec3::ZERO,
         t_goal: 10.0,
         p_goal: DVec3::new(5.0, 0.0, -20.0),
         v_goal: DVec3::ZERO,
@@ -172,7 +174,8 @@ fn finite_differences(p: &Problem, x: &[f64]) -> Vec<[f64; 5]> {
 #[test]
 fn analytic_gradients_match_finite_differences() {
     // A neighbour crossing, a wall of sensed points, a building and the ground: every term active.
-    let s = Settings { look_ahead: 20.0, ..Settings::paper(SolverKind::Sqp) };
+    let paper = Settings::paper(SolverKind::Sqp);
+    let s = Settings { look_ahead: 20.0, weights: planner::Weights { steps: 10.0, ..paper.weights }, ..paper };
     let nb = [Neighbour::new(2, straight(0.0, [30.0, -15.0, -20.0], [30.0, 15.0, -20.0], 20.0), 1.0)];
     let wall: Vec<DVec3> = (0..=10).map(|i| DVec3::new(20.0, 3.0 + 0.5 * i as f64, -20.0)).collect();
     let solids = [
@@ -183,6 +186,8 @@ fn analytic_gradients_match_finite_differences() {
     for shape in [Shape::Single, Shape::Via] {
         let p = Problem {
             solids: &solids,
+            // Braking hard as it starts: the step term is active too.
+            a0: DVec3::new(-3.0, 2.0, 0.5),
             ..problem(
                 &s,
                 &nb,
@@ -308,4 +313,51 @@ fn neighbours_spared_by_the_triangle_inequality_change_no_evaluation() {
         }
     }
     assert!(checked > 300, "{checked} evaluations checked");
+}
+
+/// The largest acceleration step a plan asks: from `a0` at its start, into each later segment,
+/// and into each segment's end (its acceleration `STEP_RESPONSE` before).
+fn largest_step(plan: &Plan, a0: DVec3) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (n, seg) in plan.segments().iter().enumerate() {
+        let start = seg.state(seg.t_start()).a;
+        worst = worst.max(if n == 0 { (start - a0).length() } else { start.length() });
+        worst = worst.max(seg.state(seg.t_end() - planner::STEP_RESPONSE).a.length());
+    }
+    worst
+}
+
+#[test]
+fn an_acceleration_step_beyond_the_free_bound_costs_and_the_solvers_start_within_it() {
+    // 40 m to a goal at rest in 20 s, from rest: k = 0.1 starts at 2 m/s² (0.2 / k), k = 0.3 at
+    // 0.67 and ends gently (its acceleration 0.2 s before the end far under END_FREE).
+    for solver in [SolverKind::Sqp, SolverKind::Pso] {
+        let off = settings(solver);
+        assert_eq!(off.weights.steps, 0.0, "off by default");
+        let s = Settings { weights: planner::Weights { steps: 10.0, ..off.weights }, ..off };
+        let p = problem(
+            &s,
+            &[],
+            &[],
+            DVec3::new(0.0, 0.0, -20.0),
+            DVec3::new(40.0, 0.0, -20.0),
+            DVec3::ZERO,
+            Shape::Single,
+        );
+        let sharp = p.evaluate(&[0.1; 3]);
+        let over: f64 = (2.0 - planner::STEP_FREE) / s.a_max;
+        assert!((sharp.steps - over * over).abs() < 1e-9, "{sharp:?}");
+        let gentle = p.evaluate(&[0.3; 3]);
+        assert_eq!(gentle.steps, 0.0, "{gentle:?}");
+        // The same start flown already (the plan in force asks 2 m/s² now): no step.
+        let flying = Problem { a0: DVec3::new(2.0, 0.0, 0.0), ..p.clone() };
+        let e = flying.evaluate(&[0.1; 3]);
+        assert!(e.steps < 1e-12 && (sharp.cost - e.cost - s.weights.steps * sharp.steps).abs() < 1e-9, "{e:?}");
+        // From the sharp warm start, both solvers end within the free bounds, arriving exactly.
+        let sol = solve(&p, &[0.1; 3], 3).unwrap();
+        assert!(sol.evaluation.feasible(&s) && sol.evaluation.steps == 0.0, "{solver:?}: {:?}", sol.evaluation);
+        assert!(largest_step(&sol.plan, DVec3::ZERO) <= planner::STEP_FREE, "{solver:?}");
+        let end = sol.plan.state(20.0);
+        assert!(end.p.distance(p.p_goal) < 1e-9 && end.v.length() < 1e-9, "{solver:?}: exact arrival");
+    }
 }

@@ -220,11 +220,16 @@ pub struct Weights {
     pub neighbours: f64,
     pub obstacles: f64,
     pub limits: f64,
+    /// The acceleration steps a plan asks at its start (beyond 1 m/s² from what is flown) and
+    /// into its segments' ends (beyond 0.3 m/s²): the vehicle's tracking error grows with them.
+    /// 0 (the default): not counted; 10 halves the tracking errors of the sweep in BENCHMARKS.md
+    /// ("Acceleration steps weighed"), at the cost it records.
+    pub steps: f64,
 }
 
 impl Default for Weights {
     fn default() -> Self {
-        Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0 }
+        Weights { length: 1.0, neighbours: 50.0, obstacles: 50.0, limits: 10.0, steps: 0.0 }
     }
 }
 

@@ -128,9 +128,13 @@ pub(crate) fn params(c: &MissionConfig) -> Result<(), Invalid> {
         ));
     }
     let w = &pl.weights;
-    for (name, v) in
-        [("length", w.length), ("neighbours", w.neighbours), ("obstacles", w.obstacles), ("limits", w.limits)]
-    {
+    for (name, v) in [
+        ("length", w.length),
+        ("neighbours", w.neighbours),
+        ("obstacles", w.obstacles),
+        ("limits", w.limits),
+        ("steps", w.steps),
+    ] {
         if !(v >= 0.0 && v.is_finite()) {
             return Err(invalid(at.key("weights").key(name), format!("{v}: weights must be zero or positive")));
         }

@@ -321,3 +321,12 @@ fn a_delay_bound_below_the_simulated_radio_or_out_of_range_is_rejected() {
     expect(&error(&t), line_of(&t, "delay_bound = -1.0"), "planner.delay_bound", &["-1", "[0, 60] s"]);
     Mission::from_toml("ok.toml", &with("\n[comm]\ndelay = 0.2\n", "0.5")).expect("above the radio's delay");
 }
+
+#[test]
+fn a_negative_step_weight_is_named_and_the_term_is_off_by_default() {
+    assert_eq!(Mission::from_toml("urban.toml", &urban()).unwrap().config.planner.weights.steps, 0.0);
+    let t = edit(&urban(), "[planner]", "[planner.weights]\nsteps = -1.0\n\n[planner]");
+    expect(&error(&t), line_of(&t, "steps = -1.0"), "planner.weights.steps", &["-1", "zero or positive"]);
+    let t = edit(&urban(), "[planner]", "[planner.weights]\nsteps = 10.0\n\n[planner]");
+    assert_eq!(Mission::from_toml("urban-edited.toml", &t).unwrap().config.planner.weights.steps, 10.0);
+}

@@ -202,3 +202,25 @@ fn the_tracking_budget_follows_the_acceleration_steps_in_calm_air_and_in_wind() 
         println!("{name}: worst {:.3} m, after an acceleration step of {:.2} m/s²", worst.0, worst.1);
     }
 }
+
+/// `[planner.weights] steps`: a generated swap's first plans from rest, and its replans in the
+/// first second, ask acceleration steps of 2 to 3.7 m/s², and its vehicles stray up to 0.385 m
+/// from them (rotors clipped, README "Safety"); weighing the steps (10), every vehicle keeps
+/// within 0.15 m of its plan, and every arrival is as exact.
+#[test]
+fn plans_that_start_near_the_acceleration_flown_are_followed_closely() {
+    let text = scenario::generate::generate(scenario::generate::Kind::Swap { shell: false }, 20, 1).unwrap();
+    let without = Mission::from_toml("swap20.toml", &text).unwrap();
+    assert_eq!(without.config.planner.weights.steps, 0.0, "off by default");
+    let mut with = without.clone();
+    with.config.planner.weights.steps = 10.0;
+    let worst = |x: &Metrics| x.per_uav.iter().map(|u| u.max_plan_deviation_m).fold(0.0, f64::max);
+    let (a, b) = (fly(with, PlannerKind::TauG, None), fly(without, PlannerKind::TauG, None));
+    println!("worst distance from the plan flown: {:.3} m weighing the steps, {:.3} m not", worst(&a), worst(&b));
+    for x in [&a, &b] {
+        assert_eq!(x.collisions.total(), 0, "{:?}", x.collisions);
+        assert!(x.missed_arrivals.is_empty(), "{:?}", x.missed_arrivals);
+        assert!(x.min_separation_m.is_some_and(|d| d >= 1.5), "{:?}", x.min_separation_at);
+    }
+    assert!(worst(&b) > 0.3 && worst(&a) < 0.15, "{} vs {}", worst(&a), worst(&b));
+}
