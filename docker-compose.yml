@@ -12,6 +12,14 @@
 #
 #   EPOCH=$(( $(date +%s) + 30 )) COMPOSE_PROFILES=mavlink docker compose up --build
 #                                    results land in ./runs/compose-mavlink
+#
+# Two sites in TLS (profile "sites"): each site has its own Zenoh router, the agents that fly from
+# it connect to it, and the two routers link to each other (`launcher certs --site`: mutual TLS
+# and access control everywhere; the first service writes the certificates into ./certs, replacing
+# any there). world-sim again only simulates the three vehicles over MAVLink.
+#
+#   EPOCH=$(( $(date +%s) + 40 )) COMPOSE_PROFILES=sites docker compose up --build
+#                                    results land in ./runs/compose-sites
 x-agent: &agent
   build: .
   image: tauswarm
@@ -25,6 +33,20 @@ x-mav-agent: &mav-agent
   profiles: [mavlink]
   depends_on: [router]
   restart: "no"
+
+x-site-agent: &site-agent
+  build: .
+  image: tauswarm
+  profiles: [sites]
+  volumes: [./certs:/certs]
+  restart: "no"
+
+x-site-router: &site-router
+  build: .
+  image: tauswarm
+  profiles: [sites]
+  volumes: [./certs:/certs]
+  depends_on: {certs: {condition: service_completed_successfully}}
 
 services:
   world-sim:
@@ -81,3 +103,41 @@ services:
     command: >
       world-sim /configs/crossing.toml --uavs 3 --out /runs/compose-mavlink --mavlink 14540
       --mavlink-host mav-agent-1 --mavlink-host mav-agent-2 --mavlink-host mav-agent-3 --epoch ${EPOCH:-}
+
+  certs:
+    build: .
+    image: tauswarm
+    profiles: [sites]
+    volumes: [./certs:/certs]
+    command: launcher certs /certs --uavs 3 --site 1-2@router-a --site 3@router-b --force
+
+  router-a:
+    <<: *site-router
+    command: launcher router -c /certs/router-1.json5
+  router-b:
+    <<: *site-router
+    command: launcher router -c /certs/router-2.json5
+
+  site-agent-1:
+    <<: *site-agent
+    depends_on: [router-a]
+    command: agent --id 1 /configs/crossing.toml --mission-id compose-sites -c /certs/agent-1.json5 --vehicle mavlink:udpin:0.0.0.0:14540 --epoch ${EPOCH:-}
+  site-agent-2:
+    <<: *site-agent
+    depends_on: [router-a]
+    command: agent --id 2 /configs/crossing.toml --mission-id compose-sites -c /certs/agent-2.json5 --vehicle mavlink:udpin:0.0.0.0:14541 --epoch ${EPOCH:-}
+  site-agent-3:
+    <<: *site-agent
+    depends_on: [router-b]
+    command: agent --id 3 /configs/crossing.toml --mission-id compose-sites -c /certs/agent-3.json5 --vehicle mavlink:udpin:0.0.0.0:14542 --epoch ${EPOCH:-}
+
+  site-world:
+    build: .
+    image: tauswarm
+    profiles: [sites]
+    depends_on: [site-agent-1, site-agent-2, site-agent-3]
+    volumes:
+      - ./runs:/runs
+    command: >
+      world-sim /configs/crossing.toml --uavs 3 --out /runs/compose-sites --mavlink 14540
+      --mavlink-host site-agent-1 --mavlink-host site-agent-2 --mavlink-host site-agent-3 --epoch ${EPOCH:-}

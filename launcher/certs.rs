@@ -21,17 +21,19 @@ pub struct CertsArgs {
     /// The TLS port of world-sim's router.
     #[arg(long, default_value_t = 7447)]
     pub port: u16,
-    /// A machine with its own router and the agents flying from it, as IDS@HOST (IDS: `3`, `1-4`
-    /// or `1,3-5`); repeat for each machine. Writes router-<k>.json5 for the k-th (it links to
-    /// every earlier one), and each agent's config connects to its machine's router.
-    #[arg(long = "site", value_name = "IDS@HOST", value_parser = parse_site)]
+    /// A machine with its own router and the agents flying from it, as IDS@HOST or IDS@HOST:PORT
+    /// (IDS: `3`, `1-4` or `1,3-5`; PORT: its router's, default --port); repeat for each machine.
+    /// Writes router-<k>.json5 for the k-th (it links to every earlier one), and each agent's
+    /// config connects to its machine's router.
+    #[arg(long = "site", value_name = "IDS@HOST[:PORT]", value_parser = parse_site)]
     pub sites: Vec<app::secure::Site>,
     /// Replace a CA already in DIR (every certificate it signed stops being trusted).
     #[arg(long)]
     pub force: bool,
 }
 
-/// `IDS@HOST`: the UAVs (`3`, `1-4`, `1,3-5`) whose agents fly from the machine reached as HOST.
+/// `IDS@HOST[:PORT]`: the UAVs (`3`, `1-4`, `1,3-5`) whose agents fly from the machine reached as
+/// HOST, its router on PORT (a host with more than one `:` is an IPv6 address, without a port).
 fn parse_site(s: &str) -> Result<app::secure::Site, String> {
     let (ids, host) = s.split_once('@').ok_or_else(|| format!("{s:?}: expected IDS@HOST, e.g. 1-3@10.0.0.2"))?;
     let id = |x: &str| x.trim().parse::<u32>().map_err(|_| format!("{s:?}: {x:?} is not a UAV id"));
@@ -48,10 +50,17 @@ fn parse_site(s: &str) -> Result<app::secure::Site, String> {
             None => uavs.push(id(part)?),
         }
     }
+    let (host, port) = match host.split_once(':') {
+        Some((h, p)) if !p.contains(':') => {
+            let port = p.parse::<u16>().ok().filter(|&p| p > 0);
+            (h, Some(port.ok_or_else(|| format!("{s:?}: {p:?} is not a port (1 to 65535)"))?))
+        }
+        _ => (host, None),
+    };
     if host.is_empty() {
         return Err(format!("{s:?}: no host after @"));
     }
-    Ok(app::secure::Site { host: host.to_string(), uavs })
+    Ok(app::secure::Site { host: host.to_string(), port, uavs })
 }
 
 pub fn run(a: &CertsArgs) -> Result<(), Failure> {
@@ -98,7 +107,7 @@ pub fn run(a: &CertsArgs) -> Result<(), Failure> {
             dir.display(),
             k + 1,
             site.host,
-            a.port,
+            site.port.unwrap_or(a.port),
             ids.join(", ")
         ))?;
     }

@@ -172,3 +172,66 @@ fn the_compose_mavlink_profile_flies_the_crossing_over_mavlink() {
     assert_eq!(m.collisions.total(), 0);
     assert_eq!(m.setup.vehicles, results::Vehicles::Mavlink);
 }
+
+#[test]
+fn the_compose_sites_profile_flies_the_crossing_through_two_routers_linked_in_tls() {
+    let text = std::fs::read_to_string(root().join("docker-compose.yml")).unwrap();
+    let all = services(&text);
+    let cmds: Vec<&Service> = all.iter().filter(|s| s.profile == "sites").collect();
+    let names: Vec<&str> = cmds.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["certs", "router-a", "router-b", "site-agent-1", "site-agent-2", "site-agent-3", "site-world"],
+        "{all:?}"
+    );
+    let dir = scratch("compose-sites");
+    let certs = dir.join("certs");
+    // Both sites on this machine: their routers on ports of their own (`IDS@HOST:PORT`).
+    let (a, b) = (free_port(), free_port());
+    let base = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port().min(60000);
+    let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 8.0;
+    let local = |c: &str| {
+        let mut c = c
+            .replace("/configs/", "configs/")
+            .replace("/runs/compose-sites", dir.join("run").to_str().unwrap())
+            .replace("/certs", certs.to_str().unwrap())
+            .replace("1-2@router-a", &format!("1-2@127.0.0.1:{a}"))
+            .replace("3@router-b", &format!("3@127.0.0.1:{b}"))
+            .replace("${EPOCH:-}", &format!("{epoch:.6}"))
+            .replace("--mavlink 14540", &format!("--mavlink {base}"));
+        for i in 0..3u16 {
+            c = c
+                .replace(&format!("site-agent-{}", i + 1), "127.0.0.1")
+                .replace(&format!("0.0.0.0:{}", 14540 + i), &format!("127.0.0.1:{}", base + i));
+        }
+        c
+    };
+    let log = |name: &str| std::fs::read_to_string(dir.join(format!("{name}.log"))).unwrap_or_default();
+    // The certificates first: every other service depends on them.
+    let mut made = start(&dir, &cmds[..1], local);
+    assert!(made[0].wait(Duration::from_secs(60)).success(), "{}", log("certs"));
+    for (id, port) in [(1, a), (2, a), (3, b)] {
+        let c = std::fs::read_to_string(certs.join(format!("agent-{id}.json5"))).unwrap();
+        assert!(c.contains(&format!("tls/127.0.0.1:{port}")), "agent {id} connects to its site's router: {c}");
+    }
+    let mut children = start(&dir, &cmds[1..], local);
+    // world-sim ends the flight, then the agents; the routers run until killed.
+    let world = children.len() - 1;
+    let status = children[world].wait(Duration::from_secs(90));
+    assert!(status.success(), "{}", log("site-world"));
+    for (c, s) in children.iter_mut().zip(&cmds[1..]).skip(2).take(3) {
+        assert!(c.wait(Duration::from_secs(30)).success(), "{}", log(&s.name));
+    }
+    children[0].kill();
+    children[1].kill();
+    let m = app::store::read_metrics(&dir.join("run").join("metrics.json")).unwrap();
+    assert_eq!(m.collisions.total(), 0);
+    assert_eq!(m.setup.vehicles, results::Vehicles::Mavlink);
+    // Agent 3 (site b) and agents 1, 2 (site a) hear each other: through the routers' link.
+    for id in 1..=3 {
+        let l = log(&format!("site-agent-{id}"));
+        assert!(l.contains("(TLS)"), "{l}");
+        let heard = l.split(" heard from neighbours").next().and_then(|s| s.rsplit(", ").next());
+        assert!(heard.and_then(|h| h.parse::<u64>().ok()).is_some_and(|h| h > 20), "agent {id}: {l}");
+    }
+}

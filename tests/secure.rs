@@ -77,12 +77,28 @@ fn the_certs_command_writes_a_router_per_site_linked_to_the_sites_before_it() {
     let connects = |id: u32| json(&format!("agent-{id}.json5"))["connect"]["endpoints"].clone();
     assert_eq!(connects(1), serde_json::json!(["tls/10.9.0.1:7447"]));
     assert_eq!(connects(3), serde_json::json!(["tls/uav3.local:7447"]));
+    // Two sites on one machine: a port of its own for a site's router, used by its agents and by
+    // the later sites' links.
+    let o = Command::new(env!("CARGO_BIN_EXE_launcher"))
+        .args(["certs", certs.to_str().unwrap(), "--uavs", "3", "--force"])
+        .args(["--site", "1-2@127.0.0.1:7501", "--site", "3@127.0.0.1:7502"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let (r1, r2) = (json("router-1.json5"), json("router-2.json5"));
+    assert_eq!(r1["listen"]["endpoints"], serde_json::json!(["tls/0.0.0.0:7501"]));
+    assert_eq!(r2["listen"]["endpoints"], serde_json::json!(["tls/0.0.0.0:7502"]));
+    assert_eq!(r2["connect"]["endpoints"], serde_json::json!(["tls/127.0.0.1:7501"]));
+    assert_eq!(connects(2), serde_json::json!(["tls/127.0.0.1:7501"]));
+    assert_eq!(connects(3), serde_json::json!(["tls/127.0.0.1:7502"]));
     for (args, says) in [
         (vec!["--site", "1-2@a", "--site", "2-3@b"], "UAV 2 is at two sites"),
         (vec!["--site", "1@a"], "UAV 2 is at no site"),
         (vec!["--site", "1-4@a"], "UAV 4 is not one of the 3 UAVs"),
         (vec!["--site", "1-3"], "expected IDS@HOST"),
         (vec!["--site", "1-3@not a host!"], "not a host name"),
+        (vec!["--site", "1-3@a:0"], "\"0\" is not a port"),
+        (vec!["--site", "1-3@a:70000"], "\"70000\" is not a port"),
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_launcher"))
             .args(["certs", dir.join("bad").to_str().unwrap(), "--uavs", "3", "--force"])

@@ -46,6 +46,8 @@ impl SecureError {
 pub struct Site {
     /// The name (or address) its router is reached by, from the other sites and its agents.
     pub host: String,
+    /// Its router's TLS port, when not the plan's (two sites on one machine).
+    pub port: Option<u16>,
     pub uavs: Vec<u32>,
 }
 
@@ -388,12 +390,13 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
         // The same certificate and key for the links it opens to the earlier sites.
         transport.link.tls.connect_certificate = transport.link.tls.listen_certificate.clone();
         transport.link.tls.connect_private_key = transport.link.tls.listen_private_key.clone();
-        let earlier: Vec<String> = plan.sites[..k].iter().map(|s| format!("tls/{}:{}", s.host, plan.port)).collect();
+        let earlier: Vec<String> =
+            plan.sites[..k].iter().map(|s| format!("tls/{}:{}", s.host, s.port.unwrap_or(plan.port))).collect();
         file(
             format!("{name}.json5"),
             json(&ZenohConfig {
                 mode: "router",
-                listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", plan.port)] }),
+                listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", site.port.unwrap_or(plan.port))] }),
                 connect: if earlier.is_empty() { None } else { Some(Endpoints { endpoints: earlier }) },
                 scouting: scouting(),
                 transport,
@@ -403,7 +406,10 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
         );
     }
     for (i, &id) in plan.uavs.iter().enumerate() {
-        let host = site_of[i].map_or(host, |k| plan.sites[k].host.as_str());
+        let (host, port) = site_of[i].map_or((host, plan.port), |k| {
+            let s = &plan.sites[k];
+            (s.host.as_str(), s.port.unwrap_or(plan.port))
+        });
         let (cert, key) = leaf(&format!("uav-{id}"), Vec::new(), vec![ExtendedKeyUsagePurpose::ClientAuth])?;
         file(format!("uav-{id}.pem"), cert, false);
         file(format!("uav-{id}-key.pem"), key, true);
@@ -412,7 +418,7 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
             json(&ZenohConfig {
                 mode: "client",
                 listen: None,
-                connect: Some(Endpoints { endpoints: vec![format!("tls/{host}:{}", plan.port)] }),
+                connect: Some(Endpoints { endpoints: vec![format!("tls/{host}:{port}")] }),
                 scouting: scouting(),
                 transport: mutual_tls(&ca, Side::Connects, plan.dir, &format!("uav-{id}")),
                 access_control: None,
