@@ -100,6 +100,18 @@ fn start(dir: &std::path::Path, cmds: &[&Service], local: impl Fn(&str) -> Strin
     children
 }
 
+/// A MAVLink profile's command on this machine: world-sim's first vehicle port at `base`, and the
+/// three agents (services `<agents>-1` to `-3`) on 127.0.0.1, each listening on its vehicle's port.
+fn on_loopback(command: String, agents: &str, base: u16) -> String {
+    let mut c = command.replace("--mavlink 14540", &format!("--mavlink {base}"));
+    for i in 0..3u16 {
+        c = c
+            .replace(&format!("{agents}-{}", i + 1), "127.0.0.1")
+            .replace(&format!("0.0.0.0:{}", 14540 + i), &format!("127.0.0.1:{}", base + i));
+    }
+    c
+}
+
 #[test]
 fn the_compose_commands_fly_the_urban_mission() {
     let text = std::fs::read_to_string(root().join("docker-compose.yml")).unwrap();
@@ -144,19 +156,13 @@ fn the_compose_mavlink_profile_flies_the_crossing_over_mavlink() {
     let base = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port().min(60000);
     let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 6.0;
     let local = |c: &str| {
-        let mut c = c
+        let c = c
             .replace("/configs/", "configs/")
             .replace("/runs/compose-mavlink", dir.join("run").to_str().unwrap())
             .replace("tcp/0.0.0.0:7447", &format!("tcp/127.0.0.1:{port}"))
             .replace("tcp/router:7447", &format!("tcp/127.0.0.1:{port}"))
-            .replace("${EPOCH:-}", &format!("{epoch:.6}"))
-            .replace("--mavlink 14540", &format!("--mavlink {base}"));
-        for i in 0..3u16 {
-            c = c
-                .replace(&format!("mav-agent-{}", i + 1), "127.0.0.1")
-                .replace(&format!("0.0.0.0:{}", 14540 + i), &format!("127.0.0.1:{}", base + i));
-        }
-        c
+            .replace("${EPOCH:-}", &format!("{epoch:.6}"));
+        on_loopback(c, "mav-agent", base)
     };
     let mut children = start(&dir, &cmds, local);
     let log = |name: &str| std::fs::read_to_string(dir.join(format!("{name}.log"))).unwrap_or_default();
@@ -191,20 +197,14 @@ fn the_compose_sites_profile_flies_the_crossing_through_two_routers_linked_in_tl
     let base = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port().min(60000);
     let epoch = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64() + 8.0;
     let local = |c: &str| {
-        let mut c = c
+        let c = c
             .replace("/configs/", "configs/")
             .replace("/runs/compose-sites", dir.join("run").to_str().unwrap())
             .replace("/certs", certs.to_str().unwrap())
             .replace("1-2@router-a", &format!("1-2@127.0.0.1:{a}"))
             .replace("3@router-b", &format!("3@127.0.0.1:{b}"))
-            .replace("${EPOCH:-}", &format!("{epoch:.6}"))
-            .replace("--mavlink 14540", &format!("--mavlink {base}"));
-        for i in 0..3u16 {
-            c = c
-                .replace(&format!("site-agent-{}", i + 1), "127.0.0.1")
-                .replace(&format!("0.0.0.0:{}", 14540 + i), &format!("127.0.0.1:{}", base + i));
-        }
-        c
+            .replace("${EPOCH:-}", &format!("{epoch:.6}"));
+        on_loopback(c, "site-agent", base)
     };
     let log = |name: &str| std::fs::read_to_string(dir.join(format!("{name}.log"))).unwrap_or_default();
     // The certificates first: every other service depends on them.
