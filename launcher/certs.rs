@@ -107,7 +107,7 @@ pub fn run(a: &CertsArgs) -> Result<(), Failure> {
             dir.display(),
             k + 1,
             site.host,
-            site.port.unwrap_or(a.port),
+            site.port_or(a.port),
             ids.join(", ")
         ))?;
     }

@@ -51,6 +51,13 @@ pub struct Site {
     pub uavs: Vec<u32>,
 }
 
+impl Site {
+    /// Its router's TLS port: its own, or `default` (the plan's).
+    pub fn port_or(&self, default: u16) -> u16 {
+        self.port.unwrap_or(default)
+    }
+}
+
 /// One file of a credentials folder.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CredentialFile {
@@ -391,12 +398,12 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
         transport.link.tls.connect_certificate = transport.link.tls.listen_certificate.clone();
         transport.link.tls.connect_private_key = transport.link.tls.listen_private_key.clone();
         let earlier: Vec<String> =
-            plan.sites[..k].iter().map(|s| format!("tls/{}:{}", s.host, s.port.unwrap_or(plan.port))).collect();
+            plan.sites[..k].iter().map(|s| format!("tls/{}:{}", s.host, s.port_or(plan.port))).collect();
         file(
             format!("{name}.json5"),
             json(&ZenohConfig {
                 mode: "router",
-                listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", site.port.unwrap_or(plan.port))] }),
+                listen: Some(Endpoints { endpoints: vec![format!("tls/0.0.0.0:{}", site.port_or(plan.port))] }),
                 connect: if earlier.is_empty() { None } else { Some(Endpoints { endpoints: earlier }) },
                 scouting: scouting(),
                 transport,
@@ -406,10 +413,8 @@ pub fn generate(plan: &Plan<'_>) -> Result<Vec<CredentialFile>, SecureError> {
         );
     }
     for (i, &id) in plan.uavs.iter().enumerate() {
-        let (host, port) = site_of[i].map_or((host, plan.port), |k| {
-            let s = &plan.sites[k];
-            (s.host.as_str(), s.port.unwrap_or(plan.port))
-        });
+        let (host, port) =
+            site_of[i].map_or((host, plan.port), |k| (plan.sites[k].host.as_str(), plan.sites[k].port_or(plan.port)));
         let (cert, key) = leaf(&format!("uav-{id}"), Vec::new(), vec![ExtendedKeyUsagePurpose::ClientAuth])?;
         file(format!("uav-{id}.pem"), cert, false);
         file(format!("uav-{id}-key.pem"), key, true);
