@@ -39,10 +39,11 @@ impl Wall {
         (0.5 * (self.hi - self.lo)).max(DVec2::splat(THIN)).to_array()
     }
 
+    /// For the route layer: its top unknown, so never climbed over.
     pub fn prism(&self) -> route::Prism {
         route::Prism {
             footprint: route::Footprint::Rect { center: self.center(), half: self.half(), yaw: 0.0 },
-            top: TALL,
+            top: f64::INFINITY,
         }
     }
 

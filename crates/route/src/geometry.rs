@@ -17,6 +17,7 @@ pub enum Footprint {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Prism {
     pub footprint: Footprint,
+    /// Infinite for a wall whose top is unknown: routes go round it, never over.
     pub top: f64,
 }
 

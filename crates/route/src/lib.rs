@@ -176,12 +176,13 @@ impl Map {
         }
         let mut best = self.search(from, to, Cruise::Between);
         let (h0, h1) = (-from.z, -to.z);
-        // Roofs to climb over, the lowest first, each only while it can still be shorter.
+        // Roofs to climb over, the lowest first, each only while it can still be shorter (and
+        // known: a wall whose top was never seen is not climbed to ten kilometres).
         let mut roofs: Vec<f64> = self
             .prisms
             .iter()
             .map(|x| x.top + OVER_ROOF)
-            .filter(|h| *h > h0.min(h1) && self.clearance.ceiling.is_none_or(|c| *h <= c))
+            .filter(|h| h.is_finite() && *h > h0.min(h1) && self.clearance.ceiling.is_none_or(|c| *h <= c))
             .collect();
         roofs.sort_by(f64::total_cmp);
         roofs.dedup();

@@ -113,6 +113,14 @@ fn an_enclosed_goal_and_a_goal_inside_a_building_have_no_route() {
     // Without the ceiling it climbs over the walls.
     let r = Map::new(&walls, CLEAR).route(from, DVec3::new(50.0, 50.0, -20.0)).unwrap();
     assert_clear(&r, &walls, 1.6);
+    // But not over walls whose tops are unknown (sensed, not mapped): no route, rather than one
+    // ten kilometres up.
+    let unknown = walls.map(|w| Prism { top: f64::INFINITY, ..w });
+    assert_eq!(Map::new(&unknown, CLEAR).route(from, DVec3::new(50.0, 50.0, -20.0)), Err(RouteError::Unreachable));
+    let mut open = unknown.to_vec();
+    open.pop();
+    let r = Map::new(&open, CLEAR).route(from, DVec3::new(50.0, 50.0, -20.0)).unwrap();
+    assert!(r.points.iter().all(|p| p.z == -20.0), "round the open side, at the flight's altitude: {r:?}");
 }
 
 #[test]

@@ -4,8 +4,8 @@
 
 use brain::NoClock;
 use planner::{PlannerKind, SolverKind};
-use scenario::Mission;
 use scenario::generate::{Kind, generate};
+use scenario::{Mission, Task};
 use world::{RunOptions, run};
 
 fn fly(kind: Kind, n: usize, seed: u64, solver: SolverKind) {
@@ -143,7 +143,7 @@ fn cities_on_sensing_alone_are_flown_round_the_walls_seen_without_a_collision() 
     // No map: routes and checks only against the walls the sensor found. Deadlines made for a
     // UAV that knows the map may be missed (each for a stated reason); nothing may be hit. Seed 8
     // with SQP: a late UAV's plan, checked only to its missed deadline's time, flew into a block.
-    for (n, seed, solver) in [(16, 47, SolverKind::Sqp), (12, 48, SolverKind::Pso), (16, 8, SolverKind::Sqp)] {
+    for (n, seed, solver) in [(16, 47, SolverKind::Sqp), (16, 48, SolverKind::Pso), (16, 8, SolverKind::Sqp)] {
         let text = generate(Kind::City, n, seed).unwrap();
         let mut m = Mission::from_toml("generated.toml", &text).unwrap();
         m.config.planner.use_map = false;
@@ -160,5 +160,27 @@ fn cities_on_sensing_alone_are_flown_round_the_walls_seen_without_a_collision() 
         let r_safe = m.config.params.r_safe;
         assert!(x.min_separation_m.is_none_or(|d| d >= r_safe), "{at}: {:?}", x.min_separation_at);
         assert!(x.min_obstacle_distance_m.is_none_or(|d| d >= r_safe), "{at}: {:?}", x.min_obstacle_at);
+        // Late, but not lost: no UAV strays over the city (a wall whose top was not seen was
+        // once climbed over at 10 km, and its UAV flew 790 m past its goal at 90 m).
+        let top = m.buildings.iter().map(|b| b.spec().height()).fold(0.0, f64::max);
+        for u in &x.per_uav {
+            let uav = m.uavs.iter().find(|v| v.id == u.uav).unwrap();
+            let Some(Task::Waypoint { position, .. }) = uav.tasks.last() else { unreachable!() };
+            let straight = uav.start.distance(*position);
+            assert!(
+                u.flown_length_m < 3.0 * straight + 100.0,
+                "{at}: U{} flew {} m for {straight} m",
+                u.uav,
+                u.flown_length_m
+            );
+        }
+        for miss in &x.missed_arrivals {
+            assert!(
+                miss.said_at.is_none_or(|p| -p[2] < top),
+                "{at}: U{} was over the roofs: {:?}",
+                miss.uav,
+                miss.said_at
+            );
+        }
     }
 }
